@@ -1,0 +1,1 @@
+name: tensorboard       # event files in the run directory: tensorboard --logdir runs

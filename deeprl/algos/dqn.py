@@ -1,0 +1,190 @@
+"""Deep Q-Network (Mnih et al., 2015) from TorchRL parts.
+
+Q-learning with a neural network: the TD target  r + gamma * max_a' Q_target(s', a')  is
+regressed by Q(s, a). Two ideas make it stable: experience replay (learn from random
+minibatches of past transitions, not the correlated latest ones) and a target network (a
+slowly moving copy of Q that holds the target still). Double DQN picks a' with the online
+network and values it with the target one, removing the max operator's upward bias.
+
+Termination vs truncation: the TD target bootstraps through truncation (time limit, the
+state still has a future) and not through termination (the episode really ended); DQNLoss's
+TD(0) estimator reads ("next", "terminated") for that, and the env keeps the two apart.
+
+Reads top to bottom: env setup, Q-network and policy, loss and target network, replay
+buffer, checkpointing, training loop, final evaluation.
+"""
+
+from __future__ import annotations
+
+import time
+
+import torch
+from omegaconf import DictConfig
+from tensordict.nn import TensorDictSequential
+from torchrl.collectors import Collector
+from torchrl.data import LazyTensorStorage, ReplayBuffer
+from torchrl.modules import EGreedyModule, QValueActor
+from torchrl.objectives import DQNLoss, HardUpdate, SoftUpdate
+
+from deeprl.config import resolve_device
+from deeprl.envs import env_kwargs, make_env
+from deeprl.nets import build_network
+from deeprl.run import Progress, Run, episode_stats, evaluate_policy, seed_everything
+
+LOSS_FUNCTIONS = {"smooth_l1": "smooth_l1", "l2": "l2"}
+
+
+def make_q_actor(cfg: DictConfig, env, network=None) -> QValueActor:
+    """Q-network wrapped as a greedy actor: observation -> action_value -> argmax action."""
+    obs_shape = env.observation_spec["observation"].shape[env.batch_dims :]
+    action_spec = env.action_spec_unbatched
+    q_net = build_network(
+        cfg.network if network is None else network, obs_shape, action_spec.space.n, "Q-network"
+    )
+    return QValueActor(q_net, in_keys=["observation"], spec=action_spec).to(resolve_device(cfg.device))
+
+
+def train(cfg: DictConfig, run: Run, network=None) -> dict:
+    algo = cfg.algo
+    device = resolve_device(cfg.device)
+    seed_everything(cfg.seed)
+
+    # ---- env setup: training copies and a separate evaluation instance ---------------------
+    env_params = env_kwargs(cfg.env)
+    env = make_env(cfg.env.name, cfg.env.num_envs, device, seed=cfg.seed, **env_params)
+    eval_env = make_env(cfg.env.name, cfg.eval.episodes, device, seed=cfg.seed + cfg.eval.seed_offset, **env_params)
+    max_eval_steps = int(cfg.env.get("max_episode_steps", 10_000))
+
+    # ---- Q-network and epsilon-greedy behaviour policy -------------------------------------
+    actor = make_q_actor(cfg, env, network)
+    exploration = EGreedyModule(
+        env.action_spec_unbatched,
+        eps_init=algo.eps_start,
+        eps_end=algo.eps_end,
+        annealing_num_steps=algo.eps_anneal_frames,
+    ).to(device)
+    policy = TensorDictSequential(actor, exploration)
+
+    # ---- loss (TD error) and target network ------------------------------------------------
+    loss_module = DQNLoss(
+        actor,
+        loss_function=LOSS_FUNCTIONS[algo.loss],
+        delay_value=True,  # keep a target copy of the Q-network
+        double_dqn=algo.double_dqn,
+        action_space=env.action_spec_unbatched,
+    )
+    loss_module.make_value_estimator(gamma=algo.gamma)
+    if algo.target_update == "soft":
+        target_updater = SoftUpdate(loss_module, tau=algo.tau)
+    else:
+        target_updater = HardUpdate(loss_module, value_network_update_interval=algo.target_update_interval)
+    optimizer = torch.optim.Adam(loss_module.parameters(), lr=algo.lr)
+
+    # ---- experience replay ------------------------------------------------------------------
+    replay_buffer = ReplayBuffer(
+        storage=LazyTensorStorage(algo.buffer_size, device=device),
+        batch_size=algo.batch_size,
+    )
+
+    # ---- checkpointing (restores everything when resuming) ---------------------------------
+    state = run.checkpointing(
+        {"frames": 0, "updates": 0, "episodes": 0, "wall_seconds": 0.0},
+        q_network=actor,
+        loss=loss_module,  # holds the target network's parameters
+        target_updater=target_updater,
+        optimizer=optimizer,
+        exploration=exploration,  # epsilon
+        replay_buffer=replay_buffer,
+    )
+    if run.resuming:  # fresh episodes after a resume, not a replay of the first ones
+        env.set_seed(cfg.seed + state["frames"])
+    run.open_writer(state["frames"])
+
+    # ---- training loop ----------------------------------------------------------------------
+    # The collector works in whole batches: round the budget and the warm-up up to batches.
+    per_batch = algo.frames_per_batch
+    remaining = -(-(cfg.total_frames - state["frames"]) // per_batch) * per_batch
+    progress = Progress(cfg.progress, cfg.total_frames, initial=state["frames"])
+    next_eval = (state["frames"] // cfg.eval.interval_frames + 1) * cfg.eval.interval_frames
+    last_return = last_eval = None
+    session_start, session_frames = time.monotonic(), 0
+    collector = None
+    if remaining > 0:
+        collector = Collector(
+            env,
+            policy,
+            frames_per_batch=algo.frames_per_batch,
+            total_frames=remaining,
+            init_random_frames=-(-max(0, algo.warmup_frames - state["frames"]) // per_batch) * per_batch,
+            device=device,
+            storing_device=device,
+            auto_register_policy_transforms=False,  # the Q-actor needs no extra env transforms
+        )
+    params = list(loss_module.parameters())
+    for data in collector or ():
+        frames_in_batch = data.numel()
+        state["frames"] += frames_in_batch
+        session_frames += frames_in_batch
+        exploration.step(frames_in_batch)
+        replay_buffer.extend(data.reshape(-1))
+
+        # Gradient steps on random minibatches, once past the warm-up.
+        td_loss = grad_norm = None
+        if state["frames"] >= algo.warmup_frames and len(replay_buffer) >= algo.batch_size:
+            td_loss = torch.zeros((), device=device)
+            for _ in range(algo.updates_per_batch):
+                sample = replay_buffer.sample()
+                loss = loss_module(sample)["loss"]
+                optimizer.zero_grad(set_to_none=True)
+                loss.backward()
+                if algo.max_grad_norm is not None:
+                    grad_norm = torch.nn.utils.clip_grad_norm_(params, algo.max_grad_norm)
+                optimizer.step()
+                target_updater.step()
+                td_loss += loss.detach()
+            td_loss /= algo.updates_per_batch
+            state["updates"] += algo.updates_per_batch
+        collector.update_policy_weights_()
+
+        # Logging: one sync per batch, not per step.
+        returns, lengths = episode_stats(data)
+        state["episodes"] += returns.numel()
+        if returns.numel():
+            last_return = returns.float().mean().item()
+        q_values = data.get("chosen_action_value", None)  # absent during random warm-up
+        fps = session_frames / max(time.monotonic() - session_start, 1e-9)
+        run.log(
+            {
+                "train/episode_return": last_return if returns.numel() else None,
+                "train/episode_length": lengths.float().mean() if lengths.numel() else None,
+                "train/epsilon": exploration.eps,
+                "train/fps": fps,
+                "train/q_mean": q_values.mean() if q_values is not None else None,
+                "loss/td": td_loss,
+                "train/grad_norm": grad_norm,
+            },
+            state["frames"],
+        )
+
+        if state["frames"] >= next_eval:
+            next_eval += cfg.eval.interval_frames
+            last_eval = evaluate_policy(eval_env, actor, max_eval_steps).mean().item()
+            run.log({"eval/episode_return": last_eval}, state["frames"])
+        run.save_checkpoint(state)
+        progress.update(state["frames"], ret=last_return, eval=last_eval, fps=fps)
+
+    progress.close()
+    if collector is not None:
+        collector.shutdown()
+    run.save_checkpoint(state, force=True)
+
+    # ---- final greedy evaluation ------------------------------------------------------------
+    eval_returns = evaluate_policy(eval_env, actor, max_eval_steps)
+    run.log({"eval/episode_return": eval_returns.mean()}, state["frames"])
+    return run.finish(state["frames"], eval_returns, updates=state["updates"], episodes=state["episodes"])
+
+
+def make_eval_policy(cfg: DictConfig, env, network=None):
+    """The greedy policy for ``deeprl.evaluate`` and the checkpoint component that holds it."""
+    actor = make_q_actor(cfg, env, network)
+    return actor, {"q_network": actor}

@@ -1,0 +1,43 @@
+"""The Python API: ``learn`` trains like the CLI does; ``evaluate`` replays a run's checkpoint."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Sequence
+
+import torch
+from omegaconf import open_dict
+
+from deeprl.nets import NetworkSpec, network_config
+
+
+def learn(
+    algo: str = "dqn",
+    env: str = "cartpole",
+    *,
+    overrides: Sequence[str] = (),
+    network: NetworkSpec = None,
+    run_dir: str | Path | None = None,
+) -> dict:
+    """Train ``algo`` on ``env`` and return the run's summary (also written to summary.json).
+
+    ``overrides`` are CLI-style ``key=value`` strings. ``network`` is your own network: a
+    ``torch.nn.Module``, or a factory called as ``network(obs_shape=..., num_outputs=...)``
+    (see the contract in :mod:`deeprl.nets`). ``run_dir`` defaults to the CLI's layout
+    ``runs/<algo>-<env>/<date>_<time>-s<seed>``; pass ``overrides=["resume=<dir>"]`` to resume.
+    """
+    from deeprl.train import default_run_dir, resolve_config, run_training
+
+    cfg = resolve_config([f"algo={algo}", f"env={env}", *overrides])
+    if network is not None:
+        with open_dict(cfg):
+            cfg.network = network_config(network)  # record what was used
+    target = run_dir or cfg.get("resume") or default_run_dir(cfg)
+    return run_training(cfg, target, network=network)
+
+
+def evaluate(run_dir: str | Path, episodes: int = 20, network: NetworkSpec = None, seed: int | None = None) -> torch.Tensor:
+    """Greedy returns of ``episodes`` episodes of the latest checkpoint in ``run_dir``."""
+    from deeprl.evaluate import evaluate_run
+
+    return evaluate_run(run_dir, episodes=episodes, network=network, seed=seed)

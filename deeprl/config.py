@@ -1,0 +1,241 @@
+"""Compose and validate a run's config: every user error becomes one clear line.
+
+The config is composed by Hydra from ``configs/`` (groups ``algo``, ``env``, ``network``,
+``logger`` and the automatic ``tuned/<algo>-<env>``). ``validate`` then checks every key's
+type and range, and the cross-key rules (batch vs buffer, budget vs warm-up), before
+anything is built. A failure raises :class:`ConfigError`, which the CLI prints as one line
+``deeprl: error: <key>: expected ..., got ...`` and exits with status 2.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Iterable
+
+import torch
+from omegaconf import DictConfig, OmegaConf
+
+CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs"
+GROUPS = ("algo", "env", "network", "logger")
+
+
+class ConfigError(ValueError):
+    """A user-facing configuration error: the message is one line naming key, expected and actual."""
+
+
+def group_options(group: str) -> list[str]:
+    return sorted(p.stem for p in (CONFIG_DIR / group).glob("*.yaml"))
+
+
+def _check_group_choices(overrides: Iterable[str]) -> None:
+    for item in overrides:
+        key, sep, value = item.lstrip("+~").partition("=")
+        if sep and key in GROUPS:
+            allowed = group_options(key)
+            if value not in allowed:
+                raise ConfigError(f"{key}: unknown {key} {value!r}; allowed: {', '.join(allowed)}")
+
+
+def _one_line(err: BaseException) -> str:
+    text = str(err)
+    unknown = re.search(r"Could not override '([^']+)'", text) or re.search(r"Key '([^']+)' is not in struct", text)
+    if unknown:
+        return f"{unknown.group(1)}: unknown config key (add new keys with +key=value only where a config allows it)"
+    first = next((line.strip() for line in text.splitlines() if line.strip()), type(err).__name__)
+    return first
+
+
+def compose(overrides: list[str]) -> DictConfig:
+    """Compose ``configs/config.yaml`` with command-line style ``overrides`` (no ``hydra.*`` keys)."""
+    from hydra import compose as hydra_compose
+    from hydra import initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+
+    _check_group_choices(overrides)
+    GlobalHydra.instance().clear()
+    try:
+        with initialize_config_dir(str(CONFIG_DIR), version_base="1.3", job_name="deeprl"):
+            return hydra_compose("config", overrides=list(overrides))
+    except ConfigError:
+        raise
+    except Exception as err:  # Hydra's override/composition errors are multi-line; keep the gist
+        raise ConfigError(_one_line(err)) from None
+    finally:
+        GlobalHydra.instance().clear()
+
+
+# --------------------------------------------------------------------------------------------
+# Rules: one per key. The composed YAML is the schema of which keys exist; these say what
+# values are allowed. A key that a user adds with +key=... but no rule knows is refused.
+
+
+@dataclass(frozen=True)
+class Rule:
+    kind: str  # int | float | bool | str | choice | int_list | str_or_null | float_or_null
+    low: float | None = None
+    high: float | None = None
+    low_open: bool = False  # True: value must be > low (not >=)
+    choices: tuple[str, ...] = ()
+
+    def describe(self) -> str:
+        if self.kind == "choice":
+            return f"one of {', '.join(self.choices)}"
+        what = {"int": "an integer", "float": "a number", "bool": "true or false", "str": "a string",
+                "int_list": "a list of positive integers", "str_or_null": "a path or null",
+                "float_or_null": "a number or null"}[self.kind]
+        if self.low is not None and self.high is not None:
+            left = "(" if self.low_open else "["
+            return f"{what} in {left}{self.low:g}, {self.high:g}]"
+        if self.low is not None:
+            return f"{what} {'>' if self.low_open else '>='} {self.low:g}"
+        return what
+
+    def ok(self, value: Any) -> bool:
+        if self.kind in ("str_or_null", "float_or_null") and value is None:
+            return True
+        if self.kind == "choice":
+            return value in self.choices
+        if self.kind == "bool":
+            return isinstance(value, bool)
+        if self.kind in ("str", "str_or_null"):
+            return isinstance(value, str)
+        if self.kind == "int_list":
+            return isinstance(value, (list, tuple)) and all(
+                isinstance(v, int) and not isinstance(v, bool) and v > 0 for v in value
+            )
+        if self.kind == "int" and (not isinstance(value, int) or isinstance(value, bool)):
+            return False
+        if self.kind in ("float", "float_or_null") and (
+            not isinstance(value, (int, float)) or isinstance(value, bool)
+        ):
+            return False
+        if self.low is not None and (value <= self.low if self.low_open else value < self.low):
+            return False
+        return self.high is None or value <= self.high
+
+
+def INT(low=None, high=None, low_open=False):
+    return Rule("int", low, high, low_open)
+
+
+def FLOAT(low=None, high=None, low_open=False):
+    return Rule("float", low, high, low_open)
+
+
+def CHOICE(*choices):
+    return Rule("choice", choices=choices)
+
+
+BOOL = Rule("bool")
+UNIT = FLOAT(0.0, 1.0)  # probabilities, discounts
+
+COMMON_RULES: dict[str, Rule] = {
+    "seed": INT(0),
+    "device": CHOICE("cpu", "cuda", "auto"),
+    "total_frames": INT(1),
+    "resume": Rule("str_or_null"),
+    "progress": CHOICE("auto", "bar", "lines", "off"),
+    "eval.episodes": INT(1),
+    "eval.interval_frames": INT(1),
+    "eval.seed_offset": INT(0),
+    "checkpoint.interval_frames": INT(1),
+    "checkpoint.keep_last": INT(1),
+    "checkpoint.replay_buffer": BOOL,
+    "logger.name": CHOICE("tensorboard", "none"),
+    "env.name": Rule("str"),
+    "env.num_envs": INT(1),
+    "env.solved_return": FLOAT(),
+}
+
+ENV_RULES: dict[str, dict[str, Rule]] = {
+    "cartpole": {"env.max_episode_steps": INT(1)},
+}
+
+ALGO_RULES: dict[str, dict[str, Rule]] = {
+    "dqn": {
+        "algo.name": CHOICE("dqn"),
+        "algo.lr": FLOAT(0.0, low_open=True),
+        "algo.gamma": UNIT,
+        "algo.batch_size": INT(1),
+        "algo.buffer_size": INT(1),
+        "algo.warmup_frames": INT(0),
+        "algo.frames_per_batch": INT(1),
+        "algo.updates_per_batch": INT(1),
+        "algo.eps_start": UNIT,
+        "algo.eps_end": UNIT,
+        "algo.eps_anneal_frames": INT(1),
+        "algo.loss": CHOICE("smooth_l1", "l2"),
+        "algo.double_dqn": BOOL,
+        "algo.target_update": CHOICE("soft", "hard"),
+        "algo.tau": FLOAT(0.0, 1.0, low_open=True),
+        "algo.target_update_interval": INT(1),
+        "algo.max_grad_norm": Rule("float_or_null", 0.0, low_open=True),
+    },
+}
+
+
+def _flat(cfg: DictConfig, prefix: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key in cfg:
+        value = cfg[key]
+        path = f"{prefix}{key}"
+        if isinstance(value, DictConfig):
+            out.update(_flat(value, path + "."))
+        else:
+            out[path] = OmegaConf.to_object(value) if OmegaConf.is_config(value) else value
+    return out
+
+
+def _show(value: Any) -> str:
+    return f"{value!r} ({type(value).__name__})" if isinstance(value, str) else repr(value)
+
+
+def validate(cfg: DictConfig) -> None:
+    """Raise ConfigError on the first bad key, naming the key, the allowed values and the value."""
+    algo, env = cfg.algo.get("name"), cfg.env.get("name")
+    if algo not in ALGO_RULES:
+        raise ConfigError(f"algo.name: expected one of {', '.join(ALGO_RULES)}, got {_show(algo)}")
+    rules = {**COMMON_RULES, **ENV_RULES.get(env, {}), **ALGO_RULES[algo]}
+    values = {k: v for k, v in _flat(cfg).items() if not k.startswith(("network.", "hydra."))}
+    for key, value in values.items():
+        rule = rules.get(key)
+        if rule is None:
+            group = key.split(".")[0] if "." in key else None
+            known = sorted(k for k in rules if (k.split(".")[0] == group if group else "." not in k))
+            raise ConfigError(f"{key}: unknown config key; known keys here: {', '.join(known)}")
+        if not rule.ok(value):
+            raise ConfigError(f"{key}: expected {rule.describe()}, got {_show(value)}")
+    for key in rules:
+        if key not in values:
+            raise ConfigError(f"{key}: missing from the config")
+    _cross_checks(cfg)
+
+
+def _cross_checks(cfg: DictConfig) -> None:
+    a, e = cfg.algo, cfg.env
+    if cfg.device == "cuda" and not torch.cuda.is_available():
+        raise ConfigError("device: expected cpu or auto on this machine (torch.cuda.is_available() is False), got 'cuda'")
+    if cfg.algo.name == "dqn":
+        if a.batch_size > a.buffer_size:
+            raise ConfigError(
+                f"algo.batch_size: expected <= algo.buffer_size ({a.buffer_size}), got {a.batch_size}"
+            )
+        if cfg.total_frames <= a.warmup_frames:
+            raise ConfigError(
+                f"total_frames: expected > algo.warmup_frames ({a.warmup_frames}) so that learning starts, "
+                f"got {cfg.total_frames}"
+            )
+        if a.eps_end > a.eps_start:
+            raise ConfigError(f"algo.eps_end: expected <= algo.eps_start ({a.eps_start}), got {a.eps_end}")
+        if a.frames_per_batch % e.num_envs:
+            raise ConfigError(
+                f"algo.frames_per_batch: expected a multiple of env.num_envs ({e.num_envs}), got {a.frames_per_batch}"
+            )
+
+
+def resolve_device(name: str) -> torch.device:
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    return torch.device(name)

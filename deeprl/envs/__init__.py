@@ -1,0 +1,87 @@
+"""The one door to every environment: ``make_env(name, num_envs, device, seed)``.
+
+Every env comes back as a batched TorchRL env (``batch_size == [num_envs]``) with
+``terminated`` and ``truncated`` kept apart, plus two bookkeeping entries that training
+and evaluation read: ``episode_reward`` (running return, from ``RewardSum``) and
+``step_count`` (running episode length, from ``StepCounter``).
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from typing import Callable
+
+import gymnasium as gym
+import torch
+from torchrl.envs import EnvBase, GymWrapper, RewardSum, StepCounter, TransformedEnv
+
+# TorchRL's GymWrapper announces at INFO level that CartPole's empty info dict has no specs.
+logging.getLogger("torchrl").setLevel(logging.WARNING)
+
+
+@dataclass(frozen=True)
+class EnvInfo:
+    """What the CLI needs to know about an env name before building it."""
+
+    name: str
+    builder: Callable[..., EnvBase]
+    description: str
+
+
+def _gym_vector(env_id: str, num_envs: int, device: str, **make_kwargs) -> EnvBase:
+    # SyncVectorEnv steps the copies in this process: on 2 cores it beats subprocesses, and
+    # SAME_STEP autoreset puts the true final observation in ("next", obs), so truncated
+    # transitions bootstrap from the real last state, not from the reset state.
+    vec = gym.vector.SyncVectorEnv(
+        [lambda: gym.make(env_id, **make_kwargs)] * num_envs,
+        autoreset_mode=gym.vector.AutoresetMode.SAME_STEP,
+    )
+    return GymWrapper(vec, device=device)
+
+
+def _cartpole(num_envs: int, device: str, max_episode_steps: int = 500) -> EnvBase:
+    return _gym_vector("CartPole-v1", num_envs, device, max_episode_steps=max_episode_steps)
+
+
+ENVS: dict[str, EnvInfo] = {
+    "cartpole": EnvInfo("cartpole", _cartpole, "Gymnasium CartPole-v1 (4 floats, 2 actions)"),
+}
+
+
+def env_names() -> list[str]:
+    return sorted(ENVS)
+
+
+def make_env(
+    name: str,
+    num_envs: int = 1,
+    device: str | torch.device = "cpu",
+    seed: int | None = None,
+    **kwargs,
+) -> EnvBase:
+    """Build env ``name`` as a batched TorchRL env of ``num_envs`` copies.
+
+    ``kwargs`` are the env's own parameters (for cartpole: ``max_episode_steps``).
+    With ``seed``, copy ``i`` is seeded with ``seed + i``.
+    """
+    if name not in ENVS:
+        raise ValueError(f"unknown env {name!r}; known envs: {', '.join(env_names())}")
+    if num_envs < 1:
+        raise ValueError(f"num_envs must be >= 1, got {num_envs}")
+    base = ENVS[name].builder(num_envs=num_envs, device=str(device), **kwargs)
+    env = base if isinstance(base, TransformedEnv) else TransformedEnv(base)
+    env.append_transform(RewardSum())
+    env.append_transform(StepCounter())
+    if seed is not None:
+        env.set_seed(seed)
+    return env
+
+
+def env_kwargs(env_cfg) -> dict:
+    """The env-specific parameters of an ``env`` config node (everything but the shared keys)."""
+    shared = {"name", "num_envs", "solved_return"}
+    return {k: v for k, v in env_cfg.items() if k not in shared}
+
+
+__all__ = ["make_env", "env_names", "env_kwargs", "ENVS"]

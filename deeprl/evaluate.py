@@ -1,0 +1,60 @@
+"""``python -m deeprl.evaluate <run dir> [--episodes N] [--seed S]``: replay a run's latest
+checkpoint greedily and print the mean return."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import torch
+from torchrl.checkpoint import Checkpoint, resolve_checkpoint_path
+
+from deeprl.config import ConfigError, resolve_device
+from deeprl.envs import env_kwargs, make_env
+from deeprl.run import CHECKPOINT_DIR, evaluate_policy, load_run_config, seed_everything
+
+
+def evaluate_run(run_dir: str | Path, episodes: int = 20, network=None, seed: int | None = None) -> torch.Tensor:
+    from deeprl.train import algo_module
+
+    cfg = load_run_config(run_dir)
+    if cfg.network.get("_python_api_") and network is None:
+        raise ConfigError(
+            f"network: this run used a Python-API network ({cfg.network._target_}); "
+            "evaluate it with deeprl.evaluate(run_dir, network=...)"
+        )
+    try:
+        path = resolve_checkpoint_path(Path(run_dir) / CHECKPOINT_DIR)
+    except FileNotFoundError:
+        raise ConfigError(f"run_dir: no checkpoint under {Path(run_dir) / CHECKPOINT_DIR}") from None
+    seed = cfg.seed + cfg.eval.seed_offset if seed is None else seed
+    seed_everything(seed)
+    device = resolve_device(cfg.device if cfg.device != "cuda" or torch.cuda.is_available() else "cpu")
+    env = make_env(cfg.env.name, episodes, device, seed=seed, **env_kwargs(cfg.env))
+    policy, components = algo_module(cfg.algo.name).make_eval_policy(cfg, env, network)
+    Checkpoint(**components).load(path, components=set(components), map_location=device)
+    return evaluate_policy(env, policy, int(cfg.env.get("max_episode_steps", 10_000)))
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(prog="python -m deeprl.evaluate", description=__doc__)
+    parser.add_argument("run_dir", help="a run directory written by deeprl.train")
+    parser.add_argument("--episodes", type=int, default=20, help="greedy episodes (default 20)")
+    parser.add_argument("--seed", type=int, default=None, help="env seed (default: the run's eval seed)")
+    args = parser.parse_args(argv)
+    if args.episodes < 1:
+        parser.error(f"--episodes: expected an integer >= 1, got {args.episodes}")
+    try:
+        returns = evaluate_run(args.run_dir, args.episodes, seed=args.seed).double()
+    except ConfigError as err:
+        print(f"deeprl: error: {err}", file=sys.stderr)
+        sys.exit(2)
+    print(
+        f"{args.run_dir}: mean return {returns.mean():.2f} ± {returns.std(unbiased=False):.2f} "
+        f"over {returns.numel()} greedy episodes (min {returns.min():.0f}, max {returns.max():.0f})"
+    )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,157 @@
+"""Networks and the custom-network contract.
+
+The contract (the one seam for custom networks, see README "Custom networks"):
+
+* construction: ``Net(obs_shape=tuple_of_ints, num_outputs=int, **your_kwargs)``;
+  for DQN ``num_outputs`` is the number of actions.
+* ``forward(obs)`` takes a float tensor ``[batch, *obs_shape]`` and returns
+  ``[batch, num_outputs]`` (for DQN: one Q-value per action).
+
+You can hand deeprl a ``torch.nn.Module`` instance, a factory called as above (a class
+or any callable), or from the CLI a Hydra ``network._target_=pkg.module.Class``.
+"""
+
+from __future__ import annotations
+
+import inspect
+import math
+from typing import Any, Callable, Sequence
+
+import torch
+from hydra.utils import get_object
+from torch import nn
+
+from deeprl.config import ConfigError
+
+ACTIVATIONS: dict[str, type[nn.Module]] = {
+    "relu": nn.ReLU,
+    "tanh": nn.Tanh,
+    "elu": nn.ELU,
+    "gelu": nn.GELU,
+    "silu": nn.SiLU,
+}
+
+
+class MLP(nn.Module):
+    """Flatten the observation, then ``hidden_sizes`` fully connected layers, then a linear head."""
+
+    def __init__(
+        self,
+        obs_shape: Sequence[int],
+        num_outputs: int,
+        hidden_sizes: Sequence[int] = (256, 256),
+        activation: str = "relu",
+    ):
+        super().__init__()
+        if activation not in ACTIVATIONS:
+            raise ConfigError(
+                f"network.activation: expected one of {sorted(ACTIVATIONS)}, got {activation!r}"
+            )
+        layers: list[nn.Module] = [nn.Flatten(start_dim=-len(obs_shape))] if obs_shape else []
+        width = math.prod(obs_shape)
+        for hidden in hidden_sizes:
+            layers += [nn.Linear(width, int(hidden)), ACTIVATIONS[activation]()]
+            width = int(hidden)
+        layers.append(nn.Linear(width, num_outputs))
+        self.layers = nn.Sequential(*layers)
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        return self.layers(obs.float())
+
+
+NetworkSpec = nn.Module | Callable[..., nn.Module] | dict | None
+
+
+def _accepted(factory: Callable, kwargs: dict) -> tuple[dict, list[str]]:
+    """Split kwargs into those ``factory`` accepts and those it does not (unless it takes **kwargs)."""
+    try:
+        params = inspect.signature(factory).parameters
+    except (TypeError, ValueError):
+        return kwargs, []
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
+        return kwargs, []
+    keep = {k: v for k, v in kwargs.items() if k in params}
+    return keep, sorted(set(kwargs) - set(keep))
+
+
+def build_network(spec: NetworkSpec, obs_shape: Sequence[int], num_outputs: int, role: str) -> nn.Module:
+    """Build the network for ``role`` (e.g. "Q-network") from a module, a factory or a config node.
+
+    A config node is ``{"_target_": "pkg.Class", **kwargs}``. Keys the target does not take
+    (such as the default MLP's ``hidden_sizes`` after ``network._target_=...`` on the CLI)
+    are dropped with a note rather than crashing the constructor.
+    """
+    obs_shape = tuple(int(s) for s in obs_shape)
+    if isinstance(spec, nn.Module):
+        net = spec
+    else:
+        if spec is None:
+            factory, kwargs = MLP, {}
+        elif callable(spec):
+            factory, kwargs = spec, {}
+        else:
+            kwargs = dict(spec)
+            target = kwargs.pop("_target_", None)
+            if not target:
+                raise ConfigError("network._target_: expected a class or function path, got nothing")
+            try:
+                factory = get_object(target)
+            except Exception as err:  # Hydra wraps import errors in its own types
+                raise ConfigError(f"network._target_: cannot import {target!r} ({_root_cause(err)})") from None
+            if not callable(factory):
+                raise ConfigError(f"network._target_: {target!r} is not a class or function")
+            kwargs, dropped = _accepted(factory, kwargs)
+            if dropped:
+                print(f"deeprl: note: network: {target} takes no {', '.join(dropped)}; ignored")
+        try:
+            net = factory(obs_shape=obs_shape, num_outputs=num_outputs, **kwargs)
+        except ConfigError:
+            raise
+        except TypeError as err:
+            raise ConfigError(
+                f"network: {getattr(factory, '__name__', factory)} must accept "
+                f"(obs_shape, num_outputs, ...): {err}"
+            ) from None
+        if not isinstance(net, nn.Module):
+            raise ConfigError(f"network: the factory must return a torch.nn.Module, got {type(net).__name__}")
+    check_output_shape(net, obs_shape, num_outputs, role)
+    return net
+
+
+def check_output_shape(net: nn.Module, obs_shape: Sequence[int], num_outputs: int, role: str) -> None:
+    """Refuse a network whose output is not ``[batch, num_outputs]`` before any training happens."""
+    batch = 2
+    device = next((p.device for p in net.parameters()), torch.device("cpu"))
+    probe = torch.zeros(batch, *obs_shape, device=device)
+    with torch.no_grad():
+        try:
+            out = net(probe)
+        except Exception as err:
+            raise ConfigError(
+                f"network: {role} failed on an observation batch of shape {list(probe.shape)}: {err}"
+            ) from None
+    expected = [batch, num_outputs]
+    actual = list(out.shape) if isinstance(out, torch.Tensor) else type(out).__name__
+    if actual != expected:
+        raise ConfigError(
+            f"network: {role} output shape: expected {expected} (batch, {num_outputs} outputs) "
+            f"for observations {list(probe.shape)}, got {actual}"
+        )
+
+
+def _root_cause(err: BaseException) -> str:
+    while err.__cause__ is not None:
+        err = err.__cause__
+    return f"{type(err).__name__}: {err}"
+
+
+def network_config(spec: Any) -> dict | None:
+    """A config node describing a Python-API network, so a run's config says what was used."""
+    if spec is None or isinstance(spec, dict):
+        return spec
+    obj = type(spec) if isinstance(spec, nn.Module) else spec
+    name = f"{getattr(obj, '__module__', '?')}.{getattr(obj, '__qualname__', repr(obj))}"
+    return {"_target_": name, "_python_api_": True}
+
+
+__all__ = ["MLP", "build_network", "check_output_shape", "network_config", "ACTIVATIONS"]

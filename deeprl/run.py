@@ -1,0 +1,224 @@
+"""What every algorithm shares: seeding, the run directory, TensorBoard, progress,
+greedy evaluation, checkpoints and ``summary.json``.
+
+An algorithm module builds its env, modules and loss from TorchRL parts, then hands this
+module the bookkeeping: ``Run`` owns the run directory and everything written into it.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import random
+import sys
+import time
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+import torch
+from omegaconf import DictConfig, OmegaConf
+from tensordict import TensorDictBase
+from torchrl.checkpoint import Checkpoint, GlobalRNGState, RunCheckpointer
+from torchrl.envs import EnvBase, ExplorationType, set_exploration_type
+
+CONFIG_FILE = "config.yaml"
+SUMMARY_FILE = "summary.json"
+CHECKPOINT_DIR = "checkpoints"
+TB_DIR = "tb"
+
+
+def seed_everything(seed: int) -> None:
+    """One seed for Python's, NumPy's and torch's generators (envs are seeded by make_env)."""
+    random.seed(seed)
+    np.random.seed(seed)
+    torch.manual_seed(seed)
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    """Write via a temporary file and rename, so a killed run never leaves half a file."""
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+class _NullWriter:
+    """Stands in for SummaryWriter when logger=none."""
+
+    def add_scalar(self, *args, **kwargs):
+        pass
+
+    def add_text(self, *args, **kwargs):
+        pass
+
+    def flush(self):
+        pass
+
+    def close(self):
+        pass
+
+
+class Progress:
+    """A tqdm bar over frames on a terminal; plain periodic lines otherwise (CI logs)."""
+
+    def __init__(self, mode: str, total: int, initial: int = 0, every_seconds: float = 10.0):
+        if mode == "auto":
+            mode = "bar" if sys.stderr.isatty() else "lines"
+        self.mode, self.total, self.frames = mode, total, initial
+        self.every, self.last_print = every_seconds, 0.0
+        self.bar = None
+        if mode == "bar":
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, initial=initial, unit="frame", unit_scale=True, dynamic_ncols=True)
+
+    def update(self, frames: int, **stats: float) -> None:
+        shown = {k: (f"{v:.1f}" if isinstance(v, float) else v) for k, v in stats.items() if v is not None}
+        if self.bar is not None:
+            self.bar.update(frames - self.frames)
+            self.bar.set_postfix(shown, refresh=False)
+        elif self.mode == "lines":
+            now = time.monotonic()
+            if now - self.last_print >= self.every or frames >= self.total:
+                self.last_print = now
+                pairs = " ".join(f"{k}={v}" for k, v in shown.items())
+                print(f"[{frames}/{self.total} frames] {pairs}", flush=True)
+        self.frames = frames
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def episode_stats(data: TensorDictBase) -> tuple[torch.Tensor, torch.Tensor]:
+    """Returns and lengths of the episodes that ended (terminated or truncated) in ``data``."""
+    done = data["next", "done"].squeeze(-1)
+    returns = data["next", "episode_reward"].squeeze(-1)[done]
+    lengths = data["next", "step_count"].squeeze(-1)[done]
+    return returns, lengths
+
+
+@torch.no_grad()
+def evaluate_policy(env: EnvBase, policy, max_steps: int) -> torch.Tensor:
+    """Greedy returns of the first episode of each of ``env``'s batched copies.
+
+    One copy per evaluation episode, all stepped together: ``episodes`` episodes cost one
+    rollout of at most ``max_steps`` steps. Exploration modules are off (deterministic mode).
+    """
+    with set_exploration_type(ExplorationType.DETERMINISTIC):
+        rollout = env.rollout(max_steps, policy, break_when_any_done=False, break_when_all_done=True)
+    done = rollout["next", "done"].squeeze(-1)  # [episodes, T]
+    reward = rollout["next", "reward"].squeeze(-1)
+    # Count rewards up to and including each copy's first done; copies that never finish within
+    # max_steps contribute what they collected.
+    before_first_done = (done.cumsum(-1) - done.long()) == 0
+    return (reward * before_first_done).sum(-1)
+
+
+class Run:
+    """A run directory and everything written into it.
+
+    Layout: ``config.yaml`` (resolved), ``tb/`` (TensorBoard events), ``checkpoints/``
+    (rotated, atomic TorchRL checkpoints) and ``summary.json``.
+    """
+
+    def __init__(self, cfg: DictConfig, run_dir: str | Path):
+        self.cfg = cfg
+        self.dir = Path(run_dir)
+        self.dir.mkdir(parents=True, exist_ok=True)
+        self.resuming = bool(cfg.get("resume"))
+        self.started = time.monotonic()
+        self.wall_before = 0.0  # wall-clock of earlier sessions of this run (resume)
+        self.writer: Any = _NullWriter()
+        self.checkpointer: RunCheckpointer | None = None
+        atomic_write_text(self.dir / CONFIG_FILE, OmegaConf.to_yaml(cfg, resolve=True))
+
+    # ---- TensorBoard ------------------------------------------------------------------------
+    def open_writer(self, start_frame: int) -> None:
+        """Open TensorBoard at ``start_frame``; on resume, events a killed run wrote past the
+        checkpoint are purged so the curve continues from the checkpoint."""
+        if self.cfg.logger.name != "tensorboard":
+            return
+        from torch.utils.tensorboard import SummaryWriter
+
+        self.writer = SummaryWriter(str(self.dir / TB_DIR), purge_step=start_frame if self.resuming else None)
+        if not self.resuming:
+            yaml = OmegaConf.to_yaml(self.cfg, resolve=True)
+            self.writer.add_text("config", "```yaml\n" + yaml + "\n```", 0)
+
+    def log(self, scalars: Mapping[str, float | torch.Tensor | None], frames: int) -> None:
+        for tag, value in scalars.items():
+            if value is None:
+                continue
+            if isinstance(value, torch.Tensor):
+                value = value.item()
+            if math.isfinite(value):
+                self.writer.add_scalar(tag, value, frames)
+
+    # ---- checkpoints ------------------------------------------------------------------------
+    def checkpointing(self, run_state: dict, **components: Any) -> dict:
+        """Register components (modules, optimizer, buffer, ...) and, when resuming, restore them.
+
+        ``run_state`` is a JSON dict of counters (frames, updates, ...) restored in place.
+        Returns ``run_state``.
+        """
+        cfg = self.cfg.checkpoint
+        if not cfg.replay_buffer:
+            components.pop("replay_buffer", None)
+        checkpoint = Checkpoint(run_state=run_state, rng=GlobalRNGState(), **components)
+        ckpt_dir = self.dir / CHECKPOINT_DIR
+        self.checkpointer = RunCheckpointer(
+            checkpoint,
+            directory=ckpt_dir,
+            interval=cfg.interval_frames,
+            keep_last=cfg.keep_last,
+            resume_path=ckpt_dir if self.resuming else None,
+        )
+        if self.resuming:
+            self.checkpointer.restore()
+            # the checkpoint's run_state dict is updated in place by the JSON adapter
+            self.wall_before = float(run_state.get("wall_seconds", 0.0))
+            print(f"deeprl: resumed {self.dir} at {run_state['frames']} frames", flush=True)
+        return run_state
+
+    def save_checkpoint(self, run_state: dict, force: bool = False) -> None:
+        if self.checkpointer is None:
+            return
+        run_state["wall_seconds"] = self.wall_seconds()
+        self.checkpointer.save(int(run_state["frames"]), force=force)
+
+    # ---- summary ----------------------------------------------------------------------------
+    def wall_seconds(self) -> float:
+        return self.wall_before + time.monotonic() - self.started
+
+    def finish(self, frames: int, eval_returns: torch.Tensor, **extra: Any) -> dict:
+        returns = eval_returns.double()
+        summary = {
+            "algo": self.cfg.algo.name,
+            "env": self.cfg.env.name,
+            "seed": int(self.cfg.seed),
+            "frames": int(frames),
+            "wall_seconds": round(self.wall_seconds(), 3),
+            "eval_return_mean": float(returns.mean()),
+            "eval_return_std": float(returns.std(unbiased=False)),
+            "eval_episodes": int(returns.numel()),
+            "eval_returns": [float(r) for r in returns],
+            "solved_return": float(self.cfg.env.solved_return),
+            "solved": bool(returns.mean() >= self.cfg.env.solved_return),
+            "run_dir": str(self.dir),
+            **extra,
+        }
+        atomic_write_text(self.dir / SUMMARY_FILE, json.dumps(summary, indent=2) + "\n")
+        self.writer.flush()
+        self.writer.close()
+        return summary
+
+
+def load_run_config(run_dir: str | Path) -> DictConfig:
+    path = Path(run_dir) / CONFIG_FILE
+    if not path.is_file():
+        from deeprl.config import ConfigError
+
+        raise ConfigError(f"resume: expected a run directory holding {CONFIG_FILE}, got {str(run_dir)!r}")
+    return OmegaConf.load(path)

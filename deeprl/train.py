@@ -1,0 +1,128 @@
+"""``python -m deeprl.train [key=value ...]``: compose the config -> validate -> train.
+
+A Hydra app. Before Hydra starts, the overrides are composed and validated once here, so a
+bad key or value fails with one line and exit status 2, before any run directory exists.
+
+    python -m deeprl.train algo=dqn env=cartpole seed=1 algo.lr=5e-4
+    python -m deeprl.train hydra.run.dir=runs/mine total_frames=20000
+    python -m deeprl.train resume=runs/dqn-cartpole/2026-12-13_09-00-00-s0 total_frames=80000
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+import time
+from pathlib import Path
+from typing import Iterable
+
+from omegaconf import DictConfig, OmegaConf, open_dict
+
+from deeprl.config import GROUPS, ConfigError, compose, validate
+from deeprl.run import load_run_config
+
+# algo name -> module with train(cfg, run, network) and make_eval_policy(cfg, env, network)
+ALGOS = {"dqn": "deeprl.algos.dqn"}
+
+
+def algo_module(name: str):
+    return importlib.import_module(ALGOS[name])
+
+
+def _split(item: str) -> tuple[str, str]:
+    key, _, value = item.partition("=")
+    return key.lstrip("+~"), value
+
+
+def resume_config(run_dir: str, overrides: Iterable[str], composed: DictConfig) -> DictConfig:
+    """The saved config of ``run_dir`` with this command's value overrides applied on top.
+
+    Group choices (algo=, env=, ...) cannot change on resume; value overrides (e.g. a larger
+    ``total_frames``) can. ``composed`` is this command's freshly composed config, which holds
+    the override values already parsed to their types.
+    """
+    cfg = load_run_config(run_dir)
+    for item in overrides:
+        key, value = _split(item)
+        if key in ("resume",) or key.startswith("hydra."):
+            continue
+        if key in GROUPS:
+            if value != cfg[key].get("name", value):
+                raise ConfigError(f"{key}: a resumed run keeps its {key} ({cfg[key].name}), got {value!r}")
+            continue
+        with open_dict(cfg):
+            OmegaConf.update(cfg, key, OmegaConf.select(composed, key), merge=False)
+    with open_dict(cfg):
+        cfg.resume = str(run_dir)
+    return cfg
+
+
+def resolve_config(overrides: list[str]) -> DictConfig:
+    """Compose, apply resume, validate. Raises ConfigError with a one-line message."""
+    composed = compose([o for o in overrides if not _split(o)[0].startswith("hydra.")])
+    cfg = resume_config(composed.resume, overrides, composed) if composed.resume else composed
+    validate(cfg)
+    return cfg
+
+
+def default_run_dir(cfg: DictConfig) -> Path:
+    stamp = time.strftime("%Y-%m-%d_%H-%M-%S")
+    return Path("runs") / f"{cfg.algo.name}-{cfg.env.name}" / f"{stamp}-s{cfg.seed}"
+
+
+def run_training(cfg: DictConfig, run_dir: str | Path, network=None) -> dict:
+    """Train ``cfg.algo`` in ``run_dir``; returns the summary dict (also in summary.json)."""
+    from deeprl.run import Run
+
+    validate(cfg)
+    run = Run(cfg, run_dir)
+    summary = algo_module(cfg.algo.name).train(cfg, run, network=network)
+    print(f"run directory: {run.dir}")
+    print(
+        f"final evaluation: mean return {summary['eval_return_mean']:.1f} "
+        f"± {summary['eval_return_std']:.1f} over {summary['eval_episodes']} greedy episodes "
+        f"({summary['frames']} frames, {summary['wall_seconds']:.1f} s)",
+        flush=True,
+    )
+    return summary
+
+
+def fail(err: Exception) -> None:
+    print(f"deeprl: error: {err}", file=sys.stderr, flush=True)
+    sys.exit(2)
+
+
+def _hydra_app() -> None:
+    import hydra
+    from hydra.core.hydra_config import HydraConfig
+
+    @hydra.main(config_path="../configs", config_name="config", version_base="1.3")
+    def app(cfg: DictConfig) -> None:
+        hc = HydraConfig.get()
+        try:
+            if cfg.resume:
+                cfg = resume_config(cfg.resume, list(hc.overrides.task), cfg)
+            run_training(cfg, hc.runtime.output_dir)
+        except ConfigError as err:
+            fail(err)
+
+    app()
+
+
+def main(argv: list[str] | None = None) -> None:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    flags = [a for a in argv if a.startswith("-")]
+    overrides = [a for a in argv if not a.startswith("-")]
+    if not flags:  # --help, --cfg, --multirun ...: Hydra's own, left to Hydra
+        try:
+            cfg = resolve_config(overrides)
+        except ConfigError as err:
+            fail(err)
+        if cfg.resume and not any(_split(o)[0] == "hydra.run.dir" for o in overrides):
+            overrides.append(f"hydra.run.dir={cfg.resume}")  # continue in the same directory
+    sys.argv = [sys.argv[0], *flags, *overrides]
+    _hydra_app()
+
+
+if __name__ == "__main__":
+    main()
