@@ -20,6 +20,7 @@ eval:
   episodes: 20          # greedy episodes on a separate env instance
   interval_frames: 10000
   seed_offset: 1000000  # eval env seed = seed + seed_offset, away from the training env's seeds
+  stop_on_solve: false  # stop training once a periodic evaluation reaches env.solved_return
 
 checkpoint:
   interval_frames: 10000

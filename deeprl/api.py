@@ -1,11 +1,10 @@
-"""The Python API: ``learn`` trains like the CLI does; ``evaluate`` replays a run's checkpoint."""
+"""The Python API: ``learn`` trains like the CLI does (``deeprl.evaluate_run`` replays a run)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 from typing import Sequence
 
-import torch
 from omegaconf import open_dict
 
 from deeprl.nets import NetworkSpec, network_config
@@ -34,10 +33,3 @@ def learn(
             cfg.network = network_config(network)  # record what was used
     target = run_dir or cfg.get("resume") or default_run_dir(cfg)
     return run_training(cfg, target, network=network)
-
-
-def evaluate(run_dir: str | Path, episodes: int = 20, network: NetworkSpec = None, seed: int | None = None) -> torch.Tensor:
-    """Greedy returns of ``episodes`` episodes of the latest checkpoint in ``run_dir``."""
-    from deeprl.evaluate import evaluate_run
-
-    return evaluate_run(run_dir, episodes=episodes, network=network, seed=seed)

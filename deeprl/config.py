@@ -140,6 +140,7 @@ COMMON_RULES: dict[str, Rule] = {
     "eval.episodes": INT(1),
     "eval.interval_frames": INT(1),
     "eval.seed_offset": INT(0),
+    "eval.stop_on_solve": BOOL,
     "checkpoint.interval_frames": INT(1),
     "checkpoint.keep_last": INT(1),
     "checkpoint.replay_buffer": BOOL,
@@ -157,6 +158,7 @@ ALGO_RULES: dict[str, dict[str, Rule]] = {
     "dqn": {
         "algo.name": CHOICE("dqn"),
         "algo.lr": FLOAT(0.0, low_open=True),
+        "algo.lr_end": Rule("float_or_null", 0.0),
         "algo.gamma": UNIT,
         "algo.batch_size": INT(1),
         "algo.buffer_size": INT(1),

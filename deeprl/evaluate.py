@@ -16,13 +16,17 @@ from deeprl.run import CHECKPOINT_DIR, evaluate_policy, load_run_config, seed_ev
 
 
 def evaluate_run(run_dir: str | Path, episodes: int = 20, network=None, seed: int | None = None) -> torch.Tensor:
+    """Greedy returns of ``episodes`` episodes of the latest checkpoint in ``run_dir``.
+
+    ``network`` is needed only for runs trained with a Python-API network (as given to ``learn``).
+    """
     from deeprl.train import algo_module
 
     cfg = load_run_config(run_dir)
     if cfg.network.get("_python_api_") and network is None:
         raise ConfigError(
             f"network: this run used a Python-API network ({cfg.network._target_}); "
-            "evaluate it with deeprl.evaluate(run_dir, network=...)"
+            "evaluate it with deeprl.evaluate_run(run_dir, network=...)"
         )
     try:
         path = resolve_checkpoint_path(Path(run_dir) / CHECKPOINT_DIR)

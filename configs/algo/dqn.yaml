@@ -1,6 +1,7 @@
 # Deep Q-network (Mnih et al. 2015): experience replay + target network.  deeprl/algos/dqn.py
 name: dqn
 lr: 0.001               # Adam step size
+lr_end: null            # decay lr linearly to this over total_frames (null: constant)
 gamma: 0.99             # discount
 batch_size: 128         # transitions per gradient step
 buffer_size: 100000     # replay buffer capacity (transitions)

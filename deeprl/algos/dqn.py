@@ -44,6 +44,24 @@ def make_q_actor(cfg: DictConfig, env, network=None) -> QValueActor:
     return QValueActor(q_net, in_keys=["observation"], spec=action_spec).to(resolve_device(cfg.device))
 
 
+def make_loss(algo: DictConfig, actor: QValueActor, action_spec) -> tuple[DQNLoss, SoftUpdate | HardUpdate]:
+    """DQNLoss with a target copy of the Q-network, and the rule that moves that copy."""
+    loss_module = DQNLoss(
+        actor,
+        loss_function=LOSS_FUNCTIONS[algo.loss],
+        delay_value=True,  # keep a target copy of the Q-network
+        double_dqn=algo.double_dqn,
+        action_space=action_spec,
+    )
+    # TD(0) target r + gamma * (1 - terminated) * Q_target(s', a'): truncation still bootstraps.
+    loss_module.make_value_estimator(gamma=algo.gamma)
+    if algo.target_update == "soft":
+        target_updater = SoftUpdate(loss_module, tau=algo.tau)
+    else:
+        target_updater = HardUpdate(loss_module, value_network_update_interval=algo.target_update_interval)
+    return loss_module, target_updater
+
+
 def train(cfg: DictConfig, run: Run, network=None) -> dict:
     algo = cfg.algo
     device = resolve_device(cfg.device)
@@ -66,19 +84,11 @@ def train(cfg: DictConfig, run: Run, network=None) -> dict:
     policy = TensorDictSequential(actor, exploration)
 
     # ---- loss (TD error) and target network ------------------------------------------------
-    loss_module = DQNLoss(
-        actor,
-        loss_function=LOSS_FUNCTIONS[algo.loss],
-        delay_value=True,  # keep a target copy of the Q-network
-        double_dqn=algo.double_dqn,
-        action_space=env.action_spec_unbatched,
-    )
-    loss_module.make_value_estimator(gamma=algo.gamma)
-    if algo.target_update == "soft":
-        target_updater = SoftUpdate(loss_module, tau=algo.tau)
-    else:
-        target_updater = HardUpdate(loss_module, value_network_update_interval=algo.target_update_interval)
+    loss_module, target_updater = make_loss(algo, actor, env.action_spec_unbatched)
     optimizer = torch.optim.Adam(loss_module.parameters(), lr=algo.lr)
+    # Optional linear decay of the step size to lr_end over the budget: late, small steps keep a
+    # solved policy from being unlearned when the buffer fills with only successful episodes.
+    lr_end = algo.lr if algo.lr_end is None else algo.lr_end
 
     # ---- experience replay ------------------------------------------------------------------
     replay_buffer = ReplayBuffer(
@@ -130,6 +140,9 @@ def train(cfg: DictConfig, run: Run, network=None) -> dict:
 
         # Gradient steps on random minibatches, once past the warm-up.
         td_loss = grad_norm = None
+        progress_fraction = min(1.0, state["frames"] / cfg.total_frames)
+        for group in optimizer.param_groups:
+            group["lr"] = algo.lr + (lr_end - algo.lr) * progress_fraction
         if state["frames"] >= algo.warmup_frames and len(replay_buffer) >= algo.batch_size:
             td_loss = torch.zeros((), device=device)
             for _ in range(algo.updates_per_batch):
@@ -161,6 +174,7 @@ def train(cfg: DictConfig, run: Run, network=None) -> dict:
                 "train/fps": fps,
                 "train/q_mean": q_values.mean() if q_values is not None else None,
                 "loss/td": td_loss,
+                "train/lr": optimizer.param_groups[0]["lr"],
                 "train/grad_norm": grad_norm,
             },
             state["frames"],
@@ -170,8 +184,13 @@ def train(cfg: DictConfig, run: Run, network=None) -> dict:
             next_eval += cfg.eval.interval_frames
             last_eval = evaluate_policy(eval_env, actor, max_eval_steps).mean().item()
             run.log({"eval/episode_return": last_eval}, state["frames"])
+            if cfg.eval.stop_on_solve and last_eval >= cfg.env.solved_return:
+                state["stopped_on_solve"] = True
         run.save_checkpoint(state)
         progress.update(state["frames"], ret=last_return, eval=last_eval, fps=fps)
+        if state.get("stopped_on_solve"):
+            print(f"deeprl: solved at {state['frames']} frames (eval {last_eval:.1f} >= {cfg.env.solved_return})")
+            break
 
     progress.close()
     if collector is not None:

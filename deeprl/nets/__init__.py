@@ -43,6 +43,10 @@ class MLP(nn.Module):
         activation: str = "relu",
     ):
         super().__init__()
+        if not all(isinstance(h, int) and not isinstance(h, bool) and h > 0 for h in hidden_sizes):
+            raise ConfigError(
+                f"network.hidden_sizes: expected a list of positive integers, got {list(hidden_sizes)}"
+            )
         if activation not in ACTIVATIONS:
             raise ConfigError(
                 f"network.activation: expected one of {sorted(ACTIVATIONS)}, got {activation!r}"

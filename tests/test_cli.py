@@ -1,0 +1,108 @@
+"""The real entry point: `python -m deeprl.train` end to end, and its one-line config errors."""
+
+import pytest
+import yaml
+
+from conftest import TINY, read_summary, run_cli, scalars
+from deeprl.config import ConfigError
+from deeprl.train import resolve_config
+
+SUMMARY_KEYS = {"algo", "env", "seed", "frames", "wall_seconds", "eval_return_mean", "eval_return_std", "eval_episodes"}
+TB_TAGS = {
+    "train/episode_return", "train/episode_length", "train/epsilon", "train/fps",
+    "train/q_mean", "loss/td", "eval/episode_return",
+}
+
+
+def test_train_smoke_writes_the_run_directory(tmp_path):
+    run_dir = tmp_path / "run"
+    proc = run_cli("deeprl.train", "algo=dqn", f"hydra.run.dir={run_dir}", *TINY)
+    assert proc.returncode == 0, proc.stderr
+    # the last lines name the run directory and the final evaluation
+    last = proc.stdout.strip().splitlines()[-2:]
+    assert last[0] == f"run directory: {run_dir}"
+    assert last[1].startswith("final evaluation: mean return ")
+    # plain progress lines when not on a terminal
+    assert "[512/512 frames]" in proc.stdout
+
+    summary = read_summary(run_dir)
+    assert SUMMARY_KEYS <= set(summary)
+    assert summary["algo"] == "dqn" and summary["env"] == "cartpole" and summary["seed"] == 0
+    assert summary["frames"] == 512 and summary["eval_episodes"] == 2
+
+    config = yaml.safe_load((run_dir / "config.yaml").read_text())
+    assert config["algo"]["batch_size"] == 32 and config["total_frames"] == 512  # resolved, with overrides
+    assert any((run_dir / "checkpoints").iterdir())
+
+    tags = scalars(run_dir)
+    assert TB_TAGS <= set(tags), TB_TAGS - set(tags)
+    steps = [s for s, _ in tags["loss/td"]]
+    assert steps == sorted(steps) and steps[-1] == 512  # x-axis is environment frames
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    acc = EventAccumulator(str(run_dir / "tb"))
+    acc.Reload()
+    assert "config/text_summary" in acc.Tags()["tensors"]
+
+
+def test_default_run_directory_layout(tmp_path):
+    proc = run_cli("deeprl.train", *TINY, "logger=none", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    (run_dir,) = (tmp_path / "runs" / "dqn-cartpole").iterdir()
+    assert run_dir.name.endswith("-s0") and (run_dir / "summary.json").is_file()
+    assert not (run_dir / "tb").exists()  # logger=none writes no events
+
+
+@pytest.mark.parametrize(
+    "override, message",
+    [
+        ("algo=nope", "algo: unknown algo 'nope'; allowed: dqn"),
+        ("env=nope", "env: unknown env 'nope'; allowed: cartpole"),
+        ("algo.lr=-0.1", "algo.lr: expected a number > 0, got -0.1"),
+        ("algo.lr=fast", "algo.lr: expected a number > 0, got 'fast' (str)"),
+        ("algo.gamma=1.5", "algo.gamma: expected a number in [0, 1], got 1.5"),
+        ("algo.batch_size=200000", "algo.batch_size: expected <= algo.buffer_size (100000), got 200000"),
+        ("total_frames=500", "total_frames: expected > algo.warmup_frames (1000)"),
+        ("algo.double_dqn=maybe", "algo.double_dqn: expected true or false, got 'maybe' (str)"),
+        ("algo.target_update=sometimes", "algo.target_update: expected one of soft, hard, got 'sometimes'"),
+        ("seed=1.5", "seed: expected an integer >= 0, got 1.5"),
+        ("nonsense=3", "nonsense: unknown config key"),
+        ("+algo.nonsense=3", "algo.nonsense: unknown config key; known keys here: algo.batch_size"),
+        ("algo.frames_per_batch=100", "algo.frames_per_batch: expected a multiple of env.num_envs (8), got 100"),
+        ("device=tpu", "device: expected one of cpu, cuda, auto, got 'tpu'"),
+    ],
+)
+def test_config_errors_name_key_and_allowed_values(override, message):
+    with pytest.raises(ConfigError) as err:
+        resolve_config([override])
+    assert message in str(err.value)
+    assert "\n" not in str(err.value)
+
+
+@pytest.mark.parametrize("override", ["algo=nope", "algo.lr=-1", "nonsense=3", "algo.batch_size=200000"])
+def test_cli_config_error_is_one_line_without_traceback(tmp_path, override):
+    proc = run_cli("deeprl.train", override, f"hydra.run.dir={tmp_path / 'run'}")
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("deeprl: error: "), proc.stderr
+    assert "Traceback" not in proc.stderr + proc.stdout
+    assert not (tmp_path / "run").exists()  # failed before training
+
+
+def test_tuned_pair_applies_and_cli_still_wins():
+    from omegaconf import OmegaConf
+
+    tuned = OmegaConf.load(__import__("deeprl.config").config.CONFIG_DIR / "tuned" / "dqn-cartpole.yaml")
+    cfg = resolve_config([])
+    assert cfg.algo.lr == tuned.algo.lr and cfg.total_frames == tuned.total_frames
+    assert resolve_config(["algo.lr=0.123"]).algo.lr == 0.123
+
+
+def test_evaluate_cli_loads_latest_checkpoint(tmp_path):
+    run_dir = tmp_path / "run"
+    assert run_cli("deeprl.train", f"hydra.run.dir={run_dir}", *TINY, "logger=none").returncode == 0
+    proc = run_cli("deeprl.evaluate", str(run_dir), "--episodes", "3")
+    assert proc.returncode == 0, proc.stderr
+    assert "mean return" in proc.stdout and "over 3 greedy episodes" in proc.stdout
+    bad = run_cli("deeprl.evaluate", str(tmp_path / "missing"))
+    assert bad.returncode == 2 and "Traceback" not in bad.stderr

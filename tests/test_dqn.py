@@ -1,0 +1,120 @@
+"""DQN: the TD target's handling of termination vs truncation, seeded determinism, resume."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+import torch
+from tensordict import TensorDict
+from torch import nn
+
+import deeprl
+from conftest import REPO, TINY, read_summary, scalars
+from deeprl.algos.dqn import make_loss, make_q_actor
+from deeprl.envs import make_env
+from deeprl.train import resolve_config
+
+
+def _first_two_features() -> nn.Module:
+    """Q(s) = (s[0], s[1]): a network whose Q-values we can read off the observation."""
+    net = nn.Linear(4, 2, bias=False)
+    with torch.no_grad():
+        net.weight.copy_(torch.tensor([[1.0, 0, 0, 0], [0, 1.0, 0, 0]]))
+    return net
+
+
+@pytest.mark.parametrize("double_dqn", [False, True])
+def test_td_target_bootstraps_through_truncation_not_termination(double_dqn):
+    gamma, reward, next_q = 0.9, 1.0, torch.tensor([3.0, 5.0])
+    cfg = resolve_config(["algo.loss=l2", f"algo.gamma={gamma}", f"algo.double_dqn={str(double_dqn).lower()}"])
+    env = make_env("cartpole")
+    actor = make_q_actor(cfg, env, network=_first_two_features())
+    loss_module, _ = make_loss(cfg.algo, actor, env.action_spec_unbatched)
+
+    def loss_for(terminated: bool, truncated: bool) -> float:
+        flag = lambda v: torch.tensor([[v]])  # noqa: E731
+        td = TensorDict(
+            {
+                "observation": torch.zeros(1, 4),  # Q(s, .) = 0, so the loss is target**2
+                "action": torch.tensor([[1, 0]]),
+                "next": {
+                    "observation": torch.cat([next_q, torch.zeros(2)]).unsqueeze(0),
+                    "reward": torch.tensor([[reward]]),
+                    "terminated": flag(terminated),
+                    "truncated": flag(truncated),
+                    "done": flag(terminated or truncated),
+                },
+            },
+            batch_size=[1],
+        )
+        return loss_module(td)["loss"].item()
+
+    assert loss_for(terminated=True, truncated=False) == pytest.approx(reward**2)
+    bootstrapped = reward + gamma * next_q.max().item()
+    assert loss_for(terminated=False, truncated=True) == pytest.approx(bootstrapped**2)
+    assert loss_for(terminated=False, truncated=False) == pytest.approx(bootstrapped**2)
+
+
+def _learn(tmp_path, name, *overrides):
+    return deeprl.learn("dqn", overrides=[*TINY, "progress=off", *overrides], run_dir=tmp_path / name)
+
+
+def test_same_seed_gives_identical_losses_and_returns(tmp_path):
+    a, b, c = (_learn(tmp_path, n, f"seed={s}") for n, s in (("a", 3), ("b", 3), ("c", 4)))
+    sa, sb, sc = (scalars(tmp_path / n) for n in "abc")
+    for tag in ("loss/td", "train/episode_return", "train/q_mean", "eval/episode_return"):
+        assert sa[tag] == sb[tag], tag
+    assert a["eval_returns"] == b["eval_returns"]
+    assert sa["loss/td"] != sc["loss/td"]  # and the seed matters
+
+
+def test_resume_continues_frames_and_curve(tmp_path):
+    first = _learn(tmp_path, "run")
+    assert first["frames"] == 512
+    eps_before = scalars(tmp_path / "run")["train/epsilon"][-1][1]
+    resumed = deeprl.learn(
+        "dqn", overrides=[*TINY, "progress=off", f"resume={tmp_path / 'run'}", "total_frames=1024"]
+    )
+    assert resumed["frames"] == 1024 and resumed["run_dir"] == str(tmp_path / "run")
+    curve = scalars(tmp_path / "run")
+    steps = [s for s, _ in curve["loss/td"]]
+    assert steps == sorted(set(steps)), "the resumed curve must continue, not restart at 0"
+    assert steps[0] <= 512 < steps[-1] == 1024
+    after = [v for s, v in curve["train/epsilon"] if s > 512]
+    assert after[0] <= eps_before  # exploration restored, not reset to eps_start
+    assert resumed["wall_seconds"] > first["wall_seconds"]  # wall-clock accumulates over sessions
+
+
+def test_resume_refuses_a_missing_run_directory(tmp_path):
+    with pytest.raises(deeprl.ConfigError, match="resume: expected a run directory holding config.yaml"):
+        resolve_config([f"resume={tmp_path / 'nowhere'}"])
+
+
+def test_hard_target_update_and_plain_dqn_run(tmp_path):
+    summary = _learn(tmp_path, "hard", "algo.target_update=hard", "algo.target_update_interval=4", "algo.double_dqn=false")
+    assert summary["frames"] == 512 and summary["updates"] > 0
+
+
+def test_killed_run_leaves_a_loadable_checkpoint(tmp_path):
+    """SIGKILL in the middle of training: the latest checkpoint still loads and resumes."""
+    run_dir = tmp_path / "run"
+    args = [a for a in TINY if not a.startswith(("total_frames", "checkpoint.interval"))]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "deeprl.train", f"hydra.run.dir={run_dir}", "total_frames=200000",
+         "checkpoint.interval_frames=64", "logger=none", *args],
+        cwd=REPO, env={**os.environ, "OMP_NUM_THREADS": "1"}, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )
+    deadline = time.monotonic() + 120
+    ckpts = run_dir / "checkpoints"
+    while time.monotonic() < deadline and len(list(ckpts.glob("checkpoint*"))) < 2:
+        time.sleep(0.05)
+    time.sleep(0.3)  # somewhere inside the next save or update
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    returns = deeprl.evaluate_run(run_dir, episodes=2)
+    assert returns.shape == (2,)
+    resumed = deeprl.learn("dqn", overrides=[f"resume={run_dir}", "total_frames=1024", "progress=off"])
+    assert resumed["frames"] >= 1024
