@@ -168,6 +168,10 @@ class Run:
             components.pop("replay_buffer", None)
         checkpoint = Checkpoint(run_state=run_state, rng=GlobalRNGState(), **components)
         ckpt_dir = self.dir / CHECKPOINT_DIR
+        if self.resuming and not any(ckpt_dir.glob("checkpoint*")):
+            from deeprl.config import ConfigError
+
+            raise ConfigError(f"resume: no checkpoint under {ckpt_dir} yet (the run stopped before its first save)")
         self.checkpointer = RunCheckpointer(
             checkpoint,
             directory=ckpt_dir,

@@ -1,0 +1,65 @@
+"""make_env: batched TorchRL envs with terminated and truncated kept apart."""
+
+import pytest
+import torch
+from torchrl.envs.utils import check_env_specs
+
+from deeprl.envs import make_env
+from deeprl.run import episode_stats, evaluate_policy
+
+
+@pytest.mark.parametrize("num_envs", [1, 3])
+def test_cartpole_is_batched_and_passes_spec_checks(num_envs):
+    env = make_env("cartpole", num_envs=num_envs, seed=0)
+    assert env.batch_size == torch.Size([num_envs])
+    check_env_specs(env)
+    assert {"terminated", "truncated", "done"} <= set(env.full_done_spec.keys())
+
+
+def test_truncation_is_not_termination():
+    env = make_env("cartpole", num_envs=4, seed=0, max_episode_steps=5)
+    rollout = env.rollout(12, break_when_any_done=False)
+    truncated = rollout["next", "truncated"].squeeze(-1)
+    terminated = rollout["next", "terminated"].squeeze(-1)
+    # random CartPole episodes last > 5 steps almost surely: the time limit truncates them
+    assert truncated[:, 4].all() and not terminated[:, 4].any()
+    assert (rollout["next", "done"] == (rollout["next", "terminated"] | rollout["next", "truncated"])).all()
+    # truncated transitions carry the true final observation, and the next step starts afresh
+    assert (rollout["step_count"][:, 5] == 0).all()
+    assert not torch.equal(rollout["next", "observation"][:, 4], rollout["observation"][:, 5])
+
+
+def test_same_seed_same_episodes_and_different_seed_differs():
+    a = make_env("cartpole", num_envs=2, seed=7).rollout(30, break_when_any_done=False)
+    b = make_env("cartpole", num_envs=2, seed=7).rollout(30, break_when_any_done=False)
+    c = make_env("cartpole", num_envs=2, seed=8).rollout(30, break_when_any_done=False)
+    assert torch.equal(a["observation"][:, 0], b["observation"][:, 0])
+    assert not torch.equal(a["observation"][:, 0], c["observation"][:, 0])
+
+
+def test_evaluate_policy_returns_each_copys_first_episode():
+    def alternate(td):  # deterministic: push left on even steps, right on odd ones
+        right = (td["step_count"] % 2).long().squeeze(-1)
+        td["action"] = torch.nn.functional.one_hot(right, 2)
+        return td
+
+    env = make_env("cartpole", num_envs=5, seed=3)
+    returns = evaluate_policy(env, alternate, max_steps=500)
+    env.set_seed(3)
+    rollout = env.rollout(500, alternate, break_when_any_done=False)
+    first = []
+    for i in range(5):
+        done = rollout["next", "done"][i].squeeze(-1)
+        t = int(done.nonzero()[0])
+        first.append(float(rollout["next", "episode_reward"][i, t]))
+    assert returns.tolist() == first
+    # and the episode bookkeeping agrees with the rewards
+    ret, length = episode_stats(rollout)
+    assert torch.equal(ret, length.float())  # CartPole pays 1 per step
+
+
+def test_unknown_env_and_bad_num_envs():
+    with pytest.raises(ValueError, match="unknown env 'nope'; known envs: cartpole"):
+        make_env("nope")
+    with pytest.raises(ValueError, match="num_envs must be >= 1, got 0"):
+        make_env("cartpole", num_envs=0)
