@@ -20,6 +20,7 @@ TINY = [
     "eval.episodes=2",
     "eval.interval_frames=256",
     "checkpoint.interval_frames=256",
+    "eval.stop_on_solve=false",
     "progress=lines",
 ]
 

@@ -68,7 +68,7 @@ def test_default_run_directory_layout(tmp_path):
         ("seed=1.5", "seed: expected an integer >= 0, got 1.5"),
         ("nonsense=3", "nonsense: unknown config key"),
         ("+algo.nonsense=3", "algo.nonsense: unknown config key; known keys here: algo.batch_size"),
-        ("algo.frames_per_batch=100", "algo.frames_per_batch: expected a multiple of env.num_envs (8), got 100"),
+        ("algo.frames_per_batch=100", "algo.frames_per_batch: expected a multiple of env.num_envs (16), got 100"),
         ("device=tpu", "device: expected one of cpu, cuda, auto, got 'tpu'"),
     ],
 )

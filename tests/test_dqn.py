@@ -93,6 +93,13 @@ def test_resume_refuses_a_missing_run_directory(tmp_path):
         resolve_config([f"resume={tmp_path / 'nowhere'}"])
 
 
+def test_stop_on_solve_ends_training_at_the_first_solving_evaluation(tmp_path):
+    summary = _learn(tmp_path, "run", "eval.stop_on_solve=true", "env.solved_return=0")
+    assert summary["stopped_on_solve"] and summary["frames"] == 256  # the first evaluation
+    assert summary["solved"]
+    assert not _learn(tmp_path, "full")["stopped_on_solve"]
+
+
 def test_hard_target_update_and_plain_dqn_run(tmp_path):
     summary = _learn(tmp_path, "hard", "algo.target_update=hard", "algo.target_update_interval=4", "algo.double_dqn=false")
     assert summary["frames"] == 512 and summary["updates"] > 0

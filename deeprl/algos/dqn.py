@@ -117,6 +117,7 @@ def train(cfg: DictConfig, run: Run, network=None) -> dict:
     progress = Progress(cfg.progress, cfg.total_frames, initial=state["frames"])
     next_eval = (state["frames"] // cfg.eval.interval_frames + 1) * cfg.eval.interval_frames
     last_return = last_eval = None
+    stopped_on_solve = False
     session_start, session_frames = time.monotonic(), 0
     collector = None
     if remaining > 0:
@@ -185,10 +186,10 @@ def train(cfg: DictConfig, run: Run, network=None) -> dict:
             last_eval = evaluate_policy(eval_env, actor, max_eval_steps).mean().item()
             run.log({"eval/episode_return": last_eval}, state["frames"])
             if cfg.eval.stop_on_solve and last_eval >= cfg.env.solved_return:
-                state["stopped_on_solve"] = True
+                stopped_on_solve = True
         run.save_checkpoint(state)
         progress.update(state["frames"], ret=last_return, eval=last_eval, fps=fps)
-        if state.get("stopped_on_solve"):
+        if stopped_on_solve:
             print(f"deeprl: solved at {state['frames']} frames (eval {last_eval:.1f} >= {cfg.env.solved_return})")
             break
 
@@ -200,7 +201,13 @@ def train(cfg: DictConfig, run: Run, network=None) -> dict:
     # ---- final greedy evaluation ------------------------------------------------------------
     eval_returns = evaluate_policy(eval_env, actor, max_eval_steps)
     run.log({"eval/episode_return": eval_returns.mean()}, state["frames"])
-    return run.finish(state["frames"], eval_returns, updates=state["updates"], episodes=state["episodes"])
+    return run.finish(
+        state["frames"],
+        eval_returns,
+        updates=state["updates"],
+        episodes=state["episodes"],
+        stopped_on_solve=stopped_on_solve,
+    )
 
 
 def make_eval_policy(cfg: DictConfig, env, network=None):
