@@ -1,0 +1,101 @@
+"""Planning with a known model (course deck "Planning with a known model: value iteration").
+
+Every method works on a :class:`~deeprl.envs.mdp.TabularMDP` through its one Bellman backup
+``mdp.q_backup(U, gamma)``; utilities are indexed by state, policies are action indices.
+"""
+
+from __future__ import annotations
+
+import torch
+
+from deeprl.envs.mdp import TabularMDP, check_discount
+
+
+def greedy_policy(mdp: TabularMDP, U: torch.Tensor, gamma: float) -> torch.Tensor:
+    """pi(s) = argmax_a Q(s, a) for the utilities U (ties go to the first action)."""
+    return mdp.q_backup(U, gamma).argmax(-1)
+
+
+def _fix_terminals(mdp: TabularMDP, U: torch.Tensor) -> torch.Tensor:
+    return torch.where(mdp.terminal, mdp.terminal_values(), U)
+
+
+def value_iteration(
+    mdp: TabularMDP, gamma: float, tol: float = 1e-10, max_sweeps: int = 100_000, sweeps: int | None = None
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """Sweep ``U_{i+1}(s) = max_a Q_i(s, a)`` from U_0 = 0 until the largest change is below ``tol``
+    (or exactly ``sweeps`` times, to look at an early sweep). Returns ``(U, greedy policy)``."""
+    check_discount(gamma)
+    U = _fix_terminals(mdp, torch.zeros(mdp.num_states, dtype=mdp.P.dtype))
+    for i in range(max_sweeps if sweeps is None else sweeps):
+        new = _fix_terminals(mdp, mdp.q_backup(U, gamma).max(-1).values)
+        change = (new - U).abs().max().item()
+        U = new
+        if sweeps is None and change < tol:
+            break
+    else:
+        if sweeps is None:
+            raise RuntimeError(f"value_iteration: no convergence to tol={tol} in {max_sweeps} sweeps (gamma={gamma})")
+    return U, greedy_policy(mdp, U, gamma)
+
+
+def _policy_matrices(mdp: TabularMDP, policy: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """P_pi[s, s'] and r_pi[s] for a deterministic policy (action index per state)."""
+    rows = torch.arange(mdp.num_states)
+    return mdp.P[rows, policy], mdp.expected_reward()[rows, policy]
+
+
+def policy_evaluation(mdp: TabularMDP, policy: torch.Tensor, gamma: float) -> torch.Tensor:
+    """U^pi exactly, by solving the linear Bellman equations (I - gamma P_pi) U = r_pi.
+
+    Terminal states are pinned to their fixed utility. With gamma = 1 the system is solvable when
+    the policy reaches a terminal state with probability 1.
+    """
+    check_discount(gamma)
+    P_pi, r_pi = _policy_matrices(mdp, policy)
+    S = mdp.num_states
+    A = torch.eye(S, dtype=P_pi.dtype) - gamma * P_pi
+    b = r_pi.clone()
+    term = mdp.terminal
+    A[term] = 0.0
+    A[term, term] = 1.0  # U(terminal) = its fixed value
+    b[term] = mdp.terminal_values()[term]
+    return torch.linalg.solve(A, b)
+
+
+def policy_evaluation_iterative(
+    mdp: TabularMDP, policy: torch.Tensor, gamma: float, tol: float = 1e-10, max_sweeps: int = 100_000
+) -> torch.Tensor:
+    """U^pi by repeated backups ``U(s) <- Q(s, pi(s))`` (the deck's simplified value iteration)."""
+    check_discount(gamma)
+    rows = torch.arange(mdp.num_states)
+    U = _fix_terminals(mdp, torch.zeros(mdp.num_states, dtype=mdp.P.dtype))
+    for _ in range(max_sweeps):
+        new = _fix_terminals(mdp, mdp.q_backup(U, gamma)[rows, policy])
+        if (new - U).abs().max().item() < tol:
+            return new
+        U = new
+    raise RuntimeError(f"policy_evaluation_iterative: no convergence to tol={tol} in {max_sweeps} sweeps")
+
+
+def policy_iteration(
+    mdp: TabularMDP, gamma: float, policy: torch.Tensor | None = None, max_iterations: int = 10_000
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """Alternate exact evaluation and greedy improvement until the policy is stable.
+
+    A policy changes in a state only when another action is strictly better (by more than a
+    rounding margin), so it terminates instead of flipping between tied actions.
+    Returns ``(U, policy)``.
+    """
+    check_discount(gamma)
+    rows = torch.arange(mdp.num_states)
+    policy = torch.zeros(mdp.num_states, dtype=torch.long) if policy is None else policy.clone()
+    for _ in range(max_iterations):
+        U = policy_evaluation(mdp, policy, gamma)
+        Q = mdp.q_backup(U, gamma)
+        best = Q.argmax(-1)
+        improves = (Q[rows, best] > Q[rows, policy] + 1e-12) & ~mdp.terminal
+        if not improves.any():
+            return U, policy
+        policy = torch.where(improves, best, policy)
+    raise RuntimeError(f"policy_iteration: policy still changing after {max_iterations} iterations")
