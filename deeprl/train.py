@@ -44,7 +44,7 @@ def resume_config(run_dir: str, overrides: Iterable[str], composed: DictConfig) 
     cfg = load_run_config(run_dir)
     for item in overrides:
         key, value = _split(item)
-        if key in ("resume",) or key.startswith("hydra."):
+        if key == "resume" or key.startswith("hydra."):
             continue
         if key in GROUPS:
             if value != cfg[key].get("name", value):

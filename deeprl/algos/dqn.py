@@ -31,9 +31,6 @@ from deeprl.envs import env_kwargs, make_env
 from deeprl.nets import build_network
 from deeprl.run import Progress, Run, episode_stats, evaluate_policy, seed_everything
 
-LOSS_FUNCTIONS = {"smooth_l1": "smooth_l1", "l2": "l2"}
-
-
 def make_q_actor(cfg: DictConfig, env, network=None) -> QValueActor:
     """Q-network wrapped as a greedy actor: observation -> action_value -> argmax action."""
     obs_shape = env.observation_spec["observation"].shape[env.batch_dims :]
@@ -48,7 +45,7 @@ def make_loss(algo: DictConfig, actor: QValueActor, action_spec) -> tuple[DQNLos
     """DQNLoss with a target copy of the Q-network, and the rule that moves that copy."""
     loss_module = DQNLoss(
         actor,
-        loss_function=LOSS_FUNCTIONS[algo.loss],
+        loss_function=algo.loss,  # smooth_l1 (Huber) or l2
         delay_value=True,  # keep a target copy of the Q-network
         double_dqn=algo.double_dqn,
         action_space=action_spec,
