@@ -111,7 +111,7 @@ def train(cfg: DictConfig, run: Run, network=None) -> dict:
     # The collector works in whole batches: round the budget and the warm-up up to batches.
     per_batch = algo.frames_per_batch
     remaining = -(-(cfg.total_frames - state["frames"]) // per_batch) * per_batch
-    progress = Progress(cfg.progress, cfg.total_frames, initial=state["frames"])
+    progress = Progress(cfg.progress, state["frames"] + max(remaining, 0), initial=state["frames"])
     next_eval = (state["frames"] // cfg.eval.interval_frames + 1) * cfg.eval.interval_frames
     last_return = last_eval = None
     stopped_on_solve = False
