@@ -1,8 +1,10 @@
 """Tabular methods, named as the course names them.
 
-So far: planning with a known model (policy evaluation, value iteration, policy iteration).
+So far: planning with a known model (policy evaluation, value iteration, policy iteration)
+and k-armed bandit learners with the testbed.
 """
 
+from deeprl.tabular.bandits import bandit_testbed, select_actions, update_estimates
 from deeprl.tabular.planning import (
     greedy_policy,
     policy_evaluation,
@@ -12,6 +14,9 @@ from deeprl.tabular.planning import (
 )
 
 __all__ = [
+    "bandit_testbed",
+    "select_actions",
+    "update_estimates",
     "greedy_policy",
     "policy_evaluation",
     "policy_evaluation_iterative",
