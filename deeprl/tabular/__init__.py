@@ -1,10 +1,12 @@
 """Tabular methods, named as the course names them.
 
 So far: planning with a known model (policy evaluation, value iteration, policy iteration)
-and k-armed bandit learners with the testbed.
+k-armed bandit learners with the testbed, and the TD update rules (TD(0), Q-learning,
+SARSA, expected SARSA).
 """
 
 from deeprl.tabular.bandits import bandit_testbed, select_actions, update_estimates
+from deeprl.tabular.td import expected_sarsa_update, q_learning_update, sarsa_update, td0_update
 from deeprl.tabular.planning import (
     greedy_policy,
     policy_evaluation,
@@ -22,4 +24,8 @@ __all__ = [
     "policy_evaluation_iterative",
     "policy_iteration",
     "value_iteration",
+    "td0_update",
+    "q_learning_update",
+    "sarsa_update",
+    "expected_sarsa_update",
 ]

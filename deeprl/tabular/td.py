@@ -1,0 +1,65 @@
+"""Temporal-difference update rules (course deck 4.3-4.4), batched over transitions.
+
+Each rule takes tensors of transitions (one entry per environment copy) and updates the table
+in place; when several transitions hit the same entry in one call their increments add up.
+``terminated`` transitions do not bootstrap; truncated ones are passed as not terminated, so
+they do. Each returns the TD errors (the "surprise" delta).
+"""
+
+from __future__ import annotations
+
+import torch
+
+
+def _check(alpha: float, gamma: float) -> None:
+    if not 0.0 < alpha <= 1.0:
+        raise ValueError(f"alpha: expected a step size in (0, 1], got {alpha}")
+    if not 0.0 <= gamma <= 1.0:
+        raise ValueError(f"gamma: expected a discount in [0, 1], got {gamma}")
+
+
+def _as(x, like: torch.Tensor, dtype=None) -> torch.Tensor:
+    return torch.as_tensor(x, dtype=dtype or like.dtype, device=like.device).reshape(-1)
+
+
+def td0_update(U, s, r, s_next, alpha: float, gamma: float, terminated=False) -> torch.Tensor:
+    """U(s) <- U(s) + alpha [r + gamma U(s') - U(s)]  (passive TD(0))."""
+    _check(alpha, gamma)
+    s, s_next = _as(s, U, torch.long), _as(s_next, U, torch.long)
+    r, done = _as(r, U), _as(terminated, U, torch.bool).expand(s.shape)
+    target = r + gamma * torch.where(done, torch.zeros_like(r), U[s_next])
+    delta = target - U[s]
+    U.index_put_((s,), alpha * delta, accumulate=True)
+    return delta
+
+
+def _q_update(Q, s, a, r, next_value, alpha, done) -> torch.Tensor:
+    target = r + torch.where(done, torch.zeros_like(r), next_value)
+    delta = target - Q[s, a]
+    Q.index_put_((s, a), alpha * delta, accumulate=True)
+    return delta
+
+
+def q_learning_update(Q, s, a, r, s_next, alpha: float, gamma: float, terminated=False) -> torch.Tensor:
+    """Q(s,a) <- Q(s,a) + alpha [r + gamma max_a' Q(s',a') - Q(s,a)]  (off-policy)."""
+    _check(alpha, gamma)
+    s, a, s_next = (_as(x, Q, torch.long) for x in (s, a, s_next))
+    r, done = _as(r, Q), _as(terminated, Q, torch.bool).expand(s.shape)
+    return _q_update(Q, s, a, r, gamma * Q[s_next].max(-1).values, alpha, done)
+
+
+def sarsa_update(Q, s, a, r, s_next, a_next, alpha: float, gamma: float, terminated=False) -> torch.Tensor:
+    """Q(s,a) <- Q(s,a) + alpha [r + gamma Q(s',a') - Q(s,a)] with a' the action actually taken."""
+    _check(alpha, gamma)
+    s, a, s_next, a_next = (_as(x, Q, torch.long) for x in (s, a, s_next, a_next))
+    r, done = _as(r, Q), _as(terminated, Q, torch.bool).expand(s.shape)
+    return _q_update(Q, s, a, r, gamma * Q[s_next, a_next], alpha, done)
+
+
+def expected_sarsa_update(Q, s, a, r, s_next, next_probs, alpha: float, gamma: float, terminated=False) -> torch.Tensor:
+    """Q(s,a) <- Q(s,a) + alpha [r + gamma sum_a' pi(a'|s') Q(s',a') - Q(s,a)]."""
+    _check(alpha, gamma)
+    s, a, s_next = (_as(x, Q, torch.long) for x in (s, a, s_next))
+    r, done = _as(r, Q), _as(terminated, Q, torch.bool).expand(s.shape)
+    probs = torch.as_tensor(next_probs, dtype=Q.dtype).reshape(s.shape[0], Q.shape[1])
+    return _q_update(Q, s, a, r, gamma * (probs * Q[s_next]).sum(-1), alpha, done)
