@@ -23,6 +23,8 @@ from tensordict import TensorDictBase
 from torchrl.checkpoint import Checkpoint, GlobalRNGState, RunCheckpointer
 from torchrl.envs import EnvBase, ExplorationType, set_exploration_type
 
+from deeprl.config import ConfigError
+
 CONFIG_FILE = "config.yaml"
 SUMMARY_FILE = "summary.json"
 CHECKPOINT_DIR = "checkpoints"
@@ -169,8 +171,6 @@ class Run:
         checkpoint = Checkpoint(run_state=run_state, rng=GlobalRNGState(), **components)
         ckpt_dir = self.dir / CHECKPOINT_DIR
         if self.resuming and not any(ckpt_dir.glob("checkpoint*")):
-            from deeprl.config import ConfigError
-
             raise ConfigError(f"resume: no checkpoint under {ckpt_dir} yet (the run stopped before its first save)")
         self.checkpointer = RunCheckpointer(
             checkpoint,
@@ -222,7 +222,5 @@ class Run:
 def load_run_config(run_dir: str | Path) -> DictConfig:
     path = Path(run_dir) / CONFIG_FILE
     if not path.is_file():
-        from deeprl.config import ConfigError
-
         raise ConfigError(f"resume: expected a run directory holding {CONFIG_FILE}, got {str(run_dir)!r}")
     return OmegaConf.load(path)

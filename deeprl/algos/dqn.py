@@ -109,9 +109,11 @@ def train(cfg: DictConfig, run: Run, network=None) -> dict:
 
     # ---- training loop ----------------------------------------------------------------------
     # The collector works in whole batches: round the budget and the warm-up up to batches.
-    per_batch = algo.frames_per_batch
-    remaining = -(-(cfg.total_frames - state["frames"]) // per_batch) * per_batch
-    progress = Progress(cfg.progress, state["frames"] + max(remaining, 0), initial=state["frames"])
+    def whole_batches(frames: int) -> int:
+        return -(-max(frames, 0) // algo.frames_per_batch) * algo.frames_per_batch
+
+    remaining = whole_batches(cfg.total_frames - state["frames"])
+    progress = Progress(cfg.progress, state["frames"] + remaining, initial=state["frames"])
     next_eval = (state["frames"] // cfg.eval.interval_frames + 1) * cfg.eval.interval_frames
     last_return = last_eval = None
     stopped_on_solve = False
@@ -123,7 +125,7 @@ def train(cfg: DictConfig, run: Run, network=None) -> dict:
             policy,
             frames_per_batch=algo.frames_per_batch,
             total_frames=remaining,
-            init_random_frames=-(-max(0, algo.warmup_frames - state["frames"]) // per_batch) * per_batch,
+            init_random_frames=whole_batches(algo.warmup_frames - state["frames"]),
             device=device,
             storing_device=device,
             auto_register_policy_transforms=False,  # the Q-actor needs no extra env transforms

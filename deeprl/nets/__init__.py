@@ -21,7 +21,9 @@ import torch
 from hydra.utils import get_object
 from torch import nn
 
-from deeprl.config import ConfigError
+from deeprl.config import ConfigError, Rule
+
+POSITIVE_INTS = Rule("int_list")
 
 ACTIVATIONS: dict[str, type[nn.Module]] = {
     "relu": nn.ReLU,
@@ -43,10 +45,8 @@ class MLP(nn.Module):
         activation: str = "relu",
     ):
         super().__init__()
-        if not all(isinstance(h, int) and not isinstance(h, bool) and h > 0 for h in hidden_sizes):
-            raise ConfigError(
-                f"network.hidden_sizes: expected a list of positive integers, got {list(hidden_sizes)}"
-            )
+        if not POSITIVE_INTS.ok(list(hidden_sizes)):
+            raise ConfigError(f"network.hidden_sizes: expected {POSITIVE_INTS.describe()}, got {list(hidden_sizes)}")
         if activation not in ACTIVATIONS:
             raise ConfigError(
                 f"network.activation: expected one of {sorted(ACTIVATIONS)}, got {activation!r}"

@@ -33,6 +33,11 @@ def td0_update(U, s, r, s_next, alpha: float, gamma: float, terminated=False) ->
     return delta
 
 
+def _transitions(Q, s, a, r, s_next, terminated):
+    s, a, s_next = (_as(x, Q, torch.long) for x in (s, a, s_next))
+    return s, a, _as(r, Q), s_next, _as(terminated, Q, torch.bool).expand(s.shape)
+
+
 def _q_update(Q, s, a, r, next_value, alpha, done) -> torch.Tensor:
     target = r + torch.where(done, torch.zeros_like(r), next_value)
     delta = target - Q[s, a]
@@ -43,23 +48,21 @@ def _q_update(Q, s, a, r, next_value, alpha, done) -> torch.Tensor:
 def q_learning_update(Q, s, a, r, s_next, alpha: float, gamma: float, terminated=False) -> torch.Tensor:
     """Q(s,a) <- Q(s,a) + alpha [r + gamma max_a' Q(s',a') - Q(s,a)]  (off-policy)."""
     _check(alpha, gamma)
-    s, a, s_next = (_as(x, Q, torch.long) for x in (s, a, s_next))
-    r, done = _as(r, Q), _as(terminated, Q, torch.bool).expand(s.shape)
+    s, a, r, s_next, done = _transitions(Q, s, a, r, s_next, terminated)
     return _q_update(Q, s, a, r, gamma * Q[s_next].max(-1).values, alpha, done)
 
 
 def sarsa_update(Q, s, a, r, s_next, a_next, alpha: float, gamma: float, terminated=False) -> torch.Tensor:
     """Q(s,a) <- Q(s,a) + alpha [r + gamma Q(s',a') - Q(s,a)] with a' the action actually taken."""
     _check(alpha, gamma)
-    s, a, s_next, a_next = (_as(x, Q, torch.long) for x in (s, a, s_next, a_next))
-    r, done = _as(r, Q), _as(terminated, Q, torch.bool).expand(s.shape)
+    s, a, r, s_next, done = _transitions(Q, s, a, r, s_next, terminated)
+    a_next = _as(a_next, Q, torch.long)
     return _q_update(Q, s, a, r, gamma * Q[s_next, a_next], alpha, done)
 
 
 def expected_sarsa_update(Q, s, a, r, s_next, next_probs, alpha: float, gamma: float, terminated=False) -> torch.Tensor:
     """Q(s,a) <- Q(s,a) + alpha [r + gamma sum_a' pi(a'|s') Q(s',a') - Q(s,a)]."""
     _check(alpha, gamma)
-    s, a, s_next = (_as(x, Q, torch.long) for x in (s, a, s_next))
-    r, done = _as(r, Q), _as(terminated, Q, torch.bool).expand(s.shape)
+    s, a, r, s_next, done = _transitions(Q, s, a, r, s_next, terminated)
     probs = torch.as_tensor(next_probs, dtype=Q.dtype).reshape(s.shape[0], Q.shape[1])
     return _q_update(Q, s, a, r, gamma * (probs * Q[s_next]).sum(-1), alpha, done)
