@@ -210,6 +210,7 @@ ALGO_RULES: dict[str, dict[str, Rule]] = {
         "algo.lr": FLOAT(0.0, low_open=True),
         "algo.lr_end": Rule("float_or_null", 0.0),
         "algo.gamma": UNIT,
+        "algo.n_steps": INT(1),
         "algo.batch_size": INT(1),
         "algo.buffer_size": INT(1),
         "algo.warmup_frames": INT(0),
@@ -291,6 +292,7 @@ PG_RULES = {
     "algo.shared_torso": BOOL,
     "algo.torso_features": INT(1),
     "algo.distribution": CHOICE("auto", "categorical", "one_hot_categorical"),
+    "algo.init": CHOICE("torch", "orthogonal"),
     "algo.normalize_advantage": BOOL,
     "algo.anneal": BOOL,
 }

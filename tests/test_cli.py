@@ -106,3 +106,20 @@ def test_evaluate_cli_loads_latest_checkpoint(tmp_path):
     assert "mean return" in proc.stdout and "over 3 greedy episodes" in proc.stdout
     bad = run_cli("deeprl.evaluate", str(tmp_path / "missing"))
     assert bad.returncode == 2 and "Traceback" not in bad.stderr
+
+
+@pytest.mark.parametrize("path", sorted((__import__("deeprl.config").config.CONFIG_DIR / "tuned").glob("*.yaml")),
+                         ids=lambda p: p.stem)
+def test_every_tuned_config_is_applied_and_valid(path):
+    from omegaconf import OmegaConf
+
+    algo, env = path.stem.split("-", 1)
+    cfg = resolve_config([f"algo={algo}", f"env={env}"])  # validated: a misspelt key or bad value fails here
+    tuned = OmegaConf.to_container(OmegaConf.load(path))
+
+    def leaves(d, prefix=""):
+        for k, v in d.items():
+            yield from leaves(v, f"{prefix}{k}.") if isinstance(v, dict) else [(f"{prefix}{k}", v)]
+
+    for key, value in leaves(tuned):
+        assert OmegaConf.select(cfg, key) == value, key

@@ -13,7 +13,7 @@ from tensordict import TensorDict
 from torch import nn
 
 import deeprl
-from deeprl.algos.dqn import make_loss, make_q_actor
+from deeprl.algos.dqn import make_loss, make_n_step, make_q_actor
 from deeprl.envs import make_env
 from deeprl.train import resolve_config
 
@@ -56,6 +56,54 @@ def test_td_target_bootstraps_through_truncation_not_termination(double_dqn):
     bootstrapped = reward + gamma * next_q.max().item()
     assert loss_for(terminated=False, truncated=True) == pytest.approx(bootstrapped**2)
     assert loss_for(terminated=False, truncated=False) == pytest.approx(bootstrapped**2)
+
+
+def _trajectory(first: int, steps: int, terminal_at: set[int]) -> TensorDict:
+    """One env copy's [1, steps] batch: observation (t, 0, 0, 0) at step t, reward 1, episodes
+    terminating where t is in ``terminal_at``."""
+    t = torch.arange(first, first + steps, dtype=torch.float32)
+    term = torch.tensor([int(i) in terminal_at for i in t]).view(1, steps, 1)
+    obs = lambda v: torch.stack([v, 0 * v, 0 * v, 0 * v], -1).unsqueeze(0)  # noqa: E731
+    return TensorDict(
+        {
+            "observation": obs(t),
+            "action": torch.tensor([[1, 0]]).expand(1, steps, 2),
+            "next": {"observation": obs(t + 1), "reward": torch.ones(1, steps, 1), "done": term,
+                     "terminated": term.clone(), "truncated": torch.zeros_like(term)},
+        },
+        batch_size=[1, steps],
+    )
+
+
+def test_n_step_targets_sum_rewards_and_stop_bootstrapping_at_termination():
+    gamma = 0.5
+    cfg = resolve_config(["algo.loss=l2", f"algo.gamma={gamma}", "algo.n_steps=3", "algo.double_dqn=false"])
+    n_step = make_n_step(cfg.algo)
+    # Two batches of one copy; the episode terminates on step 4 (its "next" is terminal).
+    first = n_step.inv(_trajectory(0, 4, {4}))
+    second = n_step.inv(_trajectory(4, 4, {4}))
+    windows = torch.cat([first, second], 1)[0]  # steps 0..4: the last 3 wait for the next batch
+    assert windows["observation"][:, 0].tolist() == [0, 1, 2, 3, 4]
+    assert windows["next", "observation"][:, 0].tolist() == [3, 4, 5, 5, 5]  # windows stop at the end
+    assert windows["next", "reward"].squeeze(-1).tolist() == pytest.approx([1.75, 1.75, 1.75, 1.5, 1.0])
+    assert windows["next", "terminated"].squeeze(-1).tolist() == [False, False, True, True, True]
+
+    # Through DQNLoss, Q(s) = (s[0], s[1]): target = n-step reward + gamma^k max Q(s_t+k), unless terminated.
+    env = make_env("cartpole")
+    actor = make_q_actor(cfg, env, network=_first_two_features())
+    loss_module, _ = make_loss(cfg.algo, actor, env.action_spec_unbatched)
+    step0 = windows[:1].clone()
+    step0["observation"] = torch.zeros(1, 4)  # Q(s, .) = 0: the loss is target**2
+    assert loss_module(step0)["loss"].item() == pytest.approx((1.75 + gamma**3 * 3) ** 2)
+    step2 = windows[2:3].clone()
+    step2["observation"] = torch.zeros(1, 4)
+    assert loss_module(step2)["loss"].item() == pytest.approx(1.75**2)  # ends in a termination
+    assert make_n_step(resolve_config([]).algo) is None
+
+
+def test_n_step_dqn_trains_through_the_cli(tmp_path):
+    summary = _learn(tmp_path, "nstep", "algo.n_steps=3")
+    assert summary["frames"] == 512 and summary["updates"] > 0
 
 
 def _learn(tmp_path, name, *overrides):

@@ -175,6 +175,28 @@ def test_shared_torso_is_one_module_under_both_heads(tmp_path):
     assert summary["frames"] == 512
 
 
+@pytest.mark.parametrize("network", ["mlp", "minatar_cnn"])
+def test_orthogonal_init_starts_from_a_near_uniform_policy(network):
+    env_name = "cartpole" if network == "mlp" else "catch"
+    cfg = resolve_config(["algo=ppo", f"env={env_name}", f"network={network}", "algo.init=orthogonal"])
+    env = make_env(env_name)
+    actor, critic = make_actor_critic(cfg, env)
+    layers = lambda m: [x for x in m.modules() if isinstance(x, (nn.Linear, nn.Conv2d))]  # noqa: E731
+    for module, gain in ((actor, 0.01), (critic, 1.0)):
+        *hidden, out = layers(module)
+        for layer in (*hidden, out):
+            assert torch.count_nonzero(layer.bias) == 0
+        w = out.weight  # orthogonal rows (fewer rows than columns) scaled by the gain
+        assert torch.allclose(w @ w.T, gain**2 * torch.eye(w.shape[0]), atol=1e-5)
+        w = hidden[0].weight.flatten(1)
+        assert torch.allclose(w @ w.T if w.shape[0] <= w.shape[1] else w.T @ w,
+                              2 * torch.eye(min(w.shape)), atol=1e-4)
+    logits = actor(env.reset())["logits"]
+    assert (logits.softmax(-1) - 1 / logits.shape[-1]).abs().max() < 0.05
+    default = make_actor_critic(resolve_config(["algo=ppo"]), make_env("cartpole"))[0]
+    assert layers(default)[-1].bias.abs().sum() > 0  # algo.init=torch keeps the layers' own init
+
+
 def test_wrong_actor_output_shape_is_refused_with_expected_and_actual():
     class ThreeLogits(nn.Module):
         def __init__(self, obs_shape, num_outputs):

@@ -11,6 +11,7 @@ value_coef: 0.5
 value_loss: l2          # l2 | smooth_l1
 normalize_advantage: true
 max_grad_norm: 0.5
+init: torch             # torch (layers' own defaults) | orthogonal (gain sqrt 2; policy output 0.01, value output 1)
 shared_torso: false     # true: one torso (network, torso_features outputs) feeds both heads
 torso_features: 64
 distribution: auto      # auto (from the action spec) | categorical | one_hot_categorical

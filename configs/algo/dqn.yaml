@@ -3,6 +3,7 @@ name: dqn
 lr: 0.001               # Adam step size
 lr_end: null            # decay lr linearly to this over total_frames (null: constant)
 gamma: 0.99             # discount
+n_steps: 1              # TD target over n rewards, then bootstrap (Rainbow's multi-step returns)
 batch_size: 128         # transitions per gradient step
 buffer_size: 100000     # replay buffer capacity (transitions)
 warmup_frames: 1000     # uniform-random actions before learning starts

@@ -1,8 +1,8 @@
 # @package _global_
 # DQN on MinAtar Breakout with MinAtar's CNN: 8 copies, 32 frames per round of 8 gradient steps (one
-# step per 4 frames, batches of 64), lr 5e-4, 5k random warm-up frames, epsilon 1 -> 0.05 over 100k
-# frames. Seed 0 (README): evaluations reach 10.1 by 300k frames with the default minatar_cnn (final
-# 9.5) and 14.6 with network=mlp (final 10.1); 500k frames take 13-16 minutes at 520-640 frames/s.
+# step per 4 frames, batches of 64), lr 5e-4, 3-step returns, 5k random warm-up frames, epsilon
+# 1 -> 0.05 over 100k frames, 500k frames (README, "Pixel games: Breakout"). The 3-step returns
+# matter: with 1-step targets the CNN's evaluations were 7.3 at 200k frames, with 3 steps 10.6.
 total_frames: 500000
 env:
   num_envs: 8
@@ -11,6 +11,7 @@ algo:
   updates_per_batch: 8
   batch_size: 64
   lr: 0.0005
+  n_steps: 3
   warmup_frames: 5000
   eps_anneal_frames: 100000
 eval:

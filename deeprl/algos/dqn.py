@@ -10,6 +10,11 @@ Termination vs truncation: the TD target bootstraps through truncation (time lim
 state still has a future) and not through termination (the episode really ended); DQNLoss's
 TD(0) estimator reads ("next", "terminated") for that, and the env keeps the two apart.
 
+n-step returns (``algo.n_steps`` > 1, as in Rainbow): the target becomes
+r_t + gamma r_t+1 + ... + gamma^(k-1) r_t+k-1 + gamma^k max_a' Q_target(s_t+k, a'), k = n, or
+fewer where the episode ends inside the window; the "next" entries (observation, terminated,
+truncated) then come from the window's last step and DQNLoss discounts by gamma^k.
+
 Reads top to bottom: env setup, Q-network and policy, loss and target network, replay
 buffer, checkpointing, training loop, final evaluation.
 """
@@ -21,6 +26,7 @@ from omegaconf import DictConfig
 from tensordict.nn import TensorDictSequential
 from torchrl.collectors import Collector
 from torchrl.data import LazyTensorStorage, ReplayBuffer
+from torchrl.envs import MultiStepTransform
 from torchrl.modules import EGreedyModule, QValueActor
 from torchrl.objectives import DQNLoss, HardUpdate, SoftUpdate
 
@@ -57,6 +63,17 @@ def make_loss(algo: DictConfig, actor: QValueActor, action_spec) -> tuple[DQNLos
     return loss_module, target_updater
 
 
+def make_n_step(algo: DictConfig) -> MultiStepTransform | None:
+    """The replay buffer's n-step windows (``algo.n_steps`` > 1), stitched across batches per env
+    copy: ``.inv(batch)`` returns the batch's steps n behind, their "next" entries from the
+    window's last step. Only "done" cuts the windows; "terminated"/"truncated" are gathered with
+    the observation, so a window that ends in a termination does not bootstrap (with TorchRL's
+    default done_keys they would keep step t's flags and bootstrap from the terminal state)."""
+    if algo.n_steps == 1:
+        return None
+    return MultiStepTransform(algo.n_steps, algo.gamma, done_key="done", done_keys=["done"])
+
+
 def train(cfg: DictConfig, run: Run, network=None) -> dict:
     algo = cfg.algo
     device = resolve_device(cfg.device)
@@ -86,6 +103,8 @@ def train(cfg: DictConfig, run: Run, network=None) -> dict:
         storage=LazyTensorStorage(algo.buffer_size, device=device),
         batch_size=algo.batch_size,
     )
+
+    n_step = make_n_step(algo)  # None for 1-step targets
 
     # ---- checkpointing (restores everything when resuming) ---------------------------------
     state = run.checkpointing(
@@ -119,7 +138,9 @@ def train(cfg: DictConfig, run: Run, network=None) -> dict:
     params = list(loss_module.parameters())
     for data in collector or ():
         exploration.step(session.collected(data))
-        replay_buffer.extend(data.reshape(-1))
+        ready = data if n_step is None else n_step.inv(data)  # n-step: the batch's steps n behind
+        if ready is not None:  # None until the first n steps of each copy are in
+            replay_buffer.extend(ready.reshape(-1))
 
         # Gradient steps on random minibatches, once past the warm-up.
         td_loss = grad_norm = None

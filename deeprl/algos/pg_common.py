@@ -59,6 +59,18 @@ class _Head(nn.Module):
         return self.head(self.act(self.torso(obs)))
 
 
+def orthogonal_init(net: nn.Module, output_gain: float) -> None:
+    """PPO's customary initialisation (Engstrom et al. 2020, "implementation matters"): orthogonal
+    weights with gain sqrt(2) and zero biases for every hidden Linear/Conv2d, and ``output_gain`` for
+    the last Linear (0.01 for the policy, so the first policy is near uniform; 1 for the critic)."""
+    layers = [m for m in net.modules() if isinstance(m, (nn.Linear, nn.Conv2d))]
+    for i, layer in enumerate(layers):
+        last = i == len(layers) - 1 and isinstance(layer, nn.Linear)
+        nn.init.orthogonal_(layer.weight, gain=output_gain if last else 2 ** 0.5)
+        if layer.bias is not None:
+            nn.init.zeros_(layer.bias)
+
+
 def _network_specs(cfg: DictConfig, network) -> tuple[Any, Any]:
     """(actor spec, critic spec): a dict {"actor": ..., "critic": ...}, one spec for both, or the config."""
     if isinstance(network, dict) and ("actor" in network or "critic" in network):
@@ -90,6 +102,9 @@ def make_actor_critic(cfg: DictConfig, env, network=None) -> tuple[Probabilistic
     else:
         policy_net = build_network(actor_spec, obs_shape, num_actions, "actor network")
         value_net = build_network(critic_spec, obs_shape, 1, "critic network")
+    if algo.init == "orthogonal":
+        for net, gain in ((value_net, 1.0), (policy_net, 0.01)):
+            orthogonal_init(net, gain)
     policy_net, value_net = OneBatchDim(policy_net, len(obs_shape)), OneBatchDim(value_net, len(obs_shape))
     actor = ProbabilisticActor(
         TensorDictModule(policy_net, in_keys=["observation"], out_keys=["logits"]),
