@@ -50,13 +50,21 @@ def _one_line(err: BaseException) -> str:
 # Pixel games default to MinAtar's CNN (configs/network/minatar_cnn.yaml), Atari to the Nature CNN,
 # unless network= is given.
 PIXEL_ENVS = ("catch", "breakout", "freeway", "space_invaders")
+PG_ALGOS = ("reinforce", "a2c", "ppo")  # the policy-gradient family (deeprl/algos/pg_common.py)
 
 
 def default_network(overrides: list[str]) -> list[str]:
+    """The network when the command line names none: MinAtar's CNN for DQN on the pixel games, the
+    Nature CNN for Atari, and the MLP (the group default) otherwise. The policy-gradient family keeps
+    the MLP on the pixel games because it learns faster there: with the CNN PPO sat near 6 on
+    Breakout for a million frames or more where the MLP passed 10 (README, "Pixel games")."""
     choice = {o.split("=", 1)[0].lstrip("+~"): o.split("=", 1)[1] for o in overrides if "=" in o}
-    if choice.get("env") in PIXEL_ENVS and "network" not in choice:
+    if "network" in choice:
+        return overrides
+    env, algo = choice.get("env"), choice.get("algo", "dqn")
+    if env in PIXEL_ENVS and algo not in PG_ALGOS:
         overrides.append("network=minatar_cnn")
-    if choice.get("env") == "atari" and "network" not in choice:
+    if env == "atari":
         overrides.append("network=nature_cnn")
     return overrides
 
@@ -398,7 +406,7 @@ def _cross_checks(cfg: DictConfig) -> None:
         raise ConfigError(f"env: the bandit testbed runs on env=bandit10, got {e.name!r}")
     if a.name == "linear_q" and a.features == "grid" and e.name not in ("gridworld", "frozenlake", "cliffwalking"):
         raise ConfigError(f"algo.features: 'grid' needs a grid env (gridworld, frozenlake, cliffwalking), got env={e.name}; use onehot")
-    if a.name in ("ppo", "a2c", "reinforce"):
+    if a.name in PG_ALGOS:
         if a.frames_per_batch % e.num_envs:
             raise ConfigError(
                 f"algo.frames_per_batch: expected a multiple of env.num_envs ({e.num_envs}), got {a.frames_per_batch}"

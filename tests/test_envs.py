@@ -99,11 +99,37 @@ def test_torch_cartpole_matches_gymnasium_step_for_step():
 
 
 def test_torch_cartpole_truncates_at_500_and_cartpole_gym_is_gymnasiums():
-    from torchrl.envs import StepCounter
-
     env = make_env("cartpole", num_envs=2, seed=0)
-    assert [t.max_steps for t in env.transform if isinstance(t, StepCounter)] == [500]
+    assert env.base_env.max_steps == 500 and len(env.transform) == 0  # the env keeps its own books
     gym_env = make_env("cartpole_gym", num_envs=2, seed=0)
     check_env_specs(gym_env)
     assert type(gym_env.base_env).__name__ == "GymWrapper"
     assert gym_env.rollout(5)["next", "observation"].shape == (2, 5, 4)
+
+
+@pytest.mark.parametrize("name, limit", [("cartpole", 30), ("gridworld", 9), ("breakout", 25), ("catch", 5)])
+def test_torch_envs_count_steps_and_returns_like_stepcounter_and_rewardsum(name, limit):
+    """The torch envs' own step_count / episode_reward / truncated, checked against the rule
+    StepCounter(limit) and RewardSum follow, through partial resets of some copies."""
+    from torchrl.envs import RewardSum, StepCounter
+
+    env = make_env(name, num_envs=6, seed=3, max_episode_steps=limit)
+    check_env_specs(env)
+    assert not any(isinstance(t, (RewardSum, StepCounter)) for t in env.transform)
+    torch.manual_seed(0)
+    rollout = env.rollout(4 * limit, break_when_any_done=False)
+    steps = torch.zeros(6, dtype=torch.int64)
+    ret = torch.zeros(6)
+    for t in range(4 * limit):
+        now, nxt = rollout[:, t], rollout[:, t]["next"]
+        assert torch.equal(now["step_count"].squeeze(-1), steps) and torch.allclose(now["episode_reward"].squeeze(-1), ret)
+        steps, ret = steps + 1, ret + nxt["reward"].squeeze(-1)
+        assert torch.equal(nxt["step_count"].squeeze(-1), steps) and torch.allclose(nxt["episode_reward"].squeeze(-1), ret)
+        truncated = steps >= limit
+        assert torch.equal(nxt["truncated"].squeeze(-1), truncated)
+        assert torch.equal(nxt["done"].squeeze(-1), truncated | nxt["terminated"].squeeze(-1))
+        done = nxt["done"].squeeze(-1)
+        steps, ret = torch.where(done, 0, steps), torch.where(done, 0.0, ret)
+    assert rollout["next", "truncated"].any()  # the limit was reached
+    if name != "catch":  # catch ends every 9 steps, after the limit of 5
+        assert (rollout["next", "terminated"] & ~rollout["next", "truncated"]).any()  # and episodes ended on their own

@@ -275,7 +275,12 @@ def test_space_invaders_bullets_kill_aliens_and_a_cleared_wave_comes_back_faster
 def test_pixel_envs_default_to_the_minatar_cnn_and_network_overrides_it():
     from deeprl.train import resolve_config
 
-    assert resolve_config(["env=breakout"]).network._target_ == "deeprl.nets.MinAtarCNN"
+    assert resolve_config(["env=breakout"]).network._target_ == "deeprl.nets.MinAtarCNN"  # DQN
+    for algo in ("ppo", "a2c", "reinforce"):  # the policy-gradient family learns faster with the MLP
+        assert resolve_config([f"algo={algo}", "env=breakout"]).network._target_ == "deeprl.nets.MLP"
+    assert resolve_config(["algo=ppo", "env=breakout", "network=minatar_cnn"]).network._target_ == "deeprl.nets.MinAtarCNN"
+    assert dict(resolve_config(["algo=ppo", "env=breakout", "network=minatar_cnn"]).network) == dict(
+        resolve_config(["env=breakout"]).network)  # nothing of the tuned PPO config leaks into it
     assert resolve_config(["env=breakout", "network=nature_cnn"]).network._target_ == "deeprl.nets.NatureCNN"
     assert resolve_config(["env=breakout", "network=mlp"]).network._target_ == "deeprl.nets.MLP"
     assert resolve_config(["env=cartpole"]).network._target_ == "deeprl.nets.MLP"
@@ -299,7 +304,8 @@ def test_agents_train_on_a_pixel_game_with_the_cnn(tmp_path, algo):
     tiny = ["total_frames=512", "env.num_envs=4", "algo.frames_per_batch=128", "eval.episodes=2",
             "eval.interval_frames=256", "checkpoint.interval_frames=256", "progress=off"]
     tiny += ["algo.warmup_frames=128", "algo.batch_size=32"] if algo == "dqn" else ["algo.minibatch_size=64"]
-    summary = deeprl.learn(algo, "catch", overrides=tiny, run_dir=tmp_path / "run")
+    summary = deeprl.learn(algo, "catch", overrides=[*tiny, "network=minatar_cnn"], run_dir=tmp_path / "run")
+    assert "deeprl.nets.MinAtarCNN" in (tmp_path / "run" / "config.yaml").read_text()
     assert summary["frames"] == 512 and summary["eval_episodes"] == 2
     assert -1.0 <= summary["eval_return_mean"] <= 1.0
 
@@ -365,8 +371,8 @@ def test_the_cli_run_uses_the_cnn_for_pixel_games(tmp_path):
     from conftest import run_cli
 
     run_dir = tmp_path / "run"
-    proc = run_cli("deeprl.train", "algo=ppo", "env=catch", "total_frames=128", "env.num_envs=2",
-                   "algo.frames_per_batch=64", "algo.minibatch_size=32", "eval.episodes=1", "eval.video=false",
-                   f"hydra.run.dir={run_dir}", "progress=off")
+    proc = run_cli("deeprl.train", "algo=dqn", "env=catch", "total_frames=128", "env.num_envs=2",
+                   "algo.frames_per_batch=64", "algo.warmup_frames=64", "algo.batch_size=32", "eval.episodes=1",
+                   "eval.video=false", f"hydra.run.dir={run_dir}", "progress=off")
     assert proc.returncode == 0, proc.stderr
     assert "_target_: deeprl.nets.MinAtarCNN" in (run_dir / "config.yaml").read_text()

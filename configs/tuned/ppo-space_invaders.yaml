@@ -1,16 +1,15 @@
 # @package _global_
-# PPO on MinAtar Space Invaders with MinAtar's CNN: Breakout's settings (tuned/ppo-breakout.yaml), not
-# tuned further. PPO: 64 copies x 64 steps per batch, 8 epochs of 4 minibatches, lr 1e-3 annealed, 2M frames.
+# PPO on MinAtar Space Invaders: Breakout's settings (tuned/ppo-breakout.yaml), not tuned further: the MLP,
+# 64 copies x 64 steps per batch, 4 epochs of 4 minibatches, lr 1e-3 annealed, 4M frames.
 # Seed 0 in the README ("Pixel games").
-total_frames: 2000000
+total_frames: 4000000
 env:
   num_envs: 64
 algo:
   frames_per_batch: 4096
   minibatch_size: 1024
-  epochs: 8
   lr: 0.001
 eval:
-  interval_frames: 100000
+  interval_frames: 250000
 checkpoint:
   interval_frames: 250000

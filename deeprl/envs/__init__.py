@@ -5,8 +5,9 @@ tensor op; ``cartpole_gym`` is Gymnasium's, through a SyncVectorEnv. The course'
 (:mod:`deeprl.envs.course`) through :class:`~deeprl.envs.tabular_env.TabularEnv`, which samples
 all copies in one tensor op. Every env comes back as a batched TorchRL env (``batch_size == [num_envs]``) with
 ``terminated`` and ``truncated`` kept apart, plus two bookkeeping entries that training
-and evaluation read: ``episode_reward`` (running return, from ``RewardSum``) and
-``step_count`` (running episode length, from ``StepCounter``).
+and evaluation read: ``episode_reward`` (running return) and ``step_count`` (running episode
+length, truncating at the time limit). The torch envs keep them themselves
+(:mod:`deeprl.envs.batched`); Gymnasium and ALE envs get TorchRL's ``RewardSum`` and ``StepCounter``.
 """
 
 from __future__ import annotations
@@ -45,7 +46,7 @@ class EnvInfo:
     """What the CLI needs to know about an env name before building it."""
 
     name: str
-    builder: Callable[..., tuple[EnvBase, int | None]]  # -> (env, time limit make_env applies)
+    builder: Callable[..., tuple[EnvBase, int | None]]  # -> (env, time limit make_env's StepCounter applies)
     description: str
     frame: Callable | None = None  # one copy's observation -> RGB frame, for evaluation videos
 
@@ -62,7 +63,7 @@ def _gym_vector(env_id: str, num_envs: int, device: str, **make_kwargs) -> EnvBa
 
 
 def _cartpole(num_envs: int, device: str, max_episode_steps: int = 500):
-    return CartPoleEnv(num_envs, device), max_episode_steps
+    return CartPoleEnv(num_envs, device, max_steps=max_episode_steps), None
 
 
 def _cartpole_gym(num_envs: int, device: str, max_episode_steps: int = 500):
@@ -77,22 +78,22 @@ def make_mdp(name: str, **params) -> TabularMDP:
 
 def _course(name: str):
     def build(num_envs: int, device: str, max_episode_steps: int = 100, **params):
-        return TabularEnv(make_mdp(name, **params), num_envs, device), max_episode_steps
+        return TabularEnv(make_mdp(name, **params), num_envs, device, max_steps=max_episode_steps), None
 
     return build
 
 
 def _pixel(name: str):
     def build(num_envs: int, device: str, max_episode_steps: int = 1000, sticky: float = 0.1, frame_stack: int = 1):
-        game = GAMES[name](num_envs, device, sticky=sticky)
+        game = GAMES[name](num_envs, device, sticky=sticky, max_steps=max_episode_steps)
         if frame_stack < 1:
             raise ValueError(f"frame_stack: expected an integer >= 1, got {frame_stack}")
         if frame_stack == 1:
-            return game, max_episode_steps
+            return game, None
         # The last k frames along the channel axis: [N, k * C, 10, 10]. Stacking on the env side
         # puts whole stacks in the replay buffer, so a sampled stack never spans two episodes;
         # at a reset the stack is the first frame repeated.
-        return TransformedEnv(game, CatFrames(N=frame_stack, dim=-3, in_keys=["observation"])), max_episode_steps
+        return TransformedEnv(game, CatFrames(N=frame_stack, dim=-3, in_keys=["observation"])), None
 
     return build
 
@@ -145,8 +146,9 @@ def make_env(
         raise ValueError(f"num_envs must be >= 1, got {num_envs}")
     base, time_limit = ENVS[name].builder(num_envs=num_envs, device=str(device), **kwargs)
     env = base if isinstance(base, TransformedEnv) else TransformedEnv(base)
-    env.append_transform(RewardSum())
-    env.append_transform(StepCounter(max_steps=time_limit))  # a time limit truncates, never terminates
+    if "step_count" not in env.base_env.observation_spec.keys():  # the torch envs keep their own books
+        env.append_transform(RewardSum())
+        env.append_transform(StepCounter(max_steps=time_limit))  # a time limit truncates, never terminates
     if seed is not None:
         env.set_seed(seed)
     return env

@@ -2,7 +2,7 @@
 
 The dynamics of Gymnasium's CartPole-v1 (Barto, Sutton & Anderson 1983), Euler integration:
 force +-10 N, cart 1 kg, pole 0.1 kg and half-length 0.5 m, tau = 0.02 s; the episode
-terminates when |x| > 2.4 or |theta| > 12 degrees, and ``make_env`` truncates it at 500 steps.
+terminates when |x| > 2.4 or |theta| > 12 degrees and is truncated at 500 steps.
 Reward 1 per step, the terminating step included; the start state is uniform in +-0.05.
 The state is kept in float64 like Gymnasium's, observations are float32, actions one-hot
 (0: push left, 1: push right), as the Gymnasium env reads through TorchRL's GymWrapper.
@@ -17,7 +17,7 @@ from tensordict import TensorDictBase
 from torchrl.data import Bounded, Composite, OneHot, Unbounded
 from torchrl.envs import EnvBase
 
-from deeprl.envs.batched import reset_output, step_output
+from deeprl.envs.batched import declare_episode_specs, reset_output, step_output
 
 GRAVITY, MASS_CART, MASS_POLE, HALF_LENGTH = 9.8, 1.0, 0.1, 0.5
 TOTAL_MASS = MASS_CART + MASS_POLE
@@ -40,9 +40,9 @@ def cartpole_step(state: torch.Tensor, push_right: torch.Tensor) -> tuple[torch.
 
 
 class CartPoleEnv(EnvBase):
-    """``num_envs`` CartPoles as one batched TorchRL env."""
+    """``num_envs`` CartPoles as one batched TorchRL env, truncated after ``max_steps`` steps."""
 
-    def __init__(self, num_envs: int = 1, device: torch.device | str = "cpu"):
+    def __init__(self, num_envs: int = 1, device: torch.device | str = "cpu", max_steps: int | None = 500):
         super().__init__(device=device, batch_size=torch.Size([num_envs]))
         N = num_envs
         high = torch.tensor([X_LIMIT * 2, torch.finfo(torch.float32).max, THETA_LIMIT * 2, torch.finfo(torch.float32).max])
@@ -53,6 +53,7 @@ class CartPoleEnv(EnvBase):
         )
         self.action_spec = OneHot(2, shape=(N, 2), dtype=torch.int64, device=self.device)
         self.reward_spec = Unbounded(shape=(N, 1), dtype=torch.float32, device=self.device)
+        declare_episode_specs(self, max_steps)
         self.state = torch.zeros(N, 4, dtype=torch.float64, device=self.device)
         self.rng = torch.Generator(device=self.device)
         self.rng.manual_seed(0)
@@ -62,7 +63,7 @@ class CartPoleEnv(EnvBase):
         fresh = (torch.rand(N, 4, generator=self.rng, device=self.device, dtype=torch.float64) - 0.5) * 0.1
         mask = None if tensordict is None else tensordict.get("_reset", None)
         self.state = fresh if mask is None else torch.where(mask.reshape(N, 1), fresh, self.state)
-        return reset_output(self, {"observation": self.state.float()})
+        return reset_output(self, {"observation": self.state.float()}, mask)
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         N = self.batch_size[0]

@@ -27,7 +27,7 @@ from tensordict import TensorDictBase
 from torchrl.data import Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
-from deeprl.envs.batched import reset_output, step_output
+from deeprl.envs.batched import declare_episode_specs, reset_output, step_output
 from deeprl.envs.mdp import TabularMDP
 
 
@@ -74,7 +74,7 @@ class MDPSampler:
 class TabularEnv(EnvBase):
     """A batched TorchRL env sampling a tabular MDP for ``num_envs`` copies at once."""
 
-    def __init__(self, mdp: TabularMDP, num_envs: int = 1, device: torch.device | str = "cpu"):
+    def __init__(self, mdp: TabularMDP, num_envs: int = 1, device: torch.device | str = "cpu", max_steps: int | None = None):
         super().__init__(device=device, batch_size=torch.Size([num_envs]))
         self.mdp = mdp
         self.sampler = MDPSampler(mdp, self.device)
@@ -87,6 +87,7 @@ class TabularEnv(EnvBase):
         )
         self.action_spec = Categorical(A, shape=(N,), dtype=torch.int64, device=self.device)
         self.reward_spec = Unbounded(shape=(N, 1), dtype=torch.float32, device=self.device)
+        declare_episode_specs(self, max_steps)
         self.state = torch.zeros(N, dtype=torch.int64, device=self.device)
         self.rng = torch.Generator(device=self.device)
         self.rng.manual_seed(0)
@@ -104,7 +105,7 @@ class TabularEnv(EnvBase):
             self.state = fresh
         else:
             self.state = torch.where(mask.reshape(N), fresh, self.state)
-        return reset_output(self, self._observe(self.state))
+        return reset_output(self, self._observe(self.state), mask)
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         N = self.batch_size[0]

@@ -24,7 +24,7 @@ from tensordict import TensorDictBase
 from torchrl.data import Binary, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
-from deeprl.envs.batched import reset_output, step_output
+from deeprl.envs.batched import declare_episode_specs, reset_output, step_output
 
 SIZE = 10
 
@@ -35,7 +35,8 @@ class GridGame(EnvBase):
     channels: tuple[str, ...] = ()
     actions: tuple[str, ...] = ()
 
-    def __init__(self, num_envs: int = 1, device: torch.device | str = "cpu", sticky: float = 0.1):
+    def __init__(self, num_envs: int = 1, device: torch.device | str = "cpu", sticky: float = 0.1,
+                 max_steps: int | None = None):
         super().__init__(device=device, batch_size=torch.Size([num_envs]))
         if not 0.0 <= sticky <= 1.0:
             raise ValueError(f"sticky: expected a probability in [0, 1], got {sticky}")
@@ -48,8 +49,7 @@ class GridGame(EnvBase):
         )
         self.action_spec = Categorical(len(self.actions), shape=(N,), dtype=torch.int64, device=self.device)
         self.reward_spec = Unbounded(shape=(N, 1), dtype=torch.float32, device=self.device)
-        flag = Categorical(2, shape=(N, 1), dtype=torch.bool, device=self.device)
-        self.done_spec = Composite(done=flag, terminated=flag.clone(), truncated=flag.clone(), shape=(N,), device=self.device)
+        declare_episode_specs(self, max_steps)
         self.seeds = torch.arange(N, dtype=torch.int64, device=self.device)
         self.draws = torch.zeros(N, dtype=torch.int64, device=self.device)
         self.last_action = torch.zeros(N, dtype=torch.int64, device=self.device)
@@ -95,7 +95,7 @@ class GridGame(EnvBase):
         mask = torch.ones(N, dtype=torch.bool, device=self.device) if mask is None else mask.reshape(N)
         self._init(mask)
         self.last_action = torch.where(mask, torch.zeros_like(self.last_action), self.last_action)
-        return reset_output(self, {"observation": self._render()})
+        return reset_output(self, {"observation": self._render()}, mask)
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         N = self.batch_size[0]
