@@ -9,7 +9,7 @@ from tensordict import TensorDict
 from torch import nn
 
 import deeprl
-from deeprl.algos.pg_common import advantage_estimator, make_actor_critic
+from deeprl.algos.pg_common import advantage_estimator, greedy_policy, make_actor_critic
 from deeprl.algos.reinforce import complete_episodes
 from deeprl.envs import make_env
 from deeprl.train import resolve_config
@@ -195,6 +195,28 @@ def test_orthogonal_init_starts_from_a_near_uniform_policy(network):
     assert (logits.softmax(-1) - 1 / logits.shape[-1]).abs().max() < 0.05
     default = make_actor_critic(resolve_config(["algo=ppo"]), make_env("cartpole"))[0]
     assert layers(default)[-1].bias.abs().sum() > 0  # algo.init=torch keeps the layers' own init
+
+
+@pytest.mark.parametrize("env_name, distribution", [("cartpole", "auto"), ("gridworld", "auto"), ("catch", "categorical")])
+def test_greedy_policy_takes_the_actors_deterministic_action(env_name, distribution):
+    from torchrl.envs import ExplorationType, set_exploration_type
+
+    cfg = resolve_config(["algo=ppo", f"env={env_name}", f"algo.distribution={distribution}"])
+    env = make_env(env_name, num_envs=64, seed=0)
+    actor, _ = make_actor_critic(cfg, env)
+    greedy = greedy_policy(actor, env.action_spec_unbatched)
+    td = env.reset()
+    torch.manual_seed(0)
+    with torch.no_grad():  # large random weights: different states get different most-probable actions
+        for p in actor.parameters():
+            p.normal_(0, 1)
+    # and far-apart states: random cart-pole states, random bits on the grid
+    td["observation"] = torch.randn(64, 4) * 3 if env_name == "cartpole" else env.observation_spec["observation"].rand()
+    with set_exploration_type(ExplorationType.DETERMINISTIC):
+        expected = actor(td.clone())["action"]
+    got = greedy(td.clone())["action"]
+    assert got.dtype == expected.dtype and torch.equal(got, expected)
+    assert len(torch.unique(got.reshape(64, -1), dim=0)) > 1  # not one action for every state
 
 
 def test_wrong_actor_output_shape_is_refused_with_expected_and_actual():

@@ -1,13 +1,14 @@
 # @package _global_
 # PPO on MinAtar Space Invaders: Breakout's settings (tuned/ppo-breakout.yaml), not tuned further: the MLP,
-# 64 copies x 64 steps per batch, 4 epochs of 4 minibatches, lr 1e-3 annealed, 4M frames.
+# 64 copies x 64 steps per batch, 8 epochs of 4 minibatches, lr 1e-3 annealed, 3M frames.
 # Seed 0 in the README ("Pixel games").
-total_frames: 4000000
+total_frames: 3000000
 env:
   num_envs: 64
 algo:
   frames_per_batch: 4096
   minibatch_size: 1024
+  epochs: 8
   lr: 0.001
 eval:
   interval_frames: 250000

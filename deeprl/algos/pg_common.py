@@ -19,7 +19,7 @@ from typing import Any
 
 import torch
 from omegaconf import DictConfig
-from tensordict.nn import TensorDictModule
+from tensordict.nn import TensorDictModule, TensorDictSequential
 from torch import nn
 from torchrl.collectors import Collector
 from torchrl.data import Categorical as CategoricalSpec
@@ -117,6 +117,21 @@ def make_actor_critic(cfg: DictConfig, env, network=None) -> tuple[Probabilistic
     return actor, critic
 
 
+def greedy_policy(actor: ProbabilisticActor, action_spec) -> TensorDictSequential:
+    """The actor's most probable action, read off its logits without building the distribution
+    (what ``ProbabilisticActor`` returns in deterministic mode, at a fraction of the cost): the
+    evaluation loop's policy, where each step's overhead is the price."""
+    logits_module = actor[0]  # observation -> logits
+    one_hot = not isinstance(action_spec, CategoricalSpec)
+
+    def most_probable(logits: torch.Tensor) -> torch.Tensor:
+        best = logits.argmax(-1)
+        action = nn.functional.one_hot(best, logits.shape[-1]) if one_hot else best
+        return action.to(action_spec.dtype)
+
+    return TensorDictSequential(logits_module, TensorDictModule(most_probable, in_keys=["logits"], out_keys=["action"]))
+
+
 def advantage_estimator(algo: DictConfig, critic: ValueOperator, kind: str):
     """TorchRL's estimator of advantages and value targets: ``gae`` (GAE(lambda)) or ``nstep``
     (TD(1): discounted rewards to the end of the episode or of the rollout, bootstrapped from
@@ -176,7 +191,7 @@ def train_on_policy(
     if critic is not None:
         components["critic"] = critic
     state = run.checkpointing({"frames": 0, "updates": 0, "episodes": 0, "wall_seconds": 0.0}, **components)
-    evaluator = Evaluator(cfg, run, eval_env, actor, state, device)
+    evaluator = Evaluator(cfg, run, eval_env, greedy_policy(actor, env.action_spec_unbatched), state, device)
     session = Session(cfg, run, env, state, evaluator)
     stopped_on_solve = False
     collector = None
@@ -278,4 +293,4 @@ def _explained_variance(data) -> torch.Tensor | None:
 
 def make_eval_policy(cfg: DictConfig, env, network=None):
     actor, _ = make_actor_critic(cfg, env, network)
-    return actor, {"actor": actor}
+    return greedy_policy(actor, env.action_spec_unbatched), {"actor": actor}
