@@ -7,7 +7,7 @@ evaluation read, kept by the env itself rather than by TorchRL transforms:
 - ``episode_reward`` (float32 ``[N, 1]``): the return so far, as ``RewardSum`` writes it.
 
 Same keys, specs and values as ``RewardSum() + StepCounter(max_steps)`` (tested), without the two
-transforms' per-step Python, which is most of a step's cost at a few dozen copies.
+transforms' per-step Python.
 """
 
 from __future__ import annotations
