@@ -29,7 +29,7 @@ THETA_LIMIT, X_LIMIT = 12 * 2 * math.pi / 360, 2.4
 def cartpole_step(state: torch.Tensor, push_right: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     """One Euler step of Gymnasium's CartPole-v1 for a batch: ``(next state, terminated)``.
 
-    Gymnasium's equations with the constants folded and fused ops (addcmul), 17 tensor ops instead
+    Gymnasium's equations with the constants folded and fused ops (addcmul), 18 tensor ops instead
     of 33: at the few dozen copies PPO steps, a step's cost is its number of ops."""
     x_dot, theta, theta_dot = state[:, 1], state[:, 2], state[:, 3]
     cos, sin = torch.cos(theta), torch.sin(theta)
@@ -41,8 +41,7 @@ def cartpole_step(state: torch.Tensor, push_right: torch.Tensor) -> tuple[torch.
     theta_acc = torch.addcmul(sin * GRAVITY, cos, temp, value=-1.0).div_(denominator)
     x_acc = torch.addcmul(temp, theta_acc, cos, value=-POLE_MASS_LENGTH / TOTAL_MASS)
     nxt = torch.add(state, torch.stack([x_dot, x_acc, theta_dot, theta_acc], -1), alpha=TAU)  # s + tau * ds/dt
-    limits = torch.tensor([X_LIMIT, THETA_LIMIT], dtype=state.dtype, device=state.device)
-    terminated = (nxt[:, ::2].abs() > limits).any(-1)  # |x| > 2.4 or |theta| > 12 degrees
+    terminated = (nxt[:, 0].abs() > X_LIMIT) | (nxt[:, 2].abs() > THETA_LIMIT)
     return nxt, terminated
 
 
