@@ -27,21 +27,15 @@ THETA_LIMIT, X_LIMIT = 12 * 2 * math.pi / 360, 2.4
 
 
 def cartpole_step(state: torch.Tensor, push_right: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-    """One Euler step of Gymnasium's CartPole-v1 for a batch: ``(next state, terminated)``.
-
-    Gymnasium's equations with the constants folded and fused ops (addcmul), 18 tensor ops instead
-    of 33: at the few dozen copies PPO steps, a step's cost is its number of ops."""
-    x_dot, theta, theta_dot = state[:, 1], state[:, 2], state[:, 3]
+    """One Euler step of Gymnasium's CartPole-v1 for a batch: ``(next state, terminated)``."""
+    x, x_dot, theta, theta_dot = state.unbind(-1)
+    force = torch.where(push_right, FORCE, -FORCE)
     cos, sin = torch.cos(theta), torch.sin(theta)
-    # temp = (force + m_pole * l * theta_dot^2 * sin) / m_total
-    temp = torch.addcmul(torch.where(push_right, FORCE / TOTAL_MASS, -FORCE / TOTAL_MASS), theta_dot.square(), sin,
-                         value=POLE_MASS_LENGTH / TOTAL_MASS)
-    # theta_acc = (g sin - cos temp) / (l (4/3 - m_pole cos^2 / m_total))
-    denominator = cos.square().mul_(-HALF_LENGTH * MASS_POLE / TOTAL_MASS).add_(HALF_LENGTH * 4.0 / 3.0)
-    theta_acc = torch.addcmul(sin * GRAVITY, cos, temp, value=-1.0).div_(denominator)
-    x_acc = torch.addcmul(temp, theta_acc, cos, value=-POLE_MASS_LENGTH / TOTAL_MASS)
-    nxt = torch.add(state, torch.stack([x_dot, x_acc, theta_dot, theta_acc], -1), alpha=TAU)  # s + tau * ds/dt
-    terminated = (nxt[:, 0].abs() > X_LIMIT) | (nxt[:, 2].abs() > THETA_LIMIT)
+    temp = (force + POLE_MASS_LENGTH * theta_dot**2 * sin) / TOTAL_MASS
+    theta_acc = (GRAVITY * sin - cos * temp) / (HALF_LENGTH * (4.0 / 3.0 - MASS_POLE * cos**2 / TOTAL_MASS))
+    x_acc = temp - POLE_MASS_LENGTH * theta_acc * cos / TOTAL_MASS
+    nxt = torch.stack([x + TAU * x_dot, x_dot + TAU * x_acc, theta + TAU * theta_dot, theta_dot + TAU * theta_acc], -1)
+    terminated = (nxt[..., 0].abs() > X_LIMIT) | (nxt[..., 2].abs() > THETA_LIMIT)
     return nxt, terminated
 
 
