@@ -53,6 +53,14 @@ PIXEL_ENVS = ("catch", "breakout", "freeway", "space_invaders")
 PG_ALGOS = ("reinforce", "a2c", "ppo")  # the policy-gradient family (deeprl/algos/pg_common.py)
 
 
+def _default_choice(group: str) -> str | None:
+    """The option ``configs/config.yaml``'s defaults list picks for ``group``."""
+    for item in OmegaConf.load(CONFIG_DIR / "config.yaml").defaults:
+        if isinstance(item, DictConfig) and group in item:
+            return item[group]
+    return None
+
+
 def default_network(overrides: list[str]) -> list[str]:
     """The network when the command line names none: MinAtar's CNN for DQN on the pixel games, the
     Nature CNN for Atari, and the MLP (the group default) otherwise. The policy-gradient family keeps
@@ -61,7 +69,7 @@ def default_network(overrides: list[str]) -> list[str]:
     choice = {o.split("=", 1)[0].lstrip("+~"): o.split("=", 1)[1] for o in overrides if "=" in o}
     if "network" in choice:
         return overrides
-    env, algo = choice.get("env"), choice.get("algo", "dqn")
+    env, algo = choice.get("env"), choice.get("algo") or _default_choice("algo")
     if env in PIXEL_ENVS and algo not in PG_ALGOS:
         overrides.append("network=minatar_cnn")
     if env == "atari":
