@@ -38,6 +38,13 @@ def seed_everything(seed: int) -> None:
     torch.manual_seed(seed)
 
 
+def make_adam(params, lr: float, eps: float = 1e-8) -> torch.optim.Adam:
+    """Adam with the fused update (one kernel for all parameters, on CPU as on CUDA): the same
+    step as the per-tensor loop, ~0.2 ms less per gradient step for the small networks here,
+    where a PPO or DQN step is only 1-3 ms."""
+    return torch.optim.Adam(params, lr=lr, eps=eps, fused=True)
+
+
 def atomic_write_text(path: Path, text: str) -> None:
     """Write via a temporary file and rename, so a killed run never leaves half a file."""
     tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")

@@ -43,6 +43,7 @@ def train(cfg: DictConfig, run: Run, network=None) -> dict:
         entropy_coeff=algo.entropy_coef,
         critic_coeff=algo.value_coef,
         loss_critic_type=algo.value_loss,
+        functional=False,  # the modules' own parameters: no functional call per step
     )
 
     return train_on_policy(

@@ -32,7 +32,7 @@ from torchrl.objectives import DQNLoss, HardUpdate, SoftUpdate
 
 from deeprl.config import policy_acceleration, resolve_device
 from deeprl.nets import build_network
-from deeprl.run import Evaluator, Run, Session, seeded_envs, whole_batches
+from deeprl.run import Evaluator, Run, Session, make_adam, seeded_envs, whole_batches
 
 
 def make_q_actor(cfg: DictConfig, env, network=None) -> QValueActor:
@@ -93,7 +93,7 @@ def train(cfg: DictConfig, run: Run, network=None) -> dict:
 
     # ---- loss (TD error) and target network ------------------------------------------------
     loss_module, target_updater = make_loss(algo, actor, env.action_spec_unbatched)
-    optimizer = torch.optim.Adam(loss_module.parameters(), lr=algo.lr)
+    optimizer = make_adam(loss_module.parameters(), lr=algo.lr)
     # Optional linear decay of the step size to lr_end over the budget: late, small steps keep a
     # solved policy from being unlearned when the buffer fills with only successful episodes.
     lr_end = algo.lr if algo.lr_end is None else algo.lr_end

@@ -28,7 +28,7 @@ from torchrl.objectives.value import GAE, TD1Estimator
 
 from deeprl.config import ConfigError, policy_acceleration, resolve_device
 from deeprl.nets import ACTIVATIONS, OneBatchDim, build_network
-from deeprl.run import Evaluator, Run, Session
+from deeprl.run import Evaluator, Run, Session, make_adam
 
 # ---- actor and critic ---------------------------------------------------------------------
 
@@ -185,7 +185,7 @@ def train_on_policy(
     """
     algo = cfg.algo
     device = resolve_device(cfg.device)
-    optimizer = torch.optim.Adam(loss_module.parameters(), lr=algo.lr, eps=1e-5)
+    optimizer = make_adam(loss_module.parameters(), lr=algo.lr, eps=1e-5)
 
     components = {"actor": actor, "optimizer": optimizer}
     if critic is not None:

@@ -43,6 +43,8 @@ def train(cfg: DictConfig, run: Run, network=None) -> dict:
         loss_critic_type=algo.value_loss,
         normalize_advantage=algo.normalize_advantage,
         clip_value=algo.clip_value,
+        functional=False,  # the modules' own parameters: no functional call per step (no meta-RL here)
+        log_explained_variance=False,  # logged once per batch by train_on_policy instead
     )
 
     def anneal_clip(left: float) -> None:

@@ -56,7 +56,7 @@ def train(cfg: DictConfig, run: Run, network=None) -> dict:
         critic = ValueOperator(_Zero(), in_keys=["observation"]).to(next(actor.parameters()).device)
 
     returns = advantage_estimator(algo, critic, "nstep")  # TD(1): the reward-to-go G_t
-    loss_module = ReinforceLoss(actor, critic, loss_critic_type=algo.value_loss)
+    loss_module = ReinforceLoss(actor, critic, loss_critic_type=algo.value_loss, functional=False)
 
     terms = {"loss/policy": "loss_actor"}
     if algo.baseline:
