@@ -148,8 +148,10 @@ def test_ppo_resume_continues_frames_and_curve(tmp_path):
     assert len(steps) == len(set(steps)), "the resumed curve must continue, not restart at 0"
     assert steps[0] <= 512 < steps[-1] == 1024
     # the learning rate's annealing follows the new budget, from where the run stopped
+    # (the first resumed batch ends at 640 of 1024 frames: lr * (1 - 640/1024))
+    lr = resolve_config(["algo=ppo", *PPO_TINY]).algo.lr
     lr_after = [v for s, v in sorted(curve["train/lr"]) if s > 512]
-    assert lr_before == 0.0 and 0 < lr_after[0] < 1e-3 and lr_after[-1] == 0.0
+    assert lr_before == 0.0 and lr_after[0] == pytest.approx(lr * (1 - 640 / 1024)) and lr_after[-1] == 0.0
 
 
 @pytest.mark.parametrize("algo", ["ppo", "a2c"])

@@ -1,15 +1,17 @@
 # @package _global_
-# PPO on CartPole-v1, tuned for time-to-solve (python -m deeprl.bench; README): 32 copies of the
-# torch CartPole, 1024 frames per batch (32 steps each), 4 epochs of 2 minibatches of 512, GAE(0.9),
-# a high step size annealed over 200k frames. Few, large gradient steps: each ClipPPOLoss step costs
-# a few ms of fixed overhead on 2 CPU cores. Training stops at the first periodic evaluation that
-# solves the task (20 greedy episodes, mean >= 475), 8192 frames apart because one evaluation costs
-# about as much as collecting 8k frames.
+# PPO on CartPole-v1, tuned for time-to-solve over seeds 0-9 (python -m deeprl.bench; README): 32
+# copies of the torch CartPole, 1024 frames per batch (32 steps each), 10 epochs of 2 minibatches of
+# 512, GAE(0.9), a high step size annealed over 200k frames. Twenty gradient steps per batch make it
+# reliable: every seed 0-9 solves at 16k-25k frames, where 4 epochs at lr 2.5e-3 solved at 8k when
+# lucky and needed up to 90k when not (same median time). Training stops at the first periodic
+# evaluation that solves the task (20 greedy episodes, mean >= 475), 8192 frames apart because one
+# evaluation costs about as much as collecting 8k frames.
 total_frames: 200000
 env:
   num_envs: 32
 algo:
-  lr: 0.0025
+  lr: 0.005
+  epochs: 10
   minibatch_size: 512
   gae_lambda: 0.9
 network:
