@@ -19,6 +19,10 @@ usual "100k steps" figure).
     python -m deeprl.bench                           # everything, seeds 0 1 2
     python -m deeprl.bench --sections solve --algos ppo --seeds 0 1 2 3 4
     python -m deeprl.bench --sections throughput --no-sb3
+    python -m deeprl.bench --sections solve --algos ppo --no-sb3 -- algo.epochs=4   # deeprl with overrides
+
+Overrides after ``--`` apply to deeprl's runs (not SB3's): another config measured the same way,
+for instance rl-zoo's own hyperparameters, which compares the frameworks' cost per frame.
 """
 
 from __future__ import annotations
@@ -110,10 +114,11 @@ def _run_child(module: str, args: list[str], peak_file: Path) -> tuple[int, floa
     return proc.returncode, seconds, peak
 
 
-def deeprl_solve(algo: str, seed: int, out: Path) -> dict:
+def deeprl_solve(algo: str, seed: int, out: Path, overrides: list[str] = ()) -> dict:
     run_dir = out / f"deeprl-{algo}-s{seed}"
     code, process_s, peak = _run_child("deeprl.train", [f"algo={algo}", "env=cartpole", f"seed={seed}",
-                                        f"hydra.run.dir={run_dir}", "progress=off"], out / f"deeprl-{algo}-s{seed}.peak")
+                                        f"hydra.run.dir={run_dir}", "progress=off", *overrides],
+                                       out / f"deeprl-{algo}-s{seed}.peak")
     if code != 0:
         raise SystemExit(f"deeprl.bench: deeprl {algo} seed {seed} failed (exit {code})")
     s = json.loads((run_dir / "summary.json").read_text())
@@ -179,10 +184,10 @@ def sb3_child(algo: str, seed: int, eval_interval: int, result: str) -> None:
                                         "final_eval": float(final), "budget_train_seconds": budget}))
 
 
-def _eval_interval(algo: str) -> int:
+def _eval_interval(algo: str, overrides: list[str] = ()) -> int:
     from deeprl.train import resolve_config
 
-    return int(resolve_config([f"algo={algo}", "env=cartpole"]).eval.interval_frames)
+    return int(resolve_config([f"algo={algo}", "env=cartpole", *overrides]).eval.interval_frames)
 
 
 # ---- the table ------------------------------------------------------------------------------
@@ -259,7 +264,17 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
     parser.add_argument("--no-sb3", action="store_true", help="skip Stable-Baselines3 even if installed")
     parser.add_argument("--out", default="runs/bench", help="directory for runs, bench.md and bench.json")
+    parser.add_argument("overrides", nargs="*", help="key=value overrides for deeprl's runs (after --)")
     args = parser.parse_args(argv)
+    if args.overrides:  # a bad key fails here, in one line, before any run
+        from deeprl.config import ConfigError
+        from deeprl.train import resolve_config
+
+        for algo in args.algos if "solve" in args.sections else ():
+            try:
+                resolve_config([f"algo={algo}", "env=cartpole", *args.overrides])
+            except ConfigError as err:
+                raise SystemExit(f"deeprl.bench: algo={algo}: {err}") from None
     out = Path(args.out) / time.strftime("%Y-%m-%d_%H-%M-%S")
     out.mkdir(parents=True, exist_ok=True)
 
@@ -274,9 +289,9 @@ def main(argv: list[str] | None = None) -> None:
             with_sb3 = False
             print("solve: stable-baselines3 not installed (pip install -e '.[bench]'); deeprl only", flush=True)
         for algo in args.algos:
-            interval = _eval_interval(algo)
+            interval = _eval_interval(algo, args.overrides)
             for seed in args.seeds:
-                runs = [deeprl_solve(algo, seed, out)]
+                runs = [deeprl_solve(algo, seed, out, args.overrides)]
                 if with_sb3:
                     runs.append(sb3_solve(algo, seed, out, interval))
                 for r in runs:
@@ -287,7 +302,8 @@ def main(argv: list[str] | None = None) -> None:
     table = markdown(throughput_rows, solve_rows, summary)
     (out / "bench.md").write_text(table)
     (out / "bench.json").write_text(json.dumps(
-        {"throughput": throughput_rows, "solve": solve_rows, "summary": summary}, indent=2))
+        {"throughput": throughput_rows, "solve": solve_rows, "summary": summary, "deeprl_overrides": args.overrides},
+        indent=2))
     print("\n" + table + f"\nwritten: {out / 'bench.md'}, {out / 'bench.json'}")
 
 

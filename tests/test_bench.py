@@ -1,0 +1,39 @@
+"""``python -m deeprl.bench``: its table's arithmetic and its refusal of a bad override (the runs
+themselves are benchmarks, run by hand)."""
+
+import subprocess
+import sys
+
+from deeprl.bench import markdown, summarise
+
+
+def _row(framework, seed, t, budget=None):
+    return {"framework": framework, "algo": "ppo", "seed": seed, "time_to_solve": t,
+            "time_to_solve_no_eval": None if t is None else t - 0.5, "frames_to_solve": 8192,
+            "final_eval": 500.0, "budget_train_seconds": budget, "peak_mib": 100.0 + seed}
+
+
+def test_summary_gives_median_and_worst_and_the_ratio_to_sb3():
+    rows = [_row("deeprl", s, t) for s, t in enumerate([1.0, 3.0, 2.0])]
+    rows += [_row("sb3", s, t, budget=20.0) for s, t in enumerate([4.0, 8.0, 6.0])]
+    summary = {s["framework"]: s for s in summarise(rows)}
+    assert summary["deeprl"]["median_s"] == 2.0 and summary["deeprl"]["worst_s"] == 3.0
+    assert summary["deeprl"]["median_no_eval_s"] == 1.5 and summary["deeprl"]["peak_mib"] == 102.0
+    assert summary["sb3"]["median_s"] == 6.0 and summary["sb3"]["budget_train_s"] == 20.0
+    table = markdown([], rows, list(summary.values()))
+    assert "1/3.0 of SB3's time-to-solve" in table and "1/10.0 of SB3's full rl-zoo budget" in table
+
+
+def test_an_unsolved_seed_leaves_no_median_or_worst():
+    summary = summarise([_row("deeprl", 0, 1.0), _row("deeprl", 1, None)])[0]
+    assert summary["solved"] == 1 and summary["median_s"] is None and summary["worst_s"] is None
+
+
+def test_a_bad_override_is_refused_in_one_line_before_any_run(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "deeprl.bench", "--sections", "solve", "--algos", "ppo",
+                           "--no-sb3", "--out", str(tmp_path), "--", "algo.epochz=4"],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode != 0
+    assert proc.stderr.strip().splitlines()[-1].startswith("deeprl.bench: algo=ppo: algo.epochz")
+    assert "Traceback" not in proc.stderr
+    assert not any(tmp_path.rglob("summary.json"))
