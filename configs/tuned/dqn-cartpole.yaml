@@ -5,7 +5,8 @@
 # (decaying to 1e-4) buy more learning per second than many small steps. Exploration decays over
 # the first 5k frames and the target network follows fast (tau 0.1). Chosen over seeds 0-9 against
 # the previous 12 steps at lr 2e-3 with 10k frames of exploration and tau 0.05: median frames to
-# solve 22.5k (was 40k), median time 7.6 s (was 20 s, two runs sharing the 2 cores).
+# solve 22.5k (was 40k), median time 7.6 s (was 20 s, two runs sharing the 2 cores); held-out seeds
+# 10-19: 2.6k-48k frames, median 27.5k (python -m deeprl.bench, README).
 # Training stops at the first periodic evaluation that solves the task (20 greedy episodes with
 # mean >= 475); the final evaluation then replays fresh episodes.
 total_frames: 80000
