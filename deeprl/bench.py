@@ -266,15 +266,16 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--out", default="runs/bench", help="directory for runs, bench.md and bench.json")
     parser.add_argument("overrides", nargs="*", help="key=value overrides for deeprl's runs (after --)")
     args = parser.parse_args(argv)
-    if args.overrides:  # a bad key fails here, in one line, before any run
-        from deeprl.config import ConfigError
-        from deeprl.train import resolve_config
+    # deeprl's eval interval per algo (SB3 evaluates at the same one); a bad override fails here, in
+    # one line, before any run
+    from deeprl.config import ConfigError
 
-        for algo in args.algos if "solve" in args.sections else ():
-            try:
-                resolve_config([f"algo={algo}", "env=cartpole", *args.overrides])
-            except ConfigError as err:
-                raise SystemExit(f"deeprl.bench: algo={algo}: {err}") from None
+    intervals = {}
+    for algo in args.algos if "solve" in args.sections else ():
+        try:
+            intervals[algo] = _eval_interval(algo, args.overrides)
+        except ConfigError as err:
+            raise SystemExit(f"deeprl.bench: algo={algo}: {err}") from None
     out = Path(args.out) / time.strftime("%Y-%m-%d_%H-%M-%S")
     out.mkdir(parents=True, exist_ok=True)
 
@@ -289,7 +290,7 @@ def main(argv: list[str] | None = None) -> None:
             with_sb3 = False
             print("solve: stable-baselines3 not installed (pip install -e '.[bench]'); deeprl only", flush=True)
         for algo in args.algos:
-            interval = _eval_interval(algo, args.overrides)
+            interval = intervals[algo]
             for seed in args.seeds:
                 runs = [deeprl_solve(algo, seed, out, args.overrides)]
                 if with_sb3:

@@ -40,8 +40,8 @@ def seed_everything(seed: int) -> None:
 
 def make_adam(params, lr: float, eps: float = 1e-8) -> torch.optim.Adam:
     """Adam with the fused update (one kernel for all parameters, on CPU as on CUDA): the same
-    step as the per-tensor loop, ~0.2 ms less per gradient step for the small networks here,
-    where a PPO or DQN step is only 1-3 ms."""
+    update as the per-tensor loop up to rounding, ~0.2 ms less per gradient step for the small
+    networks here, where a PPO or DQN step is only 2-3 ms."""
     return torch.optim.Adam(params, lr=lr, eps=eps, fused=True)
 
 
