@@ -4,9 +4,9 @@
 # 512, GAE(0.9), a high step size annealed over 200k frames. Twenty gradient steps per batch make it
 # reliable: seeds 0-9 solve at 16k-25k frames (held-out seeds 10-19 at 16k-41k), where 4 epochs at
 # lr 2.5e-3 solved at 8k when lucky and needed up to 90k when not (same median time on seeds 0-9,
-# a third of the worst). Training stops at the first periodic evaluation that solves the task (20 greedy
-# episodes, mean >= 475), 8192 frames apart because one evaluation costs about as much as
-# collecting 8k frames.
+# a third of the worst). Training stops at the first periodic evaluation that solves the task
+# (20 greedy episodes, mean >= 475), 8192 frames apart because one evaluation costs about as much
+# as collecting 8k frames.
 total_frames: 200000
 env:
   num_envs: 32
