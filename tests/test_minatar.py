@@ -75,6 +75,7 @@ def test_breakout_starts_with_three_rows_of_bricks_and_the_ball_at_a_wall():
     assert bricks[:, 1:4].all() and not bricks[:, [0, 4, 5, 6, 7, 8, 9]].any()
     assert set(env.ball_x.tolist()) == {0, 9} and (env.ball_y == 3).all()
     assert ((env.ball_x == 0) == (env.dir == 2)).all()  # heading down, away from its wall
+    assert (env.paddle == 4).all()  # MinAtar's start column
 
 
 def test_breakout_ball_bounces_off_the_side_walls_and_the_ceiling():

@@ -1,6 +1,6 @@
 """Breakout, MinAtar's version (Young & Tian, 2019), batched in torch.
 
-Rules. The paddle moves along the bottom row (row 9), one column per step (actions ``none``,
+Rules. The paddle starts in column 4 and moves along the bottom row (row 9), one column per step (actions ``none``,
 ``left``, ``right``; the walls stop it). Three rows of bricks fill rows 1-3. The ball starts in
 row 3 at the left or the right wall (chosen at random), heading down and away from that wall, and
 moves one cell diagonally per step:
@@ -8,7 +8,8 @@ moves one cell diagonally per step:
 * at a side wall it bounces (its horizontal direction flips, and it stays inside the grid);
 * at the ceiling it bounces down;
 * into a brick: the brick breaks, reward +1, the ball bounces back vertically and stays in the
-  row it came from; at most one brick per step, and none on the step right after a strike;
+  row it came from; at most one brick per step, and none on a step right after one that touched
+  a brick (the ball then passes into the brick's cell);
 * into the bottom row: if the paddle is under where the ball was, it bounces straight back up;
   if the paddle is where the ball is arriving, it bounces up and its horizontal direction flips;
   either way it stays in the row above. Otherwise the ball is lost and the episode terminates.
@@ -51,7 +52,7 @@ class Breakout(GridGame):
         self.ball_y = torch.where(m, 3, self.ball_y)
         self.dir = torch.where(m, torch.where(right_wall, 3, 2), self.dir)
         self.last_x, self.last_y = torch.where(m, self.ball_x, self.last_x), torch.where(m, self.ball_y, self.last_y)
-        self.paddle = torch.where(m, SIZE // 2, self.paddle)
+        self.paddle = torch.where(m, 4, self.paddle)  # MinAtar starts the paddle in column 4
         self.strike = self.strike & ~m
         fresh = m.nonzero().squeeze(-1)
         self.bricks[fresh] = False
@@ -89,7 +90,7 @@ class Breakout(GridGame):
         new_y = torch.where(under_old | under_new, self.ball_y, new_y)
         lost = bottom & ~under_old & ~under_new
 
-        self.strike = breaks
+        self.strike = hits_brick  # as MinAtar: any brick contact (a break or not) holds the next one off
         self.last_x, self.last_y = self.ball_x, self.ball_y
         self.ball_x, self.ball_y, self.dir = new_x, new_y, d
         return breaks.float(), lost

@@ -1,0 +1,116 @@
+"""deeprl's pixel games against their MinAtar twins (the ``minatar`` package's game classes), in
+lockstep: the same start state (the random parts of each reset copied from deeprl's game into
+MinAtar's), the same actions, sticky actions off. Every observation, reward and termination must be
+identical on every step of hundreds of episodes."""
+
+import numpy as np
+import pytest
+import torch
+from tensordict import TensorDict
+
+from deeprl.envs.minatar.games import GAMES
+
+minatar = pytest.importorskip("minatar.environments")  # the test extra installs it
+from minatar.environments import breakout, freeway, space_invaders  # noqa: E402
+
+TWINS = {"breakout": breakout.Env, "freeway": freeway.Env, "space_invaders": space_invaders.Env}
+
+
+class FreewaySpeeds:
+    """Stands in for a Freeway twin's ``numpy`` RandomState: its lane speeds and directions are the
+    ones deeprl's copy ``i`` drew (read after deeprl's step, so a crossing's redraw is already in)."""
+
+    def __init__(self, game, i):
+        self.game, self.i = game, i
+
+    def randint(self, low, high, size):  # MinAtar: speeds = randint(1, 6, 8)
+        return self.game.speed[self.i].abs().numpy().copy()
+
+    def rand(self, size):  # MinAtar: directions = sign(rand(8) - 0.5)
+        return np.where(self.game.speed[self.i].numpy() > 0, 0.75, 0.25)
+
+
+def copy_reset(name, game, twin, i):
+    """Give MinAtar's fresh game copy ``i``'s random start (the rest of a reset is deterministic)."""
+    if name == "breakout":  # which wall the ball starts at
+        twin.ball_x, twin.ball_dir = int(game.ball_x[i]), int(game.dir[i])
+        twin.last_x = twin.ball_x
+    elif name == "freeway":  # the lane speeds
+        twin.random = FreewaySpeeds(game, i)
+        for lane, speed in enumerate(game.speed[i].tolist()):
+            twin.cars[lane][2:4] = [abs(speed), speed]
+
+
+def play_in_lockstep(name, policy, copies, steps, seed=0):
+    """Step ``copies`` deeprl games and as many MinAtar games together; returns every finished
+    episode's return. Fails on the first step where the two disagree."""
+    game = GAMES[name](copies, "cpu", sticky=0.0)
+    game.set_seed(seed)
+    twins = [TWINS[name]() for _ in range(copies)]
+    minimal = twins[0].minimal_action_set()  # deeprl's action k is MinAtar's minimal_action_set()[k]
+    obs = game.reset()["observation"]
+    for i, twin in enumerate(twins):
+        twin.reset()
+        copy_reset(name, game, twin, i)
+    rng = np.random.default_rng(seed)
+    running, returns = np.zeros(copies), []
+    for t in range(steps):
+        for i, twin in enumerate(twins):
+            expected = np.transpose(twin.state(), (2, 0, 1))
+            assert np.array_equal(obs[i].numpy(), expected), f"{name}: observation differs at step {t}, copy {i}"
+        action = policy(game, rng)
+        out = game.step(TensorDict({"action": action}, batch_size=[copies]))["next"]
+        reward, terminated = out["reward"].reshape(copies), out["terminated"].reshape(copies)
+        for i, twin in enumerate(twins):
+            twin_reward, twin_terminal = twin.act(minimal[int(action[i])])
+            assert (reward[i].item(), terminated[i].item()) == (twin_reward, twin_terminal), (
+                f"{name}: (reward, terminated) differs at step {t}, copy {i}"
+            )
+        running += reward.numpy()
+        obs = out["observation"]
+        if terminated.any():
+            fresh = game.reset(TensorDict({"_reset": terminated.unsqueeze(-1)}, batch_size=[copies]))
+            obs = torch.where(terminated.view(-1, 1, 1, 1), fresh["observation"], obs)
+            for i in terminated.nonzero().squeeze(-1).tolist():
+                returns.append(running[i])
+                running[i] = 0
+                twins[i].reset()
+                copy_reset(name, game, twins[i], i)
+    return returns
+
+
+def uniform_random(game, rng):
+    return torch.as_tensor(rng.integers(len(game.actions), size=game.batch_size[0]))
+
+
+def follow_the_ball(game, rng):
+    """Breakout's paddle chases the ball's column, with a random action 2% of the time: long
+    rallies that clear walls (and see them rebuilt), and episodes that still end."""
+    chase = torch.where(game.ball_x < game.paddle, 1, torch.where(game.ball_x > game.paddle, 2, 0))
+    slip = torch.as_tensor(rng.random(game.batch_size[0]) < 0.02)
+    return torch.where(slip, uniform_random(game, rng), chase)
+
+
+def mostly_up(game, rng):
+    """Freeway's chicken goes up 70% of the time, so it crosses often (new lane speeds each time)."""
+    return torch.where(torch.as_tensor(rng.random(game.batch_size[0]) < 0.7), 1, uniform_random(game, rng))
+
+
+@pytest.mark.parametrize(
+    "name, policy, copies, steps, min_episodes",
+    [
+        ("breakout", uniform_random, 32, 400, 300),
+        ("breakout", follow_the_ball, 32, 3000, 300),
+        ("space_invaders", uniform_random, 32, 400, 200),
+        ("freeway", uniform_random, 40, 2600, 40),
+        ("freeway", mostly_up, 100, 2600, 100),
+    ],
+    ids=["breakout-random", "breakout-follow", "space_invaders-random", "freeway-random", "freeway-up"],
+)
+def test_pixel_game_plays_exactly_like_its_minatar_twin(name, policy, copies, steps, min_episodes):
+    returns = play_in_lockstep(name, policy, copies, steps)
+    assert len(returns) >= min_episodes
+    if policy is follow_the_ball:
+        assert max(returns) > 30  # some rally broke a whole wall of 30 bricks and played on into the next
+    if policy is mostly_up:
+        assert sum(returns) >= 100  # many crossings, each redrawing the lane speeds
