@@ -9,9 +9,11 @@ defaults:
   - network: mlp
   - logger: tensorboard
   - optional tuned: ${algo}-${env}
+  - override hydra/job_logging: none  # deeprl writes the run's train.log itself (deeprl/run.py)
 
 seed: 0                 # drives torch, numpy, random, the envs and their action spaces
 device: cpu             # cpu | cuda | auto (cuda when available)
+threads: auto           # torch's intra-op threads: auto (1 per run; README "Threads") or a number
 total_frames: 50000     # environment steps, summed over parallel envs
 resume: null            # a run directory: continue its last checkpoint in the same directory
 progress: auto          # auto (bar on a terminal, lines otherwise) | bar | lines | off

@@ -8,18 +8,19 @@ the modules of those names shadow attributes, hence ``learn`` and ``evaluate_run
     returns = deeprl.evaluate_run(summary["run_dir"], episodes=20)
 """
 
-from deeprl.api import learn
 from deeprl.config import ConfigError
-from deeprl.envs import make_env, make_mdp
 
 __version__ = "0.1.0"
 __all__ = ["learn", "evaluate_run", "make_env", "make_mdp", "ConfigError", "__version__"]
 
+# Imported on first use: `import deeprl` (and the CLI's config errors) need neither torch nor
+# torchrl, and `python -m deeprl.evaluate` does not find itself half-imported.
+_LAZY = {"learn": "deeprl.api", "evaluate_run": "deeprl.evaluate", "make_env": "deeprl.envs", "make_mdp": "deeprl.envs"}
+
 
 def __getattr__(name: str):
-    # imported on first use, so `python -m deeprl.evaluate` does not find itself half-imported
-    if name == "evaluate_run":
-        from deeprl.evaluate import evaluate_run
+    if name in _LAZY:
+        import importlib
 
-        return evaluate_run
+        return getattr(importlib.import_module(_LAZY[name]), name)
     raise AttributeError(f"module 'deeprl' has no attribute {name!r}")

@@ -7,15 +7,13 @@ from typing import Sequence
 
 from omegaconf import open_dict
 
-from deeprl.nets import NetworkSpec, network_config
-
 
 def learn(
     algo: str = "dqn",
     env: str = "cartpole",
     *,
     overrides: Sequence[str] = (),
-    network: NetworkSpec = None,
+    network=None,
     run_dir: str | Path | None = None,
 ) -> dict:
     """Train ``algo`` on ``env`` and return the run's summary (also written to summary.json).
@@ -25,6 +23,7 @@ def learn(
     (see the contract in :mod:`deeprl.nets`). ``run_dir`` defaults to the CLI's layout
     ``runs/<algo>-<env>/<date>_<time>-s<seed>``; pass ``overrides=["resume=<dir>"]`` to resume.
     """
+    from deeprl.nets import network_config
     from deeprl.train import default_run_dir, resolve_config, run_training
 
     cfg = resolve_config([f"algo={algo}", f"env={env}", *overrides])

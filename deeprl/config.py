@@ -9,15 +9,19 @@ anything is built. A failure raises :class:`ConfigError`, which the CLI prints a
 
 from __future__ import annotations
 
+import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Iterable
 
-import torch
 from omegaconf import DictConfig, OmegaConf
 
+# No torch, torchrl or env import at module level: a config error, --help and `import deeprl` answer
+# without them (torch alone takes ~2 s to import, torchrl ~1.5 s more).
+
 CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs"
+CONFIG_FILE = "config.yaml"  # the resolved config in a run directory
 GROUPS = ("algo", "env", "network", "logger")
 
 
@@ -48,8 +52,10 @@ def _one_line(err: BaseException) -> str:
 
 
 # Pixel games default to MinAtar's CNN (configs/network/minatar_cnn.yaml), Atari to the Nature CNN,
-# unless network= is given.
+# unless network= is given. Env families by name, here so validation needs no env import
+# (tests/test_course_envs.py checks them against deeprl.envs' GAMES and COURSE_MDPS).
 PIXEL_ENVS = ("catch", "breakout", "freeway", "space_invaders")
+COURSE_ENVS = ("gridworld", "chain", "five_state", "recycling", "bandit10", "frozenlake", "cliffwalking", "taxi")
 PG_ALGOS = ("reinforce", "a2c", "ppo")  # the policy-gradient family (deeprl/algos/pg_common.py)
 
 
@@ -104,7 +110,7 @@ def compose(overrides: list[str]) -> DictConfig:
 
 @dataclass(frozen=True)
 class Rule:
-    kind: str  # int | float | bool | str | choice | int_list | str_or_null | float_or_null | any
+    kind: str  # int | float | bool | str | choice | int_list | str_or_null | float_or_null | int_or_auto | any
     low: float | None = None
     high: float | None = None
     low_open: bool = False  # True: value must be > low (not >=)
@@ -115,7 +121,7 @@ class Rule:
             return f"one of {', '.join(self.choices)}"
         what = {"int": "an integer", "float": "a number", "bool": "true or false", "str": "a string",
                 "int_list": "a list of positive integers", "str_or_null": "a path or null",
-                "float_or_null": "a number or null", "any": "a value"}[self.kind]
+                "float_or_null": "a number or null", "int_or_auto": "auto or an integer", "any": "a value"}[self.kind]
         if self.low is not None and self.high is not None:
             left = "(" if self.low_open else "["
             return f"{what} in {left}{self.low:g}, {self.high:g}]"
@@ -128,6 +134,8 @@ class Rule:
             return True
         if self.kind in ("str_or_null", "float_or_null") and value is None:
             return True
+        if self.kind == "int_or_auto" and value == "auto":
+            return True
         if self.kind == "choice":
             return value in self.choices
         if self.kind == "bool":
@@ -138,7 +146,7 @@ class Rule:
             return isinstance(value, (list, tuple)) and all(
                 isinstance(v, int) and not isinstance(v, bool) and v > 0 for v in value
             )
-        if self.kind == "int" and (not isinstance(value, int) or isinstance(value, bool)):
+        if self.kind in ("int", "int_or_auto") and (not isinstance(value, int) or isinstance(value, bool)):
             return False
         if self.kind in ("float", "float_or_null") and (
             not isinstance(value, (int, float)) or isinstance(value, bool)
@@ -167,6 +175,7 @@ UNIT = FLOAT(0.0, 1.0)  # probabilities, discounts
 COMMON_RULES: dict[str, Rule] = {
     "seed": INT(0),
     "device": CHOICE("cpu", "cuda", "auto"),
+    "threads": Rule("int_or_auto", 1),
     "total_frames": INT(1),
     "resume": Rule("str_or_null"),
     "progress": CHOICE("auto", "bar", "lines", "off"),
@@ -199,21 +208,31 @@ ENV_RULES: dict[str, dict[str, Rule]] = {
 }
 
 
+ENV_SHARED_KEYS = ("name", "num_envs", "solved_return")
+
+
+def env_defaults(name: str) -> dict[str, Any]:
+    """The env's own parameters from ``configs/env/<name>.yaml``: the one definition of an env's
+    defaults, read by ``make_env`` and composed by the CLI (``env=<name>``) alike. Excludes the
+    keys every env shares (``name``, ``num_envs``, ``solved_return``)."""
+    path = CONFIG_DIR / "env" / f"{name}.yaml"
+    if not path.is_file():
+        return {}
+    node = OmegaConf.load(path)
+    return {k: OmegaConf.to_object(v) if OmegaConf.is_config(v) else v
+            for k, v in node.items() if k not in ENV_SHARED_KEYS}
+
+
 def _course_env_rules() -> dict[str, dict[str, Rule]]:
-    """Rules for the course envs' MDP parameters that their YAML exposes, typed by the builders'
-    keyword defaults (the builders check ranges themselves; validate() builds the MDP once)."""
-    import inspect
-
-    from deeprl.envs.course import COURSE_MDPS
-
+    """Rules for the course envs' MDP parameters, typed by their values in ``configs/env/<env>.yaml``
+    (the one definition of an env's defaults; the MDP builders check ranges themselves, and
+    validate() builds the MDP once)."""
     kinds = {bool: BOOL, int: INT(), float: FLOAT(), str: Rule("str")}
     rules = {}
-    for env, builder in COURSE_MDPS.items():
-        exposed = OmegaConf.load(CONFIG_DIR / "env" / f"{env}.yaml") if (CONFIG_DIR / "env" / f"{env}.yaml").is_file() else {}
+    for env in COURSE_ENVS:
         env_rules = {"env.max_episode_steps": INT(1), "env.solved_return": Rule("float_or_null")}
-        for param in inspect.signature(builder).parameters.values():
-            if param.name in exposed:
-                env_rules[f"env.{param.name}"] = kinds.get(type(param.default), Rule("any"))
+        for key, value in env_defaults(env).items():
+            env_rules.setdefault(f"env.{key}", kinds.get(type(value), Rule("any")))
         rules[env] = env_rules
     return rules
 
@@ -396,19 +415,11 @@ def _check_course_env(cfg: DictConfig) -> None:
 
 def _cross_checks(cfg: DictConfig) -> None:
     a, e = cfg.algo, cfg.env
-    if cfg.device == "cuda" and not torch.cuda.is_available():
-        raise ConfigError("device: expected cpu or auto on this machine (torch.cuda.is_available() is False), got 'cuda'")
-    if cfg.cudagraphs and resolve_device(cfg.device).type != "cuda":
-        raise ConfigError(f"cudagraphs: CUDA graphs need device=cuda, got device={cfg.device}")
     if (cfg.compile or cfg.cudagraphs) and a.name in TABULAR_ALGOS:
         raise ConfigError(f"compile: the tabular algo {a.name!r} has no network to compile")
-    from deeprl.envs.course import COURSE_MDPS
-
-    if e.name in COURSE_MDPS:
-        _check_course_env(cfg)
-    if a.name in TABULAR_ALGOS and e.name not in COURSE_MDPS:
+    if a.name in TABULAR_ALGOS and e.name not in COURSE_ENVS:
         raise ConfigError(
-            f"env: {a.name} needs a tabular course env ({', '.join(COURSE_MDPS)}), got {e.name!r}"
+            f"env: {a.name} needs a tabular course env ({', '.join(COURSE_ENVS)}), got {e.name!r}"
         )
     if a.name == "bandit" and e.name != "bandit10":
         raise ConfigError(f"env: the bandit testbed runs on env=bandit10, got {e.name!r}")
@@ -442,6 +453,16 @@ def _cross_checks(cfg: DictConfig) -> None:
             raise ConfigError(
                 f"algo.frames_per_batch: expected a multiple of env.num_envs ({e.num_envs}), got {a.frames_per_batch}"
             )
+    # Last, the checks that import torch (and build a course MDP): every other error answers without it.
+    if cfg.device == "cuda" or cfg.cudagraphs:
+        import torch
+
+        if cfg.device == "cuda" and not torch.cuda.is_available():
+            raise ConfigError("device: expected cpu or auto on this machine (torch.cuda.is_available() is False), got 'cuda'")
+        if cfg.cudagraphs and resolve_device(cfg.device).type != "cuda":
+            raise ConfigError(f"cudagraphs: CUDA graphs need device=cuda, got device={cfg.device}")
+    if e.name in COURSE_ENVS:
+        _check_course_env(cfg)
 
 
 def policy_acceleration(cfg: DictConfig) -> dict:
@@ -451,7 +472,35 @@ def policy_acceleration(cfg: DictConfig) -> dict:
     return {"compile_policy": True if cfg.compile else None, "cudagraph_policy": True if cfg.cudagraphs else None}
 
 
-def resolve_device(name: str) -> torch.device:
+def resolve_device(name: str) -> "torch.device":  # noqa: F821
+    import torch
+
     if name == "auto":
         return torch.device("cuda" if torch.cuda.is_available() else "cpu")
     return torch.device(name)
+
+
+def resolve_threads(threads: int | str) -> int:
+    """Torch's intra-op threads for one run. ``auto`` is 1: the networks here are small, and on 2 cores
+    a second busy process beside a 2-thread run makes both several times slower (OpenMP's spinning
+    threads oversubscribe the cores), while a second thread for a run alone gained at most a quarter
+    (README, "Threads")."""
+    return 1 if threads == "auto" else int(threads)
+
+
+def apply_threads(threads: int | str) -> int:
+    """Set torch's intra-op thread count (before the run does any torch work); returns it."""
+    import torch
+
+    n = resolve_threads(threads)
+    torch.set_num_threads(n)
+    return n
+
+
+
+
+def load_run_config(run_dir: str | Path) -> DictConfig:
+    path = Path(run_dir) / CONFIG_FILE
+    if not path.is_file():
+        raise ConfigError(f"resume: expected a run directory holding {CONFIG_FILE}, got {str(run_dir)!r}")
+    return OmegaConf.load(path)

@@ -10,9 +10,9 @@ from pathlib import Path
 import torch
 from torchrl.checkpoint import Checkpoint, resolve_checkpoint_path
 
-from deeprl.config import ConfigError, resolve_device
+from deeprl.config import ConfigError, load_run_config, resolve_device
 from deeprl.envs import env_kwargs, make_env
-from deeprl.run import CHECKPOINT_DIR, evaluate_policy, load_run_config, seed_everything
+from deeprl.run import CHECKPOINT_DIR, evaluate_policy, seed_everything
 
 
 def evaluate_run(run_dir: str | Path, episodes: int = 20, network=None, seed: int | None = None) -> torch.Tensor:

@@ -7,6 +7,7 @@ module the bookkeeping: ``Run`` owns the run directory and everything written in
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -23,10 +24,10 @@ from tensordict import TensorDictBase
 from torchrl.checkpoint import Checkpoint, GlobalRNGState, RunCheckpointer
 from torchrl.envs import EnvBase, ExplorationType, set_exploration_type
 
-from deeprl.config import ConfigError
+from deeprl.config import CONFIG_FILE, ConfigError
 
-CONFIG_FILE = "config.yaml"
 SUMMARY_FILE = "summary.json"
+LOG_FILE = "train.log"
 CHECKPOINT_DIR = "checkpoints"
 TB_DIR = "tb"
 
@@ -72,12 +73,13 @@ class _NullWriter:
 
 
 class Progress:
-    """A tqdm bar over frames on a terminal; plain periodic lines otherwise (CI logs)."""
+    """A tqdm bar over frames on a terminal; plain periodic lines otherwise (CI logs). The periodic
+    lines also go to ``log`` (the run's ``train.log``) whatever the mode."""
 
-    def __init__(self, mode: str, total: int, initial: int = 0, every_seconds: float = 10.0):
+    def __init__(self, mode: str, total: int, initial: int = 0, every_seconds: float = 10.0, log=None):
         if mode == "auto":
             mode = "bar" if sys.stderr.isatty() else "lines"
-        self.mode, self.total, self.frames = mode, total, initial
+        self.mode, self.total, self.frames, self.log = mode, total, initial, log
         self.every, self.last_print = every_seconds, 0.0
         self.bar = None
         if mode == "bar":
@@ -90,12 +92,15 @@ class Progress:
         if self.bar is not None:
             self.bar.update(frames - self.frames)
             self.bar.set_postfix(shown, refresh=False)
-        elif self.mode == "lines":
-            now = time.monotonic()
-            if now - self.last_print >= self.every or frames >= self.total:
-                self.last_print = now
-                pairs = " ".join(f"{k}={v}" for k, v in shown.items())
-                print(f"[{frames}/{self.total} frames] {pairs}", flush=True)
+        now = time.monotonic()
+        if now - self.last_print >= self.every or frames >= self.total:
+            self.last_print = now
+            line = f"[{frames}/{self.total} frames] " + " ".join(f"{k}={v}" for k, v in shown.items())
+            if self.mode == "lines":
+                print(line, flush=True)  # with stdout teed to the log, this writes both
+            elif self.log is not None:
+                self.log.write(line + "\n")
+                self.log.flush()
         self.frames = frames
 
     def close(self) -> None:
@@ -168,8 +173,8 @@ class Session:
         run.open_writer(state["frames"])
         self.run, self.state, self.evaluator = run, state, evaluator
         self.remaining = whole_batches(cfg.total_frames - state["frames"], cfg.algo.frames_per_batch)
-        self.progress = Progress(cfg.progress, state["frames"] + self.remaining, initial=state["frames"])
-        self.start, self.frames, self.last_return, self.fps = time.monotonic(), 0, None, 0.0
+        self.progress = Progress(cfg.progress, state["frames"] + self.remaining, initial=state["frames"], log=run.log_file)
+        self.start, self.frames, self.last_return, self.fps = time.monotonic(), 0, None, None
 
     def collected(self, data: TensorDictBase) -> int:
         """Count a collected batch; returns its frames."""
@@ -178,13 +183,19 @@ class Session:
         self.frames += n
         return n
 
-    def episode_scalars(self, data: TensorDictBase) -> dict:
-        """The batch's finished episodes (one sync per batch) and this session's frames/s."""
+    def episode_scalars(self, data: TensorDictBase, updated: bool = True) -> dict:
+        """The batch's finished episodes (one sync per batch) and the training frames/s: frames per
+        second since the last batch without gradient steps (``updated`` False: a warm-up batch,
+        which runs at the env's speed and would flatten the curve), logged from the first batch
+        with updates on."""
         returns, lengths = episode_stats(data)
         self.state["episodes"] += returns.numel()
         if returns.numel():
             self.last_return = returns.float().mean().item()
-        self.fps = self.frames / max(time.monotonic() - self.start, 1e-9)
+        if updated:
+            self.fps = self.frames / max(time.monotonic() - self.start, 1e-9)
+        else:
+            self.start, self.frames, self.fps = time.monotonic(), 0, None
         return {
             "train/episode_return": self.last_return if returns.numel() else None,
             "train/episode_length": lengths.float().mean() if lengths.numel() else None,
@@ -194,7 +205,7 @@ class Session:
     def end_batch(self) -> bool:
         """Evaluate if due, checkpoint, show progress; True when training should stop (solved)."""
         frames = self.state["frames"]
-        stop = self.evaluator.due(frames)
+        stop = self.evaluator.maybe_evaluate(frames)
         self.run.save_checkpoint(self.state)
         self.progress.update(frames, ret=self.last_return, eval=self.evaluator.last, fps=self.fps)
         return stop
@@ -230,6 +241,9 @@ class Evaluator:
             state.setdefault(key, value)
         interval = cfg.eval.interval_frames
         self.next = (state["frames"] // interval + 1) * interval
+        if run.resuming and state["solve_frames"] is not None:
+            print(f"deeprl: this run first solved at {state['solve_frames']} frames; it trains on to "
+                  f"total_frames={cfg.total_frames} (stop-on-solve acts on the first solve only)", flush=True)
         # Videos of an evaluation episode: at the end, and every eval.video_every evaluations.
         from deeprl.envs import ENVS
 
@@ -254,9 +268,10 @@ class Evaluator:
         course = optimality_report(self.run, self.cfg, self.mdp, self.policy, frames, self.device)
         return returns, course, course["optimal_action_fraction"] == 1.0
 
-    def due(self, frames: int) -> bool:
-        """Evaluate if an interval has passed; True when training should stop (solved and
-        ``eval.stop_on_solve``)."""
+    def maybe_evaluate(self, frames: int) -> bool:
+        """Evaluate if an interval has passed (logs ``eval/*``, records and prints the run's first
+        solve); True when training should stop: this evaluation is the run's first solve and
+        ``eval.stop_on_solve`` is on."""
         if frames < self.next:
             return False
         self.next += self.cfg.eval.interval_frames
@@ -266,14 +281,13 @@ class Evaluator:
         returns, _, solved = self._score(frames, video=every > 0 and self.evaluations % every == 0)
         self.last = returns.mean().item()
         self.state["eval_seconds"] += time.monotonic() - start
-        if solved and self.state["solve_seconds"] is None:
-            self.state["solve_seconds"] = round(self.run.wall_seconds(), 3)
-            self.state["solve_frames"] = frames
-            self.state["solve_eval_seconds"] = round(self.state["eval_seconds"], 3)
-        if solved and self.cfg.eval.stop_on_solve:
-            print(f"deeprl: solved at {frames} frames (eval return {self.last:.2f})")
-            return True
-        return False
+        if not solved or self.state["solve_frames"] is not None:
+            return False  # stop-on-solve acts on a run's first solve only: a resumed solved run trains on
+        self.state["solve_seconds"] = round(self.run.wall_seconds(), 3)
+        self.state["solve_frames"] = frames
+        self.state["solve_eval_seconds"] = round(self.state["eval_seconds"], 3)
+        print(f"deeprl: solved at {frames} frames (eval return {self.last:.2f})", flush=True)
+        return bool(self.cfg.eval.stop_on_solve)
 
     def finish(self, frames: int, stopped_on_solve: bool, **extra: Any) -> dict:
         """The final evaluation on fresh episodes, and ``summary.json``."""
@@ -289,16 +303,36 @@ class Evaluator:
         )
 
 
+class _Tee:
+    """A text stream that writes to ``stream`` and to ``log`` (what Python's stdout lacks: a copy
+    of everything a run prints, tables and notes included, in its ``train.log``)."""
+
+    def __init__(self, stream, log):
+        self.stream, self.log = stream, log
+
+    def write(self, text: str) -> int:
+        self.log.write(text)
+        return self.stream.write(text)
+
+    def flush(self) -> None:
+        self.log.flush()
+        self.stream.flush()
+
+    def __getattr__(self, name: str):  # isatty, encoding, fileno, ...: the console's
+        return getattr(self.stream, name)
+
+
 class Run:
     """A run directory and everything written into it.
 
-    Layout: ``config.yaml`` (resolved), ``tb/`` (TensorBoard events), ``checkpoints/``
-    (rotated, atomic TorchRL checkpoints) and ``summary.json``.
+    Layout: ``config.yaml`` (resolved), ``train.log`` (what the run printed: its header, the
+    config, progress lines, the final evaluation; appended to on resume), ``tb/`` (TensorBoard
+    events), ``checkpoints/`` (rotated, atomic TorchRL checkpoints) and ``summary.json``.
     """
 
     def __init__(self, cfg: DictConfig, run_dir: str | Path):
         self.cfg = cfg
-        self.dir = Path(run_dir)
+        self.dir = Path(run_dir).absolute()  # summary.json's run_dir, the same from the CLI and the API
         self.dir.mkdir(parents=True, exist_ok=True)
         self.resuming = bool(cfg.get("resume"))
         self.started = time.monotonic()
@@ -306,6 +340,21 @@ class Run:
         self.writer: Any = _NullWriter()
         self.checkpointer: RunCheckpointer | None = None
         atomic_write_text(self.dir / CONFIG_FILE, OmegaConf.to_yaml(cfg, resolve=True))
+        self.log_file = open(self.dir / LOG_FILE, "a", encoding="utf-8")
+
+    @contextlib.contextmanager
+    def printing_to_log(self):
+        """While inside, everything printed to stdout is also appended to ``train.log``."""
+        stdout = sys.stdout
+        sys.stdout = _Tee(stdout, self.log_file)
+        try:
+            yield
+        except ConfigError as err:  # the CLI prints it to stderr; the log keeps it too
+            self.log_file.write(f"deeprl: error: {err}\n")
+            raise
+        finally:
+            sys.stdout = stdout
+            self.log_file.flush()
 
     # ---- TensorBoard ------------------------------------------------------------------------
     def open_writer(self, start_frame: int) -> None:
@@ -437,9 +486,3 @@ class Run:
         self.writer.close()
         return summary
 
-
-def load_run_config(run_dir: str | Path) -> DictConfig:
-    path = Path(run_dir) / CONFIG_FILE
-    if not path.is_file():
-        raise ConfigError(f"resume: expected a run directory holding {CONFIG_FILE}, got {str(run_dir)!r}")
-    return OmegaConf.load(path)

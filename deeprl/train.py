@@ -18,8 +18,7 @@ from typing import Iterable
 
 from omegaconf import DictConfig, OmegaConf, open_dict
 
-from deeprl.config import GROUPS, ConfigError, compose, default_network, validate
-from deeprl.run import load_run_config
+from deeprl.config import GROUPS, ConfigError, apply_threads, compose, default_network, load_run_config, validate
 
 # algo name -> module with train(cfg, run, network) and make_eval_policy(cfg, env, network)
 ALGOS = {
@@ -87,18 +86,30 @@ def default_run_dir(cfg: DictConfig) -> Path:
 
 def run_training(cfg: DictConfig, run_dir: str | Path, network=None) -> dict:
     """Train ``cfg.algo`` in ``run_dir``; returns the summary dict (also in summary.json)."""
+    validate(cfg)
+    asked = cfg.threads
+    with open_dict(cfg):
+        cfg.threads = apply_threads(asked)  # before any torch work; config.yaml records the number used
     from deeprl.run import Run
 
-    validate(cfg)
     run = Run(cfg, run_dir)
-    summary = algo_module(cfg.algo.name).train(cfg, run, network=network)
-    print(f"run directory: {run.dir}")
-    print(
-        f"final evaluation: mean return {summary['eval_return_mean']:.2f} "
-        f"± {summary['eval_return_std']:.2f} over {summary['eval_episodes']} episodes "
-        f"({summary['frames']} frames, {summary['wall_seconds']:.1f} s)",
-        flush=True,
-    )
+    with run.printing_to_log():
+        print(
+            f"deeprl: {cfg.algo.name} on {cfg.env.name}, seed {cfg.seed}, {cfg.total_frames} frames, "
+            f"device {cfg.device}, threads {cfg.threads}{' (auto)' if asked == 'auto' else ''}",
+            flush=True,
+        )
+        print(f"run directory: {run.dir}", flush=True)
+        run.log_file.write("config:\n" + OmegaConf.to_yaml(cfg, resolve=True))  # the console gets the header only
+        summary = algo_module(cfg.algo.name).train(cfg, run, network=network)
+        print(f"run directory: {run.dir}")
+        print(
+            f"final evaluation: mean return {summary['eval_return_mean']:.2f} "
+            f"± {summary['eval_return_std']:.2f} over {summary['eval_episodes']} episodes "
+            f"({summary['frames']} frames, {summary['wall_seconds']:.1f} s)",
+            flush=True,
+        )
+    run.log_file.close()
     return summary
 
 

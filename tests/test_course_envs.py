@@ -172,3 +172,11 @@ def test_bad_gridworld_parameters_and_names():
         make_mdp("gridworld").action_index("jump")
     with pytest.raises(ValueError, match="start: expected a cell"):
         make_mdp("gridworld", start=(2, 2))
+
+
+def test_the_config_knows_every_env_family_without_importing_the_envs():
+    from deeprl.config import COURSE_ENVS as CONFIG_COURSE_ENVS
+    from deeprl.config import PIXEL_ENVS
+    from deeprl.envs.minatar.games import GAMES
+
+    assert sorted(CONFIG_COURSE_ENVS) == COURSE_ENVS and sorted(PIXEL_ENVS) == sorted(GAMES)

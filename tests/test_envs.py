@@ -133,3 +133,41 @@ def test_torch_envs_count_steps_and_returns_like_stepcounter_and_rewardsum(name,
     assert rollout["next", "truncated"].any()  # the limit was reached
     if name != "catch":  # catch ends every 9 steps, after the limit of 5
         assert (rollout["next", "terminated"] & ~rollout["next", "truncated"]).any()  # and episodes ended on their own
+
+
+def _names_buildable_here():
+    from deeprl.envs import ENVS
+
+    names = sorted(ENVS)
+    try:
+        import ale_py  # noqa: F401  (the atari extra)
+    except ImportError:
+        names.remove("atari")
+    return names
+
+
+@pytest.mark.parametrize("name", _names_buildable_here())
+def test_make_env_builds_the_env_the_cli_trains_on(name):
+    """make_env(name)'s defaults are the env config's (configs/env/<name>.yaml): the same specs (time
+    limit, frame stack) and, seeded alike, the same random rollout (sticky actions, MDP parameters)."""
+    from deeprl.config import compose
+    from deeprl.run import seeded_envs
+
+    cfg = compose([f"env={name}"])
+    cli_env, _ = seeded_envs(cfg)
+    api_env = make_env(name, cfg.env.num_envs, seed=cfg.seed)
+    assert api_env.specs == cli_env.specs
+    rollouts = []
+    for env in (cli_env, api_env):
+        torch.manual_seed(0)  # the random actions
+        rollouts.append(env.rollout(60, break_when_any_done=False))
+    assert (rollouts[0] == rollouts[1]).all()
+
+
+def test_make_env_and_the_env_config_share_their_defaults():
+    from deeprl.config import env_defaults
+
+    env = make_env("freeway")
+    assert env.base_env.max_steps == env_defaults("freeway")["max_episode_steps"] == 3000  # not 1000
+    assert env.base_env.sticky == 0.1
+    assert make_env("freeway", max_episode_steps=7).base_env.max_steps == 7  # an argument still wins

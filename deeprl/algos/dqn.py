@@ -167,7 +167,7 @@ def train(cfg: DictConfig, run: Run, network=None) -> dict:
         q_values = data.get("chosen_action_value", None)  # absent during random warm-up
         run.log(
             {
-                **session.episode_scalars(data),
+                **session.episode_scalars(data, updated=td_loss is not None),
                 "train/epsilon": exploration.eps,
                 "train/q_mean": q_values.mean() if q_values is not None else None,
                 "loss/td": td_loss,

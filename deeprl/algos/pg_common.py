@@ -243,7 +243,7 @@ def train_on_policy(
         mean = lambda total: total / steps if steps else None  # noqa: E731
         scalars = {tag: mean(value) for tag, value in sums.items()}
         scalars.update({
-            **session.episode_scalars(data),
+            **session.episode_scalars(data, updated=steps > 0),
             "train/grad_norm": mean(grad_norm),
             "train/lr": optimizer.param_groups[0]["lr"],
             "train/approx_kl": mean(extra_sums["kl_approx"]) if "kl_approx" in extra_sums else None,

@@ -67,7 +67,7 @@ def train(cfg: DictConfig, run: Run, network=None) -> dict:
     if features is not None:
         learner["w"] = tables.w
 
-    progress = Progress(cfg.progress, cfg.total_frames, initial=state["frames"])
+    progress = Progress(cfg.progress, cfg.total_frames, initial=state["frames"], log=run.log_file)
     next_log = state["frames"] + algo.log_interval_frames
     next_eval = (state["frames"] // cfg.eval.interval_frames + 1) * cfg.eval.interval_frames
     returns_seen, lengths_seen, deltas = [], [], []

@@ -29,6 +29,7 @@ from torchrl.envs import (
     TransformedEnv,
 )
 
+from deeprl.config import ENV_SHARED_KEYS, env_defaults
 from deeprl.envs.cartpole import CartPoleEnv
 from deeprl.envs.course import COURSE_MDPS
 from deeprl.envs.mdp import TabularMDP
@@ -62,29 +63,35 @@ def _gym_vector(env_id: str, num_envs: int, device: str, **make_kwargs) -> EnvBa
     return GymWrapper(vec, device=device)
 
 
-def _cartpole(num_envs: int, device: str, max_episode_steps: int = 500):
+# The builders take every parameter without a default: make_env fills them from the env's YAML
+# (configs/env/<name>.yaml, deeprl.config.env_defaults), the one definition the CLI composes too.
+
+
+def _cartpole(num_envs: int, device: str, max_episode_steps: int):
     return CartPoleEnv(num_envs, device, max_steps=max_episode_steps), None
 
 
-def _cartpole_gym(num_envs: int, device: str, max_episode_steps: int = 500):
+def _cartpole_gym(num_envs: int, device: str, max_episode_steps: int):
     # Gymnasium's TimeLimit truncates; make_env adds no limit of its own.
     return _gym_vector("CartPole-v1", num_envs, device, max_episode_steps=max_episode_steps), None
 
 
 def make_mdp(name: str, **params) -> TabularMDP:
-    """The course MDP behind env ``name``, built with the env config's parameters."""
+    """The course MDP behind env ``name``: ``params`` over the env config's defaults."""
+    defaults = {k: v for k, v in env_defaults(name).items() if k != "max_episode_steps"}
+    params = {k: tuple(v) if isinstance(v, list) else v for k, v in {**defaults, **params}.items()}  # YAML lists
     return COURSE_MDPS[name](**params)
 
 
 def _course(name: str):
-    def build(num_envs: int, device: str, max_episode_steps: int = 100, **params):
+    def build(num_envs: int, device: str, max_episode_steps: int, **params):
         return TabularEnv(make_mdp(name, **params), num_envs, device, max_steps=max_episode_steps), None
 
     return build
 
 
 def _pixel(name: str):
-    def build(num_envs: int, device: str, max_episode_steps: int = 1000, sticky: float = 0.1, frame_stack: int = 1):
+    def build(num_envs: int, device: str, max_episode_steps: int, sticky: float, frame_stack: int):
         game = GAMES[name](num_envs, device, sticky=sticky, max_steps=max_episode_steps)
         if frame_stack < 1:
             raise ValueError(f"frame_stack: expected an integer >= 1, got {frame_stack}")
@@ -98,7 +105,7 @@ def _pixel(name: str):
     return build
 
 
-def _atari(num_envs: int, device: str, max_episode_steps: int = 27_000, **params):
+def _atari(num_envs: int, device: str, max_episode_steps: int, **params):
     from deeprl.envs.atari import make_atari  # ale-py is optional (the atari extra)
 
     return make_atari(num_envs, device, **params), max_episode_steps
@@ -137,14 +144,15 @@ def make_env(
     """Build env ``name`` as a batched TorchRL env of ``num_envs`` copies.
 
     ``kwargs`` are the env's own parameters (``max_episode_steps``; for course envs also the MDP
-    builder's arguments, e.g. ``living_reward`` and ``noise`` for the gridworld).
-    With ``seed``, copy ``i`` is seeded with ``seed + i``.
+    builder's arguments, e.g. ``living_reward`` and ``noise`` for the gridworld); those not given
+    take their values from ``configs/env/<name>.yaml``, so ``make_env(name)`` is the env that
+    ``python -m deeprl.train env=<name>`` trains on. With ``seed``, copy ``i`` is seeded with ``seed + i``.
     """
     if name not in ENVS:
         raise ValueError(f"unknown env {name!r}; known envs: {', '.join(env_names())}")
     if num_envs < 1:
         raise ValueError(f"num_envs must be >= 1, got {num_envs}")
-    base, time_limit = ENVS[name].builder(num_envs=num_envs, device=str(device), **kwargs)
+    base, time_limit = ENVS[name].builder(num_envs=num_envs, device=str(device), **{**env_defaults(name), **kwargs})
     env = base if isinstance(base, TransformedEnv) else TransformedEnv(base)
     if "step_count" not in env.base_env.observation_spec.keys():  # the torch envs keep their own books
         env.append_transform(RewardSum())
@@ -156,8 +164,7 @@ def make_env(
 
 def env_kwargs(env_cfg) -> dict:
     """The env-specific parameters of an ``env`` config node (everything but the shared keys)."""
-    shared = {"name", "num_envs", "solved_return"}
-    return {k: v for k, v in env_cfg.items() if k not in shared}
+    return {k: v for k, v in env_cfg.items() if k not in ENV_SHARED_KEYS}
 
 
 __all__ = ["make_env", "make_mdp", "env_names", "env_kwargs", "ENVS"]
