@@ -11,7 +11,7 @@ Three ways to plug in:
 * one class for both (built twice, ``num_outputs`` = actions for the actor, 1 for the critic):
       python -m deeprl.train algo=ppo network._target_=examples.custom_actor_critic.LayerNormMLP
 * one shared torso (built once with ``num_outputs = algo.torso_features``; deeprl adds the heads):
-      python -m deeprl.train algo=a2c algo.shared_torso=true network._target_=examples.custom_actor_critic.LayerNormMLP
+      python -m deeprl.train algo=ppo algo.shared_torso=true network._target_=examples.custom_actor_critic.LayerNormMLP
 * two different networks, from Python: ``network={"actor": ..., "critic": ...}``
       python examples/custom_actor_critic.py
 """
@@ -57,7 +57,6 @@ class WideCritic(nn.Module):
 if __name__ == "__main__":
     import deeprl
 
-    summary = deeprl.learn(
-        "ppo", env="cartpole", network={"actor": LayerNormMLP, "critic": WideCritic}, overrides=["total_frames=50000"]
-    )
-    print(summary["eval_return_mean"])
+    # The tuned budget (configs/tuned/ppo-cartpole.yaml): up to 200k frames, stopping at the first solve.
+    summary = deeprl.learn("ppo", env="cartpole", network={"actor": LayerNormMLP, "critic": WideCritic})
+    print(f"mean return {summary['eval_return_mean']:.1f}, solved: {summary['solved']}")

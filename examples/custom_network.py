@@ -6,7 +6,7 @@ and calls ``forward(obs)`` with a float tensor ``[batch, *obs_shape]``; it must 
 
 From the CLI (run from the repository root so ``examples`` is importable):
 
-    python -m deeprl.train algo=dqn network._target_=examples.custom_network.DuelingQNet +network.hidden=64
+    python -m deeprl.train algo=dqn network._target_=examples.custom_network.DuelingQNet +network.hidden=128
 
 From Python:
 
@@ -22,11 +22,19 @@ from torch import nn
 
 
 class DuelingQNet(nn.Module):
-    """Dueling architecture (Wang et al., 2016): Q(s, a) = V(s) + A(s, a) - mean_a A(s, a)."""
+    """Dueling architecture (Wang et al., 2016): Q(s, a) = V(s) + A(s, a) - mean_a A(s, a), over a
+    torso of ``layers`` ReLU layers of ``hidden`` units. The defaults are the default MLP's size (two
+    layers of 128), which the tuned DQN config's large, fast steps suit: with one layer of 64 units
+    the Q-values diverge there (mean Q past 3,000 where returns are at most 100, the greedy policy
+    stuck on one action; README, "Custom networks")."""
 
-    def __init__(self, obs_shape: tuple[int, ...], num_outputs: int, hidden: int = 128):
+    def __init__(self, obs_shape: tuple[int, ...], num_outputs: int, hidden: int = 128, layers: int = 2):
         super().__init__()
-        self.torso = nn.Sequential(nn.Flatten(), nn.Linear(math.prod(obs_shape), hidden), nn.ReLU())
+        blocks, width = [nn.Flatten()], math.prod(obs_shape)
+        for _ in range(layers):
+            blocks += [nn.Linear(width, hidden), nn.ReLU()]
+            width = hidden
+        self.torso = nn.Sequential(*blocks)
         self.value = nn.Linear(hidden, 1)
         self.advantage = nn.Linear(hidden, num_outputs)
 
@@ -39,5 +47,6 @@ class DuelingQNet(nn.Module):
 if __name__ == "__main__":
     import deeprl
 
-    summary = deeprl.learn("dqn", env="cartpole", network=DuelingQNet, overrides=["total_frames=20000"])
-    print(summary["eval_return_mean"])
+    # The tuned budget (configs/tuned/dqn-cartpole.yaml): up to 80k frames, stopping at the first solve.
+    summary = deeprl.learn("dqn", env="cartpole", network=DuelingQNet)
+    print(f"mean return {summary['eval_return_mean']:.1f}, solved: {summary['solved']}")
