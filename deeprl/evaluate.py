@@ -7,19 +7,20 @@ import argparse
 import sys
 from pathlib import Path
 
-import torch
-from torchrl.checkpoint import Checkpoint, resolve_checkpoint_path
-
-from deeprl.config import ConfigError, load_run_config, resolve_device
-from deeprl.envs import env_kwargs, make_env
-from deeprl.run import CHECKPOINT_DIR, evaluate_policy, seed_everything
+from deeprl.config import ConfigError, apply_threads, load_run_config, resolve_device
 
 
-def evaluate_run(run_dir: str | Path, episodes: int = 20, network=None, seed: int | None = None) -> torch.Tensor:
+def evaluate_run(run_dir: str | Path, episodes: int = 20, network=None, seed: int | None = None) -> "torch.Tensor":  # noqa: F821
     """Greedy returns of ``episodes`` episodes of the latest checkpoint in ``run_dir``.
 
     ``network`` is needed only for runs trained with a Python-API network (as given to ``learn``).
     """
+    # torch and torchrl here, not at the top: --help and a bad argument answer without them
+    import torch
+    from torchrl.checkpoint import Checkpoint, resolve_checkpoint_path
+
+    from deeprl.envs import env_kwargs, make_env
+    from deeprl.run import CHECKPOINT_DIR, evaluate_policy, seed_everything
     from deeprl.train import algo_module
 
     cfg = load_run_config(run_dir)
@@ -33,6 +34,7 @@ def evaluate_run(run_dir: str | Path, episodes: int = 20, network=None, seed: in
     except FileNotFoundError:
         raise ConfigError(f"run_dir: no checkpoint under {Path(run_dir) / CHECKPOINT_DIR}") from None
     seed = cfg.seed + cfg.eval.seed_offset if seed is None else seed
+    apply_threads(cfg.get("threads", "auto"))  # runs from before the threads key have none
     seed_everything(seed)
     device = resolve_device(cfg.device if cfg.device != "cuda" or torch.cuda.is_available() else "cpu")
     env = make_env(cfg.env.name, episodes, device, seed=seed, **env_kwargs(cfg.env))
@@ -42,7 +44,10 @@ def evaluate_run(run_dir: str | Path, episodes: int = 20, network=None, seed: in
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(prog="python -m deeprl.evaluate", description=__doc__)
+    parser = argparse.ArgumentParser(
+        prog="python -m deeprl.evaluate",
+        description="Replay a run's latest checkpoint greedily and print the mean return.",  # __doc__ is RST
+    )
     parser.add_argument("run_dir", help="a run directory written by deeprl.train")
     parser.add_argument("--episodes", type=int, default=20, help="greedy episodes (default 20)")
     parser.add_argument("--seed", type=int, default=None, help="env seed (default: the run's eval seed)")

@@ -1,5 +1,7 @@
 """The real entry point: `python -m deeprl.train` end to end, and its one-line config errors."""
 
+import re
+
 import pytest
 import yaml
 from conftest import TINY, read_summary, run_cli, scalars
@@ -24,6 +26,11 @@ def test_train_smoke_writes_the_run_directory(tmp_path):
     assert last[1].startswith("final evaluation: mean return ")
     # plain progress lines when not on a terminal
     assert "[512/512 frames]" in proc.stdout
+    # the header names the threads; train.log keeps the header, the config and the progress lines
+    assert proc.stdout.startswith("deeprl: dqn on cartpole, seed 0, 512 frames, device cpu, threads 1 (auto)\n")
+    log = (run_dir / "train.log").read_text()
+    assert log.startswith(proc.stdout.splitlines()[0]) and "config:\n" in log and "batch_size: 32" in log
+    assert "[512/512 frames]" in log and log.rstrip().endswith(last[1])
 
     summary = read_summary(run_dir)
     assert SUMMARY_KEYS <= set(summary)
@@ -32,12 +39,15 @@ def test_train_smoke_writes_the_run_directory(tmp_path):
 
     config = yaml.safe_load((run_dir / "config.yaml").read_text())
     assert config["algo"]["batch_size"] == 32 and config["total_frames"] == 512  # resolved, with overrides
+    assert config["threads"] == 1  # auto, resolved to the number the run used
     assert any((run_dir / "checkpoints").iterdir())
 
     tags = scalars(run_dir)
     assert TB_TAGS <= set(tags), TB_TAGS - set(tags)
     steps = [s for s, _ in tags["loss/td"]]
     assert steps == sorted(steps) and steps[-1] == 512  # x-axis is environment frames
+    # frames/s from the first batch with gradient steps on: warm-up batches run at the env's speed
+    assert [s for s, _ in tags["train/fps"]] == steps and steps[0] == 128
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
     acc = EventAccumulator(str(run_dir / "tb"))
@@ -123,3 +133,72 @@ def test_every_tuned_config_is_applied_and_valid(path):
 
     for key, value in leaves(tuned):
         assert OmegaConf.select(cfg, key) == value, key
+
+
+@pytest.mark.parametrize("threads, used", [("auto", 1), ("2", 2), ("1", 1)])
+def test_threads_key_sets_torchs_intra_op_threads_before_training(tmp_path, threads, used):
+    import torch
+
+    import deeprl
+
+    before = torch.get_num_threads()
+    try:
+        summary = deeprl.learn("dqn", overrides=[*TINY, f"threads={threads}", "logger=none"], run_dir=tmp_path / "run")
+        assert torch.get_num_threads() == used
+        assert yaml.safe_load((tmp_path / "run" / "config.yaml").read_text())["threads"] == used
+        assert f"threads {used}{' (auto)' if threads == 'auto' else ''}\n" in (tmp_path / "run" / "train.log").read_text()
+        assert summary["run_dir"] == str((tmp_path / "run").absolute())
+    finally:
+        torch.set_num_threads(before)
+
+
+@pytest.mark.parametrize("override, message", [
+    ("threads=0", "threads: expected auto or an integer >= 1, got 0"),
+    ("threads=many", "threads: expected auto or an integer >= 1, got 'many' (str)"),
+])
+def test_bad_threads_is_a_config_error(override, message):
+    with pytest.raises(ConfigError, match=re.escape(message)):
+        resolve_config([override])
+
+
+def test_api_run_dir_is_absolute_like_the_clis(tmp_path, monkeypatch):
+    import deeprl
+
+    monkeypatch.chdir(tmp_path)
+    summary = deeprl.learn("dqn", overrides=[*TINY, "logger=none"], run_dir="relative/run")
+    assert summary["run_dir"] == str(tmp_path / "relative" / "run")
+
+
+def test_a_config_error_and_import_deeprl_answer_without_torch(tmp_path):
+    """Validation runs before torch and torchrl are imported (~3.5 s of a 4 s answer otherwise)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "import deeprl\n"
+        "assert 'torch' not in sys.modules, 'import deeprl imported torch'\n"
+        "from deeprl.train import main\n"
+        "try:\n    main(['algo.lr=-1'])\n"
+        "except SystemExit as stop:\n    print(stop.code, sorted(m for m in ('torch', 'torchrl') if m in sys.modules))\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path, timeout=60)
+    assert proc.stdout.strip() == "2 []", proc.stdout + proc.stderr
+    assert proc.stderr.strip() == "deeprl: error: algo.lr: expected a number > 0, got -1"
+
+
+def test_resume_of_a_solved_run_trains_on_and_keeps_its_first_solve(tmp_path):
+    run_dir = tmp_path / "run"
+    solve_early = [*TINY, "eval.stop_on_solve=true", "env.solved_return=1"]  # any greedy policy solves
+    proc = run_cli("deeprl.train", f"hydra.run.dir={run_dir}", *solve_early)
+    assert proc.returncode == 0, proc.stderr
+    assert "deeprl: solved at 256 frames" in proc.stdout
+    first = read_summary(run_dir)
+    assert (first["frames"], first["solve_frames"], first["stopped_on_solve"]) == (256, 256, True)
+
+    proc = run_cli("deeprl.train", f"resume={run_dir}", "total_frames=1024")
+    assert proc.returncode == 0, proc.stderr
+    assert "solved at" not in proc.stdout.replace("first solved at 256", "")  # no second "solved" claim
+    assert "this run first solved at 256 frames; it trains on to total_frames=1024" in proc.stdout
+    again = read_summary(run_dir)
+    assert (again["frames"], again["solve_frames"], again["stopped_on_solve"]) == (1024, 256, False)

@@ -125,3 +125,17 @@ def test_discount_outside_0_1_is_refused():
         value_iteration(gridworld_4x3(), gamma=1.5)
     with pytest.raises(ValueError, match=r"noise: expected a probability in \[0, 1\], got 2"):
         gridworld_4x3(noise=2)
+
+
+def test_utility_heatmap_writes_each_number_in_the_ink_that_reads_on_its_cell():
+    from deeprl.tabular import value_iteration
+    from deeprl.tabular.report import ink_on, value_figure
+
+    mdp = gridworld_4x3()
+    U, policy = value_iteration(mdp, gamma=1.0)[:2]
+    fig = value_figure(mdp, U, policy)
+    ink = {text.get_text(): text.get_color() for text in fig.axes[0].texts}
+    assert ink["-1.00"] == "white"  # the deep-red exit
+    assert ink["1.00"] == "white"  # the deep-green exit
+    assert {ink[f"{u:.2f}"] for u in U.tolist() if -0.5 < u < 0.5} == {"black"}  # pale middle cells
+    assert ink_on((1.0, 1.0, 0.75, 1.0)) == "black" and ink_on((0.65, 0.0, 0.15, 1.0)) == "white"

@@ -56,6 +56,14 @@ def _grid_axes(mdp: TabularMDP):
     return fig, ax, width, height
 
 
+def ink_on(rgba) -> str:
+    """Black or white, whichever reads better on a cell of colour ``rgba``: white below a relative
+    luminance of 0.179 (WCAG 2's definition; the point where both have the same contrast ratio)."""
+    linear = [c / 12.92 if c <= 0.04045 else ((c + 0.055) / 1.055) ** 2.4 for c in rgba[:3]]
+    luminance = 0.2126 * linear[0] + 0.7152 * linear[1] + 0.0722 * linear[2]
+    return "white" if luminance < 0.179 else "black"
+
+
 def value_figure(mdp: TabularMDP, U: torch.Tensor, policy: torch.Tensor | None = None, title: str = "U(s)"):
     """Heatmap of U over the grid with an arrow for the policy's action (bar chart off-grid)."""
     U = U.detach().double().cpu()
@@ -83,10 +91,11 @@ def value_figure(mdp: TabularMDP, U: torch.Tensor, policy: torch.Tensor | None =
     image = ax.imshow(grid.numpy(), origin="lower", cmap="RdYlGn")
     fig.colorbar(image, ax=ax, shrink=0.8)
     for i, (x, y) in enumerate(mdp.states):
-        ax.text(x - 1, y - 1 - 0.28, f"{U[i].item():.2f}", ha="center", va="center", fontsize=8)
+        ink = ink_on(image.cmap(image.norm(U[i].item())))
+        ax.text(x - 1, y - 1 - 0.28, f"{U[i].item():.2f}", ha="center", va="center", fontsize=8, color=ink)
         if policy is not None and not mdp.terminal[i]:
             dx, dy = ARROW_XY.get(mdp.actions[int(policy[i])], (0, 0))
-            ax.arrow(x - 1 - 0.18 * dx, y - 1 + 0.1 - 0.18 * dy, 0.3 * dx, 0.3 * dy, head_width=0.12, color="black")
+            ax.arrow(x - 1 - 0.18 * dx, y - 1 + 0.1 - 0.18 * dy, 0.3 * dx, 0.3 * dy, head_width=0.12, color=ink)
     ax.set_title(title)
     fig.tight_layout()
     return fig
@@ -132,7 +141,7 @@ def policy_figure(mdp: TabularMDP, probs: torch.Tensor, title: str = "pi(a|s)"):
                 p = probs[i, a].item()
                 if p > 0.02:
                     ax.arrow(x - 1, y - 1, 0.42 * p * dx, 0.42 * p * dy, head_width=0.06 + 0.06 * p,
-                             length_includes_head=True, color="black")
+                             length_includes_head=True, color=ink_on(image.cmap(image.norm(grid[y - 1, x - 1].item()))))
         ax.set_title(title)
         fig.tight_layout()
         return fig
