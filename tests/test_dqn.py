@@ -173,3 +173,35 @@ def test_killed_run_leaves_a_loadable_checkpoint(tmp_path):
     assert returns.shape == (2,)
     resumed = deeprl.learn("dqn", overrides=[f"resume={run_dir}", "total_frames=1024", "progress=off"])
     assert resumed["frames"] >= 1024
+
+
+@pytest.mark.parametrize("transitions", [300, 1500], ids=["partly-filled", "wrapped-around"])
+def test_a_checkpointed_replay_buffer_holds_its_transitions_not_its_capacity(tmp_path, transitions):
+    from tensordict import TensorDict
+    from torchrl.checkpoint import Checkpoint
+    from torchrl.data import LazyTensorStorage, ReplayBuffer
+
+    from deeprl.run import save_filled_part_only
+
+    def buffer():
+        rb = ReplayBuffer(storage=LazyTensorStorage(1000), batch_size=8)
+        save_filled_part_only(rb.storage)
+        return rb
+
+    data = TensorDict({"observation": torch.rand(transitions, 2, 10, 10) > 0.5,
+                       "action": torch.arange(transitions)}, batch_size=[transitions])
+    saved = buffer()
+    saved.extend(data)
+    Checkpoint(replay_buffer=saved).save(tmp_path / "ckpt")
+    (obs_file,) = (tmp_path / "ckpt").rglob("observation.memmap")
+    assert obs_file.stat().st_size == min(transitions, 1000) * 2 * 10 * 10  # bools, only what is held
+
+    restored = buffer()
+    Checkpoint(replay_buffer=restored).load(tmp_path / "ckpt")
+    assert len(restored) == len(saved) == min(transitions, 1000)
+    assert (restored.storage[:] == saved.storage[:]).all()
+    more = TensorDict({"observation": torch.ones(5, 2, 10, 10, dtype=torch.bool),
+                       "action": torch.full((5,), -1)}, batch_size=[5])
+    saved.extend(more)
+    restored.extend(more)  # the writer's cursor came back too: the next writes land in the same slots
+    assert (restored.storage[:] == saved.storage[:]).all()

@@ -32,7 +32,13 @@ from torchrl.objectives import DQNLoss, HardUpdate, SoftUpdate
 
 from deeprl.config import policy_acceleration, resolve_device
 from deeprl.nets import build_network
-from deeprl.run import Evaluator, Run, Session, make_adam, seeded_envs, whole_batches
+from deeprl.run import Evaluator, Run, Session, make_adam, save_filled_part_only, seeded_envs, whole_batches
+
+
+# Entries of a collected batch that DQNLoss never reads (the actor's outputs, the episode bookkeeping,
+# the collector's trajectory ids): kept out of the replay buffer's memory and checkpoints.
+NOT_REPLAYED = ("action_value", "chosen_action_value", "episode_reward", "step_count", "collector",
+                ("next", "episode_reward"), ("next", "step_count"), ("next", "original_reward"))
 
 
 def make_q_actor(cfg: DictConfig, env, network=None) -> QValueActor:
@@ -103,6 +109,7 @@ def train(cfg: DictConfig, run: Run, network=None) -> dict:
         storage=LazyTensorStorage(algo.buffer_size, device=device),
         batch_size=algo.batch_size,
     )
+    save_filled_part_only(replay_buffer.storage)  # checkpoints hold the transitions, not the capacity
 
     n_step = make_n_step(algo)  # None for 1-step targets
 
@@ -140,7 +147,7 @@ def train(cfg: DictConfig, run: Run, network=None) -> dict:
         exploration.step(session.collected(data))
         ready = data if n_step is None else n_step.inv(data)  # n-step: the batch's steps n behind
         if ready is not None:  # None until the first n steps of each copy are in
-            replay_buffer.extend(ready.reshape(-1))
+            replay_buffer.extend(ready.reshape(-1).exclude(*NOT_REPLAYED))
 
         # Gradient steps on random minibatches, once past the warm-up.
         td_loss = grad_norm = None
