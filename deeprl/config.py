@@ -9,13 +9,15 @@ anything is built. A failure raises :class:`ConfigError`, which the CLI prints a
 
 from __future__ import annotations
 
-import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterable
+from typing import TYPE_CHECKING, Any, Iterable
 
 from omegaconf import DictConfig, OmegaConf
+
+if TYPE_CHECKING:
+    import torch
 
 # No torch, torchrl or env import at module level: a config error, --help and `import deeprl` answer
 # without them (torch alone takes ~2 s to import, torchrl ~1.5 s more).
@@ -472,7 +474,7 @@ def policy_acceleration(cfg: DictConfig) -> dict:
     return {"compile_policy": True if cfg.compile else None, "cudagraph_policy": True if cfg.cudagraphs else None}
 
 
-def resolve_device(name: str) -> "torch.device":  # noqa: F821
+def resolve_device(name: str) -> torch.device:
     import torch
 
     if name == "auto":

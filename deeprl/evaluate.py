@@ -6,11 +6,15 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from deeprl.config import ConfigError, apply_threads, load_run_config, resolve_device
 
+if TYPE_CHECKING:
+    import torch
 
-def evaluate_run(run_dir: str | Path, episodes: int = 20, network=None, seed: int | None = None) -> "torch.Tensor":  # noqa: F821
+
+def evaluate_run(run_dir: str | Path, episodes: int = 20, network=None, seed: int | None = None) -> torch.Tensor:
     """Greedy returns of ``episodes`` episodes of the latest checkpoint in ``run_dir``.
 
     ``network`` is needed only for runs trained with a Python-API network (as given to ``learn``).

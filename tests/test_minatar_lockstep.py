@@ -6,12 +6,10 @@ identical on every step of hundreds of episodes."""
 import numpy as np
 import pytest
 import torch
+from minatar.environments import breakout, freeway, space_invaders  # the test extra installs minatar
 from tensordict import TensorDict
 
 from deeprl.envs.minatar.games import GAMES
-
-minatar = pytest.importorskip("minatar.environments")  # the test extra installs it
-from minatar.environments import breakout, freeway, space_invaders  # noqa: E402
 
 TWINS = {"breakout": breakout.Env, "freeway": freeway.Env, "space_invaders": space_invaders.Env}
 

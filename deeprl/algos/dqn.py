@@ -34,7 +34,6 @@ from deeprl.config import policy_acceleration, resolve_device
 from deeprl.nets import build_network
 from deeprl.run import Evaluator, Run, Session, make_adam, save_filled_part_only, seeded_envs, whole_batches
 
-
 # Entries of a collected batch that DQNLoss never reads (the actor's outputs, the episode bookkeeping,
 # the collector's trajectory ids): kept out of the replay buffer's memory and checkpoints.
 NOT_REPLAYED = ("action_value", "chosen_action_value", "episode_reward", "step_count", "collector",
