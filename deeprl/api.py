@@ -23,9 +23,12 @@ def learn(
     (see the contract in :mod:`deeprl.nets`). ``run_dir`` defaults to the CLI's layout
     ``runs/<algo>-<env>/<date>_<time>-s<seed>``; pass ``overrides=["resume=<dir>"]`` to resume.
     """
-    from deeprl.nets import network_config
+    from deeprl.nets import check_network_spec, network_config
     from deeprl.train import default_run_dir, resolve_config, run_training
 
+    if isinstance(overrides, str) or not all(isinstance(o, str) for o in overrides):
+        raise TypeError(f"overrides: expected a list of 'key=value' strings, got {overrides!r}")
+    check_network_spec(network)  # before anything is written
     cfg = resolve_config([f"algo={algo}", f"env={env}", *overrides])
     if network is not None:
         with open_dict(cfg):

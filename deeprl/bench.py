@@ -10,7 +10,8 @@ Two sections, run by hand on an otherwise idle machine (not in CI):
   worst), and each run's peak memory. When the ``bench`` extra (stable-baselines3) is
   installed, SB3 runs the same seeds with rl-zoo's tuned hyperparameters in the same
   benchmark, evaluated the same way (20 deterministic episodes, at the same frame interval as
-  deeprl's default config). Every run is its own process, one after another.
+  deeprl's default config). Every run is its own process, one after another, and every run of
+  both frameworks gets the same torch thread count (``--threads``, default 1, deeprl's ``auto``).
 
 For both frameworks the table gives the time to the first solving evaluation with and without
 the time spent evaluating, and the training-only time of SB3's whole rl-zoo budget (its
@@ -130,23 +131,25 @@ def deeprl_solve(algo: str, seed: int, out: Path, overrides: list[str] = ()) -> 
             "peak_mib": peak, "process_seconds": process_s}
 
 
-def sb3_solve(algo: str, seed: int, out: Path, eval_interval: int) -> dict:
+def sb3_solve(algo: str, seed: int, out: Path, eval_interval: int, threads: int) -> dict:
     result = out / f"sb3-{algo}-s{seed}.json"
     code, process_s, peak = _run_child("deeprl.bench", ["--sb3-child", algo, str(seed), str(eval_interval),
-                                        str(result)], out / f"sb3-{algo}-s{seed}.peak")
+                                        str(result), str(threads)], out / f"sb3-{algo}-s{seed}.peak")
     if code != 0:
         raise SystemExit(f"deeprl.bench: SB3 {algo} seed {seed} failed (exit {code})")
     return {**json.loads(result.read_text()), "peak_mib": peak, "process_seconds": process_s}
 
 
-def sb3_child(algo: str, seed: int, eval_interval: int, result: str) -> None:
+def sb3_child(algo: str, seed: int, eval_interval: int, result: str, threads: int) -> None:
     """One SB3 run with rl-zoo's hyperparameters over its whole budget, evaluating every
-    ``eval_interval`` frames; records when the first evaluation reached 475."""
+    ``eval_interval`` frames, on deeprl's thread count; records when the first evaluation reached 475."""
+    import torch
     from stable_baselines3 import DQN, PPO
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.evaluation import evaluate_policy
 
+    torch.set_num_threads(threads)
     spec = RL_ZOO[algo]
     kwargs = dict(spec["kwargs"])
     for key in ("learning_rate", "clip_range"):  # rl-zoo's "lin_x": x * remaining progress
@@ -252,8 +255,8 @@ def markdown(throughput_rows: list[dict], solve_rows: list[dict], summary: list[
 def main(argv: list[str] | None = None) -> None:
     argv = sys.argv[1:] if argv is None else argv
     if argv[:1] == ["--sb3-child"]:
-        algo, seed, interval, result = argv[1:5]
-        sb3_child(algo, int(seed), int(interval), result)
+        algo, seed, interval, result, threads = argv[1:6]
+        sb3_child(algo, int(seed), int(interval), result, int(threads))
         return
     parser = argparse.ArgumentParser(prog="python -m deeprl.bench", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -263,6 +266,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--algos", nargs="+", default=["ppo", "dqn"], choices=["ppo", "dqn"])
     parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
     parser.add_argument("--no-sb3", action="store_true", help="skip Stable-Baselines3 even if installed")
+    parser.add_argument("--threads", type=int, default=1,
+                        help="torch threads for every run of both frameworks (default 1, what deeprl's threads=auto uses)")
     parser.add_argument("--out", default="runs/bench", help="directory for runs, bench.md and bench.json")
     parser.add_argument("overrides", nargs="*", help="key=value overrides for deeprl's runs (after --)")
     args = parser.parse_args(argv)
@@ -278,6 +283,9 @@ def main(argv: list[str] | None = None) -> None:
             raise SystemExit(f"deeprl.bench: algo={algo}: {err}") from None
     out = Path(args.out) / time.strftime("%Y-%m-%d_%H-%M-%S")
     out.mkdir(parents=True, exist_ok=True)
+    from deeprl.config import apply_threads
+
+    apply_threads(args.threads)  # the throughput section runs in this process
 
     throughput_rows = throughput(args.envs, args.batch_sizes) if "throughput" in args.sections else []
     solve_rows: list[dict] = []
@@ -292,9 +300,9 @@ def main(argv: list[str] | None = None) -> None:
         for algo in args.algos:
             interval = intervals[algo]
             for seed in args.seeds:
-                runs = [deeprl_solve(algo, seed, out, args.overrides)]
+                runs = [deeprl_solve(algo, seed, out, [f"threads={args.threads}", *args.overrides])]
                 if with_sb3:
-                    runs.append(sb3_solve(algo, seed, out, interval))
+                    runs.append(sb3_solve(algo, seed, out, interval, args.threads))
                 for r in runs:
                     print(f"solve: {r['framework']} {algo} seed {seed}: time to solve {_fmt(r['time_to_solve'])} s "
                           f"(final eval {r['final_eval']:.1f}, peak {r['peak_mib']:.0f} MiB)", flush=True)
@@ -303,7 +311,8 @@ def main(argv: list[str] | None = None) -> None:
     table = markdown(throughput_rows, solve_rows, summary)
     (out / "bench.md").write_text(table)
     (out / "bench.json").write_text(json.dumps(
-        {"throughput": throughput_rows, "solve": solve_rows, "summary": summary, "deeprl_overrides": args.overrides},
+        {"throughput": throughput_rows, "solve": solve_rows, "summary": summary, "deeprl_overrides": args.overrides,
+         "threads": args.threads},
         indent=2))
     print("\n" + table + f"\nwritten: {out / 'bench.md'}, {out / 'bench.json'}")
 

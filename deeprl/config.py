@@ -411,7 +411,7 @@ def _check_course_env(cfg: DictConfig) -> None:
     try:
         make_mdp(cfg.env.name, **params)
     except (ValueError, KeyError) as err:
-        message = str(err).strip("'\"")
+        message = str(err.args[0]) if err.args else type(err).__name__  # a KeyError's str() is quoted
         raise ConfigError(message if message.startswith("env.") else f"env.{message}") from None
 
 
@@ -501,8 +501,9 @@ def apply_threads(threads: int | str) -> int:
 
 
 
-def load_run_config(run_dir: str | Path) -> DictConfig:
+def load_run_config(run_dir: str | Path, key: str = "resume") -> DictConfig:
+    """A run directory's resolved config; ``key`` names the argument in the error (resume, run_dir)."""
     path = Path(run_dir) / CONFIG_FILE
     if not path.is_file():
-        raise ConfigError(f"resume: expected a run directory holding {CONFIG_FILE}, got {str(run_dir)!r}")
+        raise ConfigError(f"{key}: expected a run directory holding {CONFIG_FILE}, got {str(run_dir)!r}")
     return OmegaConf.load(path)

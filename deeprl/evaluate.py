@@ -27,7 +27,9 @@ def evaluate_run(run_dir: str | Path, episodes: int = 20, network=None, seed: in
     from deeprl.run import CHECKPOINT_DIR, evaluate_policy, seed_everything
     from deeprl.train import algo_module
 
-    cfg = load_run_config(run_dir)
+    if not isinstance(episodes, int) or isinstance(episodes, bool) or episodes < 1:
+        raise ValueError(f"episodes: expected an integer >= 1, got {episodes!r}")
+    cfg = load_run_config(run_dir, key="run_dir")
     if cfg.network.get("_python_api_") and network is None:
         raise ConfigError(
             f"network: this run used a Python-API network ({cfg.network._target_}); "
@@ -56,9 +58,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--episodes", type=int, default=20, help="greedy episodes (default 20)")
     parser.add_argument("--seed", type=int, default=None, help="env seed (default: the run's eval seed)")
     args = parser.parse_args(argv)
-    if args.episodes < 1:
-        parser.error(f"--episodes: expected an integer >= 1, got {args.episodes}")
     try:
+        if args.episodes < 1:  # one line, not argparse's usage block
+            raise ConfigError(f"--episodes: expected an integer >= 1, got {args.episodes}")
         returns = evaluate_run(args.run_dir, args.episodes, seed=args.seed).double()
     except ConfigError as err:
         print(f"deeprl: error: {err}", file=sys.stderr)

@@ -241,7 +241,7 @@ class Evaluator:
             state.setdefault(key, value)
         interval = cfg.eval.interval_frames
         self.next = (state["frames"] // interval + 1) * interval
-        if run.resuming and state["solve_frames"] is not None:
+        if run.resuming and state["solve_frames"] is not None and state["frames"] < cfg.total_frames:
             print(f"deeprl: this run first solved at {state['solve_frames']} frames; it trains on to "
                   f"total_frames={cfg.total_frames} (stop-on-solve acts on the first solve only)", flush=True)
         # Videos of an evaluation episode: at the end, and every eval.video_every evaluations.

@@ -10,6 +10,7 @@ bad key or value fails with one line and exit status 2, before any run directory
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import sys
 import time
@@ -56,6 +57,8 @@ def resume_config(run_dir: str, overrides: Iterable[str], composed: DictConfig) 
     the override values already parsed to their types.
     """
     cfg = load_run_config(run_dir)
+    with open_dict(cfg):
+        cfg.setdefault("threads", "auto")  # a run from before the threads key
     for item in overrides:
         key, value = _split(item)
         if key == "resume" or key.startswith("hydra."):
@@ -93,7 +96,7 @@ def run_training(cfg: DictConfig, run_dir: str | Path, network=None) -> dict:
     from deeprl.run import Run
 
     run = Run(cfg, run_dir)
-    with run.printing_to_log():
+    with contextlib.closing(run.log_file), run.printing_to_log():
         print(
             f"deeprl: {cfg.algo.name} on {cfg.env.name}, seed {cfg.seed}, {cfg.total_frames} frames, "
             f"device {cfg.device}, threads {cfg.threads}{' (auto)' if asked == 'auto' else ''}",
@@ -109,7 +112,6 @@ def run_training(cfg: DictConfig, run_dir: str | Path, network=None) -> dict:
             f"({summary['frames']} frames, {summary['wall_seconds']:.1f} s)",
             flush=True,
         )
-    run.log_file.close()
     return summary
 
 

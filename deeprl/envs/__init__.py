@@ -150,8 +150,10 @@ def make_env(
     """
     if name not in ENVS:
         raise ValueError(f"unknown env {name!r}; known envs: {', '.join(env_names())}")
+    if not isinstance(num_envs, int) or isinstance(num_envs, bool):
+        raise TypeError(f"num_envs: expected an integer >= 1, got {num_envs!r} ({type(num_envs).__name__})")
     if num_envs < 1:
-        raise ValueError(f"num_envs must be >= 1, got {num_envs}")
+        raise ValueError(f"num_envs: expected an integer >= 1, got {num_envs}")
     base, time_limit = ENVS[name].builder(num_envs=num_envs, device=str(device), **{**env_defaults(name), **kwargs})
     env = base if isinstance(base, TransformedEnv) else TransformedEnv(base)
     if "step_count" not in env.base_env.observation_spec.keys():  # the torch envs keep their own books

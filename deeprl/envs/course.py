@@ -249,6 +249,8 @@ def from_gymnasium(env_id: str, name: str | None = None, **make_kwargs) -> Tabul
 
 
 def frozenlake(map_name: str = "4x4", is_slippery: bool = True) -> TabularMDP:
+    if map_name not in ("4x4", "8x8"):  # Gymnasium's maps; its own error is a bare KeyError
+        raise ValueError(f"map_name: expected one of 4x4, 8x8, got {map_name!r}")
     return from_gymnasium("FrozenLake-v1", "frozenlake", map_name=map_name, is_slippery=is_slippery)
 
 

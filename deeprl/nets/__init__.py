@@ -124,6 +124,18 @@ class OneBatchDim(nn.Module):
 NetworkSpec = nn.Module | Callable[..., nn.Module] | dict | None
 
 
+def check_network_spec(spec: Any) -> None:
+    """Refuse, with a TypeError naming ``network``, what is not a network spec: a module, a class or
+    factory, a config node, or ``{"actor": ..., "critic": ...}`` of those (or None)."""
+    parts = spec.values() if isinstance(spec, dict) and spec.keys() <= {"actor", "critic"} else [spec]
+    for part in parts:
+        if not (part is None or isinstance(part, (nn.Module, dict)) or callable(part)):
+            raise TypeError(
+                "network: expected a torch.nn.Module, a class or factory called as (obs_shape=..., num_outputs=...), "
+                f"or {{'actor': ..., 'critic': ...}} of those, got {part!r} ({type(part).__name__})"
+            )
+
+
 def _accepted(factory: Callable, kwargs: dict) -> tuple[dict, list[str]]:
     """Split kwargs into those ``factory`` accepts and those it does not (unless it takes **kwargs)."""
     try:
@@ -218,4 +230,5 @@ def network_config(spec: Any) -> dict | None:
     return {"_target_": name, "_python_api_": True}
 
 
-__all__ = ["MLP", "MinAtarCNN", "NatureCNN", "OneBatchDim", "build_network", "check_output_shape", "network_config", "ACTIVATIONS"]
+__all__ = ["MLP", "MinAtarCNN", "NatureCNN", "OneBatchDim", "build_network", "check_network_spec", "check_output_shape",
+           "network_config", "ACTIVATIONS"]
