@@ -9,6 +9,7 @@ anything is built. A failure raises :class:`ConfigError`, which the CLI prints a
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -44,11 +45,15 @@ def _check_group_choices(overrides: Iterable[str]) -> None:
                 raise ConfigError(f"{key}: unknown {key} {value!r}; allowed: {', '.join(allowed)}")
 
 
-def _one_line(err: BaseException) -> str:
+def one_line(err: BaseException) -> str:
     text = str(err)
     unknown = re.search(r"Could not override '([^']+)'", text) or re.search(r"Key '([^']+)' is not in struct", text)
     if unknown:
         return f"{unknown.group(1)}: unknown config key (add new keys with +key=value only where a config allows it)"
+    parse = re.search(r"Error parsing override '([^'=]+)=([^']*)'", text)
+    if parse:  # Hydra's grammar error names neither what it expects nor where
+        return (f"{parse.group(1)}: cannot parse {parse.group(2)!r} as a value (lists are written [1,2], "
+                "strings with special characters quoted)")
     first = next((line.strip() for line in text.splitlines() if line.strip()), type(err).__name__)
     return first
 
@@ -100,7 +105,7 @@ def compose(overrides: list[str]) -> DictConfig:
     except ConfigError:
         raise
     except Exception as err:  # Hydra's override/composition errors are multi-line; keep the gist
-        raise ConfigError(_one_line(err)) from None
+        raise ConfigError(one_line(err)) from None
     finally:
         GlobalHydra.instance().clear()
 
@@ -122,7 +127,7 @@ class Rule:
         if self.kind == "choice":
             return f"one of {', '.join(self.choices)}"
         what = {"int": "an integer", "float": "a number", "bool": "true or false", "str": "a string",
-                "int_list": "a list of positive integers", "str_or_null": "a path or null",
+                "int_list": "a non-empty list of positive integers", "str_or_null": "a path or null",
                 "float_or_null": "a number or null", "int_or_auto": "auto or an integer", "any": "a value"}[self.kind]
         if self.low is not None and self.high is not None:
             left = "(" if self.low_open else "["
@@ -145,15 +150,15 @@ class Rule:
         if self.kind in ("str", "str_or_null"):
             return isinstance(value, str)
         if self.kind == "int_list":
-            return isinstance(value, (list, tuple)) and all(
+            return isinstance(value, (list, tuple)) and len(value) > 0 and all(
                 isinstance(v, int) and not isinstance(v, bool) and v > 0 for v in value
             )
         if self.kind in ("int", "int_or_auto") and (not isinstance(value, int) or isinstance(value, bool)):
             return False
         if self.kind in ("float", "float_or_null") and (
-            not isinstance(value, (int, float)) or isinstance(value, bool)
+            not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value)
         ):
-            return False
+            return False  # nan passes every comparison and inf every lower bound: neither is a setting
         if self.low is not None and (value <= self.low if self.low_open else value < self.low):
             return False
         return self.high is None or value <= self.high
@@ -399,7 +404,23 @@ def validate(cfg: DictConfig) -> None:
     for key in rules:
         if key not in values:
             raise ConfigError(f"{key}: missing from the config")
+    _check_default_network(cfg)
     _cross_checks(cfg)
+
+
+# deeprl's MLP's keys, checked before anything is built (other networks check their own keys when built)
+MLP_RULES = {"network.hidden_sizes": Rule("int_list"), "network.activation": CHOICE("relu", "tanh", "elu", "gelu", "silu")}
+
+
+def _check_default_network(cfg: DictConfig) -> None:
+    network = cfg.get("network")
+    if not isinstance(network, DictConfig) or network.get("_target_") != "deeprl.nets.MLP":
+        return
+    for key, rule in MLP_RULES.items():
+        value = OmegaConf.select(cfg, key)
+        value = OmegaConf.to_object(value) if OmegaConf.is_config(value) else value
+        if not rule.ok(value):
+            raise ConfigError(f"{key}: expected {rule.describe()}, got {_show(value)}")
 
 
 def _check_course_env(cfg: DictConfig) -> None:

@@ -19,7 +19,7 @@ from typing import Iterable
 
 from omegaconf import DictConfig, OmegaConf, open_dict
 
-from deeprl.config import GROUPS, ConfigError, apply_threads, compose, default_network, load_run_config, validate
+from deeprl.config import GROUPS, ConfigError, apply_threads, compose, default_network, load_run_config, one_line, validate
 
 # algo name -> module with train(cfg, run, network) and make_eval_policy(cfg, env, network)
 ALGOS = {
@@ -139,18 +139,57 @@ def _hydra_app() -> None:
 
 def main(argv: list[str] | None = None) -> None:
     argv = list(sys.argv[1:] if argv is None else argv)
-    flags = [a for a in argv if a.startswith("-")]
-    overrides = [a for a in argv if not a.startswith("-")]
+    flags, overrides = _split_argv(argv)
     overrides = default_network(overrides)  # the same composition Hydra's app sees
-    if not flags:  # --help, --cfg, --multirun ...: Hydra's own, left to Hydra
+    if not ANSWERS_ITSELF & set(flags):  # --help and the like print and exit; everything else is validated
+        multirun = bool({"-m", "--multirun"} & set(flags))
         try:
-            cfg = resolve_config(overrides)
+            for point in sweep_points(overrides) if multirun else [overrides]:
+                cfg = resolve_config(point)
         except ConfigError as err:
             fail(err)
-        if cfg.resume and not any(_split(o)[0] == "hydra.run.dir" for o in overrides):
+        if not multirun and cfg.resume and not any(_split(o)[0] == "hydra.run.dir" for o in overrides):
             overrides.append(f"hydra.run.dir={cfg.resume}")  # continue in the same directory
     sys.argv = [sys.argv[0], *flags, *overrides]
     _hydra_app()
+
+
+# Hydra's flags that take a value (`--cfg job`), and those that answer without running anything.
+VALUE_FLAGS = {"--cfg", "-c", "--package", "-p", "--config-path", "-cp", "--config-name", "-cn", "--config-dir", "-cd",
+               "--experimental-rerun"}
+ANSWERS_ITSELF = {"--help", "-h", "--hydra-help", "--version", "--info", "-i", "--shell-completion", "-sc"}
+
+
+def _split_argv(argv: list[str]) -> tuple[list[str], list[str]]:
+    """(Hydra's flags with their values, the key=value overrides)."""
+    flags, overrides, args = [], [], iter(argv)
+    for arg in args:
+        if arg.startswith("-"):
+            flags.append(arg)
+            if arg in VALUE_FLAGS:
+                flags.append(next(args, ""))
+        else:
+            overrides.append(arg)
+    return flags, overrides
+
+
+def sweep_points(overrides: list[str]) -> list[list[str]]:
+    """The override lists to validate a multirun by: every value of every sweep (``seed=0,1``,
+    ``algo=dqn,ppo``, ``range(...)``) at least once, the other sweeps at their first value. Not the
+    whole product (it can be large); each value is checked against the others' first."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    try:
+        parsed = OverridesParser.create().parse_overrides(overrides)
+    except Exception as err:  # Hydra's grammar errors: one line, as compose() makes them
+        raise ConfigError(one_line(err)) from None
+    choices = [[f"{o.get_key_element()}={v}" for v in o.sweep_string_iterator()] if o.is_sweep_override() else [item]
+               for item, o in zip(overrides, parsed)]
+    firsts = [values[0] for values in choices]
+    points = [firsts]
+    for i, values in enumerate(choices):
+        points += [firsts[:i] + [value] + firsts[i + 1:] for value in values[1:]]
+    return points
 
 
 if __name__ == "__main__":

@@ -202,3 +202,34 @@ def test_resume_of_a_solved_run_trains_on_and_keeps_its_first_solve(tmp_path):
     assert "this run first solved at 256 frames; it trains on to total_frames=1024" in proc.stdout
     again = read_summary(run_dir)
     assert (again["frames"], again["solve_frames"], again["stopped_on_solve"]) == (1024, 256, False)
+
+
+@pytest.mark.parametrize("args, message", [
+    (["-m", "seed=0,1", "algo.lrr=1"], "algo.lrr: unknown config key"),
+    (["-m", "algo=dqn,ppo2"], "algo: unknown algo 'ppo2'; allowed: a2c"),
+    (["-m", "seed=0,1", "algo.lr=1e-3,-1"], "algo.lr: expected a number > 0, got -1"),
+    (["--cfg", "job", "algo.lrr=1"], "algo.lrr: unknown config key"),
+    (["algo.lr=nan"], "algo.lr: expected a number > 0, got nan"),
+    (["algo.lr=inf"], "algo.lr: expected a number > 0, got inf"),
+    (["algo=qlearning", "env=gridworld", "env.start=(9,9)"], "env.start: cannot parse '(9,9)' as a value (lists are written [1,2]"),
+    (["network.hidden_sizes=[]"], "network.hidden_sizes: expected a non-empty list of positive integers, got []"),
+    (["network.activation=sigmoid"], "network.activation: expected one of relu, tanh, elu, gelu, silu, got 'sigmoid' (str)"),
+])
+def test_every_path_validates_in_one_line_and_writes_nothing(tmp_path, args, message):
+    proc = run_cli("deeprl.train", *args, f"hydra.run.dir={tmp_path / 'run'}", f"hydra.sweep.dir={tmp_path / 'sweep'}")
+    assert proc.returncode == 2, proc.stdout + proc.stderr
+    assert proc.stderr.startswith(f"deeprl: error: {message}") and len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+    assert not (tmp_path / "run").exists() and not (tmp_path / "sweep").exists()
+
+
+def test_a_valid_multirun_runs_every_point(tmp_path):
+    proc = run_cli("deeprl.train", "-m", "seed=0,1", *TINY, "logger=none", f"hydra.sweep.dir={tmp_path / 'sweep'}")
+    assert proc.returncode == 0, proc.stderr
+    assert sorted(read_summary(d)["seed"] for d in (tmp_path / "sweep").iterdir() if (d / "summary.json").exists()) == [0, 1]
+
+
+def test_a_misspelt_network_key_is_refused_and_a_leftover_default_key_only_noted(tmp_path):
+    proc = run_cli("deeprl.train", *TINY, "+network.hiden_sizes=[8]", f"hydra.run.dir={tmp_path / 'a'}")
+    assert proc.returncode == 2
+    assert proc.stderr.strip() == ("deeprl: error: network.hiden_sizes: deeprl.nets.MLP takes no 'hiden_sizes'; "
+                                   "it takes hidden_sizes, activation")

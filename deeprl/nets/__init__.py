@@ -25,7 +25,7 @@ from deeprl.config import ConfigError, Rule
 
 POSITIVE_INTS = Rule("int_list")
 
-ACTIVATIONS: dict[str, type[nn.Module]] = {
+ACTIVATIONS: dict[str, type[nn.Module]] = {  # deeprl.config.MLP_RULES lists the same names
     "relu": nn.ReLU,
     "tanh": nn.Tanh,
     "elu": nn.ELU,
@@ -175,6 +175,13 @@ def build_network(spec: NetworkSpec, obs_shape: Sequence[int], num_outputs: int,
             if not callable(factory):
                 raise ConfigError(f"network._target_: {target!r} is not a class or function")
             kwargs, dropped = _accepted(factory, kwargs)
+            # What network._target_=... leaves behind of the default network's keys is dropped with a
+            # note; any other key the target does not take is a mistake (a typo), refused.
+            leftover = {"hidden_sizes", "activation", "channels", "hidden", "scale"}  # MLP's, the CNNs'
+            unknown = [k for k in dropped if k not in leftover]
+            if unknown:
+                takes = [p for p in inspect.signature(factory).parameters if p not in ("obs_shape", "num_outputs")]
+                raise ConfigError(f"network.{unknown[0]}: {target} takes no {unknown[0]!r}; it takes {', '.join(takes) or 'nothing'}")
             if dropped:
                 print(f"deeprl: note: network: {target} takes no {', '.join(dropped)}; ignored")
         try:
