@@ -161,6 +161,14 @@ def whole_batches(frames: int, frames_per_batch: int) -> int:
     return -(-max(frames, 0) // frames_per_batch) * frames_per_batch
 
 
+class Diverged(RuntimeError):
+    """A loss or gradient norm became non-finite; the run stopped and ``summary.json`` says so."""
+
+
+# What Session.log_batch watches for NaN and infinities: every loss term and the gradient norm.
+DIVERGENCE_WATCHED = ("loss/", "train/grad_norm")
+
+
 class Session:
     """One training session's bookkeeping, shared by DQN and the policy-gradient loop: made after
     ``run.checkpointing`` restored ``state``, it reseeds the env on resume (fresh episodes, not a
@@ -201,6 +209,22 @@ class Session:
             "train/episode_length": lengths.float().mean() if lengths.numel() else None,
             "train/fps": self.fps,
         }
+
+    def log_batch(self, scalars: Mapping[str, float | torch.Tensor | None]) -> None:
+        """Log the batch's scalars; on the first non-finite loss or gradient norm, stop the run:
+        ``summary.json`` records the divergence and :class:`Diverged` is raised before the batch's
+        checkpoint, so the checkpoints on disk are the ones from before it."""
+        logged = self.run.log(scalars, self.state["frames"])
+        for tag, value in logged.items():
+            if tag.startswith(DIVERGENCE_WATCHED) and not math.isfinite(value):
+                self.stop_diverged(tag, value)
+
+    def stop_diverged(self, quantity: str, value: float) -> None:
+        """Record the divergence in ``summary.json`` and raise :class:`Diverged` (no checkpoint)."""
+        self.progress.close()
+        self.run.finish_diverged(self.state, quantity, value)
+        raise Diverged(f"diverged: {quantity} is {value} at {self.state['frames']} frames; training stopped "
+                       f"before this batch's checkpoint (summary.json: \"diverged\": true)")
 
     def end_batch(self) -> bool:
         """Evaluate if due, checkpoint, show progress; True when training should stop (solved)."""
@@ -384,7 +408,7 @@ class Run:
         sys.stdout = _Tee(stdout, self.log_file)
         try:
             yield
-        except ConfigError as err:  # the CLI prints it to stderr; the log keeps it too
+        except (ConfigError, Diverged) as err:  # the CLI prints it to stderr; the log keeps it too
             self.log_file.write(f"deeprl: error: {err}\n")
             raise
         finally:
@@ -404,14 +428,16 @@ class Run:
             yaml = OmegaConf.to_yaml(self.cfg, resolve=True)
             self.writer.add_text("config", "```yaml\n" + yaml + "\n```", 0)
 
-    def log(self, scalars: Mapping[str, float | torch.Tensor | None], frames: int) -> None:
+    def log(self, scalars: Mapping[str, float | torch.Tensor | None], frames: int) -> dict[str, float]:
+        """Log each scalar at ``frames`` (non-finite ones too: a NaN is reported, not dropped); returns
+        them as floats (one sync each)."""
+        logged = {}
         for tag, value in scalars.items():
             if value is None:
                 continue
-            if isinstance(value, torch.Tensor):
-                value = value.item()
-            if math.isfinite(value):
-                self.writer.add_scalar(tag, value, frames)
+            logged[tag] = value = float(value.item() if isinstance(value, torch.Tensor) else value)
+            self.writer.add_scalar(tag, value, frames)
+        return logged
 
     def log_figure(self, name: str, figure, frames: int) -> Path:
         """Save a matplotlib figure as ``<name>.png`` in the run directory and log it as the
@@ -495,6 +521,20 @@ class Run:
     def wall_seconds(self) -> float:
         return self.wall_before + time.monotonic() - self.started
 
+    def finish_diverged(self, state: dict, quantity: str, value: float) -> dict:
+        """``summary.json`` for a run stopped by a non-finite ``quantity``: no final evaluation."""
+        summary = {
+            "algo": self.cfg.algo.name, "env": self.cfg.env.name, "seed": int(self.cfg.seed),
+            "frames": int(state["frames"]), "wall_seconds": round(self.wall_seconds(), 3),
+            "diverged": True, "diverged_at_frames": int(state["frames"]), "diverged_quantity": quantity,
+            "diverged_value": str(value), "eval_return_mean": None, "eval_return_std": None, "eval_episodes": 0,
+            "eval_returns": [], "solved": False, "run_dir": str(self.dir), "updates": state.get("updates"),
+        }
+        atomic_write_text(self.dir / SUMMARY_FILE, json.dumps(summary, indent=2) + "\n")
+        self.writer.flush()
+        self.writer.close()
+        return summary
+
     def finish(self, frames: int, eval_returns: torch.Tensor, solved: bool | None = None, **extra: Any) -> dict:
         """Write summary.json. ``solved`` defaults to: mean eval return >= env.solved_return."""
         returns = eval_returns.double()
@@ -513,6 +553,7 @@ class Run:
             "eval_returns": [float(r) for r in returns],
             "solved_return": None if solved_return is None else float(solved_return),
             "solved": bool(solved),
+            "diverged": False,
             "run_dir": str(self.dir),
             **extra,
         }

@@ -115,9 +115,10 @@ def run_training(cfg: DictConfig, run_dir: str | Path, network=None) -> dict:
     return summary
 
 
-def fail(err: Exception) -> None:
+def fail(err: Exception, status: int = 2) -> None:
+    """One line on stderr and exit: 2 for bad input, 3 for a run that diverged."""
     print(f"deeprl: error: {err}", file=sys.stderr, flush=True)
-    sys.exit(2)
+    sys.exit(status)
 
 
 def _hydra_app() -> None:
@@ -126,6 +127,8 @@ def _hydra_app() -> None:
 
     @hydra.main(config_path="../configs", config_name="config", version_base="1.3")
     def app(cfg: DictConfig) -> None:
+        from deeprl.run import Diverged
+
         hc = HydraConfig.get()
         try:
             if cfg.resume:
@@ -133,6 +136,8 @@ def _hydra_app() -> None:
             run_training(cfg, hc.runtime.output_dir)
         except ConfigError as err:
             fail(err)
+        except Diverged as err:
+            fail(err, status=3)
 
     app()
 

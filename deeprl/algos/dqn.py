@@ -171,7 +171,7 @@ def train(cfg: DictConfig, run: Run, network=None) -> dict:
 
         # Logging: one sync per batch, not per step.
         q_values = data.get("chosen_action_value", None)  # absent during random warm-up
-        run.log(
+        session.log_batch(
             {
                 **session.episode_scalars(data, updated=td_loss is not None),
                 "train/epsilon": exploration.eps,
@@ -180,7 +180,6 @@ def train(cfg: DictConfig, run: Run, network=None) -> dict:
                 "train/lr": optimizer.param_groups[0]["lr"],
                 "train/grad_norm": grad_norm,
             },
-            state["frames"],
         )
 
         stopped_on_solve = session.end_batch()

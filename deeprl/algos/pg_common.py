@@ -202,7 +202,15 @@ def train_on_policy(
             **policy_acceleration(cfg),
         )
     params = list(loss_module.parameters())
-    for data in collector or ():
+    batches = iter(collector or ())
+    while True:
+        try:
+            data = next(batches)
+        except StopIteration:
+            break
+        except (ValueError, RuntimeError):  # a distribution refusing NaN logits, say
+            stop_if_actor_not_finite(session, actor, env.reset(), "while collecting")
+            raise
         session.collected(data)
         if on_update is not None:
             on_update(optimizer, min(1.0, state["frames"] / cfg.total_frames))
@@ -223,7 +231,11 @@ def train_on_policy(
         for _ in range(epochs if flat.shape[0] else 0):  # REINFORCE: no complete episode yet
             order = torch.randperm(flat.shape[0], device=device)
             for chunk in order.chunk(minibatches):
-                out = loss_module(flat[chunk])
+                try:
+                    out = loss_module(flat[chunk])
+                except (ValueError, RuntimeError):
+                    stop_if_actor_not_finite(session, actor, flat[chunk], "in the loss")
+                    raise
                 loss = sum(out[key] for key in loss_terms.values() if key in out.keys())
                 optimizer.zero_grad(set_to_none=True)
                 loss.backward()
@@ -251,7 +263,7 @@ def train_on_policy(
             "train/explained_variance": _explained_variance(data) if critic is not None else None,
             "train/entropy": mean(extra_sums["entropy"]) if "entropy" in extra_sums else None,
         })
-        run.log(scalars, state["frames"])
+        session.log_batch(scalars)
 
         stopped_on_solve = session.end_batch()
         if stopped_on_solve:
@@ -262,6 +274,15 @@ def train_on_policy(
     if evaluator.mdp is not None:
         course["action_probabilities"] = policy_picture(run, evaluator.mdp, actor, state["frames"], device)
     return evaluator.finish(state["frames"], stopped_on_solve, **course)
+
+
+@torch.no_grad()
+def stop_if_actor_not_finite(session: Session, actor: ProbabilisticActor, batch, where: str) -> None:
+    """After an error in ``where``: if the actor's logits on ``batch`` are not finite, the run has
+    diverged (torch's distributions refuse NaN logits with an error of their own); stop it so."""
+    logits = actor[0](batch.select("observation").clone())["logits"]
+    if not torch.isfinite(logits).all():
+        session.stop_diverged(f"actor logits ({where})", float("nan"))
 
 
 @torch.no_grad()
