@@ -21,7 +21,7 @@ import numpy as np
 import torch
 from omegaconf import DictConfig, OmegaConf
 from tensordict import TensorDictBase
-from torchrl.checkpoint import Checkpoint, GlobalRNGState, RunCheckpointer
+from torchrl.checkpoint import Checkpoint, GlobalRNGState, RunCheckpointer, StopOnSignal
 from torchrl.envs import EnvBase, ExplorationType, set_exploration_type
 
 from deeprl.config import CONFIG_FILE, ConfigError
@@ -161,6 +161,14 @@ def whole_batches(frames: int, frames_per_batch: int) -> int:
     return -(-max(frames, 0) // frames_per_batch) * frames_per_batch
 
 
+class Interrupted(Exception):
+    """SIGINT or SIGTERM arrived; the run finished its batch, saved a checkpoint and stopped."""
+
+    def __init__(self, signal_name: str, frames: int, run_dir: Path):
+        super().__init__(f"interrupted at {frames} frames; resume with: python -m deeprl.train resume={run_dir}")
+        self.signal_name, self.frames = signal_name, frames
+
+
 class Diverged(RuntimeError):
     """A loss or gradient norm became non-finite; the run stopped and ``summary.json`` says so."""
 
@@ -227,11 +235,17 @@ class Session:
                        f"before this batch's checkpoint (summary.json: \"diverged\": true)")
 
     def end_batch(self) -> bool:
-        """Evaluate if due, checkpoint, show progress; True when training should stop (solved)."""
+        """Evaluate if due, checkpoint, show progress; True when training should stop (solved).
+        After a SIGINT or SIGTERM (``run.stop``), checkpoint now and raise :class:`Interrupted`."""
         frames = self.state["frames"]
         stop = self.evaluator.maybe_evaluate(frames)
-        self.run.save_checkpoint(self.state)
+        signalled = self.run.stop is not None and self.run.stop.requested
+        self.run.save_checkpoint(self.state, force=signalled)
         self.progress.update(frames, ret=self.last_return, eval=self.evaluator.last, fps=self.fps)
+        if signalled:
+            self.progress.close()
+            self.run.writer.flush()
+            raise Interrupted(self.run.stop.signal_name, frames, self.run.dir)
         return stop
 
     def close(self, collector) -> None:
@@ -398,6 +412,7 @@ class Run:
         self.wall_before = 0.0  # wall-clock of earlier sessions of this run (resume)
         self.writer: Any = _NullWriter()
         self.checkpointer: RunCheckpointer | None = None
+        self.stop: StopOnSignal | None = None  # set while the deep agents' loops run (deeprl.train)
         atomic_write_text(self.dir / CONFIG_FILE, OmegaConf.to_yaml(cfg, resolve=True))
         self.log_file = open(self.dir / LOG_FILE, "a", encoding="utf-8")
 
@@ -410,6 +425,9 @@ class Run:
             yield
         except (ConfigError, Diverged) as err:  # the CLI prints it to stderr; the log keeps it too
             self.log_file.write(f"deeprl: error: {err}\n")
+            raise
+        except Interrupted as err:
+            self.log_file.write(f"deeprl: {err}\n")
             raise
         finally:
             sys.stdout = stdout

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import contextlib
 import importlib
+import signal
 import sys
 import time
 from pathlib import Path
@@ -19,7 +20,7 @@ from typing import Iterable
 
 from omegaconf import DictConfig, OmegaConf, open_dict
 
-from deeprl.config import GROUPS, ConfigError, apply_threads, compose, default_network, load_run_config, one_line, validate
+from deeprl.config import GROUPS, TABULAR_ALGOS, ConfigError, apply_threads, compose, default_network, load_run_config, one_line, validate
 
 # algo name -> module with train(cfg, run, network) and make_eval_policy(cfg, env, network)
 ALGOS = {
@@ -104,7 +105,14 @@ def run_training(cfg: DictConfig, run_dir: str | Path, network=None) -> dict:
         )
         print(f"run directory: {run.dir}", flush=True)
         run.log_file.write("config:\n" + OmegaConf.to_yaml(cfg, resolve=True))  # the console gets the header only
-        summary = algo_module(cfg.algo.name).train(cfg, run, network=network)
+        if cfg.algo.name in TABULAR_ALGOS:  # seconds long, and their loops have no batch boundary to stop at
+            summary = algo_module(cfg.algo.name).train(cfg, run, network=network)
+        else:
+            from torchrl.checkpoint import StopOnSignal
+
+            # The first SIGINT/SIGTERM asks the loop to finish its batch and checkpoint; a second one interrupts.
+            with StopOnSignal() as run.stop:
+                summary = algo_module(cfg.algo.name).train(cfg, run, network=network)
         print(f"run directory: {run.dir}")
         print(
             f"final evaluation: mean return {summary['eval_return_mean']:.2f} "
@@ -127,7 +135,7 @@ def _hydra_app() -> None:
 
     @hydra.main(config_path="../configs", config_name="config", version_base="1.3")
     def app(cfg: DictConfig) -> None:
-        from deeprl.run import Diverged
+        from deeprl.run import Diverged, Interrupted
 
         hc = HydraConfig.get()
         try:
@@ -138,6 +146,9 @@ def _hydra_app() -> None:
             fail(err)
         except Diverged as err:
             fail(err, status=3)
+        except Interrupted as err:
+            print(f"deeprl: {err}", file=sys.stderr, flush=True)
+            sys.exit(128 + getattr(signal, err.signal_name))  # the shell's convention: 130 SIGINT, 143 SIGTERM
 
     app()
 
