@@ -395,6 +395,31 @@ def save_filled_part_only(storage) -> None:
     storage.register_load_hook(_LoadIntoCapacity(storage.max_size))
 
 
+LOCK_FILE = "run.lock"
+
+
+def lock_run_dir(run_dir: Path):
+    """Hold ``run_dir/run.lock`` for this process, or raise ConfigError naming the process that holds
+    it. An flock: the kernel drops it when its process dies, even by SIGKILL, so a killed run's
+    successor (``resume=``) takes the directory over without a stale lock to remove."""
+    import fcntl  # POSIX; deeprl's runs are on Linux and macOS
+
+    handle = open(run_dir / LOCK_FILE, "a+", encoding="utf-8")
+    try:
+        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        handle.seek(0)
+        holder = handle.read().strip() or "another process"
+        handle.close()
+        raise ConfigError(f"run directory: {run_dir} is in use by {holder}; give this run another "
+                          "hydra.run.dir (or resume= once that one has stopped)") from None
+    handle.seek(0)
+    handle.truncate()
+    handle.write(f"process {os.getpid()}\n")
+    handle.flush()
+    return handle
+
+
 class Run:
     """A run directory and everything written into it.
 
@@ -407,6 +432,7 @@ class Run:
         self.cfg = cfg
         self.dir = Path(run_dir).absolute()  # summary.json's run_dir, the same from the CLI and the API
         self.dir.mkdir(parents=True, exist_ok=True)
+        self.lock = lock_run_dir(self.dir)  # before anything is written
         self.resuming = bool(cfg.get("resume"))
         self.started = time.monotonic()
         self.wall_before = 0.0  # wall-clock of earlier sessions of this run (resume)
@@ -415,6 +441,11 @@ class Run:
         self.stop: StopOnSignal | None = None  # set while the deep agents' loops run (deeprl.train)
         atomic_write_text(self.dir / CONFIG_FILE, OmegaConf.to_yaml(cfg, resolve=True))
         self.log_file = open(self.dir / LOG_FILE, "a", encoding="utf-8")
+
+    def close(self) -> None:
+        """Close ``train.log`` and let another process have the directory."""
+        self.log_file.close()
+        self.lock.close()  # closing the file releases its flock
 
     @contextlib.contextmanager
     def printing_to_log(self):

@@ -97,7 +97,7 @@ def run_training(cfg: DictConfig, run_dir: str | Path, network=None) -> dict:
     from deeprl.run import Run
 
     run = Run(cfg, run_dir)
-    with contextlib.closing(run.log_file), run.printing_to_log():
+    with contextlib.closing(run), run.printing_to_log():
         print(
             f"deeprl: {cfg.algo.name} on {cfg.env.name}, seed {cfg.seed}, {cfg.total_frames} frames, "
             f"device {cfg.device}, threads {cfg.threads}{' (auto)' if asked == 'auto' else ''}",
