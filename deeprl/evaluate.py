@@ -21,8 +21,9 @@ def evaluate_run(run_dir: str | Path, episodes: int = 20, network=None, seed: in
     """
     # torch and torchrl here, not at the top: --help and a bad argument answer without them
     import torch
-    from torchrl.checkpoint import Checkpoint, resolve_checkpoint_path
+    from torchrl.checkpoint import Checkpoint
 
+    from deeprl.checkpoints import newest_verified
     from deeprl.envs import env_kwargs, make_env
     from deeprl.run import CHECKPOINT_DIR, evaluate_policy, seed_everything
     from deeprl.train import algo_module
@@ -35,10 +36,7 @@ def evaluate_run(run_dir: str | Path, episodes: int = 20, network=None, seed: in
             f"network: this run used a Python-API network ({cfg.network._target_}); "
             "evaluate it with deeprl.evaluate_run(run_dir, network=...)"
         )
-    try:
-        path = resolve_checkpoint_path(Path(run_dir) / CHECKPOINT_DIR)
-    except FileNotFoundError:
-        raise ConfigError(f"run_dir: no checkpoint under {Path(run_dir) / CHECKPOINT_DIR}") from None
+    path = newest_verified(Path(run_dir) / CHECKPOINT_DIR, "run_dir")
     seed = cfg.seed + cfg.eval.seed_offset if seed is None else seed
     apply_threads(cfg.get("threads", "auto"))  # runs from before the threads key have none
     seed_everything(seed)

@@ -24,6 +24,7 @@ from tensordict import TensorDictBase
 from torchrl.checkpoint import Checkpoint, GlobalRNGState, RunCheckpointer, StopOnSignal
 from torchrl.envs import EnvBase, ExplorationType, set_exploration_type
 
+from deeprl.checkpoints import add_file_digests, newest_verified
 from deeprl.config import CONFIG_FILE, ConfigError
 
 SUMMARY_FILE = "summary.json"
@@ -542,16 +543,14 @@ class Run:
         cfg = self.cfg.checkpoint
         if not cfg.replay_buffer:
             components.pop("replay_buffer", None)
-        checkpoint = Checkpoint(run_state=run_state, rng=GlobalRNGState(), **components)
+        checkpoint = add_file_digests(Checkpoint(run_state=run_state, rng=GlobalRNGState(), **components))
         ckpt_dir = self.dir / CHECKPOINT_DIR
-        if self.resuming and not any(ckpt_dir.glob("checkpoint*")):
-            raise ConfigError(f"resume: no checkpoint under {ckpt_dir} yet (the run stopped before its first save)")
         self.checkpointer = RunCheckpointer(
             checkpoint,
             directory=ckpt_dir,
             interval=cfg.interval_frames,
             keep_last=cfg.keep_last,
-            resume_path=ckpt_dir if self.resuming else None,
+            resume_path=newest_verified(ckpt_dir, "resume", reject=True) if self.resuming else None,
         )
         if self.resuming:
             self.checkpointer.restore()

@@ -1,0 +1,118 @@
+"""Checkpoints that never load silently damaged: every file's size and SHA-256 recorded as it is
+written, verified before it is read, and the newest checkpoint that verifies chosen on resume and
+evaluation.
+
+``torchrl.checkpoint`` writes each checkpoint into a staging directory and renames it into place,
+and its manifest lists every component's files; what it lacks is their sizes and contents, so a
+truncated tensor file or an emptied JSON loads (zeros, or a traceback). deeprl adds one component,
+:data:`DIGESTS`, whose adapter runs after every other component is saved (components are saved in
+name order) and records each file's size and SHA-256 inside the same staging directory: the digests
+are published with the checkpoint, atomically, or not at all.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+from typing import Any, Mapping
+
+from torchrl.checkpoint import Checkpoint, CheckpointAdapter, CheckpointError
+
+from deeprl.config import ConfigError
+
+DIGESTS = "zz_file_digests"  # sorts after every other component name, so it is saved last
+DIGEST_FILE = "files.json"
+MANIFEST = "manifest.json"  # torchrl.checkpoint's, at a checkpoint's root
+PREFIX = "checkpoint"  # TorchRL's rotation names: checkpoint-<step>
+REJECTED = "rejected-"  # a checkpoint that failed verification on resume is renamed out of the rotation
+
+
+def _sha256(path: Path) -> str:
+    digest = hashlib.sha256()
+    with path.open("rb") as file:
+        for block in iter(lambda: file.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+class FileDigests(CheckpointAdapter):
+    """Saves the size and SHA-256 of every file the other components wrote (their directories are
+    siblings of this one in the staging directory); restores nothing."""
+
+    adapter_id = "deeprl.file_digests"
+
+    def save(self, component: Any, path: Path, *, args: tuple, kwargs: Mapping[str, Any]) -> None:
+        components = path.parent
+        digests = {
+            file.relative_to(components).as_posix(): {"size": file.stat().st_size, "sha256": _sha256(file)}
+            for file in sorted(components.rglob("*"))
+            if file.is_file() and path not in file.parents
+        }
+        path.mkdir(parents=True, exist_ok=True)
+        (path / DIGEST_FILE).write_text(json.dumps(digests, indent=1) + "\n")
+
+    def load(self, component: Any, path: Path, **kwargs: Any) -> None:
+        return None
+
+
+def add_file_digests(checkpoint: Checkpoint) -> Checkpoint:
+    """Register the digests component on ``checkpoint`` (before its first save)."""
+    return checkpoint.register(DIGESTS, {}, adapter=FileDigests())
+
+
+def verification_failure(path: Path) -> str | None:
+    """Why checkpoint ``path`` must not be loaded, or None when every file it lists is there with
+    the size and SHA-256 recorded when it was written."""
+    if path.is_dir() and not (path / MANIFEST).is_file():
+        return f"no {MANIFEST}"
+    try:
+        manifest = Checkpoint.manifest(path)
+    except (CheckpointError, OSError, ValueError) as err:
+        return f"unreadable manifest ({type(err).__name__})"
+    record = manifest["components"].get(DIGESTS)
+    if record is None:
+        return "no file digests (written before deeprl recorded them)"
+    try:
+        digests = json.loads((path / record["path"] / DIGEST_FILE).read_text())
+    except (OSError, ValueError) as err:
+        return f"unreadable file digests ({type(err).__name__})"
+    components = path / "components"
+    listed = {f"{Path(r['path']).name}/{f}" for name, r in manifest["components"].items() if name != DIGESTS for f in r["files"]}
+    for missing in sorted(listed - set(digests)):
+        return f"{missing} is in the manifest but has no digest"
+    for name, want in digests.items():
+        file = components / name
+        if not file.is_file():
+            return f"{name} is missing"
+        size = file.stat().st_size
+        if size != want["size"]:
+            return f"{name} has {size} bytes, {want['size']} were written"
+        if _sha256(file) != want["sha256"]:
+            return f"{name} does not match the SHA-256 recorded when it was written"
+    return None
+
+
+def newest_verified(directory: Path, key: str, reject: bool = False) -> Path:
+    """The newest checkpoint under ``directory`` that verifies. Each newer one that does not is named
+    in one line (and with ``reject``, renamed ``rejected-checkpoint-...`` so that the rotation leaves
+    it alone); when none verifies, a ConfigError for ``key`` (resume, run_dir) naming each one."""
+    candidates = sorted(directory.glob(f"{PREFIX}-*"), key=lambda p: p.name, reverse=True)
+    failed = []
+    for path in candidates:
+        failure = verification_failure(path)
+        if failure is None:
+            for bad, why in failed:  # renamed only once a fallback is found: a refused resume changes nothing
+                note = f"; renamed {REJECTED}{bad.name}" if reject else ""
+                print(f"deeprl: skipped {bad.name}: {why}{note}", flush=True)
+                if reject:
+                    bad.rename(bad.with_name(REJECTED + bad.name))
+            return path
+        failed.append((path, failure))
+    reasons = [f"{path.name}: {why}" for path, why in failed]
+    if not candidates:
+        raise ConfigError(f"{key}: no checkpoint under {directory} yet (the run stopped before its first save)")
+    raise ConfigError(f"{key}: no checkpoint under {directory} verifies ({'; '.join(reasons)})")
+
+
+__all__ = ["DIGESTS", "FileDigests", "add_file_digests", "newest_verified", "verification_failure"]

@@ -1,0 +1,80 @@
+"""A damaged checkpoint never loads: each file's size and SHA-256 are recorded as it is written
+and verified before it is read; resume and evaluate fall back to the newest checkpoint that
+verifies, naming what they skipped and why, and refuse in one line when none does."""
+
+import shutil
+
+import pytest
+from conftest import TINY, read_summary, run_cli
+
+import deeprl
+
+NEWEST, OLDER = "checkpoint-000000000512", "checkpoint-000000000256"
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory):
+    run_dir = tmp_path_factory.mktemp("integrity") / "run"
+    deeprl.learn("dqn", overrides=[*TINY, "logger=none", "eval.video=false"], run_dir=run_dir)
+    return run_dir
+
+
+def _copy(trained, tmp_path):
+    run_dir = tmp_path / "run"
+    shutil.copytree(trained, run_dir, ignore=shutil.ignore_patterns("run.lock"))
+    return run_dir
+
+
+DAMAGE = {
+    "truncated tensor": (lambda c: next(c.glob("*q_network/state/*.memmap")).write_bytes(b""), "has 0 bytes"),
+    "empty run_state": (lambda c: next(c.glob("*run_state/value.json")).write_text(""), "value.json has 0 bytes"),
+    "empty meta.json": (lambda c: next(c.glob("*q_network/state/meta.json")).write_text(""), "meta.json has 0 bytes"),
+    "deleted tensor": (lambda c: next(c.glob("*q_network/state/*.memmap")).unlink(), ".memmap is missing"),
+    "flipped byte": (lambda c: _flip(next(c.glob("*q_network/state/*.memmap"))), "does not match the SHA-256"),
+}
+
+
+def _flip(path):
+    data = bytearray(path.read_bytes())
+    data[0] ^= 0xFF
+    path.write_bytes(bytes(data))
+
+
+@pytest.mark.parametrize("damage", DAMAGE)
+def test_a_damaged_newest_checkpoint_is_skipped_with_its_reason(trained, tmp_path, damage):
+    run_dir = _copy(trained, tmp_path)
+    intact = deeprl.evaluate_run(run_dir, episodes=3)  # newest, intact
+    older_dir = _copy(trained, tmp_path / "older")
+    shutil.rmtree(older_dir / "checkpoints" / NEWEST)
+    older = deeprl.evaluate_run(older_dir, episodes=3)
+    harm, reason = DAMAGE[damage]
+    harm(run_dir / "checkpoints" / NEWEST / "components")
+
+    proc = run_cli("deeprl.evaluate", str(run_dir), "--episodes", "3")
+    assert proc.returncode == 0, proc.stderr
+    skipped = proc.stdout.splitlines()[0]
+    assert skipped.startswith(f"deeprl: skipped {NEWEST}: ") and reason in skipped, skipped
+    assert f"mean return {older.double().mean():.2f}" in proc.stdout  # the older checkpoint's policy
+    assert intact.shape == older.shape
+
+    resumed = run_cli("deeprl.train", f"resume={run_dir}", "total_frames=768")
+    assert resumed.returncode == 0, resumed.stderr
+    assert f"deeprl: skipped {NEWEST}: " in resumed.stdout and f"renamed rejected-{NEWEST}" in resumed.stdout
+    assert f"resumed {run_dir} at 256 frames" in resumed.stdout  # from the older one
+    assert read_summary(run_dir)["frames"] == 768
+    assert (run_dir / "checkpoints" / f"rejected-{NEWEST}").is_dir()  # kept for a look, out of the rotation
+
+
+def test_no_verified_checkpoint_is_one_line_and_exit_2(trained, tmp_path):
+    run_dir = _copy(trained, tmp_path)
+    shutil.rmtree(run_dir / "checkpoints" / OLDER)
+    (run_dir / "checkpoints" / NEWEST / "manifest.json").unlink()
+    (run_dir / "checkpoints" / "checkpoint-000000000768").mkdir()  # an empty one a killed save might leave
+    (run_dir / "checkpoints" / "checkpoint-000000000768" / "manifest.json").write_text("")
+    for args in (["deeprl.evaluate", str(run_dir)], ["deeprl.train", f"resume={run_dir}", "total_frames=1024"]):
+        proc = run_cli(*args)
+        assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr
+        key = "run_dir" if args[0] == "deeprl.evaluate" else "resume"
+        assert proc.stderr.strip().splitlines()[-1] == (
+            f"deeprl: error: {key}: no checkpoint under {run_dir / 'checkpoints'} verifies "
+            f"(checkpoint-000000000768: unreadable manifest (CheckpointError); {NEWEST}: no manifest.json)")
