@@ -20,7 +20,7 @@ from typing import Iterable
 
 from omegaconf import DictConfig, OmegaConf, open_dict
 
-from deeprl.config import GROUPS, TABULAR_ALGOS, ConfigError, apply_threads, compose, default_network, load_run_config, one_line, validate
+from deeprl.config import CONFIG_DIR, GROUPS, TABULAR_ALGOS, ConfigError, apply_threads, compose, default_network, load_run_config, one_line, validate
 
 # algo name -> module with train(cfg, run, network) and make_eval_policy(cfg, env, network)
 ALGOS = {
@@ -64,15 +64,29 @@ def resume_config(run_dir: str, overrides: Iterable[str], composed: DictConfig) 
         key, value = _split(item)
         if key == "resume" or key.startswith("hydra."):
             continue
+        if key == "network":  # the network group has no name key: compare what it builds
+            saved = cfg.network.get("_target_")
+            if OmegaConf.load(CONFIG_DIR / "network" / f"{value}.yaml").get("_target_") != saved:
+                raise ConfigError(f"network: a resumed run keeps its network ({saved}), got network={value}")
+            continue
         if key in GROUPS:
             if value != cfg[key].get("name", value):
                 raise ConfigError(f"{key}: a resumed run keeps its {key} ({cfg[key].name}), got {value!r}")
+            continue
+        if key.startswith("network."):  # the checkpoint's tensors have the saved network's shapes
+            saved, asked = (_plain(OmegaConf.select(c, key)) for c in (cfg, composed))
+            if asked != saved:
+                raise ConfigError(f"{key}: a resumed run keeps its network ({key}={saved}), got {asked}")
             continue
         with open_dict(cfg):
             OmegaConf.update(cfg, key, OmegaConf.select(composed, key), merge=False)
     with open_dict(cfg):
         cfg.resume = str(run_dir)
     return cfg
+
+
+def _plain(value):
+    return OmegaConf.to_object(value) if OmegaConf.is_config(value) else value
 
 
 def resolve_config(overrides: list[str]) -> DictConfig:

@@ -205,3 +205,20 @@ def test_a_checkpointed_replay_buffer_holds_its_transitions_not_its_capacity(tmp
     saved.extend(more)
     restored.extend(more)  # the writer's cursor came back too: the next writes land in the same slots
     assert (restored.storage[:] == saved.storage[:]).all()
+
+
+@pytest.mark.parametrize("change, message", [
+    ("network.hidden_sizes=[64]",
+     "network.hidden_sizes: a resumed run keeps its network (network.hidden_sizes=[128, 128]), got [64]"),
+    ("network=minatar_cnn", "network: a resumed run keeps its network (deeprl.nets.MLP), got network=minatar_cnn"),
+    ("algo=ppo", "algo: a resumed run keeps its algo (dqn), got 'ppo'"),
+])
+def test_a_resume_that_cannot_apply_is_refused_and_changes_nothing(tmp_path, change, message):
+    from conftest import run_cli
+
+    run_dir = tmp_path / "run"
+    assert run_cli("deeprl.train", f"hydra.run.dir={run_dir}", *TINY, "logger=none").returncode == 0
+    before = {p: p.read_bytes() for p in run_dir.rglob("*") if p.is_file()}
+    proc = run_cli("deeprl.train", f"resume={run_dir}", change, "total_frames=1024")
+    assert proc.returncode == 2 and proc.stderr.strip() == f"deeprl: error: {message}", proc.stderr
+    assert {p: p.read_bytes() for p in run_dir.rglob("*") if p.is_file()} == before  # not one byte changed

@@ -70,7 +70,7 @@ def test_wrong_output_shape_from_the_cli_is_one_line(tmp_path):
     [
         ("network._target_=nowhere.Nothing", "network._target_: cannot import 'nowhere.Nothing'"),
         ("network.activation=sigmoidish", "network.activation: expected one of"),
-        ("network.hidden_sizes=[64,-1]", "network.hidden_sizes: expected a list of positive integers"),
+        ("network.hidden_sizes=[64,-1]", "network.hidden_sizes: expected a non-empty list of positive integers"),
     ],
 )
 def test_bad_network_config_is_one_line(tmp_path, override, message):
