@@ -115,4 +115,16 @@ def newest_verified(directory: Path, key: str, reject: bool = False) -> Path:
     raise ConfigError(f"{key}: no checkpoint under {directory} verifies ({'; '.join(reasons)})")
 
 
-__all__ = ["DIGESTS", "FileDigests", "add_file_digests", "newest_verified", "verification_failure"]
+def remove_stale_staging(directory: Path) -> list[Path]:
+    """Remove what killed saves left: TorchRL stages each checkpoint in ``.<name>.stage-<uuid>`` (and
+    archives in ``.<name>.archive-<uuid>``) next to the rotation and renames it into place, so one
+    still there was never published. Call only while holding the run directory (``run.lock``)."""
+    import shutil
+
+    stale = sorted(p for p in directory.glob(f".{PREFIX}-*") if ".stage-" in p.name or ".archive-" in p.name)
+    for path in stale:
+        shutil.rmtree(path) if path.is_dir() else path.unlink()
+    return stale
+
+
+__all__ = ["DIGESTS", "FileDigests", "add_file_digests", "newest_verified", "remove_stale_staging", "verification_failure"]

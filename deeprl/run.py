@@ -24,7 +24,7 @@ from tensordict import TensorDictBase
 from torchrl.checkpoint import Checkpoint, GlobalRNGState, RunCheckpointer, StopOnSignal
 from torchrl.envs import EnvBase, ExplorationType, set_exploration_type
 
-from deeprl.checkpoints import add_file_digests, newest_verified
+from deeprl.checkpoints import add_file_digests, newest_verified, remove_stale_staging
 from deeprl.config import CONFIG_FILE, ConfigError
 
 SUMMARY_FILE = "summary.json"
@@ -545,6 +545,8 @@ class Run:
             components.pop("replay_buffer", None)
         checkpoint = add_file_digests(Checkpoint(run_state=run_state, rng=GlobalRNGState(), **components))
         ckpt_dir = self.dir / CHECKPOINT_DIR
+        for stale in remove_stale_staging(ckpt_dir) if ckpt_dir.is_dir() else ():
+            print(f"deeprl: removed {stale.name}, left by a save that was killed", flush=True)
         self.checkpointer = RunCheckpointer(
             checkpoint,
             directory=ckpt_dir,

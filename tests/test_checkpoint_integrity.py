@@ -78,3 +78,14 @@ def test_no_verified_checkpoint_is_one_line_and_exit_2(trained, tmp_path):
         assert proc.stderr.strip().splitlines()[-1] == (
             f"deeprl: error: {key}: no checkpoint under {run_dir / 'checkpoints'} verifies "
             f"(checkpoint-000000000768: unreadable manifest (CheckpointError); {NEWEST}: no manifest.json)")
+
+
+def test_staging_directories_left_by_killed_saves_are_removed_at_the_next_start(trained, tmp_path):
+    run_dir = _copy(trained, tmp_path)
+    stale = run_dir / "checkpoints" / ".checkpoint-000000000768.stage-0123abcd"
+    (stale / "components").mkdir(parents=True)
+    (stale / "components" / "half-written.memmap").write_bytes(b"\0" * 1000)
+    proc = run_cli("deeprl.train", f"resume={run_dir}", "total_frames=768")
+    assert proc.returncode == 0, proc.stderr
+    assert "deeprl: removed .checkpoint-000000000768.stage-0123abcd, left by a save that was killed" in proc.stdout
+    assert not stale.exists() and (run_dir / "checkpoints" / "checkpoint-000000000768").is_dir()

@@ -82,3 +82,10 @@ def test_mlp_shapes():
     net = MLP((4,), 3, hidden_sizes=[8, 8])
     assert net(torch.zeros(5, 4)).shape == (5, 3)
     assert sum(isinstance(m, nn.Linear) for m in net.modules()) == 3
+
+
+def test_the_configs_mlp_rule_names_every_activation_the_mlp_has():
+    from deeprl.config import MLP_RULES
+    from deeprl.nets import ACTIVATIONS
+
+    assert MLP_RULES["network.activation"].choices == tuple(ACTIVATIONS)
