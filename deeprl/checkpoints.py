@@ -26,6 +26,8 @@ DIGEST_FILE = "files.json"
 MANIFEST = "manifest.json"  # torchrl.checkpoint's, at a checkpoint's root
 PREFIX = "checkpoint"  # TorchRL's rotation names: checkpoint-<step>
 REJECTED = "rejected-"  # a checkpoint that failed verification on resume is renamed out of the rotation
+# A checkpoint from a build before the digests: it can't be verified, only loaded with a note saying so.
+NO_DIGESTS = "no file digests (written before deeprl recorded them)"
 
 
 def _sha256(path: Path) -> str:
@@ -72,7 +74,7 @@ def verification_failure(path: Path) -> str | None:
         return f"unreadable manifest ({type(err).__name__})"
     record = manifest["components"].get(DIGESTS)
     if record is None:
-        return "no file digests (written before deeprl recorded them)"
+        return NO_DIGESTS
     try:
         digests = json.loads((path / record["path"] / DIGEST_FILE).read_text())
     except (OSError, ValueError) as err:
@@ -101,6 +103,9 @@ def newest_verified(directory: Path, key: str, reject: bool = False) -> Path:
     failed = []
     for path in candidates:
         failure = verification_failure(path)
+        if failure == NO_DIGESTS:
+            print(f"deeprl: note: {path.name} has {NO_DIGESTS}; loading it unverified", flush=True)
+            failure = None
         if failure is None:
             for bad, why in failed:  # renamed only once a fallback is found: a refused resume changes nothing
                 note = f"; renamed {REJECTED}{bad.name}" if reject else ""

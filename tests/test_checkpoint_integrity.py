@@ -89,3 +89,18 @@ def test_staging_directories_left_by_killed_saves_are_removed_at_the_next_start(
     assert proc.returncode == 0, proc.stderr
     assert "deeprl: removed .checkpoint-000000000768.stage-0123abcd, left by a save that was killed" in proc.stdout
     assert not stale.exists() and (run_dir / "checkpoints" / "checkpoint-000000000768").is_dir()
+
+
+def test_a_checkpoint_from_before_the_digests_loads_with_a_note(trained, tmp_path):
+    import json
+
+    run_dir = _copy(trained, tmp_path)
+    newest = run_dir / "checkpoints" / NEWEST
+    manifest = json.loads((newest / "manifest.json").read_text())
+    record = manifest["components"].pop("zz_file_digests")
+    shutil.rmtree(newest / record["path"])
+    (newest / "manifest.json").write_text(json.dumps(manifest))
+    proc = run_cli("deeprl.evaluate", str(run_dir), "--episodes", "2")
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.startswith(f"deeprl: note: {NEWEST} has no file digests (written before deeprl recorded them); "
+                                  "loading it unverified\n")
