@@ -177,7 +177,7 @@ def build_network(spec: NetworkSpec, obs_shape: Sequence[int], num_outputs: int,
             kwargs, dropped = _accepted(factory, kwargs)
             # What network._target_=... leaves behind of the default network's keys is dropped with a
             # note; any other key the target does not take is a mistake (a typo), refused.
-            leftover = {"hidden_sizes", "activation", "channels", "hidden", "scale"}  # MLP's, the CNNs'
+            leftover = {p for net in (MLP, MinAtarCNN, NatureCNN) for p in inspect.signature(net).parameters}
             unknown = [k for k in dropped if k not in leftover]
             if unknown:
                 takes = [p for p in inspect.signature(factory).parameters if p not in ("obs_shape", "num_outputs")]
