@@ -81,8 +81,9 @@ def verification_failure(path: Path) -> str | None:
         return f"unreadable file digests ({type(err).__name__})"
     components = path / "components"
     listed = {f"{Path(r['path']).name}/{f}" for name, r in manifest["components"].items() if name != DIGESTS for f in r["files"]}
-    for missing in sorted(listed - set(digests)):
-        return f"{missing} is in the manifest but has no digest"
+    missing = sorted(listed - set(digests))
+    if missing:
+        return f"{missing[0]} is in the manifest but has no digest"
     for name, want in digests.items():
         file = components / name
         if not file.is_file():

@@ -428,8 +428,7 @@ def _check_course_env(cfg: DictConfig) -> None:
     from deeprl.envs import env_kwargs, make_mdp
 
     params = {k: v for k, v in env_kwargs(cfg.env).items() if k != "max_episode_steps"}
-    params = {k: (tuple(v) if isinstance(v, list) else v) for k, v in params.items()}
-    try:
+    try:  # make_mdp turns the YAML's lists into the builders' tuples
         make_mdp(cfg.env.name, **params)
     except (ValueError, KeyError) as err:
         message = str(err.args[0]) if err.args else type(err).__name__  # a KeyError's str() is quoted

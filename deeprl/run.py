@@ -455,11 +455,8 @@ class Run:
         sys.stdout = _Tee(stdout, self.log_file)
         try:
             yield
-        except (ConfigError, Diverged) as err:  # the CLI prints it to stderr; the log keeps it too
-            self.log_file.write(f"deeprl: error: {err}\n")
-            raise
-        except Interrupted as err:
-            self.log_file.write(f"deeprl: {err}\n")
+        except (ConfigError, Diverged, Interrupted) as err:  # the CLI prints it to stderr; the log keeps it too
+            self.log_file.write(f"deeprl: {'' if isinstance(err, Interrupted) else 'error: '}{err}\n")
             raise
         finally:
             sys.stdout = stdout
@@ -573,17 +570,11 @@ class Run:
 
     def finish_diverged(self, state: dict, quantity: str, value: float) -> dict:
         """``summary.json`` for a run stopped by a non-finite ``quantity``: no final evaluation."""
-        summary = {
-            "algo": self.cfg.algo.name, "env": self.cfg.env.name, "seed": int(self.cfg.seed),
-            "frames": int(state["frames"]), "wall_seconds": round(self.wall_seconds(), 3),
-            "diverged": True, "diverged_at_frames": int(state["frames"]), "diverged_quantity": quantity,
-            "diverged_value": str(value), "eval_return_mean": None, "eval_return_std": None, "eval_episodes": 0,
-            "eval_returns": [], "solved": False, "run_dir": str(self.dir), "updates": state.get("updates"),
-        }
-        atomic_write_text(self.dir / SUMMARY_FILE, json.dumps(summary, indent=2) + "\n")
-        self.writer.flush()
-        self.writer.close()
-        return summary
+        return self._write_summary(
+            state["frames"], eval_return_mean=None, eval_return_std=None, eval_episodes=0, eval_returns=[],
+            solved=False, diverged=True, diverged_at_frames=int(state["frames"]), diverged_quantity=quantity,
+            diverged_value=str(value), updates=state.get("updates"),
+        )
 
     def finish(self, frames: int, eval_returns: torch.Tensor, solved: bool | None = None, **extra: Any) -> dict:
         """Write summary.json. ``solved`` defaults to: mean eval return >= env.solved_return."""
@@ -591,21 +582,28 @@ class Run:
         solved_return = self.cfg.env.solved_return
         if solved is None:
             solved = solved_return is not None and bool(returns.mean() >= solved_return)
+        return self._write_summary(
+            frames,
+            eval_return_mean=float(returns.mean()),
+            eval_return_std=float(returns.std(unbiased=False)),
+            eval_episodes=int(returns.numel()),
+            eval_returns=[float(r) for r in returns],
+            solved_return=None if solved_return is None else float(solved_return),
+            solved=bool(solved),
+            diverged=False,
+            **extra,
+        )
+
+    def _write_summary(self, frames: int, **fields: Any) -> dict:
+        """``summary.json``: what identifies the run, then ``fields``; closes TensorBoard."""
         summary = {
             "algo": self.cfg.algo.name,
             "env": self.cfg.env.name,
             "seed": int(self.cfg.seed),
             "frames": int(frames),
             "wall_seconds": round(self.wall_seconds(), 3),
-            "eval_return_mean": float(returns.mean()),
-            "eval_return_std": float(returns.std(unbiased=False)),
-            "eval_episodes": int(returns.numel()),
-            "eval_returns": [float(r) for r in returns],
-            "solved_return": None if solved_return is None else float(solved_return),
-            "solved": bool(solved),
-            "diverged": False,
             "run_dir": str(self.dir),
-            **extra,
+            **fields,
         }
         atomic_write_text(self.dir / SUMMARY_FILE, json.dumps(summary, indent=2) + "\n")
         self.writer.flush()
