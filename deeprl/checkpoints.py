@@ -8,20 +8,29 @@ truncated tensor file or an emptied JSON loads (zeros, or a traceback). deeprl a
 :data:`DIGESTS`, whose adapter runs after every other component is saved (components are saved in
 name order) and records each file's size and SHA-256 inside the same staging directory: the digests
 are published with the checkpoint, atomically, or not at all.
+
+A full disk is the other thing TorchRL's save can't report: tensors are written through memory
+maps, and a page that finds no free block kills the process with SIGBUS. :data:`FREE_SPACE` is
+the component saved first; it estimates what the others will write and raises :class:`NoSpace`
+before any tensor is written (TorchRL's save then removes its staging directory).
 """
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import json
+import shutil
 from pathlib import Path
 from typing import Any, Mapping
 
+import torch
 from torchrl.checkpoint import Checkpoint, CheckpointAdapter, CheckpointError
 
 from deeprl.config import ConfigError
 
 DIGESTS = "zz_file_digests"  # sorts after every other component name, so it is saved last
+FREE_SPACE = "00_free_space"  # sorts before every other component name, so it is checked first
 DIGEST_FILE = "files.json"
 MANIFEST = "manifest.json"  # torchrl.checkpoint's, at a checkpoint's root
 PREFIX = "checkpoint"  # TorchRL's rotation names: checkpoint-<step>
@@ -59,8 +68,69 @@ class FileDigests(CheckpointAdapter):
 
 
 def add_file_digests(checkpoint: Checkpoint) -> Checkpoint:
-    """Register the digests component on ``checkpoint`` (before its first save)."""
+    """Register the digests and free-space components on ``checkpoint`` (before its first save)."""
+    checkpoint.register(FREE_SPACE, checkpoint, adapter=FreeSpaceCheck())
     return checkpoint.register(DIGESTS, {}, adapter=FileDigests())
+
+
+class NoSpace(OSError):
+    """A checkpoint did not fit on the filesystem of ``directory`` (a run's ``checkpoints/``);
+    nothing of it was published, the ones before it are intact."""
+
+    def __init__(self, directory: Path, needed: int | None = None, free: int | None = None):
+        sizes = "" if needed is None else f" (a checkpoint needs about {needed / 1e6:.1f} MB, {free / 1e6:.1f} MB are free)"
+        super().__init__(errno.ENOSPC, f"checkpoint: no space left on {directory}{sizes}; the checkpoints before "
+                                       f"it are intact; free some space, then resume with: "
+                                       f"python -m deeprl.train resume={directory.parent}")
+
+    def __str__(self) -> str:
+        return self.strerror
+
+
+BLOCK = 4096  # each tensor is a file of its own: it takes whole filesystem blocks
+SMALL_FILES = 1 << 17  # JSON, schemas, the manifest and the digests (~40 kB for DQN), with room to spare
+
+
+def _tensor_bytes(value: Any, rows: int = 1) -> int:
+    """The blocks that ``value``'s tensors take as files, each tensor ``rows`` times as long."""
+    if isinstance(value, torch.Tensor):
+        return -(-value.numel() * value.element_size() * rows // BLOCK) * BLOCK
+    if isinstance(value, Mapping):
+        return sum(_tensor_bytes(v, rows) for v in value.values())
+    if isinstance(value, (list, tuple)):
+        return sum(_tensor_bytes(v, rows) for v in value)
+    return 0
+
+
+def checkpoint_bytes(components: Mapping[str, Any]) -> int:
+    """About how many bytes a save of ``components`` writes: each state dict's tensors, and the
+    filled part of each replay buffer (what deeprl's save hook writes)."""
+    total = SMALL_FILES
+    for value in components.values():
+        storage = getattr(value, "storage", None)
+        if storage is not None and hasattr(storage, "max_size"):  # a TorchRL replay buffer
+            if len(storage):
+                total += _tensor_bytes(dict(storage[0:1].items(True, True)), rows=len(storage))
+        elif hasattr(value, "state_dict") and not isinstance(value, Checkpoint):
+            total += _tensor_bytes(value.state_dict())
+    return total
+
+
+class FreeSpaceCheck(CheckpointAdapter):
+    """Raises :class:`NoSpace` when the filesystem of the staging directory has less room than the
+    checkpoint's other components will take; writes nothing itself."""
+
+    adapter_id = "deeprl.free_space"
+
+    def save(self, component: Checkpoint, path: Path, *, args: tuple, kwargs: Mapping[str, Any]) -> None:
+        stage = path.parent.parent
+        needed = checkpoint_bytes(component.components)
+        free = shutil.disk_usage(stage).free
+        if free < needed:
+            raise NoSpace(stage.parent, needed, free)
+
+    def load(self, component: Any, path: Path, **kwargs: Any) -> None:
+        return None
 
 
 def verification_failure(path: Path) -> str | None:
@@ -133,4 +203,5 @@ def remove_stale_staging(directory: Path) -> list[Path]:
     return stale
 
 
-__all__ = ["DIGESTS", "FileDigests", "add_file_digests", "newest_verified", "remove_stale_staging", "verification_failure"]
+__all__ = ["DIGESTS", "FREE_SPACE", "FileDigests", "FreeSpaceCheck", "NoSpace", "checkpoint_bytes", "add_file_digests",
+           "newest_verified", "remove_stale_staging", "verification_failure"]

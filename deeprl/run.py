@@ -8,6 +8,7 @@ module the bookkeeping: ``Run`` owns the run directory and everything written in
 from __future__ import annotations
 
 import contextlib
+import errno
 import json
 import math
 import os
@@ -24,7 +25,7 @@ from tensordict import TensorDictBase
 from torchrl.checkpoint import Checkpoint, GlobalRNGState, RunCheckpointer, StopOnSignal
 from torchrl.envs import EnvBase, ExplorationType, set_exploration_type
 
-from deeprl.checkpoints import add_file_digests, newest_verified, remove_stale_staging
+from deeprl.checkpoints import DIGESTS, FREE_SPACE, NoSpace, add_file_digests, newest_verified, remove_stale_staging
 from deeprl.config import CONFIG_FILE, ConfigError
 
 SUMMARY_FILE = "summary.json"
@@ -350,11 +351,13 @@ class _Tee:
         self.stream, self.log = stream, log
 
     def write(self, text: str) -> int:
-        self.log.write(text)
+        with contextlib.suppress(OSError):  # a full disk loses the log's copy, not the console's
+            self.log.write(text)
         return self.stream.write(text)
 
     def flush(self) -> None:
-        self.log.flush()
+        with contextlib.suppress(OSError):
+            self.log.flush()
         self.stream.flush()
 
     def __getattr__(self, name: str):  # isatty, encoding, fileno, ...: the console's
@@ -445,7 +448,8 @@ class Run:
 
     def close(self) -> None:
         """Close ``train.log`` and let another process have the directory."""
-        self.log_file.close()
+        with contextlib.suppress(OSError):  # a full disk: what could not be flushed is lost, the lock still goes
+            self.log_file.close()
         self.lock.close()  # closing the file releases its flock
 
     @contextlib.contextmanager
@@ -455,12 +459,14 @@ class Run:
         sys.stdout = _Tee(stdout, self.log_file)
         try:
             yield
-        except (ConfigError, Diverged, Interrupted) as err:  # the CLI prints it to stderr; the log keeps it too
-            self.log_file.write(f"deeprl: {'' if isinstance(err, Interrupted) else 'error: '}{err}\n")
+        except (ConfigError, Diverged, Interrupted, NoSpace) as err:  # the CLI prints it to stderr; the log keeps it too
+            with contextlib.suppress(OSError):  # a full disk: the console still gets it
+                self.log_file.write(f"deeprl: {'' if isinstance(err, Interrupted) else 'error: '}{err}\n")
             raise
         finally:
             sys.stdout = stdout
-            self.log_file.flush()
+            with contextlib.suppress(OSError):
+                self.log_file.flush()
 
     # ---- TensorBoard ------------------------------------------------------------------------
     def open_writer(self, start_frame: int) -> None:
@@ -549,6 +555,7 @@ class Run:
             directory=ckpt_dir,
             interval=cfg.interval_frames,
             keep_last=cfg.keep_last,
+            optional=("replay_buffer", DIGESTS, FREE_SPACE),  # a checkpoint from before them still resumes
             resume_path=newest_verified(ckpt_dir, "resume", reject=True) if self.resuming else None,
         )
         if self.resuming:
@@ -562,7 +569,14 @@ class Run:
         if self.checkpointer is None:
             return
         run_state["wall_seconds"] = self.wall_seconds()
-        self.checkpointer.save(int(run_state["frames"]), force=force)
+        try:
+            self.checkpointer.save(int(run_state["frames"]), force=force)
+        except NoSpace:  # checked before any tensor was written; TorchRL removed the staging directory
+            raise
+        except OSError as err:  # a file write that found the disk full: the same, the rotation is as it was
+            if err.errno != errno.ENOSPC:
+                raise
+            raise NoSpace(self.dir / CHECKPOINT_DIR) from None
 
     # ---- summary ----------------------------------------------------------------------------
     def wall_seconds(self) -> float:
