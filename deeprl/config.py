@@ -9,9 +9,11 @@ anything is built. A failure raises :class:`ConfigError`, which the CLI prints a
 
 from __future__ import annotations
 
+import copy
+import dataclasses
 import math
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Iterable
 
@@ -33,7 +35,33 @@ class ConfigError(ValueError):
 
 
 def group_options(group: str) -> list[str]:
+    if group == "algo":  # each algorithm's keys are its Config dataclass, registered by register_algorithms()
+        from deeprl.algos import algorithms
+
+        return sorted(algorithms())
     return sorted(p.stem for p in (CONFIG_DIR / group).glob("*.yaml"))
+
+
+def register_algorithms() -> None:
+    """Put every algorithm's keys into Hydra's ConfigStore as the ``algo`` group's options
+    (``algo=<name>``): the defaults of its Config dataclass, with ``name`` first."""
+    from hydra.core.config_store import ConfigStore
+
+    from deeprl.algos import algorithms
+
+    store = ConfigStore.instance()
+    for name, cls in algorithms().items():
+        store.store(group="algo", name=name, node={"name": name, **key_defaults(cls.Config)})
+
+
+def algorithm(name: Any):
+    """The algorithm class of ``algo.name``, or a ConfigError naming the known ones."""
+    from deeprl.algos import algorithms
+
+    found = algorithms()
+    if name not in found:
+        raise ConfigError(f"algo.name: expected one of {', '.join(found)}, got {_show(name)}")
+    return found[name]
 
 
 def _check_group_choices(overrides: Iterable[str]) -> None:
@@ -63,7 +91,6 @@ def one_line(err: BaseException) -> str:
 # (tests/test_course_envs.py checks them against deeprl.envs' GAMES and COURSE_MDPS).
 PIXEL_ENVS = ("catch", "breakout", "freeway", "space_invaders")
 COURSE_ENVS = ("gridworld", "chain", "five_state", "recycling", "bandit10", "frozenlake", "cliffwalking", "taxi")
-PG_ALGOS = ("reinforce", "a2c", "ppo")  # the policy-gradient family (deeprl/algos/pg_common.py)
 
 
 def _default_choice(group: str) -> str | None:
@@ -82,9 +109,11 @@ def default_network(overrides: list[str]) -> list[str]:
     choice = {o.split("=", 1)[0].lstrip("+~"): o.split("=", 1)[1] for o in overrides if "=" in o}
     if "network" in choice:
         return overrides
-    env, algo = choice.get("env"), choice.get("algo") or _default_choice("algo")
-    if env in PIXEL_ENVS and algo not in PG_ALGOS:
-        overrides.append("network=minatar_cnn")
+    from deeprl.algos import algorithms
+
+    env, algo = choice.get("env"), algorithms().get(choice.get("algo") or _default_choice("algo"))
+    if env in PIXEL_ENVS and algo is not None and algo.pixel_network is not None:
+        overrides.append(f"network={algo.pixel_network}")
     if env == "atari":
         overrides.append("network=nature_cnn")
     return overrides
@@ -98,6 +127,7 @@ def compose(overrides: list[str]) -> DictConfig:
 
     _check_group_choices(overrides)
     overrides = default_network(list(overrides))
+    register_algorithms()
     GlobalHydra.instance().clear()
     try:
         with initialize_config_dir(str(CONFIG_DIR), version_base="1.3", job_name="deeprl"):
@@ -178,6 +208,30 @@ def CHOICE(*choices):
 
 BOOL = Rule("bool")
 UNIT = FLOAT(0.0, 1.0)  # probabilities, discounts
+MAYBE_FLOAT = Rule("float_or_null")
+
+
+def key(default: Any, rule: Rule, doc: str):
+    """One config key of a dataclass: its default, its allowed values and what it does (the field's
+    metadata holds the rule and the doc; :func:`key_rules` reads them for validation)."""
+    if isinstance(default, (list, dict)):
+        return field(default_factory=lambda: copy.deepcopy(default), metadata={"rule": rule, "doc": doc})
+    return field(default=default, metadata={"rule": rule, "doc": doc})
+
+
+def key_rules(config: type, prefix: str) -> dict[str, Rule]:
+    """``{prefix + name: rule}`` of a :func:`key` dataclass."""
+    return {f"{prefix}{f.name}": f.metadata["rule"] for f in dataclasses.fields(config)}
+
+
+def key_defaults(config: type) -> dict[str, Any]:
+    """The defaults of a :func:`key` dataclass as a plain dict (what Hydra composes)."""
+    return {f.name: f.default_factory() if f.default_factory is not dataclasses.MISSING else f.default
+            for f in dataclasses.fields(config)}
+
+
+def key_docs(config: type) -> dict[str, str]:
+    return {f.name: f.metadata["doc"] for f in dataclasses.fields(config)}
 
 COMMON_RULES: dict[str, Rule] = {
     "seed": INT(0),
@@ -246,130 +300,6 @@ def _course_env_rules() -> dict[str, dict[str, Rule]]:
 
 ENV_RULES.update(_course_env_rules())
 
-ALGO_RULES: dict[str, dict[str, Rule]] = {
-    "dqn": {
-        "algo.name": CHOICE("dqn"),
-        "algo.lr": FLOAT(0.0, low_open=True),
-        "algo.lr_end": Rule("float_or_null", 0.0),
-        "algo.gamma": UNIT,
-        "algo.n_steps": INT(1),
-        "algo.batch_size": INT(1),
-        "algo.buffer_size": INT(1),
-        "algo.warmup_frames": INT(0),
-        "algo.frames_per_batch": INT(1),
-        "algo.updates_per_batch": INT(1),
-        "algo.eps_start": UNIT,
-        "algo.eps_end": UNIT,
-        "algo.eps_anneal_frames": INT(1),
-        "algo.loss": CHOICE("smooth_l1", "l2"),
-        "algo.double_dqn": BOOL,
-        "algo.target_update": CHOICE("soft", "hard"),
-        "algo.tau": FLOAT(0.0, 1.0, low_open=True),
-        "algo.target_update_interval": INT(1),
-        "algo.max_grad_norm": Rule("float_or_null", 0.0, low_open=True),
-    },
-    "value_iteration": {
-        "algo.name": CHOICE("value_iteration"),
-        "algo.gamma": UNIT,
-        "algo.tol": FLOAT(0.0, low_open=True),
-        "algo.max_sweeps": INT(1),
-    },
-    "policy_iteration": {"algo.name": CHOICE("policy_iteration"), "algo.gamma": UNIT, "algo.max_iterations": INT(1)},
-    "bandit": {
-        "algo.name": CHOICE("bandit"),
-        "algo.selection": CHOICE("greedy", "epsilon_greedy", "softmax", "ucb"),
-        "algo.epsilon": UNIT,
-        "algo.step_size": Rule("float_or_null", 0.0, 1.0, low_open=True),
-        "algo.initial_value": FLOAT(),
-        "algo.temperature": FLOAT(0.0, low_open=True),
-        "algo.ucb_c": FLOAT(0.0),
-        "algo.runs": INT(1),
-        "algo.steps": INT(1),
-        "algo.stationary": BOOL,
-        "algo.walk_std": FLOAT(0.0),
-    },
-}
-
-TD_CONTROL_RULES = {
-    "algo.gamma": UNIT,
-    "algo.alpha": FLOAT(0.0, 1.0, low_open=True),
-    "algo.alpha_schedule": CHOICE("constant", "visits"),
-    "algo.alpha_power": FLOAT(0.5, 1.0, low_open=True),
-    "algo.initial_value": FLOAT(),
-    "algo.selection": CHOICE("epsilon_greedy", "softmax", "exploration_function", "greedy"),
-    "algo.epsilon_schedule": CHOICE("constant", "linear", "glie"),
-    "algo.eps_start": UNIT,
-    "algo.eps_end": UNIT,
-    "algo.eps_anneal_frames": INT(1),
-    "algo.glie_c": FLOAT(0.0, low_open=True),
-    "algo.temperature": FLOAT(0.0, low_open=True),
-    "algo.optimistic_reward": FLOAT(),
-    "algo.min_tries": INT(0),
-    "algo.log_interval_frames": INT(1),
-}
-for _name in ("qlearning", "sarsa", "expected_sarsa"):
-    ALGO_RULES[_name] = {"algo.name": CHOICE(_name), **TD_CONTROL_RULES}
-ALGO_RULES["linear_q"] = {"algo.name": CHOICE("linear_q"), **TD_CONTROL_RULES, "algo.features": CHOICE("grid", "onehot")}
-
-PASSIVE_RULES = {
-    "algo.gamma": UNIT,
-    "algo.policy": CHOICE("optimal", "random"),
-    "algo.log_interval_frames": INT(1),
-    "algo.solved_error": FLOAT(0.0, low_open=True),
-}
-ALGO_RULES["due"] = {"algo.name": CHOICE("due"), **PASSIVE_RULES, "algo.first_visit": BOOL}
-ALGO_RULES["adp"] = {"algo.name": CHOICE("adp"), **PASSIVE_RULES}
-ALGO_RULES["td0"] = {
-    "algo.name": CHOICE("td0"),
-    **PASSIVE_RULES,
-    "algo.alpha": FLOAT(0.0, 1.0, low_open=True),
-    "algo.alpha_schedule": CHOICE("constant", "visits"),
-    "algo.alpha_power": FLOAT(0.5, 1.0, low_open=True),
-}
-PG_RULES = {
-    "algo.lr": FLOAT(0.0, low_open=True),
-    "algo.gamma": UNIT,
-    "algo.frames_per_batch": INT(1),
-    "algo.max_grad_norm": FLOAT(0.0, low_open=True),
-    "algo.shared_torso": BOOL,
-    "algo.torso_features": INT(1),
-    "algo.distribution": CHOICE("auto", "categorical", "one_hot_categorical"),
-    "algo.init": CHOICE("torch", "orthogonal"),
-    "algo.normalize_advantage": BOOL,
-    "algo.anneal": BOOL,
-}
-ALGO_RULES["ppo"] = {
-    "algo.name": CHOICE("ppo"),
-    **PG_RULES,
-    "algo.gae_lambda": UNIT,
-    "algo.minibatch_size": INT(1),
-    "algo.epochs": INT(1),
-    "algo.clip_epsilon": FLOAT(0.0, 1.0, low_open=True),
-    "algo.anneal_clip": BOOL,
-    "algo.entropy_coef": FLOAT(0.0),
-    "algo.value_coef": FLOAT(0.0),
-    "algo.value_loss": CHOICE("l2", "smooth_l1"),
-    "algo.clip_value": Rule("float_or_null", 0.0, low_open=True),
-}
-ALGO_RULES["a2c"] = {
-    "algo.name": CHOICE("a2c"),
-    **PG_RULES,
-    "algo.advantage": CHOICE("gae", "nstep"),
-    "algo.gae_lambda": UNIT,
-    "algo.entropy_coef": FLOAT(0.0),
-    "algo.value_coef": FLOAT(0.0),
-    "algo.value_loss": CHOICE("l2", "smooth_l1"),
-}
-ALGO_RULES["reinforce"] = {
-    "algo.name": CHOICE("reinforce"),
-    **PG_RULES,
-    "algo.baseline": BOOL,
-    "algo.value_loss": CHOICE("l2", "smooth_l1"),
-}
-TABULAR_ALGOS = ("value_iteration", "policy_iteration", "qlearning", "sarsa", "expected_sarsa", "linear_q",
-                 "due", "adp", "td0", "bandit")
-
-
 def _flat(cfg: DictConfig, prefix: str = "") -> dict[str, Any]:
     out: dict[str, Any] = {}
     for key in cfg:
@@ -388,10 +318,8 @@ def _show(value: Any) -> str:
 
 def validate(cfg: DictConfig) -> None:
     """Raise ConfigError on the first bad key, naming the key, the allowed values and the value."""
-    algo, env = cfg.algo.get("name"), cfg.env.get("name")
-    if algo not in ALGO_RULES:
-        raise ConfigError(f"algo.name: expected one of {', '.join(ALGO_RULES)}, got {_show(algo)}")
-    rules = {**COMMON_RULES, **ENV_RULES.get(env, {}), **ALGO_RULES[algo]}
+    algo, env = algorithm(cfg.algo.get("name")), cfg.env.get("name")
+    rules = {**COMMON_RULES, **ENV_RULES.get(env, {}), "algo.name": CHOICE(algo.name), **key_rules(algo.Config, "algo.")}
     values = {k: v for k, v in _flat(cfg).items() if not k.startswith(("network.", "hydra."))}
     for key, value in values.items():
         rule = rules.get(key)
@@ -436,45 +364,12 @@ def _check_course_env(cfg: DictConfig) -> None:
 
 
 def _cross_checks(cfg: DictConfig) -> None:
-    a, e = cfg.algo, cfg.env
-    if (cfg.compile or cfg.cudagraphs) and a.name in TABULAR_ALGOS:
+    a, e = algorithm(cfg.algo.name), cfg.env
+    if (cfg.compile or cfg.cudagraphs) and a.family == "tabular":
         raise ConfigError(f"compile: the tabular algo {a.name!r} has no network to compile")
-    if a.name in TABULAR_ALGOS and e.name not in COURSE_ENVS:
-        raise ConfigError(
-            f"env: {a.name} needs a tabular course env ({', '.join(COURSE_ENVS)}), got {e.name!r}"
-        )
-    if a.name == "bandit" and e.name != "bandit10":
-        raise ConfigError(f"env: the bandit testbed runs on env=bandit10, got {e.name!r}")
-    if a.name == "linear_q" and a.features == "grid" and e.name not in ("gridworld", "frozenlake", "cliffwalking"):
-        raise ConfigError(f"algo.features: 'grid' needs a grid env (gridworld, frozenlake, cliffwalking), got env={e.name}; use onehot")
-    if a.name in PG_ALGOS:
-        if a.frames_per_batch % e.num_envs:
-            raise ConfigError(
-                f"algo.frames_per_batch: expected a multiple of env.num_envs ({e.num_envs}), got {a.frames_per_batch}"
-            )
-        if a.name == "ppo" and (a.minibatch_size > a.frames_per_batch or a.frames_per_batch % a.minibatch_size):
-            raise ConfigError(
-                f"algo.minibatch_size: expected a divisor of algo.frames_per_batch ({a.frames_per_batch}), "
-                f"got {a.minibatch_size}"
-            )
-    if a.name in ("qlearning", "sarsa", "expected_sarsa", "linear_q") and a.eps_end > a.eps_start:
-        raise ConfigError(f"algo.eps_end: expected <= algo.eps_start ({a.eps_start}), got {a.eps_end}")
-    if cfg.algo.name == "dqn":
-        if a.batch_size > a.buffer_size:
-            raise ConfigError(
-                f"algo.batch_size: expected <= algo.buffer_size ({a.buffer_size}), got {a.batch_size}"
-            )
-        if cfg.total_frames <= a.warmup_frames:
-            raise ConfigError(
-                f"total_frames: expected > algo.warmup_frames ({a.warmup_frames}) so that learning starts, "
-                f"got {cfg.total_frames}"
-            )
-        if a.eps_end > a.eps_start:
-            raise ConfigError(f"algo.eps_end: expected <= algo.eps_start ({a.eps_start}), got {a.eps_end}")
-        if a.frames_per_batch % e.num_envs:
-            raise ConfigError(
-                f"algo.frames_per_batch: expected a multiple of env.num_envs ({e.num_envs}), got {a.frames_per_batch}"
-            )
+    if a.family == "tabular" and e.name not in COURSE_ENVS:
+        raise ConfigError(f"env: {a.name} needs a tabular course env ({', '.join(COURSE_ENVS)}), got {e.name!r}")
+    a.check(cfg)
     # Last, the checks that import torch (and build a course MDP): every other error answers without it.
     if cfg.device == "cuda" or cfg.cudagraphs:
         import torch

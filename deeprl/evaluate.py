@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from deeprl.config import ConfigError, apply_threads, load_run_config, resolve_device
+from deeprl.config import ConfigError, algorithm, apply_threads, load_run_config, resolve_device
 
 if TYPE_CHECKING:
     import torch
@@ -26,7 +26,6 @@ def evaluate_run(run_dir: str | Path, episodes: int = 20, network=None, seed: in
     from deeprl.checkpoints import newest_verified
     from deeprl.envs import env_kwargs, make_env
     from deeprl.run import CHECKPOINT_DIR, evaluate_policy, seed_everything
-    from deeprl.train import algo_module
 
     if not isinstance(episodes, int) or isinstance(episodes, bool) or episodes < 1:
         raise ValueError(f"episodes: expected an integer >= 1, got {episodes!r}")
@@ -42,7 +41,8 @@ def evaluate_run(run_dir: str | Path, episodes: int = 20, network=None, seed: in
     seed_everything(seed)
     device = resolve_device(cfg.device if cfg.device != "cuda" or torch.cuda.is_available() else "cpu")
     env = make_env(cfg.env.name, episodes, device, seed=seed, **env_kwargs(cfg.env))
-    policy, components = algo_module(cfg.algo.name).make_eval_policy(cfg, env, network)
+    agent = algorithm(cfg.algo.name)(cfg, env, network)
+    policy, components = agent.eval_policy(), agent.eval_components()
     Checkpoint(**components).load(path, components=set(components), map_location=device)
     return evaluate_policy(env, policy, int(cfg.env.get("max_episode_steps", 10_000)))
 

@@ -180,17 +180,18 @@ DIVERGENCE_WATCHED = ("loss/", "train/grad_norm")
 
 
 class Session:
-    """One training session's bookkeeping, shared by DQN and the policy-gradient loop: made after
+    """One training session's bookkeeping, shared by the loops and the tabular TD learners: made after
     ``run.checkpointing`` restored ``state``, it reseeds the env on resume (fresh episodes, not a
     replay of the first ones), opens the TensorBoard writer at the restored frame, and counts the
     frames left in whole collector batches (``remaining``) with their progress line."""
 
-    def __init__(self, cfg: DictConfig, run: "Run", env: EnvBase, state: dict, evaluator: "Evaluator"):
+    def __init__(self, cfg: DictConfig, run: "Run", env: EnvBase, state: dict, evaluator: "Evaluator",
+                 frames_per_batch: int | None = None):
         if run.resuming:
             env.set_seed(cfg.seed + state["frames"])
         run.open_writer(state["frames"])
         self.run, self.state, self.evaluator = run, state, evaluator
-        self.remaining = whole_batches(cfg.total_frames - state["frames"], cfg.algo.frames_per_batch)
+        self.remaining = whole_batches(cfg.total_frames - state["frames"], frames_per_batch or cfg.algo.frames_per_batch)
         self.progress = Progress(cfg.progress, state["frames"] + self.remaining, initial=state["frames"], log=run.log_file)
         self.start, self.frames, self.last_return, self.fps = time.monotonic(), 0, None, None
 
@@ -206,7 +207,10 @@ class Session:
         second since the last batch without gradient steps (``updated`` False: a warm-up batch,
         which runs at the env's speed and would flatten the curve), logged from the first batch
         with updates on."""
-        returns, lengths = episode_stats(data)
+        return self.episodes(*episode_stats(data), updated=updated)
+
+    def episodes(self, returns: torch.Tensor, lengths: torch.Tensor, updated: bool = True) -> dict:
+        """:meth:`episode_scalars` of episodes gathered by the caller (their returns and lengths)."""
         self.state["episodes"] += returns.numel()
         if returns.numel():
             self.last_return = returns.float().mean().item()
@@ -263,20 +267,16 @@ class Evaluator:
     Every ``eval.interval_frames`` frames: ``eval.episodes`` deterministic episodes on the
     separate eval env, logged as ``eval/episode_return``. "Solved" is a mean return of at
     least ``env.solved_return``, or, on a course MDP (``mdp``), a greedy policy that is optimal
-    in every state (``eval/optimal_action_fraction``, ``eval/return_gap``). The first solving
+    in every state (``eval/optimal_action_fraction``, ``eval/return_gap``, from the ``scorer`` the
+    loop gives it). The first solving
     evaluation's wall-clock and frames are kept (``solve_seconds``, ``solve_frames``), and so is
     the time spent evaluating (``eval_seconds``): the benchmark's time-to-solve comes from them.
     """
 
-    def __init__(self, cfg: DictConfig, run: "Run", eval_env: EnvBase, policy, state: dict, device="cpu"):
-        from deeprl.envs import env_kwargs, make_mdp
-        from deeprl.envs.course import COURSE_MDPS
-
+    def __init__(self, cfg: DictConfig, run: "Run", eval_env: EnvBase, policy, state: dict, device="cpu",
+                 scorer=None, video: bool = True):
         self.cfg, self.run, self.env, self.policy, self.state, self.device = cfg, run, eval_env, policy, state, device
-        self.mdp = None  # on a course MDP the greedy policy is also scored against value iteration's
-        if cfg.env.name in COURSE_MDPS:
-            params = {k: v for k, v in env_kwargs(cfg.env).items() if k != "max_episode_steps"}
-            self.mdp = make_mdp(cfg.env.name, **params)
+        self.scorer = scorer  # scorer(run, policy, frames, device) -> {optimal_action_fraction, ...}: logs and returns
         for key, value in (("eval_seconds", 0.0), ("solve_seconds", None), ("solve_frames", None)):
             state.setdefault(key, value)
         interval = cfg.eval.interval_frames
@@ -287,7 +287,7 @@ class Evaluator:
         # Videos of an evaluation episode: at the end, and every eval.video_every evaluations.
         from deeprl.envs import ENVS
 
-        self.frame = ENVS[cfg.env.name].frame if cfg.eval.video else None
+        self.frame = ENVS[cfg.env.name].frame if cfg.eval.video and video else None
         self.evaluations = 0
         self.max_steps = int(cfg.env.get("max_episode_steps", 10_000))
         self.last: float | None = None
@@ -300,12 +300,10 @@ class Evaluator:
             obs = obs[:: -(-len(obs) // 150)].cpu()  # at most 150 frames drawn
             self.run.log_video("eval/video", [self.frame(o) for o in obs], frames)
         self.run.log({"eval/episode_return": returns.mean()}, frames)
-        if self.mdp is None:
+        if self.scorer is None:
             solved_return = self.cfg.env.solved_return
             return returns, {}, solved_return is not None and bool(returns.mean() >= solved_return)
-        from deeprl.algos.tabular_common import optimality_report
-
-        course = optimality_report(self.run, self.cfg, self.mdp, self.policy, frames, self.device)
+        course = self.scorer(self.run, self.policy, frames, self.device)
         return returns, course, course["optimal_action_fraction"] == 1.0
 
     def maybe_evaluate(self, frames: int) -> bool:
@@ -332,12 +330,12 @@ class Evaluator:
     def finish(self, frames: int, stopped_on_solve: bool, **extra: Any) -> dict:
         """The final evaluation on fresh episodes, and ``summary.json``."""
         returns, course, solved = self._score(frames, video=True)
-        if self.mdp is not None:
+        if self.scorer is not None:
             print(f"greedy policy: optimal in {100 * course['optimal_action_fraction']:.0f}% of states; "
                   f"return gap to value iteration {course['return_gap']}")
         timing = {k: self.state.get(k) for k in ("solve_seconds", "solve_frames", "solve_eval_seconds")}
         return self.run.finish(
-            frames, returns, solved=solved if self.mdp is not None else None,
+            frames, returns, solved=solved if self.scorer is not None else None,
             updates=self.state["updates"], episodes=self.state["episodes"], stopped_on_solve=stopped_on_solve,
             eval_seconds=round(self.state["eval_seconds"], 3), **timing, **course, **extra,
         )

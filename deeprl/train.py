@@ -11,7 +11,7 @@ bad key or value fails with one line and exit status 2, before any run directory
 from __future__ import annotations
 
 import contextlib
-import importlib
+import io
 import signal
 import sys
 import time
@@ -20,29 +20,19 @@ from typing import Iterable
 
 from omegaconf import DictConfig, OmegaConf, open_dict
 
-from deeprl.config import CONFIG_DIR, GROUPS, TABULAR_ALGOS, ConfigError, apply_threads, compose, default_network, load_run_config, one_line, validate
-
-# algo name -> module with train(cfg, run, network) and make_eval_policy(cfg, env, network)
-ALGOS = {
-    "dqn": "deeprl.algos.dqn",
-    "value_iteration": "deeprl.algos.planning",
-    "policy_iteration": "deeprl.algos.planning",
-    "qlearning": "deeprl.algos.td_control",
-    "sarsa": "deeprl.algos.td_control",
-    "expected_sarsa": "deeprl.algos.td_control",
-    "linear_q": "deeprl.algos.td_control",
-    "due": "deeprl.algos.passive",
-    "adp": "deeprl.algos.passive",
-    "td0": "deeprl.algos.passive",
-    "bandit": "deeprl.algos.bandit",
-    "ppo": "deeprl.algos.ppo",
-    "a2c": "deeprl.algos.a2c",
-    "reinforce": "deeprl.algos.reinforce",
-}
-
-
-def algo_module(name: str):
-    return importlib.import_module(ALGOS[name])
+from deeprl.config import (
+    CONFIG_DIR,
+    GROUPS,
+    ConfigError,
+    algorithm,
+    apply_threads,
+    compose,
+    default_network,
+    load_run_config,
+    one_line,
+    register_algorithms,
+    validate,
+)
 
 
 def _split(item: str) -> tuple[str, str]:
@@ -103,13 +93,26 @@ def default_run_dir(cfg: DictConfig) -> Path:
 
 
 def run_training(cfg: DictConfig, run_dir: str | Path, network=None) -> dict:
-    """Train ``cfg.algo`` in ``run_dir``; returns the summary dict (also in summary.json)."""
+    """Train ``cfg.algo`` in ``run_dir``; returns the summary dict (also in summary.json).
+
+    The envs and the algorithm's modules are built before the run directory is touched: a network
+    that does not fit the env is refused in one line and leaves nothing behind."""
     validate(cfg)
     asked = cfg.threads
     with open_dict(cfg):
         cfg.threads = apply_threads(asked)  # before any torch work; config.yaml records the number used
+    from deeprl.loops import train
     from deeprl.run import Run
 
+    algo = algorithm(cfg.algo.name)
+    notes = io.StringIO()  # what building prints (notes on ignored network keys) goes to train.log too
+    try:
+        with contextlib.redirect_stdout(notes):
+            env, eval_env = algo.make_envs(cfg)
+            agent = algo(cfg, env, network)
+    except BaseException:
+        print(notes.getvalue(), end="", flush=True)
+        raise
     run = Run(cfg, run_dir)
     with contextlib.closing(run), run.printing_to_log():
         print(
@@ -118,15 +121,16 @@ def run_training(cfg: DictConfig, run_dir: str | Path, network=None) -> dict:
             flush=True,
         )
         print(f"run directory: {run.dir}", flush=True)
+        print(notes.getvalue(), end="", flush=True)
         run.log_file.write("config:\n" + OmegaConf.to_yaml(cfg, resolve=True))  # the console gets the header only
-        if cfg.algo.name in TABULAR_ALGOS:  # seconds long, and their loops have no batch boundary to stop at
-            summary = algo_module(cfg.algo.name).train(cfg, run, network=network)
+        if algo.family == "tabular":  # seconds long; most have no batch boundary to stop at
+            summary = agent.learn(run, env, eval_env)
         else:
             from torchrl.checkpoint import StopOnSignal
 
             # The first SIGINT/SIGTERM asks the loop to finish its batch and checkpoint; a second one interrupts.
             with StopOnSignal() as run.stop:
-                summary = algo_module(cfg.algo.name).train(cfg, run, network=network)
+                summary = train(agent, run, env, eval_env)
         print(f"run directory: {run.dir}")
         print(
             f"final evaluation: mean return {summary['eval_return_mean']:.2f} "
@@ -146,6 +150,8 @@ def fail(err: Exception, status: int = 2) -> None:
 def _hydra_app() -> None:
     import hydra
     from hydra.core.hydra_config import HydraConfig
+
+    register_algorithms()  # the algo group's options, before Hydra composes
 
     @hydra.main(config_path="../configs", config_name="config", version_base="1.3")
     def app(cfg: DictConfig) -> None:

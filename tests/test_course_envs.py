@@ -95,7 +95,7 @@ def _discounted_returns(rollout, gamma):
     ],
 )
 def test_sampled_returns_agree_with_the_planners_utilities(name, params, gamma):
-    from deeprl.algos.tabular_common import table_policy
+    from deeprl.tabular.runs import table_policy
 
     mdp = make_mdp(name, **params)
     U, policy = value_iteration(mdp, gamma)

@@ -9,48 +9,55 @@ in A3C) or GAE(lambda) (``advantage=gae``). One gradient step per batch, no reus
 Actor and critic have separate torsos by default; ``algo.shared_torso=true`` feeds both heads
 from one torso (the A3C paper's layout).
 
-Reads top to bottom: envs, actor and critic, the advantage estimator, A2CLoss, annealing, then
-the shared on-policy loop of ``pg_common``.
+Reads top to bottom: the keys, actor and critic, the advantage estimator, A2CLoss; the on-policy
+loop (``deeprl/loops/on_policy.py``) does the rest.
 """
 
 from __future__ import annotations
 
-from omegaconf import DictConfig
-from torchrl.objectives import A2CLoss
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-from deeprl.algos.pg_common import (
-    advantage_estimator,
-    linear_anneal,
-    make_actor_critic,
-    make_eval_policy,
-    train_on_policy,
-)
-from deeprl.run import Run, seeded_envs
+from deeprl.algos.contract import OnPolicyAlgorithm, OnPolicyConfig
+from deeprl.config import CHOICE, FLOAT, INT, UNIT, key
 
-__all__ = ["make_eval_policy", "train"]
+if TYPE_CHECKING:
+    from omegaconf import DictConfig
 
 
-def train(cfg: DictConfig, run: Run, network=None) -> dict:
-    algo = cfg.algo
-    env, eval_env = seeded_envs(cfg)
-    actor, critic = make_actor_critic(cfg, env, network)
+@dataclass
+class A2CConfig(OnPolicyConfig):
+    frames_per_batch: int = key(128, INT(1), "frames per update, summed over env copies (frames_per_batch / num_envs steps each)")
+    advantage: str = key("gae", CHOICE("gae", "nstep"), "gae | nstep (TD(1) to the end of each copy's rollout, bootstrapped there)")
+    gae_lambda: float = key(0.95, UNIT, "GAE's lambda (advantage=gae)")
+    entropy_coef: float = key(0.01, FLOAT(0.0), "weight of the entropy bonus")
+    value_coef: float = key(0.5, FLOAT(0.0), "weight of the critic's loss")
+    value_loss: str = key("l2", CHOICE("l2", "smooth_l1"), "the critic's regression loss")
 
-    # Bootstraps from V(next state) through truncation and the rollout's end, not termination.
-    advantage = advantage_estimator(algo, critic, algo.advantage)
-    loss_module = A2CLoss(
-        actor,
-        critic,
-        entropy_coeff=algo.entropy_coef,
-        critic_coeff=algo.value_coef,
-        loss_critic_type=algo.value_loss,
-        functional=False,  # the modules' own parameters: no functional call per step
-    )
 
-    return train_on_policy(
-        cfg, run, env, eval_env, actor, critic, loss_module, advantage,
-        epochs=1,
-        minibatches=1,
-        loss_terms={"loss/policy": "loss_objective", "loss/value": "loss_critic", "loss/entropy": "loss_entropy"},
-        on_update=linear_anneal(algo),
-        normalize_advantage=algo.normalize_advantage,
-    )
+class A2C(OnPolicyAlgorithm):
+    name = "a2c"
+    Config = A2CConfig
+
+    def __init__(self, cfg: DictConfig, env, network=None):
+        from torchrl.objectives import A2CLoss
+
+        from deeprl.nets.actor_critic import advantage_estimator, make_actor_critic
+
+        super().__init__(cfg, env, network)
+        algo = cfg.algo
+        self.action_spec = env.action_spec_unbatched
+        self.actor, self.critic = make_actor_critic(cfg, env, network)
+        # Bootstraps from V(next state) through truncation and the rollout's end, not termination.
+        self.estimator = advantage_estimator(algo, self.critic, algo.advantage)
+        self.loss_module = A2CLoss(
+            self.actor,
+            self.critic,
+            entropy_coeff=algo.entropy_coef,
+            critic_coeff=algo.value_coef,
+            loss_critic_type=algo.value_loss,
+            functional=False,  # the modules' own parameters: no functional call per step
+        )
+        self.loss_terms = {"loss/policy": "loss_objective", "loss/value": "loss_critic", "loss/entropy": "loss_entropy"}
+        self.normalize_advantage = algo.normalize_advantage  # once per batch (one update per batch)
+        self.make_optimizer()

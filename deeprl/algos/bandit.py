@@ -9,57 +9,72 @@ The summary's eval returns are each run's mean reward over the last 10% of its s
 
 from __future__ import annotations
 
-from omegaconf import DictConfig
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-from deeprl.algos.tabular_common import Tables
-from deeprl.run import Run, seed_everything
-from deeprl.tabular.bandits import bandit_testbed
-from deeprl.tabular.report import arms_figure
+from deeprl.algos.contract import TabularAlgorithm
+from deeprl.config import BOOL, CHOICE, FLOAT, INT, UNIT, ConfigError, Rule, key
 
-
-def train(cfg: DictConfig, run: Run, network=None) -> dict:
-    algo = cfg.algo
-    seed_everything(cfg.seed)
-    run.open_writer(0)
-    result = bandit_testbed(
-        epsilon=algo.epsilon,
-        runs=algo.runs,
-        steps=algo.steps,
-        seed=cfg.seed,
-        k=cfg.env.k,
-        selection=algo.selection,
-        step_size=algo.step_size,
-        initial_value=algo.initial_value,
-        temperature=algo.temperature,
-        ucb_c=algo.ucb_c,
-        stationary=algo.stationary,
-        walk_std=algo.walk_std,
-        keep_rewards=True,
-    )
-    every = max(1, algo.steps // 1000)  # at most 1000 points per curve
-    for t in range(0, algo.steps, every):
-        run.log({"train/avg_reward": result["avg_reward"][t], "train/optimal_action": result["optimal_action"][t]}, t + 1)
-    run.log_figure("arms", arms_figure(result["estimates"][0], result["q_star"][0], result["counts"][0],
-                                       f"run 0 after {algo.steps} pulls ({algo.selection})"), algo.steps)
-    tables = Tables(estimates=result["estimates"], counts=result["counts"], q_star=result["q_star"])
-    state = run.checkpointing({"frames": algo.runs * algo.steps}, tables=tables)
-    run.save_checkpoint(state, force=True)
-
-    tail = max(1, algo.steps // 10)
-    per_run = result["rewards"][:, -tail:].mean(-1)
-    optimal = float(result["optimal_action"][-tail:].mean())
-    print(f"{algo.selection} (epsilon={algo.epsilon}) over {algo.runs} runs x {algo.steps} steps: "
-          f"average reward {per_run.mean():.3f}, optimal action {100 * optimal:.1f}% (last {tail} steps)")
-    return run.finish(
-        algo.runs * algo.steps,
-        per_run,
-        solved=None,
-        avg_reward_last=float(per_run.mean()),
-        optimal_action_last=optimal,
-    )
+if TYPE_CHECKING:
+    from omegaconf import DictConfig
 
 
-def make_eval_policy(cfg: DictConfig, env, network=None):
-    from deeprl.config import ConfigError
+@dataclass
+class BanditConfig:
+    selection: str = key("epsilon_greedy", CHOICE("greedy", "epsilon_greedy", "softmax", "ucb"), "how an arm is picked")
+    epsilon: float = key(0.1, UNIT, "epsilon-greedy's exploration rate")
+    step_size: float | None = key(None, Rule("float_or_null", 0.0, 1.0, low_open=True),
+                                  "null: sample average 1/N(a); a number: constant step size")
+    initial_value: float = key(0.0, FLOAT(), "Q_1(a); 5.0 = optimistic initial values")
+    temperature: float = key(1.0, FLOAT(0.0, low_open=True), "softmax temperature")
+    ucb_c: float = key(2.0, FLOAT(0.0), "UCB's exploration weight c")
+    runs: int = key(2000, INT(1), "independent bandits")
+    steps: int = key(1000, INT(1), "pulls per bandit")
+    stationary: bool = key(True, BOOL, "false: q*(a) take random-walk steps (use a constant step size)")
+    walk_std: float = key(0.01, FLOAT(0.0), "the random walk's step std")
 
-    raise ConfigError("run_dir: a bandit run is a testbed over many bandits; its curves are the result")
+
+class Bandit(TabularAlgorithm):
+    name = "bandit"
+    Config = BanditConfig
+
+    @classmethod
+    def check(cls, cfg: DictConfig) -> None:
+        if cfg.env.name != "bandit10":
+            raise ConfigError(f"env: the bandit testbed runs on env=bandit10, got {cfg.env.name!r}")
+
+    def checkpoint_components(self) -> dict:
+        return {}
+
+    def eval_policy(self):
+        raise ConfigError("run_dir: a bandit run is a testbed over many bandits; its curves are the result")
+
+    def learn(self, run, env, eval_env) -> dict:
+        from deeprl.tabular.bandits import bandit_testbed
+        from deeprl.tabular.report import arms_figure
+        from deeprl.tabular.runs import Tables
+
+        algo = self.cfg.algo
+        run.open_writer(0)
+        result = bandit_testbed(
+            epsilon=algo.epsilon, runs=algo.runs, steps=algo.steps, seed=self.cfg.seed, k=self.cfg.env.k,
+            selection=algo.selection, step_size=algo.step_size, initial_value=algo.initial_value,
+            temperature=algo.temperature, ucb_c=algo.ucb_c, stationary=algo.stationary, walk_std=algo.walk_std,
+            keep_rewards=True,
+        )
+        every = max(1, algo.steps // 1000)  # at most 1000 points per curve
+        for t in range(0, algo.steps, every):
+            run.log({"train/avg_reward": result["avg_reward"][t], "train/optimal_action": result["optimal_action"][t]}, t + 1)
+        run.log_figure("arms", arms_figure(result["estimates"][0], result["q_star"][0], result["counts"][0],
+                                           f"run 0 after {algo.steps} pulls ({algo.selection})"), algo.steps)
+        tables = Tables(estimates=result["estimates"], counts=result["counts"], q_star=result["q_star"])
+        state = run.checkpointing({"frames": algo.runs * algo.steps}, tables=tables)
+        run.save_checkpoint(state, force=True)
+
+        tail = max(1, algo.steps // 10)
+        per_run = result["rewards"][:, -tail:].mean(-1)
+        optimal = float(result["optimal_action"][-tail:].mean())
+        print(f"{algo.selection} (epsilon={algo.epsilon}) over {algo.runs} runs x {algo.steps} steps: "
+              f"average reward {per_run.mean():.3f}, optimal action {100 * optimal:.1f}% (last {tail} steps)")
+        return run.finish(algo.runs * algo.steps, per_run, solved=None, avg_reward_last=float(per_run.mean()),
+                          optimal_action_last=optimal)

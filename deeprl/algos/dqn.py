@@ -15,24 +15,22 @@ r_t + gamma r_t+1 + ... + gamma^(k-1) r_t+k-1 + gamma^k max_a' Q_target(s_t+k, a
 fewer where the episode ends inside the window; the "next" entries (observation, terminated,
 truncated) then come from the window's last step and DQNLoss discounts by gamma^k.
 
-Reads top to bottom: env setup, Q-network and policy, loss and target network, replay
-buffer, checkpointing, training loop, final evaluation.
+Reads top to bottom: the keys, the Q-network and its epsilon-greedy policy, the loss and the
+target network, n-step windows, then one update. The off-policy loop (``deeprl/loops/off_policy.py``)
+collects, replays, evaluates and checkpoints. TorchRL is imported inside the builders: the CLI
+validates a config without it (``deeprl/algos/contract.py``).
 """
 
 from __future__ import annotations
 
-import torch
-from omegaconf import DictConfig
-from tensordict.nn import TensorDictSequential
-from torchrl.collectors import Collector
-from torchrl.data import LazyTensorStorage, ReplayBuffer
-from torchrl.envs import MultiStepTransform
-from torchrl.modules import EGreedyModule, QValueActor
-from torchrl.objectives import DQNLoss, HardUpdate, SoftUpdate
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-from deeprl.config import policy_acceleration, resolve_device
-from deeprl.nets import build_network
-from deeprl.run import Evaluator, Run, Session, make_adam, save_filled_part_only, seeded_envs, whole_batches
+from deeprl.algos.contract import OffPolicyAlgorithm, OffPolicyConfig
+from deeprl.config import BOOL, CHOICE, FLOAT, INT, UNIT, ConfigError, Rule, key
+
+if TYPE_CHECKING:
+    from omegaconf import DictConfig
 
 # Entries of a collected batch that DQNLoss never reads (the actor's outputs, the episode bookkeeping,
 # the collector's trajectory ids): kept out of the replay buffer's memory and checkpoints.
@@ -40,18 +38,41 @@ NOT_REPLAYED = ("action_value", "chosen_action_value", "episode_reward", "step_c
                 ("next", "episode_reward"), ("next", "step_count"), ("next", "original_reward"))
 
 
-def make_q_actor(cfg: DictConfig, env, network=None) -> QValueActor:
+@dataclass
+class DQNConfig(OffPolicyConfig):
+    lr: float = key(1e-3, FLOAT(0.0, low_open=True), "Adam step size")
+    lr_end: float | None = key(None, Rule("float_or_null", 0.0), "decay lr linearly to this over total_frames (null: constant)")
+    gamma: float = key(0.99, UNIT, "discount")
+    n_steps: int = key(1, INT(1), "TD target over n rewards, then bootstrap (Rainbow's multi-step returns)")
+    eps_start: float = key(1.0, UNIT, "epsilon-greedy: initial exploration rate")
+    eps_end: float = key(0.05, UNIT, "epsilon-greedy: final exploration rate")
+    eps_anneal_frames: int = key(10_000, INT(1), "frames over which epsilon decays linearly")
+    loss: str = key("smooth_l1", CHOICE("smooth_l1", "l2"), "TD error loss: smooth_l1 (Huber) or l2")
+    double_dqn: bool = key(True, BOOL, "choose a' with the online net, value it with the target net")
+    target_update: str = key("soft", CHOICE("soft", "hard"),
+                             "soft (Polyak, tau per step) | hard (copy every target_update_interval steps)")
+    tau: float = key(0.005, FLOAT(0.0, 1.0, low_open=True), "soft target update rate")
+    target_update_interval: int = key(500, INT(1), "gradient steps between hard target copies")
+    max_grad_norm: float | None = key(10.0, Rule("float_or_null", 0.0, low_open=True), "clip the gradient norm (null: no clipping)")
+
+
+def make_q_actor(cfg: DictConfig, env, network=None):
     """Q-network wrapped as a greedy actor: observation -> action_value -> argmax action."""
+    from torchrl.modules import QValueActor
+
+    from deeprl.config import resolve_device
+    from deeprl.nets import build_network
+
     obs_shape = env.observation_spec["observation"].shape[env.batch_dims :]
     action_spec = env.action_spec_unbatched
-    q_net = build_network(
-        cfg.network if network is None else network, obs_shape, action_spec.space.n, "Q-network"
-    )
+    q_net = build_network(cfg.network if network is None else network, obs_shape, action_spec.space.n, "Q-network")
     return QValueActor(q_net, in_keys=["observation"], spec=action_spec).to(resolve_device(cfg.device))
 
 
-def make_loss(algo: DictConfig, actor: QValueActor, action_spec) -> tuple[DQNLoss, SoftUpdate | HardUpdate]:
+def make_loss(algo: DictConfig, actor, action_spec):
     """DQNLoss with a target copy of the Q-network, and the rule that moves that copy."""
+    from torchrl.objectives import DQNLoss, HardUpdate, SoftUpdate
+
     loss_module = DQNLoss(
         actor,
         loss_function=algo.loss,  # smooth_l1 (Huber) or l2
@@ -68,130 +89,89 @@ def make_loss(algo: DictConfig, actor: QValueActor, action_spec) -> tuple[DQNLos
     return loss_module, target_updater
 
 
-def make_n_step(algo: DictConfig) -> MultiStepTransform | None:
+def make_n_step(algo: DictConfig):
     """The replay buffer's n-step windows (``algo.n_steps`` > 1), stitched across batches per env
     copy: ``.inv(batch)`` returns the batch's steps n behind, their "next" entries from the
     window's last step. Only "done" cuts the windows; "terminated"/"truncated" are gathered with
     the observation, so a window that ends in a termination does not bootstrap (with TorchRL's
     default done_keys they would keep step t's flags and bootstrap from the terminal state)."""
+    from torchrl.envs import MultiStepTransform
+
     if algo.n_steps == 1:
         return None
     return MultiStepTransform(algo.n_steps, algo.gamma, done_key="done", done_keys=["done"])
 
 
-def train(cfg: DictConfig, run: Run, network=None) -> dict:
-    algo = cfg.algo
-    device = resolve_device(cfg.device)
+class DQN(OffPolicyAlgorithm):
+    name = "dqn"
+    Config = DQNConfig
+    pixel_network = "minatar_cnn"
 
-    # ---- env setup: training copies and a separate evaluation instance ---------------------
-    env, eval_env = seeded_envs(cfg)
+    @classmethod
+    def check(cls, cfg: DictConfig) -> None:
+        super().check(cfg)
+        if cfg.algo.eps_end > cfg.algo.eps_start:
+            raise ConfigError(f"algo.eps_end: expected <= algo.eps_start ({cfg.algo.eps_start}), got {cfg.algo.eps_end}")
 
-    # ---- Q-network and epsilon-greedy behaviour policy -------------------------------------
-    actor = make_q_actor(cfg, env, network)
-    exploration = EGreedyModule(
-        env.action_spec_unbatched,
-        eps_init=algo.eps_start,
-        eps_end=algo.eps_end,
-        annealing_num_steps=algo.eps_anneal_frames,
-    ).to(device)
-    policy = TensorDictSequential(actor, exploration)
+    def __init__(self, cfg: DictConfig, env, network=None):
+        from tensordict.nn import TensorDictSequential
+        from torchrl.modules import EGreedyModule
 
-    # ---- loss (TD error) and target network ------------------------------------------------
-    loss_module, target_updater = make_loss(algo, actor, env.action_spec_unbatched)
-    optimizer = make_adam(loss_module.parameters(), lr=algo.lr)
-    # Optional linear decay of the step size to lr_end over the budget: late, small steps keep a
-    # solved policy from being unlearned when the buffer fills with only successful episodes.
-    lr_end = algo.lr if algo.lr_end is None else algo.lr_end
+        from deeprl.config import resolve_device
+        from deeprl.run import make_adam
 
-    # ---- experience replay ------------------------------------------------------------------
-    replay_buffer = ReplayBuffer(
-        storage=LazyTensorStorage(algo.buffer_size, device=device),
-        batch_size=algo.batch_size,
-    )
-    save_filled_part_only(replay_buffer.storage)  # checkpoints hold the transitions, not the capacity
+        super().__init__(cfg, env, network)
+        algo = self.algo = cfg.algo
+        # ---- Q-network and epsilon-greedy behaviour policy ---------------------------------
+        self.actor = make_q_actor(cfg, env, network)
+        self.exploration = EGreedyModule(
+            env.action_spec_unbatched,
+            eps_init=algo.eps_start,
+            eps_end=algo.eps_end,
+            annealing_num_steps=algo.eps_anneal_frames,
+        ).to(resolve_device(cfg.device))
+        self.policy = TensorDictSequential(self.actor, self.exploration)
+        # ---- loss (TD error) and target network --------------------------------------------
+        self.loss_module, self.target_updater = make_loss(algo, self.actor, env.action_spec_unbatched)
+        self.optimizer = make_adam(self.loss_module.parameters(), lr=algo.lr)
+        # Optional linear decay of the step size to lr_end over the budget: late, small steps keep a
+        # solved policy from being unlearned when the buffer fills with only successful episodes.
+        self.lr_end = algo.lr if algo.lr_end is None else algo.lr_end
+        self.n_step = make_n_step(algo)  # None for 1-step targets
 
-    n_step = make_n_step(algo)  # None for 1-step targets
+    def checkpoint_components(self) -> dict:
+        return {
+            "q_network": self.actor,
+            "loss": self.loss_module,  # holds the target network's parameters
+            "target_updater": self.target_updater,
+            "optimizer": self.optimizer,
+            "exploration": self.exploration,  # epsilon
+        }
 
-    # ---- checkpointing (restores everything when resuming) ---------------------------------
-    state = run.checkpointing(
-        {"frames": 0, "updates": 0, "episodes": 0, "wall_seconds": 0.0},
-        q_network=actor,
-        loss=loss_module,  # holds the target network's parameters
-        target_updater=target_updater,
-        optimizer=optimizer,
-        exploration=exploration,  # epsilon
-        replay_buffer=replay_buffer,
-    )
-    # ---- training loop ----------------------------------------------------------------------
-    # Periodic greedy evaluation; on a course MDP (one-hot observations) the greedy policy is
-    # also scored against value iteration's (optimal-action fraction, return gap).
-    evaluator = Evaluator(cfg, run, eval_env, actor, state, device)
-    session = Session(cfg, run, env, state, evaluator)
-    stopped_on_solve = False
-    collector = None
-    if session.remaining > 0:  # whole batches: Session rounds the budget up, and the warm-up here
-        collector = Collector(
-            env,
-            policy,
-            frames_per_batch=algo.frames_per_batch,
-            total_frames=session.remaining,
-            init_random_frames=whole_batches(algo.warmup_frames - state["frames"], algo.frames_per_batch),
-            device=device,
-            storing_device=device,
-            auto_register_policy_transforms=False,  # the Q-actor needs no extra env transforms
-            **policy_acceleration(cfg),
-        )
-    params = list(loss_module.parameters())
-    for data in collector or ():
-        exploration.step(session.collected(data))
-        ready = data if n_step is None else n_step.inv(data)  # n-step: the batch's steps n behind
-        if ready is not None:  # None until the first n steps of each copy are in
-            replay_buffer.extend(ready.reshape(-1).exclude(*NOT_REPLAYED))
+    def eval_policy(self):
+        return self.actor
 
-        # Gradient steps on random minibatches, once past the warm-up.
-        td_loss = grad_norm = None
-        progress_fraction = min(1.0, state["frames"] / cfg.total_frames)
-        for group in optimizer.param_groups:
-            group["lr"] = algo.lr + (lr_end - algo.lr) * progress_fraction
-        if state["frames"] >= algo.warmup_frames and len(replay_buffer) >= algo.batch_size:
-            td_loss = torch.zeros((), device=device)
-            for _ in range(algo.updates_per_batch):
-                sample = replay_buffer.sample()
-                loss = loss_module(sample)["loss"]
-                optimizer.zero_grad(set_to_none=True)
-                loss.backward()
-                if algo.max_grad_norm is not None:
-                    grad_norm = torch.nn.utils.clip_grad_norm_(params, algo.max_grad_norm)
-                optimizer.step()
-                target_updater.step()
-                td_loss += loss.detach()
-            td_loss /= algo.updates_per_batch
-            state["updates"] += algo.updates_per_batch
-        collector.update_policy_weights_()
+    def eval_components(self) -> dict:
+        return {"q_network": self.actor}
 
-        # Logging: one sync per batch, not per step.
+    def collected(self, frames: int) -> None:
+        self.exploration.step(frames)
+
+    def replayable(self, data):
+        ready = data if self.n_step is None else self.n_step.inv(data)  # n-step: the batch's steps n behind
+        return None if ready is None else ready.reshape(-1).exclude(*NOT_REPLAYED)  # None until n steps are in
+
+    def set_progress(self, fraction: float) -> None:
+        for group in self.optimizer.param_groups:
+            group["lr"] = self.algo.lr + (self.lr_end - self.algo.lr) * fraction
+
+    def batch_scalars(self, data) -> dict:
         q_values = data.get("chosen_action_value", None)  # absent during random warm-up
-        session.log_batch(
-            {
-                **session.episode_scalars(data, updated=td_loss is not None),
-                "train/epsilon": exploration.eps,
-                "train/q_mean": q_values.mean() if q_values is not None else None,
-                "loss/td": td_loss,
-                "train/lr": optimizer.param_groups[0]["lr"],
-                "train/grad_norm": grad_norm,
-            },
-        )
+        return {**super().batch_scalars(data), "train/epsilon": self.exploration.eps,
+                "train/q_mean": q_values.mean() if q_values is not None else None}
 
-        stopped_on_solve = session.end_batch()
-        if stopped_on_solve:
-            break
-    session.close(collector)
-
-    # ---- final greedy evaluation on fresh episodes, summary.json --------------------------
-    return evaluator.finish(state["frames"], stopped_on_solve)
-
-
-def make_eval_policy(cfg: DictConfig, env, network=None):
-    """The greedy policy for ``deeprl.evaluate`` and the checkpoint component that holds it."""
-    actor = make_q_actor(cfg, env, network)
-    return actor, {"q_network": actor}
+    def update(self, batch) -> dict:
+        loss = self.loss_module(batch)["loss"]
+        grad_norm = self.gradient_step(loss, self.algo.max_grad_norm)
+        self.target_updater.step()
+        return {"loss/td": loss.detach(), "train/grad_norm": grad_norm}

@@ -13,108 +13,158 @@ learns, the course's DUE-vs-ADP-vs-TD comparison.
 
 from __future__ import annotations
 
-import torch
-from omegaconf import DictConfig
-from tensordict.nn import TensorDictModule
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, ClassVar
 
-from deeprl.algos.tabular_common import Tables, course_envs, table_policy
-from deeprl.config import ConfigError
-from deeprl.run import Run, seed_everything
-from deeprl.tabular.passive import (
-    ModelEstimate,
-    adaptive_dynamic_programming,
-    direct_utility_estimation,
-)
-from deeprl.tabular.planning import policy_evaluation, value_iteration
-from deeprl.tabular.report import utility_table, value_figure
-from deeprl.tabular.td import td0_update
+from deeprl.algos.contract import TabularAlgorithm
+from deeprl.config import BOOL, CHOICE, FLOAT, INT, UNIT, ConfigError, key
 
-TITLES = {"due": "direct utility estimation", "adp": "ADP", "td0": "TD(0)"}
+if TYPE_CHECKING:
+    from omegaconf import DictConfig
 
 
-class _UniformRandom(torch.nn.Module):
-    def __init__(self, num_actions: int, generator: torch.Generator):
-        super().__init__()
+@dataclass
+class PassiveConfig:
+    gamma: float = key(0.9, UNIT, "discount")
+    policy: str = key("optimal", CHOICE("optimal", "random"), "optimal (value iteration's) | random (uniform)")
+    log_interval_frames: int = key(5000, INT(1), "frames between comparisons with the exact U^pi")
+    solved_error: float = key(0.05, FLOAT(0.0, low_open=True), "\"solved\": every seen state's estimate within this of the exact U^pi")
+
+
+@dataclass
+class DUEConfig(PassiveConfig):
+    first_visit: bool = key(False, BOOL, "true: first visit per episode only; false: every visit")
+
+
+@dataclass
+class TD0Config(PassiveConfig):
+    alpha: float = key(1.0, FLOAT(0.0, 1.0, low_open=True), "step size; with alpha_schedule=visits: alpha / N(s)^alpha_power")
+    alpha_schedule: str = key("visits", CHOICE("constant", "visits"), "constant | visits")
+    alpha_power: float = key(0.7, FLOAT(0.5, 1.0, low_open=True), "in (0.5, 1]: Robbins-Monro")
+
+
+class PassiveLearner(TabularAlgorithm):
+    title: ClassVar[str]
+
+    def __init__(self, cfg: DictConfig, env, network=None):
+        from deeprl.tabular.runs import run_mdp
+
+        super().__init__(cfg, env, network)
+        self.mdp = run_mdp(cfg)
+
+    def checkpoint_components(self) -> dict:
+        return {}
+
+    def eval_policy(self):
+        raise ConfigError(f"run_dir: a {self.name} run evaluates a fixed policy; it has no learned policy to replay")
+
+    def fixed_policy(self):
+        """(the policy as a TorchRL module, its table: actions [S] or probabilities [S, A], its exact U^pi)."""
+        import torch
+        from tensordict.nn import TensorDictModule
+
+        from deeprl.tabular.planning import policy_evaluation, value_iteration
+        from deeprl.tabular.runs import table_policy
+
+        mdp, gamma = self.mdp, self.cfg.algo.gamma
+        if self.cfg.algo.policy == "optimal":
+            _, table = value_iteration(mdp, gamma)
+            policy = table_policy(table)
+        else:
+            policy = TensorDictModule(UniformRandom(mdp.num_actions, torch.Generator().manual_seed(self.cfg.seed)),
+                                      in_keys=["state"], out_keys=["action"])
+            table = torch.full((mdp.num_states, mdp.num_actions), 1.0 / mdp.num_actions, dtype=torch.float64)
+        return policy, table, policy_evaluation(mdp, table, gamma)
+
+    def learn(self, run, env, eval_env) -> dict:
+        import torch
+
+        from deeprl.tabular.runs import Tables
+
+        cfg = self.cfg
+        run.open_writer(0)
+        policy, policy_table, U_true = self.fixed_policy()
+        # ---- experience: every copy follows the policy for total_frames / num_envs steps ----
+        steps = -(-cfg.total_frames // cfg.env.num_envs)
+        rollout = env.rollout(steps, policy, break_when_any_done=False, break_when_all_done=False)
+        U = self.estimate(run, rollout, policy_table, U_true)
+        state = run.checkpointing({"frames": rollout.numel()}, tables=Tables(U=torch.nan_to_num(U), U_true=U_true))
+        run.save_checkpoint(state, force=True)
+        return self.finish(run, rollout, U, U_true, policy_table)
+
+    def estimate(self, run, rollout, policy_table, U_true):
+        """The estimate along the rollout's time axis, scored against ``U_true`` every log interval."""
+        import torch
+
+        from deeprl.tabular.passive import ModelEstimate, adaptive_dynamic_programming, direct_utility_estimation
+        from deeprl.tabular.td import td0_update
+
+        cfg, algo, mdp = self.cfg, self.cfg.algo, self.mdp
+        s, a, s_next = rollout["state"], rollout["action"], rollout["next", "state"]
+        r = rollout["next", "reward"].squeeze(-1).double()
+        terminated, ends = rollout["next", "terminated"].squeeze(-1), rollout["next", "done"].squeeze(-1)
+        steps = s.shape[1]
+        U = torch.zeros(mdp.num_states, dtype=torch.float64)
+        model = ModelEstimate(mdp.num_states, mdp.num_actions)
+        visits = torch.zeros(mdp.num_states, dtype=torch.float64)
+        log_every = max(1, algo.log_interval_frames // cfg.env.num_envs)
+        for t in range(steps):
+            if self.name == "td0":
+                visits.index_put_((s[:, t],), torch.ones_like(r[:, t]), accumulate=True)
+                alpha = algo.alpha / visits[s[:, t]] ** algo.alpha_power if algo.alpha_schedule == "visits" else algo.alpha
+                td0_update(U, s[:, t], r[:, t], s_next[:, t], alpha, algo.gamma, terminated[:, t])
+            elif self.name == "adp":
+                model.update(s[:, t], a[:, t], r[:, t], s_next[:, t], terminated[:, t])
+            if (t + 1) % log_every == 0 or t + 1 == steps:
+                if self.name == "due":
+                    U, _ = direct_utility_estimation(s[:, : t + 1], r[:, : t + 1], ends[:, : t + 1], mdp.num_states,
+                                                     algo.gamma, algo.first_visit)
+                elif self.name == "adp":
+                    U = adaptive_dynamic_programming(model, policy_table, algo.gamma, mdp.states, mdp.actions)
+                seen = ~torch.isnan(U)
+                err = (U - U_true)[seen]
+                run.log({"eval/utility_rmse": err.pow(2).mean().sqrt(), "eval/utility_max_error": err.abs().max(),
+                         "train/states_seen": seen.double().mean()}, (t + 1) * cfg.env.num_envs)
+        return U
+
+    def finish(self, run, rollout, U, U_true, policy_table) -> dict:
+        import torch
+
+        from deeprl.tabular.report import utility_table, value_figure
+
+        mdp, frames = self.mdp, rollout.numel()
+        title = f"{self.title}: U^pi(s) of the {self.cfg.algo.policy} policy from {frames} frames"
+        arrows = policy_table if policy_table.ndim == 1 else None
+        run.log_figure("values", value_figure(mdp, torch.nan_to_num(U), arrows, title), frames)
+        print(f"{title}:\n{utility_table(mdp, torch.nan_to_num(U), arrows)}")
+        print(f"exact U^pi:\n{utility_table(mdp, U_true)}")
+        err = (U - U_true)[~torch.isnan(U)]
+        returns, lengths = episode_returns(rollout)
+        return run.finish(
+            frames,
+            returns,
+            solved=bool(err.abs().max() < self.cfg.algo.solved_error) if err.numel() else False,
+            utilities={str(st): (None if torch.isnan(u) else float(u)) for st, u in zip(mdp.states, U)},
+            exact_utilities={str(st): float(u) for st, u in zip(mdp.states, U_true)},
+            utility_rmse=float(err.pow(2).mean().sqrt()) if err.numel() else None,
+            utility_max_error=float(err.abs().max()) if err.numel() else None,
+            episodes=int(lengths.numel()),
+        )
+
+
+class UniformRandom:
+    """The uniformly random policy's actions for a batch of states (a callable for TensorDictModule)."""
+
+    def __init__(self, num_actions: int, generator):
         self.num_actions, self.generator = num_actions, generator
 
-    def forward(self, state: torch.Tensor) -> torch.Tensor:
+    def __call__(self, state):
+        import torch
+
         return torch.randint(self.num_actions, state.shape, generator=self.generator)
 
 
-def train(cfg: DictConfig, run: Run, network=None) -> dict:
-    algo = cfg.algo
-    seed_everything(cfg.seed)
-    mdp, env, _ = course_envs(cfg)
-    S, gamma = mdp.num_states, algo.gamma
-    run.open_writer(0)
-
-    # ---- the fixed policy and its exact utilities (the answer the learners are scored on) ----
-    if algo.policy == "optimal":
-        _, policy_table = value_iteration(mdp, gamma)
-        policy = table_policy(policy_table)
-        U_true = policy_evaluation(mdp, policy_table, gamma)
-    else:
-        policy = TensorDictModule(_UniformRandom(mdp.num_actions, torch.Generator().manual_seed(cfg.seed)),
-                                  in_keys=["state"], out_keys=["action"])
-        policy_table = torch.full((S, mdp.num_actions), 1.0 / mdp.num_actions, dtype=torch.float64)
-        U_true = policy_evaluation(mdp, policy_table, gamma)
-
-    # ---- experience: every copy follows the policy for total_frames / num_envs steps --------
-    steps = -(-cfg.total_frames // cfg.env.num_envs)
-    rollout = env.rollout(steps, policy, break_when_any_done=False, break_when_all_done=False)
-    frames = rollout.numel()
-    s = rollout["state"]
-    a = rollout["action"]
-    r = rollout["next", "reward"].squeeze(-1).double()
-    s_next = rollout["next", "state"]
-    terminated = rollout["next", "terminated"].squeeze(-1)
-    ends = rollout["next", "done"].squeeze(-1)
-
-    # ---- the estimate along the time axis, scored every log interval -----------------------
-    U = torch.zeros(S, dtype=torch.float64)
-    model = ModelEstimate(S, mdp.num_actions)
-    visits = torch.zeros(S, dtype=torch.float64)
-    log_every = max(1, algo.log_interval_frames // cfg.env.num_envs)
-    for t in range(steps):
-        if algo.name == "td0":
-            visits.index_put_((s[:, t],), torch.ones_like(r[:, t]), accumulate=True)
-            alpha = algo.alpha / visits[s[:, t]] ** algo.alpha_power if algo.alpha_schedule == "visits" else algo.alpha
-            td0_update(U, s[:, t], r[:, t], s_next[:, t], alpha, gamma, terminated[:, t])
-        elif algo.name == "adp":
-            model.update(s[:, t], a[:, t], r[:, t], s_next[:, t], terminated[:, t])
-        if (t + 1) % log_every == 0 or t + 1 == steps:
-            if algo.name == "due":
-                U, _ = direct_utility_estimation(s[:, : t + 1], r[:, : t + 1], ends[:, : t + 1], S, gamma, algo.first_visit)
-            elif algo.name == "adp":
-                U = adaptive_dynamic_programming(model, policy_table, gamma, mdp.states, mdp.actions)
-            seen = ~torch.isnan(U)
-            err = (U - U_true)[seen]
-            run.log({"eval/utility_rmse": err.pow(2).mean().sqrt(), "eval/utility_max_error": err.abs().max(),
-                     "train/states_seen": seen.double().mean()}, (t + 1) * cfg.env.num_envs)
-
-    tables = Tables(U=torch.nan_to_num(U), U_true=U_true)
-    state = run.checkpointing({"frames": frames}, tables=tables)
-    run.save_checkpoint(state, force=True)
-    title = f"{TITLES[algo.name]}: U^pi(s) of the {algo.policy} policy from {frames} frames"
-    arrows = policy_table if policy_table.ndim == 1 else None
-    run.log_figure("values", value_figure(mdp, torch.nan_to_num(U), arrows, title), frames)
-    print(f"{title}:\n{utility_table(mdp, torch.nan_to_num(U), arrows)}")
-    print(f"exact U^pi:\n{utility_table(mdp, U_true)}")
-    err = (U - U_true)[~torch.isnan(U)]
-    returns, lengths = _episode_returns(rollout)
-    return run.finish(
-        frames,
-        returns,
-        solved=bool(err.abs().max() < algo.solved_error) if err.numel() else False,
-        utilities={str(st): (None if torch.isnan(u) else float(u)) for st, u in zip(mdp.states, U)},
-        exact_utilities={str(st): float(u) for st, u in zip(mdp.states, U_true)},
-        utility_rmse=float(err.pow(2).mean().sqrt()) if err.numel() else None,
-        utility_max_error=float(err.abs().max()) if err.numel() else None,
-        episodes=int(lengths.numel()),
-    )
-
-
-def _episode_returns(rollout):
+def episode_returns(rollout):
     """Returns of the policy's finished episodes; for a continuing task, each copy's running return."""
     done = rollout["next", "done"].squeeze(-1)
     if not done.any():
@@ -122,5 +172,13 @@ def _episode_returns(rollout):
     return rollout["next", "episode_reward"].squeeze(-1)[done], rollout["next", "step_count"].squeeze(-1)[done]
 
 
-def make_eval_policy(cfg: DictConfig, env, network=None):
-    raise ConfigError(f"run_dir: a {cfg.algo.name} run evaluates a fixed policy; it has no learned policy to replay")
+class DirectUtilityEstimation(PassiveLearner):
+    name, title, Config = "due", "direct utility estimation", DUEConfig
+
+
+class AdaptiveDynamicProgramming(PassiveLearner):
+    name, title, Config = "adp", "ADP", PassiveConfig
+
+
+class TD0(PassiveLearner):
+    name, title, Config = "td0", "TD(0)", TD0Config

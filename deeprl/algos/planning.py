@@ -9,47 +9,96 @@ evaluated by sampling episodes, and the utilities are printed as the grid and dr
 
 from __future__ import annotations
 
-import torch
-from omegaconf import DictConfig
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-from deeprl.algos.tabular_common import Tables, course_envs, finish, table_policy
-from deeprl.run import Run, seed_everything
-from deeprl.tabular.planning import policy_iteration, value_iteration
+from deeprl.algos.contract import TabularAlgorithm
+from deeprl.config import FLOAT, INT, UNIT, key
+
+if TYPE_CHECKING:
+    from omegaconf import DictConfig
 
 
-def train(cfg: DictConfig, run: Run, network=None) -> dict:
-    seed_everything(cfg.seed)
-    mdp, _, eval_env = course_envs(cfg, train_envs=1)
-    gamma = cfg.algo.gamma
-    start = mdp.start.to(mdp.P.dtype)
-    run.open_writer(0)
-    steps = 0
+@dataclass
+class ValueIterationConfig:
+    gamma: float = key(0.9, UNIT, "discount")
+    tol: float = key(1e-10, FLOAT(0.0, low_open=True), "stop when the largest change of a sweep is below this")
+    max_sweeps: int = key(100_000, INT(1), "sweeps at most")
 
-    if cfg.algo.name == "value_iteration":
-        def on_sweep(i, U, change):
+
+@dataclass
+class PolicyIterationConfig:
+    gamma: float = key(0.9, UNIT, "discount")
+    max_iterations: int = key(1000, INT(1), "evaluation-improvement rounds at most")
+
+
+class Planner(TabularAlgorithm):
+    """The result is the checkpoint: U and pi, loadable by ``deeprl.evaluate``."""
+
+    @classmethod
+    def make_envs(cls, cfg: DictConfig):
+        from deeprl.tabular.runs import course_envs
+
+        return course_envs(cfg, train_envs=1)  # nothing is collected: one copy is enough
+
+    def __init__(self, cfg: DictConfig, env, network=None):
+        import torch
+
+        from deeprl.tabular.runs import Tables, run_mdp
+
+        super().__init__(cfg, env, network)
+        self.mdp = run_mdp(cfg)
+        S = self.mdp.num_states
+        self.tables = Tables(U=torch.zeros(S, dtype=torch.float64), policy=torch.zeros(S, dtype=torch.long))
+
+    def checkpoint_components(self) -> dict:
+        return {"tables": self.tables}
+
+    def eval_policy(self):
+        from deeprl.tabular.runs import table_policy
+
+        return table_policy(self.tables.policy)
+
+    def learn(self, run, env, eval_env) -> dict:
+        from deeprl.tabular.runs import finish
+
+        start = self.mdp.start.to(self.mdp.P.dtype)
+        run.open_writer(0)
+        steps = 0
+
+        def on_step(i, U, progress_value, tag):
             nonlocal steps
             steps = i
-            run.log({"plan/start_value": (start * U).sum(), "plan/max_change": change}, i)
+            run.log({"plan/start_value": (start * U).sum(), tag: progress_value}, i)
 
-        U, policy = value_iteration(mdp, gamma, tol=cfg.algo.tol, max_sweeps=cfg.algo.max_sweeps, on_sweep=on_sweep)
-        title = f"value iteration: U*(s) after {steps} sweeps"
-    else:
-        def on_iteration(i, U, changed):
-            nonlocal steps
-            steps = i
-            run.log({"plan/start_value": (start * U).sum(), "plan/policy_changes": changed}, i)
-
-        U, policy = policy_iteration(mdp, gamma, max_iterations=cfg.algo.max_iterations, on_iteration=on_iteration)
-        title = f"policy iteration: U(s) after {steps} iterations"
-
-    # the result is the checkpoint: U and pi, loadable by deeprl.evaluate
-    tables = Tables(U=U, policy=policy)
-    state = run.checkpointing({"frames": steps, "sweeps": steps}, tables=tables)  # rotation step: sweeps
-    run.save_checkpoint(state, force=True)
-    return finish(run, cfg, mdp, U, policy, 0, eval_env, title, sweeps=steps)
+        U, policy, title = self.plan(on_step)
+        self.tables.U.copy_(U)
+        self.tables.policy.copy_(policy)
+        state = run.checkpointing({"frames": steps, "sweeps": steps}, tables=self.tables)  # rotation step: sweeps
+        run.save_checkpoint(state, force=True)
+        return finish(run, self.cfg, self.mdp, U, policy, 0, eval_env, title.format(steps=steps), sweeps=steps)
 
 
-def make_eval_policy(cfg: DictConfig, env, network=None):
-    mdp = env.base_env.mdp
-    tables = Tables(U=torch.zeros(mdp.num_states, dtype=torch.float64), policy=torch.zeros(mdp.num_states, dtype=torch.long))
-    return table_policy(tables.policy), {"tables": tables}
+class ValueIteration(Planner):
+    name = "value_iteration"
+    Config = ValueIterationConfig
+
+    def plan(self, on_step):
+        from deeprl.tabular.planning import value_iteration
+
+        algo = self.cfg.algo
+        U, policy = value_iteration(self.mdp, algo.gamma, tol=algo.tol, max_sweeps=algo.max_sweeps,
+                                    on_sweep=lambda i, U, change: on_step(i, U, change, "plan/max_change"))
+        return U, policy, "value iteration: U*(s) after {steps} sweeps"
+
+
+class PolicyIteration(Planner):
+    name = "policy_iteration"
+    Config = PolicyIterationConfig
+
+    def plan(self, on_step):
+        from deeprl.tabular.planning import policy_iteration
+
+        U, policy = policy_iteration(self.mdp, self.cfg.algo.gamma, max_iterations=self.cfg.algo.max_iterations,
+                                     on_iteration=lambda i, U, changed: on_step(i, U, changed, "plan/policy_changes"))
+        return U, policy, "policy iteration: U(s) after {steps} iterations"

@@ -11,62 +11,60 @@ G_t comes from TorchRL's TD(1) estimator: the discounted sum of rewards to the e
 episode. An episode cut by the time limit (truncated) adds gamma^k V(s_end) with the baseline,
 0 without; a terminated one adds nothing.
 
-Reads top to bottom: envs, actor (and baseline), the return estimator, ReinforceLoss, the
-complete-episode mask, then the shared on-policy loop of ``pg_common``.
+Reads top to bottom: the keys, actor (and baseline), the return estimator, ReinforceLoss, the
+complete-episode mask; the on-policy loop (``deeprl/loops/on_policy.py``) does the rest.
 """
 
 from __future__ import annotations
 
-import torch
-from omegaconf import DictConfig
-from torch import nn
-from torchrl.modules import ValueOperator
-from torchrl.objectives import ReinforceLoss
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-from deeprl.algos.pg_common import (
-    advantage_estimator,
-    linear_anneal,
-    make_actor_critic,
-    make_eval_policy,
-    train_on_policy,
-)
-from deeprl.run import Run, seeded_envs
+from deeprl.algos.contract import OnPolicyAlgorithm, OnPolicyConfig
+from deeprl.config import BOOL, CHOICE, INT, key
 
-__all__ = ["make_eval_policy", "train"]
+if TYPE_CHECKING:
+    from omegaconf import DictConfig
 
 
-class _Zero(nn.Module):
-    """V(s) = 0: REINFORCE without a baseline."""
+@dataclass
+class ReinforceConfig(OnPolicyConfig):
+    frames_per_batch: int = key(4096, INT(1), "frames per update, summed over env copies; only complete episodes count")
+    baseline: bool = key(True, BOOL, "subtract a learned V(s) from the reward-to-go (the \"critic\" network)")
+    value_loss: str = key("l2", CHOICE("l2", "smooth_l1"), "the baseline's regression loss")
 
-    def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        return obs.new_zeros(obs.shape[:-1] + (1,))
 
-
-def complete_episodes(data) -> torch.Tensor:
+def complete_episodes(data):
     """[envs, time] mask of the steps whose episode ends (done) at or after them in the batch."""
     done = data["next", "done"].squeeze(-1)
     return done.flip(-1).cummax(-1).values.flip(-1)
 
 
-def train(cfg: DictConfig, run: Run, network=None) -> dict:
-    algo = cfg.algo
-    env, eval_env = seeded_envs(cfg)
-    actor, critic = make_actor_critic(cfg, env, network)
-    if not algo.baseline:
-        critic = ValueOperator(_Zero(), in_keys=["observation"]).to(next(actor.parameters()).device)
+class Reinforce(OnPolicyAlgorithm):
+    name = "reinforce"
+    Config = ReinforceConfig
 
-    returns = advantage_estimator(algo, critic, "nstep")  # TD(1): the reward-to-go G_t
-    loss_module = ReinforceLoss(actor, critic, loss_critic_type=algo.value_loss, functional=False)
+    def __init__(self, cfg: DictConfig, env, network=None):
+        from torchrl.modules import ValueOperator
+        from torchrl.objectives import ReinforceLoss
 
-    terms = {"loss/policy": "loss_actor"}
-    if algo.baseline:
-        terms["loss/value"] = "loss_value"
-    return train_on_policy(
-        cfg, run, env, eval_env, actor, critic if algo.baseline else None, loss_module, returns,
-        epochs=1,
-        minibatches=1,
-        loss_terms=terms,
-        on_update=linear_anneal(algo),
-        keep=complete_episodes,
-        normalize_advantage=algo.normalize_advantage,
-    )
+        from deeprl.nets.actor_critic import ZeroValue, advantage_estimator, make_actor_critic
+
+        super().__init__(cfg, env, network)
+        algo = cfg.algo
+        self.action_spec = env.action_spec_unbatched
+        self.actor, self.critic = make_actor_critic(cfg, env, network)
+        baseline = self.critic
+        if not algo.baseline:
+            baseline = ValueOperator(ZeroValue(), in_keys=["observation"]).to(next(self.actor.parameters()).device)
+            self.critic = None  # nothing to learn or checkpoint
+        self.estimator = advantage_estimator(algo, baseline, "nstep")  # TD(1): the reward-to-go G_t
+        self.loss_module = ReinforceLoss(self.actor, baseline, loss_critic_type=algo.value_loss, functional=False)
+        self.loss_terms = {"loss/policy": "loss_actor"}
+        if algo.baseline:
+            self.loss_terms["loss/value"] = "loss_value"
+        self.normalize_advantage = algo.normalize_advantage
+        self.make_optimizer()
+
+    def keep(self, data):
+        return complete_episodes(data)

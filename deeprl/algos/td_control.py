@@ -1,38 +1,59 @@
 """Model-free control from experience: Q-learning, SARSA, expected SARSA and approximate
 (linear) Q-learning on a course MDP (course deck 4.4-4.5).
 
-Reads top to bottom: envs, the table (or weights) and the behaviour policy, the learning loop
+Reads top to bottom: the keys, the table (or weights) and the behaviour policy, the learning loop
 (``deeprl.tabular.control.td_control``, which steps all env copies at once and applies the
-update rule of ``algo.name`` to every transition), then the greedy policy's evaluation against
-the value-iteration optimum. TensorBoard: ``train/episode_return``, ``train/episode_length``,
-``train/epsilon``, ``loss/td`` (mean |TD error|), ``eval/episode_return``,
-``eval/optimal_action_fraction`` and ``eval/return_gap``; the Q table's greedy utilities and
-policy as a picture at every evaluation.
+update rule of ``algo.name`` to every transition) with the deep agents' bookkeeping (``Session``:
+logging, periodic greedy evaluation scored against value iteration, checkpoints, progress),
+then the greedy policy's evaluation against the value-iteration optimum. TensorBoard:
+``train/episode_return``, ``train/episode_length``, ``train/epsilon``, ``loss/td`` (mean |TD
+error|), ``eval/episode_return``, ``eval/optimal_action_fraction`` and ``eval/return_gap``; the Q
+table's greedy utilities and policy as a picture at every evaluation.
 """
 
 from __future__ import annotations
 
-import time
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, ClassVar
 
-import torch
-from omegaconf import DictConfig
+from deeprl.algos.contract import TabularAlgorithm
+from deeprl.config import CHOICE, FLOAT, INT, UNIT, ConfigError, key
 
-from deeprl.algos.tabular_common import (
-    Tables,
-    course_envs,
-    finish,
-    greedy_eval,
-    table_policy,
-)
-from deeprl.run import Progress, Run, episode_stats, seed_everything
-from deeprl.tabular.control import Explorer, grid_features, one_hot_features, td_control
-from deeprl.tabular.planning import policy_gap
-from deeprl.tabular.report import is_grid, value_figure
-
-TITLES = {"qlearning": "Q-learning", "sarsa": "SARSA", "expected_sarsa": "expected SARSA", "linear_q": "linear Q-learning"}
+if TYPE_CHECKING:
+    from omegaconf import DictConfig
 
 
-def make_explorer(algo: DictConfig) -> Explorer:
+@dataclass
+class TDControlConfig:
+    gamma: float = key(0.9, UNIT, "discount")
+    alpha: float = key(1.0, FLOAT(0.0, 1.0, low_open=True), "step size; with alpha_schedule=visits: alpha / N(s,a)^alpha_power")
+    alpha_schedule: str = key("visits", CHOICE("constant", "visits"), "constant | visits")
+    alpha_power: float = key(0.7, FLOAT(0.5, 1.0, low_open=True), "in (0.5, 1]: Robbins-Monro")
+    initial_value: float = key(0.0, FLOAT(), "Q_0(s, a); > 0 is optimistic")
+    selection: str = key("epsilon_greedy", CHOICE("epsilon_greedy", "softmax", "exploration_function", "greedy"),
+                         "how the behaviour policy picks actions")
+    epsilon_schedule: str = key("glie", CHOICE("constant", "linear", "glie"),
+                                "constant (eps_start) | linear (eps_start -> eps_end) | glie (glie_c / k, episode k)")
+    eps_start: float = key(0.1, UNIT, "epsilon at the start")
+    eps_end: float = key(0.01, UNIT, "epsilon at the end (linear)")
+    eps_anneal_frames: int = key(100_000, INT(1), "frames of the linear schedule")
+    glie_c: float = key(1.0, FLOAT(0.0, low_open=True), "GLIE's c")
+    temperature: float = key(1.0, FLOAT(0.0, low_open=True), "softmax temperature")
+    optimistic_reward: float = key(1.0, FLOAT(), "exploration function: R+ ...")
+    min_tries: int = key(5, INT(0), "... for actions tried fewer than N_e times")
+    log_interval_frames: int = key(5000, INT(1), "frames between TensorBoard points")
+
+
+@dataclass
+class LinearQConfig(TDControlConfig):
+    alpha: float = key(0.1, FLOAT(0.0, 1.0, low_open=True), "step size of the weights")
+    alpha_schedule: str = key("constant", CHOICE("constant", "visits"), "constant | visits")
+    features: str = key("grid", CHOICE("grid", "onehot"), "grid: per action (1, x, y) (grid envs only) | onehot: one per (s, a)")
+
+
+def make_explorer(algo: DictConfig):
+    from deeprl.tabular.control import Explorer
+
     return Explorer(
         selection=algo.selection,
         epsilon_schedule=algo.epsilon_schedule,
@@ -46,97 +67,120 @@ def make_explorer(algo: DictConfig) -> Explorer:
     )
 
 
-def train(cfg: DictConfig, run: Run, network=None) -> dict:
-    algo = cfg.algo
-    seed_everything(cfg.seed)
-    mdp, env, eval_env = course_envs(cfg)
-    S, A = mdp.num_states, mdp.num_actions
-    explorer = make_explorer(algo)
-    features = None
-    if algo.name == "linear_q":
-        features = grid_features(mdp.states, A) if algo.features == "grid" else one_hot_features(S, A)
+class TDControl(TabularAlgorithm):
+    """The four learners share everything but the update rule (``algo.name``)."""
 
-    # ---- the learner's tables, checkpointed (resume continues them) ------------------------
-    tables = Tables(Q=torch.zeros(S, A, dtype=torch.float64), N=torch.zeros(S, A, dtype=torch.float64),
-                    w=torch.zeros(0 if features is None else features.shape[-1], dtype=torch.float64))
-    state = run.checkpointing({"frames": 0, "episodes": 0, "wall_seconds": 0.0}, tables=tables)
-    if run.resuming:
-        env.set_seed(cfg.seed + state["frames"])
-    run.open_writer(state["frames"])
-    learner = {"Q": tables.Q, "N": tables.N, "frames": state["frames"], "episodes": state["episodes"]}
-    if features is not None:
-        learner["w"] = tables.w
+    Config = TDControlConfig
+    title: ClassVar[str]
 
-    progress = Progress(cfg.progress, cfg.total_frames, initial=state["frames"], log=run.log_file)
-    next_log = state["frames"] + algo.log_interval_frames
-    next_eval = (state["frames"] // cfg.eval.interval_frames + 1) * cfg.eval.interval_frames
-    returns_seen, lengths_seen, deltas = [], [], []
-    started, start_frames = time.monotonic(), state["frames"]
+    @classmethod
+    def check(cls, cfg: DictConfig) -> None:
+        if cfg.algo.eps_end > cfg.algo.eps_start:
+            raise ConfigError(f"algo.eps_end: expected <= algo.eps_start ({cfg.algo.eps_start}), got {cfg.algo.eps_end}")
 
-    def on_step(learner: dict, transition) -> bool:
-        nonlocal next_log, next_eval
-        frames = learner["frames"]
-        returns, lengths = episode_stats(transition)
-        returns_seen.append(returns)
-        lengths_seen.append(lengths)
-        deltas.append(learner["last_delta"].abs().mean())
-        if frames >= next_log or frames >= cfg.total_frames:
-            next_log += algo.log_interval_frames
-            ret, length = torch.cat(returns_seen), torch.cat(lengths_seen)
-            episode = 1.0 + learner["episodes"] / env.batch_size[0]
-            eps = explorer.epsilon(frames, episode) if algo.selection == "epsilon_greedy" else None
-            fps = (frames - start_frames) / max(time.monotonic() - started, 1e-9)
-            run.log({
-                "train/episode_return": ret.float().mean() if ret.numel() else None,
-                "train/episode_length": length.float().mean() if length.numel() else None,
-                "train/epsilon": eps,
-                "train/fps": fps,
-                "loss/td": torch.stack(deltas).mean(),
-            }, frames)
-            progress.update(frames, ret=ret.float().mean().item() if ret.numel() else None, fps=fps)
-            returns_seen.clear(), lengths_seen.clear(), deltas.clear()
-        if frames >= next_eval:
-            next_eval += cfg.eval.interval_frames
-            policy = learner["Q"].argmax(-1)
-            gap = policy_gap(mdp, policy, algo.gamma)
-            run.log({
-                "eval/episode_return": greedy_eval(cfg, eval_env, learner["Q"]).mean(),
-                "eval/optimal_action_fraction": gap["optimal_action_fraction"],
-                "eval/return_gap": gap["return_gap"],
-            }, frames)
-            if is_grid(mdp):
-                run.log_figure("values", value_figure(mdp, learner["Q"].max(-1).values, policy, TITLES[algo.name]), frames)
-        state["frames"], state["episodes"] = frames, learner["episodes"]
-        run.save_checkpoint(state)
-        return False
+    def __init__(self, cfg: DictConfig, env, network=None):
+        import torch
 
-    # ---- learning loop ----------------------------------------------------------------------
-    td_control(
-        env,
-        algo.name,
-        cfg.total_frames,
-        alpha=algo.alpha,
-        alpha_schedule=algo.alpha_schedule,
-        alpha_power=algo.alpha_power,
-        gamma=algo.gamma,
-        explorer=explorer,
-        features=features,
-        seed=cfg.seed,
-        state=learner,
-        on_step=on_step,
-    )
-    progress.close()
-    run.save_checkpoint(state, force=True)
+        from deeprl.tabular.control import grid_features, one_hot_features
+        from deeprl.tabular.runs import Tables, run_mdp
 
-    # ---- the greedy policy of the learned Q ------------------------------------------------
-    Q = learner["Q"]
-    title = f"{TITLES[algo.name]}: max_a Q(s, a) after {state['frames']} frames"
-    return finish(run, cfg, mdp, Q.max(-1).values, Q.argmax(-1), state["frames"], eval_env, title,
-                  episodes=state["episodes"])
+        super().__init__(cfg, env, network)
+        self.mdp = mdp = run_mdp(cfg)
+        S, A = mdp.num_states, mdp.num_actions
+        self.explorer = make_explorer(cfg.algo)
+        self.features = None
+        if self.name == "linear_q":
+            self.features = grid_features(mdp.states, A) if cfg.algo.features == "grid" else one_hot_features(S, A)
+        # the learner's tables, checkpointed (resume continues them)
+        self.tables = Tables(Q=torch.zeros(S, A, dtype=torch.float64), N=torch.zeros(S, A, dtype=torch.float64),
+                             w=torch.zeros(0 if self.features is None else self.features.shape[-1], dtype=torch.float64))
+
+    def checkpoint_components(self) -> dict:
+        return {"tables": self.tables}
+
+    def eval_policy(self):
+        from deeprl.tabular.runs import table_policy
+
+        return table_policy(self.tables.Q)
+
+    def draw_values(self, run, frames: int) -> None:
+        from deeprl.tabular.report import is_grid, value_figure
+
+        Q = self.tables.Q
+        if is_grid(self.mdp):
+            run.log_figure("values", value_figure(self.mdp, Q.max(-1).values, Q.argmax(-1), self.title), frames)
+
+    def learn(self, run, env, eval_env) -> dict:
+        import torch
+
+        from deeprl.run import Evaluator, Session, episode_stats
+        from deeprl.tabular.control import td_control
+        from deeprl.tabular.runs import CourseScorer, finish
+
+        cfg, algo = self.cfg, self.cfg.algo
+        state = run.checkpointing({"frames": 0, "episodes": 0, "wall_seconds": 0.0}, tables=self.tables)
+        scorer = CourseScorer(cfg, on_score=self.draw_values)
+        evaluator = Evaluator(cfg, run, eval_env, self.eval_policy(), state, scorer=scorer, video=False)
+        session = Session(cfg, run, env, state, evaluator, frames_per_batch=env.batch_size[0])
+        learner = {"Q": self.tables.Q, "N": self.tables.N, "frames": state["frames"], "episodes": state["episodes"]}
+        if self.features is not None:
+            learner["w"] = self.tables.w
+        next_log = state["frames"] + algo.log_interval_frames
+        returns_seen, lengths_seen, deltas = [], [], []
+
+        def on_step(learner: dict, transition) -> bool:
+            nonlocal next_log
+            session.collected(transition)
+            state["episodes"] = learner["episodes"]  # td_control counts them, at every step
+            returns, lengths = episode_stats(transition)
+            returns_seen.append(returns)
+            lengths_seen.append(lengths)
+            deltas.append(learner["last_delta"].abs().mean())
+            frames = learner["frames"]
+            if frames >= next_log or frames >= cfg.total_frames:
+                next_log += algo.log_interval_frames
+                episode = 1.0 + learner["episodes"] / env.batch_size[0]
+                session.log_batch({
+                    **session.episodes(torch.cat(returns_seen), torch.cat(lengths_seen)),
+                    "train/epsilon": self.explorer.epsilon(frames, episode) if algo.selection == "epsilon_greedy" else None,
+                    "loss/td": torch.stack(deltas).mean(),
+                })
+                returns_seen.clear(), lengths_seen.clear(), deltas.clear()
+                state["episodes"] = learner["episodes"]
+            return session.end_batch()
+
+        td_control(env, self.name, cfg.total_frames, alpha=algo.alpha, alpha_schedule=algo.alpha_schedule,
+                   alpha_power=algo.alpha_power, gamma=algo.gamma, explorer=self.explorer, features=self.features,
+                   seed=cfg.seed, state=learner, on_step=on_step)
+        session.close(None)
+        Q = self.tables.Q
+        title = f"{self.title}: max_a Q(s, a) after {state['frames']} frames"
+        return finish(run, cfg, self.mdp, Q.max(-1).values, Q.argmax(-1), state["frames"], eval_env, title,
+                      episodes=state["episodes"])
 
 
-def make_eval_policy(cfg: DictConfig, env, network=None):
-    mdp = env.base_env.mdp
-    tables = Tables(Q=torch.zeros(mdp.num_states, mdp.num_actions, dtype=torch.float64),
-                    N=torch.zeros(mdp.num_states, mdp.num_actions, dtype=torch.float64), w=torch.zeros(0))
-    return table_policy(tables.Q), {"tables": tables}
+class QLearning(TDControl):
+    name, title = "qlearning", "Q-learning"
+
+
+class Sarsa(TDControl):
+    name, title = "sarsa", "SARSA"
+
+
+class ExpectedSarsa(TDControl):
+    name, title = "expected_sarsa", "expected SARSA"
+
+
+class LinearQ(TDControl):
+    """Approximate Q-learning with linear features (deck 4.5): Q(s,a) = w . f(s,a),
+    w <- w + alpha [r + gamma max_a' Q(s',a') - Q(s,a)] f(s,a)."""
+
+    name, title = "linear_q", "linear Q-learning"
+    Config = LinearQConfig
+
+    @classmethod
+    def check(cls, cfg: DictConfig) -> None:
+        super().check(cfg)
+        grids = ("gridworld", "frozenlake", "cliffwalking")
+        if cfg.algo.features == "grid" and cfg.env.name not in grids:
+            raise ConfigError(f"algo.features: 'grid' needs a grid env ({', '.join(grids)}), got env={cfg.env.name}; use onehot")

@@ -1,6 +1,7 @@
-"""What every tabular algorithm's CLI run shares: the course env it runs on, a table as a
-TorchRL policy, checkpointable tables, and the end of a run (greedy evaluation, distance to the
-value-iteration optimum, the utility table printed as the grid, pictures, ``summary.json``).
+"""What a run on a course MDP shares: the envs it runs on, a table as a TorchRL policy,
+checkpointable tables, the scorer of a greedy policy against value iteration's (given to the
+evaluator of any agent on a course MDP), and the end of a tabular run (greedy evaluation,
+distance to the optimum, the utility table printed as the grid, pictures, ``summary.json``).
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ from tensordict.nn import TensorDictModule
 from deeprl.config import resolve_device
 from deeprl.envs import env_kwargs, make_env, make_mdp
 from deeprl.envs.mdp import TabularMDP
-from deeprl.run import Run, evaluate_policy
+from deeprl.run import Run, evaluate_policy, seed_everything
 from deeprl.tabular.planning import policy_gap
 from deeprl.tabular.report import utility_table, value_figure
 
@@ -41,15 +42,20 @@ def table_policy(table: torch.Tensor) -> TensorDictModule:
     return TensorDictModule(_Lookup(table), in_keys=["state"], out_keys=["action"])
 
 
-def course_envs(cfg: DictConfig, train_envs: int | None = None) -> tuple[TabularMDP, object, object]:
-    """The run's MDP, its batched training env and the evaluation env (one copy per episode)."""
+def run_mdp(cfg: DictConfig) -> TabularMDP:
+    """The MDP of the run's course env, built from the config's env parameters."""
+    params = {k: v for k, v in env_kwargs(cfg.env).items() if k != "max_episode_steps"}
+    return make_mdp(cfg.env.name, **params)
+
+
+def course_envs(cfg: DictConfig, train_envs: int | None = None) -> tuple[object, object]:
+    """Seed everything; the run's batched training env and the evaluation env (one copy per episode)."""
+    seed_everything(cfg.seed)
     device = resolve_device(cfg.device)
     params = env_kwargs(cfg.env)
-    mdp_params = {k: v for k, v in params.items() if k != "max_episode_steps"}
-    mdp = make_mdp(cfg.env.name, **mdp_params)
     env = make_env(cfg.env.name, train_envs or cfg.env.num_envs, device, seed=cfg.seed, **params)
     eval_env = make_env(cfg.env.name, cfg.eval.episodes, device, seed=cfg.seed + cfg.eval.seed_offset, **params)
-    return mdp, env, eval_env
+    return env, eval_env
 
 
 def greedy_eval(cfg: DictConfig, eval_env, table: torch.Tensor) -> torch.Tensor:
@@ -119,3 +125,17 @@ def optimality_report(run: Run, cfg: DictConfig, mdp: TabularMDP, policy, frames
     gap = policy_gap(mdp, actions, cfg.algo.gamma)
     run.log({"eval/optimal_action_fraction": gap["optimal_action_fraction"], "eval/return_gap": gap["return_gap"]}, frames)
     return {**gap, "policy": {str(s): mdp.actions[int(a)] for s, a, t in zip(mdp.states, actions.tolist(), mdp.terminal.tolist()) if not t}}
+
+
+class CourseScorer:
+    """Scores a deep agent's greedy policy on a course MDP against value iteration's (the
+    evaluator's ``scorer``): logs and returns the optimal-action fraction and the return gap."""
+
+    def __init__(self, cfg: DictConfig, on_score=None):
+        self.cfg, self.mdp, self.on_score = cfg, run_mdp(cfg), on_score  # on_score(run, frames): a picture, say
+
+    def __call__(self, run: Run, policy, frames: int, device) -> dict:
+        report = optimality_report(run, self.cfg, self.mdp, policy, frames, device)
+        if self.on_score is not None:
+            self.on_score(run, frames)
+        return report

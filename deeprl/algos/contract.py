@@ -1,0 +1,255 @@
+"""The algorithm contract: what an algorithm module provides, and what the loops call.
+
+An algorithm is one class in one module of ``deeprl/algos/``, a subclass of one of the three
+families below. Its ``algo.*`` keys are one dataclass (:attr:`Algorithm.Config`), each key a
+:func:`deeprl.config.key` with its default, its allowed values and its doc; the registry
+(``deeprl.algos.algorithms()``) finds the class, Hydra composes ``algo=<name>`` from the
+dataclass, and validation reads the same fields. Nothing else is edited to add one.
+
+The loops (``deeprl/loops/``) own everything an algorithm does not decide: the collector, the
+replay buffer, advantages and minibatches, evaluation, checkpoints, TensorBoard, progress,
+signals, divergence and stop-on-solve. An algorithm builds its modules from ``(cfg, env,
+network)`` in ``__init__``, names what its checkpoints hold, gives its evaluation policy, and
+updates its modules from a batch in :meth:`update`.
+
+``update`` is a function of the batch and the modules the object holds: it returns its scalars
+as tensors (no ``.item()``, no counters, no logging), so that ``compile=true`` can hand it to
+``torch.compile``. The loop averages the scalars over a batch's updates and logs them once.
+
+This module imports neither torch nor TorchRL: the CLI reads the registry and validates a
+config before either is imported (a config error answers in well under a second). Algorithm
+modules import their TorchRL parts inside the methods that build them, for the same reason.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, ClassVar, Mapping
+
+from deeprl.config import BOOL, CHOICE, FLOAT, INT, UNIT, ConfigError, key
+
+if TYPE_CHECKING:
+    import torch
+    from omegaconf import DictConfig
+    from tensordict import TensorDictBase
+
+
+class Algorithm(ABC):
+    """The contract every algorithm keeps.
+
+    Class attributes: ``name`` (``algo=<name>``), ``Config`` (the dataclass of its ``algo.*``
+    keys), ``family`` (which loop trains it), and ``pixel_network`` (the network group used on
+    the pixel games when the command line names none; ``None`` keeps the MLP).
+    """
+
+    name: ClassVar[str]
+    Config: ClassVar[type]
+    family: ClassVar[str]
+    pixel_network: ClassVar[str | None] = None
+
+    @classmethod
+    def check(cls, cfg: DictConfig) -> None:
+        """Rules between keys (one key's range is its field's); raise ConfigError. Imports nothing heavy."""
+
+    @classmethod
+    def make_envs(cls, cfg: DictConfig) -> tuple[Any, Any]:
+        """(training env, evaluation env), everything seeded from ``cfg.seed``."""
+        from deeprl.run import seeded_envs
+
+        return seeded_envs(cfg)
+
+    def __init__(self, cfg: DictConfig, env, network=None):
+        """Build the modules from the config, the env's specs and the user's ``network`` (or
+        ``cfg.network``); a network that does not fit raises ConfigError. Subclasses build their
+        modules after calling this."""
+        self.cfg = cfg
+
+    @abstractmethod
+    def checkpoint_components(self) -> dict[str, Any]:
+        """Everything a checkpoint holds to resume exactly (modules, optimizers, schedules)."""
+
+    @abstractmethod
+    def eval_policy(self):
+        """The greedy policy that evaluation and ``deeprl.evaluate`` run."""
+
+    def eval_components(self) -> dict[str, Any]:
+        """The checkpoint components :meth:`eval_policy` needs (``deeprl.evaluate`` loads only these)."""
+        return self.checkpoint_components()
+
+
+class DeepAlgorithm(Algorithm):
+    """What both deep families share: one optimizer, and a gradient step with clipping."""
+
+    optimizer: torch.optim.Optimizer
+
+    @abstractmethod
+    def update(self, batch: TensorDictBase) -> Mapping[str, torch.Tensor]:
+        """One update of the modules from ``batch``; its scalars (``loss/...``, ``train/...``) as tensors."""
+
+    def set_progress(self, fraction: float) -> None:
+        """Schedules (learning rate, exploration, clipping) at ``fraction`` of the budget, before the batch's updates."""
+
+    def batch_scalars(self, data: TensorDictBase) -> dict[str, Any]:
+        """Scalars of a collected batch that the loop logs beside the updates' (epsilon, Q-values, ...)."""
+        return {"train/lr": self.optimizer.param_groups[0]["lr"]}
+
+    def gradient_step(self, loss: torch.Tensor, max_grad_norm: float | None) -> torch.Tensor | None:
+        """Backpropagate ``loss``, clip the gradients' norm to ``max_grad_norm`` (None: no clipping)
+        and step the optimizer; returns the norm before clipping (None without clipping)."""
+        import torch
+
+        self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        grad_norm = None
+        if max_grad_norm is not None:
+            params = [p for group in self.optimizer.param_groups for p in group["params"]]
+            grad_norm = torch.nn.utils.clip_grad_norm_(params, max_grad_norm)
+        self.optimizer.step()
+        return grad_norm
+
+
+@dataclass
+class OffPolicyConfig:
+    """The off-policy loop's keys, shared by every algorithm it trains."""
+
+    frames_per_batch: int = key(64, INT(1), "frames collected between rounds of gradient steps")
+    updates_per_batch: int = key(16, INT(1), "gradient steps per collected batch")
+    batch_size: int = key(128, INT(1), "transitions per gradient step")
+    buffer_size: int = key(100_000, INT(1), "replay buffer capacity (transitions)")
+    warmup_frames: int = key(1000, INT(0), "uniform-random actions before learning starts")
+
+
+class OffPolicyAlgorithm(DeepAlgorithm):
+    """Trained by ``deeprl/loops/off_policy.py``: collector -> replay buffer -> ``updates_per_batch``
+    calls of :meth:`update` on sampled minibatches (each moving the target networks too)."""
+
+    family = "off_policy"
+    policy: Any  # the behaviour policy the collector runs (the actor with its exploration)
+
+    @classmethod
+    def check(cls, cfg: DictConfig) -> None:
+        a = cfg.algo
+        if a.batch_size > a.buffer_size:
+            raise ConfigError(f"algo.batch_size: expected <= algo.buffer_size ({a.buffer_size}), got {a.batch_size}")
+        if cfg.total_frames <= a.warmup_frames:
+            raise ConfigError(f"total_frames: expected > algo.warmup_frames ({a.warmup_frames}) so that learning "
+                              f"starts, got {cfg.total_frames}")
+        if a.frames_per_batch % cfg.env.num_envs:
+            raise ConfigError(f"algo.frames_per_batch: expected a multiple of env.num_envs ({cfg.env.num_envs}), "
+                              f"got {a.frames_per_batch}")
+
+    def collected(self, frames: int) -> None:
+        """``frames`` more frames were collected (exploration schedules step here)."""
+
+    def replayable(self, data: TensorDictBase) -> TensorDictBase | None:
+        """What of a collected batch ``[envs, time]`` enters the replay buffer (None: nothing yet)."""
+        return data
+
+
+@dataclass
+class OnPolicyConfig:
+    """The on-policy loop's keys and the actor-critic's, shared by the policy-gradient family."""
+
+    lr: float = key(1e-3, FLOAT(0.0, low_open=True), "Adam step size (annealed linearly to 0 with anneal=true)")
+    gamma: float = key(0.99, UNIT, "discount")
+    frames_per_batch: int = key(1024, INT(1), "frames collected per update round, summed over env copies")
+    anneal: bool = key(True, BOOL, "linear lr decay to 0 over total_frames")
+    normalize_advantage: bool = key(True, BOOL, "standardise the advantages")
+    max_grad_norm: float = key(0.5, FLOAT(0.0, low_open=True), "clip the gradient norm")
+    init: str = key("torch", CHOICE("torch", "orthogonal"),
+                    "torch (layers' own defaults) | orthogonal (gain sqrt 2; policy output 0.01, value output 1)")
+    shared_torso: bool = key(False, BOOL, "true: one torso (network, torso_features outputs) feeds both heads")
+    torso_features: int = key(64, INT(1), "the shared torso's outputs")
+    distribution: str = key("auto", CHOICE("auto", "categorical", "one_hot_categorical"),
+                            "auto (from the action spec) | categorical | one_hot_categorical")
+
+
+class OnPolicyAlgorithm(DeepAlgorithm):
+    """Trained by ``deeprl/loops/on_policy.py``: collector -> advantages from :attr:`estimator` ->
+    ``epochs`` passes of ``minibatches`` calls of :meth:`update`.
+
+    Set in ``__init__``: ``actor`` (the stochastic policy), ``action_spec`` (the env's, unbatched),
+    ``critic`` (or None), ``loss_module``,
+    ``estimator``, ``loss_terms`` (TensorBoard tag -> the loss module's output key; their sum is
+    minimised), ``epochs``, ``minibatches`` and ``normalize_advantage`` (standardise the kept
+    steps' advantages once per batch)."""
+
+    family = "on_policy"
+    actor: Any
+    action_spec: Any
+    critic: Any
+    loss_module: Any
+    estimator: Any
+    loss_terms: dict[str, str]
+    epochs: int = 1
+    minibatches: int = 1
+    normalize_advantage: bool = False
+    # the loss module's diagnostics, logged as their mean over the batch's updates
+    DIAGNOSTICS: ClassVar[dict[str, str]] = {"kl_approx": "train/approx_kl", "clip_fraction": "train/clip_fraction",
+                                             "entropy": "train/entropy"}
+
+    @classmethod
+    def check(cls, cfg: DictConfig) -> None:
+        if cfg.algo.frames_per_batch % cfg.env.num_envs:
+            raise ConfigError(f"algo.frames_per_batch: expected a multiple of env.num_envs ({cfg.env.num_envs}), "
+                              f"got {cfg.algo.frames_per_batch}")
+
+    def make_optimizer(self) -> None:
+        """Adam over the loss module's parameters (actor and critic), eps 1e-5 as in the PPO paper's code."""
+        from deeprl.run import make_adam
+
+        self.optimizer = make_adam(self.loss_module.parameters(), lr=self.cfg.algo.lr, eps=1e-5)
+
+    def checkpoint_components(self) -> dict[str, Any]:
+        components = {"actor": self.actor, "optimizer": self.optimizer}
+        if self.critic is not None:
+            components["critic"] = self.critic
+        return components
+
+    def eval_policy(self):
+        from deeprl.nets.actor_critic import greedy_policy
+
+        return greedy_policy(self.actor, self.action_spec)
+
+    def eval_components(self) -> dict[str, Any]:
+        return {"actor": self.actor}
+
+    def set_progress(self, fraction: float) -> None:
+        """The learning rate decays linearly to 0 over the budget with ``algo.anneal``."""
+        for group in self.optimizer.param_groups:
+            group["lr"] = self.cfg.algo.lr * (1.0 - fraction if self.cfg.algo.anneal else 1.0)
+
+    def keep(self, data: TensorDictBase) -> torch.Tensor | None:
+        """``[envs, time]`` mask of the steps that enter the loss (None: all)."""
+        return None
+
+    def update(self, batch: TensorDictBase) -> dict[str, torch.Tensor]:
+        out = self.loss_module(batch)
+        present = {tag: name for tag, name in self.loss_terms.items() if name in out.keys()}
+        loss = sum(out[name] for name in present.values())
+        scalars = {tag: out[name].detach() for tag, name in present.items()}
+        scalars["train/grad_norm"] = self.gradient_step(loss, self.cfg.algo.max_grad_norm)
+        scalars.update({tag: out[name].detach().mean() for name, tag in self.DIAGNOSTICS.items() if name in out.keys()})
+        return scalars
+
+
+class TabularAlgorithm(Algorithm):
+    """A course method on a tabular MDP (planning, passive and active TD learning, bandits):
+    :meth:`learn` runs it in the run directory and returns the summary."""
+
+    family = "tabular"
+
+    @classmethod
+    def make_envs(cls, cfg: DictConfig) -> tuple[Any, Any]:
+        from deeprl.tabular.runs import course_envs
+
+        return course_envs(cfg)
+
+    @abstractmethod
+    def learn(self, run, env, eval_env) -> dict:
+        """Train (or plan) in ``run``; returns the summary written to ``summary.json``."""
+
+
+__all__ = ["Algorithm", "DeepAlgorithm", "OffPolicyAlgorithm", "OffPolicyConfig", "OnPolicyAlgorithm", "OnPolicyConfig",
+           "TabularAlgorithm"]

@@ -1,0 +1,52 @@
+"""The off-policy loop: a TorchRL collector over a batch of env copies -> a replay buffer ->
+``updates_per_batch`` updates on sampled minibatches -> log, evaluate, checkpoint. DQN today;
+any :class:`~deeprl.algos.contract.OffPolicyAlgorithm` (SAC, TD3) runs on it unchanged."""
+
+from __future__ import annotations
+
+from torchrl.data import LazyTensorStorage, ReplayBuffer
+
+from deeprl.config import resolve_device
+from deeprl.loops import compiled_update, course_scorer, make_collector, mean_scalars, new_state
+from deeprl.run import Evaluator, Run, Session, save_filled_part_only, whole_batches
+
+
+def train(agent, run: Run, env, eval_env) -> dict:
+    cfg, algo = agent.cfg, agent.cfg.algo
+    device = resolve_device(cfg.device)
+
+    # ---- experience replay ------------------------------------------------------------------
+    replay_buffer = ReplayBuffer(storage=LazyTensorStorage(algo.buffer_size, device=device), batch_size=algo.batch_size)
+    save_filled_part_only(replay_buffer.storage)  # checkpoints hold the transitions, not the capacity
+
+    # ---- checkpointing (restores everything when resuming), evaluation, bookkeeping ---------
+    state = run.checkpointing(new_state(), **agent.checkpoint_components(), replay_buffer=replay_buffer)
+    evaluator = Evaluator(cfg, run, eval_env, agent.eval_policy(), state, device, scorer=course_scorer(cfg))
+    session = Session(cfg, run, env, state, evaluator)
+    collector = make_collector(  # whole batches: Session rounds the budget up, and the warm-up here
+        cfg, env, agent.policy, session.remaining,
+        init_random_frames=whole_batches(algo.warmup_frames - state["frames"], algo.frames_per_batch),
+    )
+    update = compiled_update(agent, cfg)
+
+    # ---- training loop ----------------------------------------------------------------------
+    stopped_on_solve = False
+    for data in collector or ():
+        agent.collected(session.collected(data))
+        ready = agent.replayable(data)
+        if ready is not None:
+            replay_buffer.extend(ready)
+        agent.set_progress(min(1.0, state["frames"] / cfg.total_frames))
+        scalars = {}
+        if state["frames"] >= algo.warmup_frames and len(replay_buffer) >= algo.batch_size:
+            scalars = mean_scalars(update(replay_buffer.sample()) for _ in range(algo.updates_per_batch))
+            state["updates"] += algo.updates_per_batch
+        collector.update_policy_weights_()
+        session.log_batch({**session.episode_scalars(data, updated=bool(scalars)), **agent.batch_scalars(data), **scalars})
+        stopped_on_solve = session.end_batch()
+        if stopped_on_solve:
+            break
+    session.close(collector)
+
+    # ---- final greedy evaluation on fresh episodes, summary.json --------------------------
+    return evaluator.finish(state["frames"], stopped_on_solve)

@@ -1,0 +1,117 @@
+"""The on-policy loop: collect ``algo.frames_per_batch`` frames from all env copies -> advantages
+and value targets from the algorithm's TorchRL estimator -> ``epochs`` passes of ``minibatches``
+updates -> log, evaluate, checkpoint. REINFORCE, A2C and PPO differ in what they build
+(``deeprl/algos/``), not in how this loop runs."""
+
+from __future__ import annotations
+
+import torch
+from tensordict import TensorDict
+
+from deeprl.config import resolve_device
+from deeprl.loops import compiled_update, course_scorer, make_collector, mean_scalars, new_state
+from deeprl.run import Evaluator, Run, Session
+
+
+def train(agent, run: Run, env, eval_env) -> dict:
+    cfg = agent.cfg
+    device = resolve_device(cfg.device)
+    components = {"actor": agent.actor, "optimizer": agent.optimizer}
+    if agent.critic is not None:
+        components["critic"] = agent.critic
+    state = run.checkpointing(new_state(), **components)
+    scorer = course_scorer(cfg)
+    evaluator = Evaluator(cfg, run, eval_env, agent.eval_policy(), state, device, scorer=scorer)
+    session = Session(cfg, run, env, state, evaluator)
+    collector = make_collector(cfg, env, agent.actor, session.remaining)
+    update = compiled_update(agent, cfg)
+
+    stopped_on_solve = False
+    batches = iter(collector or ())
+    while True:
+        try:
+            data = next(batches)
+        except StopIteration:
+            break
+        except (ValueError, RuntimeError):  # a distribution refusing NaN logits, say
+            stop_if_actor_not_finite(session, agent.actor, env.reset(), "while collecting")
+            raise
+        session.collected(data)
+        agent.set_progress(min(1.0, state["frames"] / cfg.total_frames))
+        scalars, steps = epochs_of_updates(agent, update, data, session, device)
+        state["updates"] += steps
+        collector.update_policy_weights_()
+        session.log_batch({
+            **scalars,
+            **session.episode_scalars(data, updated=bool(scalars)),
+            **agent.batch_scalars(data),
+            "train/explained_variance": explained_variance(data) if agent.critic is not None else None,
+        })
+        stopped_on_solve = session.end_batch()
+        if stopped_on_solve:
+            break
+    session.close(collector)
+
+    course = {}
+    if scorer is not None:
+        course["action_probabilities"] = policy_picture(run, scorer.mdp, agent.actor, state["frames"], device)
+    return evaluator.finish(state["frames"], stopped_on_solve, **course)
+
+
+def epochs_of_updates(agent, update, data, session: Session, device) -> tuple[dict[str, torch.Tensor], int]:
+    """Advantages for the whole batch ``[envs, time]`` before any update, then ``agent.epochs``
+    passes over the kept steps in ``agent.minibatches`` random minibatches; (the updates' mean
+    scalars, the number of updates)."""
+    with torch.no_grad():
+        agent.estimator(data)
+    flat = data.reshape(-1)
+    keep = agent.keep(data)
+    if keep is not None:
+        flat = flat[keep.reshape(-1)]
+    if agent.normalize_advantage and flat.shape[0] > 1:
+        adv = flat["advantage"]
+        flat["advantage"] = (adv - adv.mean()) / adv.std().clamp_min(1e-8)
+    updates = []
+    for _ in range(agent.epochs if flat.shape[0] else 0):  # REINFORCE: no complete episode yet
+        order = torch.randperm(flat.shape[0], device=device)
+        for chunk in order.chunk(agent.minibatches):
+            try:
+                updates.append(update(flat[chunk]))
+            except (ValueError, RuntimeError):
+                stop_if_actor_not_finite(session, agent.actor, flat[chunk], "in the loss")
+                raise
+    return mean_scalars(updates), len(updates)
+
+
+@torch.no_grad()
+def stop_if_actor_not_finite(session: Session, actor, batch, where: str) -> None:
+    """After an error in ``where``: if the actor's logits on ``batch`` are not finite, the run has
+    diverged (torch's distributions refuse NaN logits with an error of their own); stop it so."""
+    logits = actor[0](batch.select("observation").clone())["logits"]
+    if not torch.isfinite(logits).all():
+        session.stop_diverged(f"actor logits ({where})", float("nan"))
+
+
+@torch.no_grad()
+def policy_picture(run: Run, mdp, actor, frames: int, device) -> dict:
+    """The course view of a policy-gradient agent: pi(a|s) in every state, drawn (``policy.png``
+    and TensorBoard ``figures/policy``) and returned as {state: {action: probability}}."""
+    from deeprl.tabular.report import policy_figure
+
+    S = mdp.num_states
+    obs = TensorDict({"observation": torch.eye(S, device=device)}, batch_size=[S])
+    probs = actor.get_dist(obs).probs.cpu()
+    run.log_figure("policy", policy_figure(mdp, probs, f"{run.cfg.algo.name}: pi(a|s)"), frames)
+    return {
+        str(s): {a: round(float(p), 4) for a, p in zip(mdp.actions, row.tolist())}
+        for s, row, t in zip(mdp.states, probs, mdp.terminal.tolist()) if not t
+    }
+
+
+def explained_variance(data) -> torch.Tensor | None:
+    """1 - Var(target - V) / Var(target) over the batch: how much of the returns the critic explains."""
+    target, value = data.get("value_target", None), data.get("state_value", None)
+    if target is None or value is None:
+        return None
+    var = target.var()
+    return 1 - (target - value).var() / var if var > 0 else None
