@@ -38,3 +38,5 @@ hydra:
     dir: runs/${hydra:runtime.choices.algo}-${hydra:runtime.choices.env}/${now:%Y-%m-%d}_${now:%H-%M-%S}-s${seed}
   job:
     chdir: false
+  output_subdir: null   # no .hydra/: deeprl writes the resolved config.yaml and train.log itself, and a refused
+                        # command (a bad network, a directory in use) must leave nothing in the run directory

@@ -92,7 +92,7 @@ def default_run_dir(cfg: DictConfig) -> Path:
     return Path("runs") / f"{cfg.algo.name}-{cfg.env.name}" / f"{stamp}-s{cfg.seed}"
 
 
-def run_training(cfg: DictConfig, run_dir: str | Path, network=None) -> dict:
+def run_training(cfg: DictConfig, run_dir: str | Path, network=None, command: str | None = None) -> dict:
     """Train ``cfg.algo`` in ``run_dir``; returns the summary dict (also in summary.json).
 
     The envs and the algorithm's modules are built before the run directory is touched: a network
@@ -122,6 +122,8 @@ def run_training(cfg: DictConfig, run_dir: str | Path, network=None) -> dict:
         )
         print(f"run directory: {run.dir}", flush=True)
         print(notes.getvalue(), end="", flush=True)
+        if command is not None:
+            run.log_file.write(f"command: {command}\n")
         run.log_file.write("config:\n" + OmegaConf.to_yaml(cfg, resolve=True))  # the console gets the header only
         if algo.family == "tabular":  # seconds long; most have no batch boundary to stop at
             summary = agent.learn(run, env, eval_env)
@@ -162,8 +164,10 @@ def _hydra_app() -> None:
         try:
             if cfg.resume:
                 cfg = resume_config(cfg.resume, list(hc.overrides.task), cfg)
-            run_training(cfg, hc.runtime.output_dir)
+            run_training(cfg, hc.runtime.output_dir, command=" ".join(["python -m deeprl.train", *hc.overrides.task]))
         except ConfigError as err:
+            with contextlib.suppress(OSError):  # Hydra made the directory; a refused run leaves nothing in it
+                Path(hc.runtime.output_dir).rmdir()
             fail(err)
         except Diverged as err:
             fail(err, status=3)

@@ -233,3 +233,12 @@ def test_a_misspelt_network_key_is_refused_and_a_leftover_default_key_only_noted
     assert proc.returncode == 2
     assert proc.stderr.strip() == ("deeprl: error: network.hiden_sizes: deeprl.nets.MLP takes no 'hiden_sizes'; "
                                    "it takes hidden_sizes, activation")
+
+
+def test_a_network_that_does_not_fit_is_refused_before_anything_is_written(tmp_path):
+    run_dir = tmp_path / "run"
+    proc = run_cli("deeprl.train", f"hydra.run.dir={run_dir}", *TINY, "network._target_=torch.nn.Identity")
+    assert proc.returncode == 2
+    assert proc.stderr == ("deeprl: error: network: Q-network output shape: expected [2, 2] (batch, 2 outputs) for "
+                           "observations [2, 4], got [2, 4]\n")
+    assert not run_dir.exists()  # no config.yaml, train.log, run.lock or .hydra/ of a run that never started

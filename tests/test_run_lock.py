@@ -19,8 +19,11 @@ def test_a_second_run_on_a_busy_directory_refuses_and_a_killed_runs_successor_ta
         deadline = time.monotonic() + 120
         while not list((run_dir / "checkpoints").glob("checkpoint-*")) and time.monotonic() < deadline:
             time.sleep(0.2)
-        second = run_cli("deeprl.train", f"hydra.run.dir={run_dir}", *TINY)
+        config = (run_dir / "config.yaml").read_text()
+        second = run_cli("deeprl.train", f"hydra.run.dir={run_dir}", *TINY, "seed=7")
         assert second.returncode == 2
+        # nothing of the refused run in the directory: the first run's config.yaml intact, no .hydra/
+        assert (run_dir / "config.yaml").read_text() == config and not (run_dir / ".hydra").exists()
         assert second.stderr.strip().startswith(f"deeprl: error: run directory: {run_dir} is in use by process {first.pid};")
         assert first.poll() is None  # the first run was left alone
     finally:
