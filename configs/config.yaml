@@ -1,8 +1,10 @@
 # deeprl: one run = algo x env x network, plus what every run shares.
-# Groups mirror modules: algo/dqn.yaml <-> deeprl/algos/dqn.py, env/cartpole.yaml <-> deeprl/envs.
+# The algo group's options are the algorithms' Config dataclasses (deeprl/algos/<name>.py), the deep envs'
+# their dataclasses in deeprl/config/envs.py; the course MDPs, networks and loggers are YAML files here.
 # tuned/<algo>-<env>.yaml holds hyperparameters tuned for that pair; it is applied automatically,
 # and anything can still be overridden from the command line (key=value).
 defaults:
+  - deeprl_run_keys     # seed, device, total_frames, eval.*, checkpoint.*, ...: deeprl/config/run_keys.py
   - _self_
   - algo: dqn
   - env: cartpole
@@ -10,28 +12,6 @@ defaults:
   - logger: tensorboard
   - optional tuned: ${algo}-${env}
   - override hydra/job_logging: none  # deeprl writes the run's train.log itself (deeprl/run.py)
-
-seed: 0                 # drives torch, numpy, random, the envs and their action spaces
-device: cpu             # cpu | cuda | auto (cuda when available)
-threads: auto           # torch's intra-op threads: auto (1 per run; README "Threads") or a number
-total_frames: 50000     # environment steps, summed over parallel envs
-resume: null            # a run directory: continue its last checkpoint in the same directory
-progress: auto          # auto (bar on a terminal, lines otherwise) | bar | lines | off
-compile: false          # torch.compile the collector's policy (pays on GPU; not on 2 CPU cores)
-cudagraphs: false       # wrap the collector's policy in CUDA graphs (device=cuda only)
-
-eval:
-  episodes: 20          # greedy episodes on a separate env instance
-  interval_frames: 10000
-  seed_offset: 1000000  # eval env seed = seed + seed_offset, away from the training env's seeds
-  stop_on_solve: false  # stop training once a periodic evaluation reaches env.solved_return
-  video: true           # eval/video (and videos/*.gif): one evaluation episode, for pixel envs and CartPole
-  video_every: 5        # ... at the end of a run and every this many evaluations (0: only at the end)
-
-checkpoint:
-  interval_frames: 10000
-  keep_last: 2
-  replay_buffer: true   # save the replay buffer too, so resume continues from the same data
 
 hydra:
   run:

@@ -8,7 +8,8 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from deeprl.config import ConfigError, algorithm, apply_threads, load_run_config, resolve_device
+from deeprl.config import ConfigError, apply_threads, load_run_config, resolve_device
+from deeprl.config.validation import algorithm
 
 if TYPE_CHECKING:
     import torch

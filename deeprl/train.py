@@ -20,19 +20,9 @@ from typing import Iterable
 
 from omegaconf import DictConfig, OmegaConf, open_dict
 
-from deeprl.config import (
-    CONFIG_DIR,
-    GROUPS,
-    ConfigError,
-    algorithm,
-    apply_threads,
-    compose,
-    default_network,
-    load_run_config,
-    one_line,
-    register_algorithms,
-    validate,
-)
+from deeprl.config import CONFIG_DIR, GROUPS, ConfigError, apply_threads, load_run_config
+from deeprl.config.composition import compose, default_network, one_line, register_configs
+from deeprl.config.validation import algorithm, validate
 
 
 def _split(item: str) -> tuple[str, str]:
@@ -153,7 +143,7 @@ def _hydra_app() -> None:
     import hydra
     from hydra.core.hydra_config import HydraConfig
 
-    register_algorithms()  # the algo group's options, before Hydra composes
+    register_configs()  # the dataclass-defined groups' options, before Hydra composes
 
     @hydra.main(config_path="../configs", config_name="config", version_base="1.3")
     def app(cfg: DictConfig) -> None:

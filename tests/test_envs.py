@@ -150,7 +150,7 @@ def _names_buildable_here():
 def test_make_env_builds_the_env_the_cli_trains_on(name):
     """make_env(name)'s defaults are the env config's (configs/env/<name>.yaml): the same specs (time
     limit, frame stack) and, seeded alike, the same random rollout (sticky actions, MDP parameters)."""
-    from deeprl.config import compose
+    from deeprl.config.composition import compose
     from deeprl.run import seeded_envs
 
     cfg = compose([f"env={name}"])

@@ -9,9 +9,9 @@ from tensordict import TensorDict
 from torch import nn
 
 import deeprl
-from deeprl.nets.actor_critic import advantage_estimator, greedy_policy, make_actor_critic
 from deeprl.algos.reinforce import complete_episodes
 from deeprl.envs import make_env
+from deeprl.nets.actor_critic import advantage_estimator, greedy_policy, make_actor_critic
 from deeprl.train import resolve_config
 from examples.custom_actor_critic import LayerNormMLP, WideCritic
 

@@ -64,7 +64,7 @@ def _gym_vector(env_id: str, num_envs: int, device: str, **make_kwargs) -> EnvBa
 
 
 # The builders take every parameter without a default: make_env fills them from the env's YAML
-# (configs/env/<name>.yaml, deeprl.config.env_defaults), the one definition the CLI composes too.
+# (deeprl.config.env_defaults: the env's dataclass or YAML), the one definition the CLI composes too.
 
 
 def _cartpole(num_envs: int, device: str, max_episode_steps: int):

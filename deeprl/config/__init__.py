@@ -1,0 +1,30 @@
+"""A run's config: its keys (each defined once, :mod:`deeprl.config.keys`), where configs live, the
+envs' and the run's keys, devices and threads. This package's ``__init__`` holds the layer below
+everything (no torch, no algorithms); composing with Hydra (:mod:`deeprl.config.composition`) and
+validating (:mod:`deeprl.config.validation`) read the algorithms' registry and are imported from
+their modules."""
+
+from deeprl.config.devices import apply_threads, policy_acceleration, resolve_device, resolve_threads
+from deeprl.config.envs import COURSE_ENVS, ENV_SHARED_KEYS, PIXEL_ENVS, env_defaults
+from deeprl.config.files import CONFIG_DIR, CONFIG_FILE, GROUPS, load_run_config
+from deeprl.config.keys import (
+    BOOL,
+    CHOICE,
+    FLOAT,
+    INT,
+    MAYBE_FLOAT,
+    MLP_RULES,
+    UNIT,
+    ConfigError,
+    Rule,
+    key,
+    key_defaults,
+    key_docs,
+    key_rules,
+    show_value,
+)
+
+__all__ = ["BOOL", "CHOICE", "CONFIG_DIR", "CONFIG_FILE", "COURSE_ENVS", "ENV_SHARED_KEYS", "FLOAT", "GROUPS", "INT",
+           "MAYBE_FLOAT", "MLP_RULES", "PIXEL_ENVS", "UNIT", "ConfigError", "Rule", "apply_threads", "env_defaults",
+           "key", "key_defaults", "key_docs", "key_rules", "load_run_config", "policy_acceleration", "resolve_device",
+           "resolve_threads", "show_value"]

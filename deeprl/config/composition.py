@@ -1,0 +1,110 @@
+"""Compose a run's config with Hydra from ``configs/`` and the registered dataclasses: the run's
+keys (:mod:`deeprl.config.run_keys`), each algorithm's (``deeprl/algos/``) and the deep envs'
+(:mod:`deeprl.config.envs`) go into Hydra's ConfigStore; the YAML groups (course envs, networks,
+loggers, ``tuned/<algo>-<env>``) stay files. Hydra's multi-line errors become one line.
+
+This module and :mod:`deeprl.config.validation` sit above the algorithms (they read the registry);
+the rest of ``deeprl.config`` sits below everything.
+"""
+
+from __future__ import annotations
+
+import re
+from typing import Iterable
+
+from hydra.core.config_store import ConfigStore
+from omegaconf import DictConfig, OmegaConf
+
+from deeprl.algos import algorithms
+from deeprl.config.envs import ENV_KEYS, PIXEL_ENVS
+from deeprl.config.files import CONFIG_DIR, GROUPS
+from deeprl.config.keys import ConfigError, key_defaults
+from deeprl.config.run_keys import RunKeys
+
+RUN_KEYS_NODE = "deeprl_run_keys"  # configs/config.yaml's first default
+
+
+
+def group_options(group: str) -> list[str]:
+    files = {p.stem for p in (CONFIG_DIR / group).glob("*.yaml")}
+    if group == "algo":
+        return sorted(algorithms())
+    return sorted(files | set(ENV_KEYS)) if group == "env" else sorted(files)
+
+
+def register_configs() -> None:
+    """Put the dataclass-defined keys into Hydra's ConfigStore: the run's keys, every algorithm as an
+    ``algo`` option (its Config's defaults, ``name`` first) and every deep env as an ``env`` option."""
+    store = ConfigStore.instance()
+    store.store(name=RUN_KEYS_NODE, node=key_defaults(RunKeys))
+    for name, cls in algorithms().items():
+        store.store(group="algo", name=name, node={"name": name, **key_defaults(cls.Config)})
+    for name, cls in ENV_KEYS.items():
+        store.store(group="env", name=name, node=key_defaults(cls))
+
+
+def _check_group_choices(overrides: Iterable[str]) -> None:
+    for item in overrides:
+        key, sep, value = item.lstrip("+~").partition("=")
+        if sep and key in GROUPS:
+            allowed = group_options(key)
+            if value not in allowed:
+                raise ConfigError(f"{key}: unknown {key} {value!r}; allowed: {', '.join(allowed)}")
+
+
+def one_line(err: BaseException) -> str:
+    text = str(err)
+    unknown = re.search(r"Could not override '([^']+)'", text) or re.search(r"Key '([^']+)' is not in struct", text)
+    if unknown:
+        return f"{unknown.group(1)}: unknown config key (add new keys with +key=value only where a config allows it)"
+    parse = re.search(r"Error parsing override '([^'=]+)=([^']*)'", text)
+    if parse:  # Hydra's grammar error names neither what it expects nor where
+        return (f"{parse.group(1)}: cannot parse {parse.group(2)!r} as a value (lists are written [1,2], "
+                "strings with special characters quoted)")
+    first = next((line.strip() for line in text.splitlines() if line.strip()), type(err).__name__)
+    return first
+
+
+def _default_choice(group: str) -> str | None:
+    """The option ``configs/config.yaml``'s defaults list picks for ``group``."""
+    for item in OmegaConf.load(CONFIG_DIR / "config.yaml").defaults:
+        if isinstance(item, DictConfig) and group in item:
+            return item[group]
+    return None
+
+
+def default_network(overrides: list[str]) -> list[str]:
+    """The network when the command line names none: on the pixel games the algorithm's
+    ``pixel_network`` (MinAtar's CNN for DQN; the policy-gradient family keeps the MLP, which learns
+    faster there: README, "Pixel games"), the Nature CNN for Atari, and the MLP (the group default)
+    otherwise."""
+    choice = {o.split("=", 1)[0].lstrip("+~"): o.split("=", 1)[1] for o in overrides if "=" in o}
+    if "network" in choice:
+        return overrides
+    env, algo = choice.get("env"), algorithms().get(choice.get("algo") or _default_choice("algo"))
+    if env in PIXEL_ENVS and algo is not None and algo.pixel_network is not None:
+        overrides.append(f"network={algo.pixel_network}")
+    if env == "atari":
+        overrides.append("network=nature_cnn")
+    return overrides
+
+
+def compose(overrides: list[str]) -> DictConfig:
+    """Compose ``configs/config.yaml`` with command-line style ``overrides`` (no ``hydra.*`` keys)."""
+    from hydra import compose as hydra_compose
+    from hydra import initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra  # hydra's composition API: imported when a config is composed
+
+    _check_group_choices(overrides)
+    overrides = default_network(list(overrides))
+    register_configs()
+    GlobalHydra.instance().clear()
+    try:
+        with initialize_config_dir(str(CONFIG_DIR), version_base="1.3", job_name="deeprl"):
+            return hydra_compose("config", overrides=list(overrides))
+    except ConfigError:
+        raise
+    except Exception as err:  # Hydra's override/composition errors are multi-line; keep the gist
+        raise ConfigError(one_line(err)) from None
+    finally:
+        GlobalHydra.instance().clear()

@@ -1,0 +1,139 @@
+"""The envs' keys. The deep-RL envs' keys are dataclasses here (Hydra composes ``env=<name>`` from
+them, ``make_env`` reads their defaults); a course MDP's keys are its ``configs/env/<name>.yaml``,
+typed by their values there, their ranges checked by the MDP's builder (validation builds the MDP
+once). Here, not beside the env code, because ``deeprl.envs`` imports torch and TorchRL, and a
+config is validated without them."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from omegaconf import OmegaConf
+
+from deeprl.config.files import CONFIG_DIR
+from deeprl.config.keys import BOOL, FLOAT, INT, MAYBE_FLOAT, UNIT, Rule, key, key_defaults, key_rules
+
+# Env families by name (tests/test_course_envs.py checks them against deeprl.envs' GAMES and COURSE_MDPS).
+PIXEL_ENVS = ("catch", "breakout", "freeway", "space_invaders")
+COURSE_ENVS = ("gridworld", "chain", "five_state", "recycling", "bandit10", "frozenlake", "cliffwalking", "taxi")
+ENV_SHARED_KEYS = ("name", "num_envs", "solved_return")
+
+
+@dataclass
+class CartPoleKeys:
+    """CartPole-v1 in torch, batched (deeprl/envs/cartpole.py): Gymnasium's dynamics, all copies in one
+    tensor op. +1 per step, terminated when the pole falls or the cart leaves the track, truncated at
+    max_episode_steps. env=cartpole_gym runs Gymnasium's own CartPole-v1 instead."""
+
+    name: str = key("cartpole", Rule("str"), "the env")
+    num_envs: int = key(8, INT(1), "parallel envs stepped as one batch (tuned/<algo>-cartpole.yaml may change it)")
+    max_episode_steps: int = key(500, INT(1), "truncation")
+    solved_return: float = key(475, FLOAT(), "the mean greedy return that solves CartPole-v1")
+
+
+@dataclass
+class CartPoleGymKeys(CartPoleKeys):
+    """Gymnasium's CartPole-v1 through a SyncVectorEnv (one Python env per copy): the reference the
+    torch CartPole (env=cartpole) is tested against. Same rewards, terminations and truncation."""
+
+    name: str = key("cartpole_gym", Rule("str"), "the env")
+
+
+@dataclass
+class PixelGameKeys:
+    """A MinAtar-rule game in torch (deeprl/envs/minatar/): observations [N, C, 10, 10], batched."""
+
+    name: str = key("breakout", Rule("str"), "the game")
+    num_envs: int = key(16, INT(1), "parallel envs stepped as one batch")
+    max_episode_steps: int = key(1000, INT(1), "truncation (MinAtar sets none; a long game is cut here)")
+    solved_return: float | None = key(None, MAYBE_FLOAT, "the mean greedy return that counts as solved (null: none)")
+    sticky: float = key(0.1, UNIT, "MinAtar's sticky-action probability")
+    frame_stack: int = key(1, INT(1), ">1: the last k frames stacked along channels, [N, k * C, 10, 10]")
+
+
+@dataclass
+class CatchKeys(PixelGameKeys):
+    """Catch on a 10x10 grid: catch the falling ball, +1 or -1, 9 steps; observations [N, 2, 10, 10]
+    (paddle, ball); actions none/left/right. The quickest pixel game."""
+
+    name: str = key("catch", Rule("str"), "the game")
+    max_episode_steps: int = key(100, INT(1), "truncation")
+    solved_return: float | None = key(0.9, MAYBE_FLOAT, "a perfect policy scores 1; random play about -0.6")
+    sticky: float = key(0.0, UNIT, "Catch is deterministic given the ball's column; no sticky actions")
+
+
+@dataclass
+class BreakoutKeys(PixelGameKeys):
+    """MinAtar Breakout: observations [N, 4, 10, 10] (paddle, ball, trail, brick), actions
+    none/left/right, +1 per brick, terminated when the ball is lost."""
+
+
+@dataclass
+class FreewayKeys(PixelGameKeys):
+    """MinAtar Freeway: observations [N, 7, 10, 10] (chicken, car, five speed trails), actions
+    none/up/down, +1 per crossing; the game ends after 2,500 frames."""
+
+    name: str = key("freeway", Rule("str"), "the game")
+    max_episode_steps: int = key(3000, INT(1), "truncation; the game itself terminates at 2,500 frames")
+
+
+@dataclass
+class SpaceInvadersKeys(PixelGameKeys):
+    """MinAtar Space Invaders: observations [N, 6, 10, 10] (cannon, alien, alien_left, alien_right,
+    friendly_bullet, enemy_bullet), actions none/left/right/fire, +1 per alien; aliens march faster
+    with each cleared wave."""
+
+    name: str = key("space_invaders", Rule("str"), "the game")
+
+
+@dataclass
+class AtariKeys:
+    """Atari 2600 through ale-py (pip install -e ".[atari]"; deeprl/envs/atari.py) with the standard DQN
+    preprocessing: no-op starts, frame skip 4 with max-pooling, grayscale 84x84, 4 stacked frames,
+    rewards clipped to their sign, a lost life ends the training episode (not the evaluation one)."""
+
+    name: str = key("atari", Rule("str"), "the env")
+    id: str = key("ALE/Pong-v5", Rule("str"), "any ALE id: ALE/Breakout-v5, ALE/SpaceInvaders-v5, ...")
+    num_envs: int = key(8, INT(1), "parallel emulators")
+    max_episode_steps: int = key(27_000, INT(1), "agent steps (108,000 frames, 30 minutes of play)")
+    solved_return: float | None = key(None, MAYBE_FLOAT, "the mean greedy return that counts as solved (null: none)")
+    frame_skip: int = key(4, INT(1), "emulator frames per agent step (max-pooled over the last two)")
+    noop_max: int = key(30, INT(0), "random no-op actions at the start of an episode, at most")
+    frame_stack: int = key(4, INT(1), "stacked frames per observation")
+    screen_size: int = key(84, INT(36), "the square observation's side, in pixels")
+    sticky: float = key(0.25, UNIT, "ALE v5's repeat_action_probability (Machado et al. 2018)")
+    life_loss_terminal: bool = key(True, BOOL, "a lost life ends the training episode (training env only)")
+
+
+ENV_KEYS: dict[str, type] = {
+    "cartpole": CartPoleKeys, "cartpole_gym": CartPoleGymKeys, "catch": CatchKeys, "breakout": BreakoutKeys,
+    "freeway": FreewayKeys, "space_invaders": SpaceInvadersKeys, "atari": AtariKeys,
+}
+
+
+def env_defaults(name: str) -> dict[str, Any]:
+    """The env's own parameters (its dataclass above, or a course MDP's ``configs/env/<name>.yaml``): the
+    one definition of an env's defaults, read by ``make_env`` and composed by the CLI (``env=<name>``)
+    alike. Excludes the keys every env shares (``name``, ``num_envs``, ``solved_return``)."""
+    if name in ENV_KEYS:
+        defaults = key_defaults(ENV_KEYS[name])
+    else:
+        path = CONFIG_DIR / "env" / f"{name}.yaml"
+        if not path.is_file():
+            return {}
+        defaults = {k: OmegaConf.to_object(v) if OmegaConf.is_config(v) else v for k, v in OmegaConf.load(path).items()}
+    return {k: v for k, v in defaults.items() if k not in ENV_SHARED_KEYS}
+
+
+def env_rules(name: str) -> dict[str, Rule]:
+    """The rules of ``env.*`` for env ``name`` (empty for an unknown env: validation names it)."""
+    if name in ENV_KEYS:
+        return key_rules(ENV_KEYS[name], "env.")
+    if name not in COURSE_ENVS:
+        return {}
+    kinds = {bool: BOOL, int: INT(), float: FLOAT(), str: Rule("str")}
+    rules = {"env.name": Rule("str"), "env.num_envs": INT(1), "env.max_episode_steps": INT(1), "env.solved_return": MAYBE_FLOAT}
+    for k, value in env_defaults(name).items():
+        rules.setdefault(f"env.{k}", kinds.get(type(value), Rule("any")))
+    return rules

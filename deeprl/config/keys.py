@@ -1,0 +1,132 @@
+"""Config keys: each one defined once, with its default, its allowed values and its doc.
+
+A key is a field of a dataclass made with :func:`key`; its :class:`Rule` says which values are
+allowed and describes them in the one-line error (``<key>: expected ..., got ...``). The
+dataclasses are next to the code that reads them: an algorithm's in its module, the run's in
+:mod:`deeprl.config.run_keys`, the envs' in :mod:`deeprl.config.envs`.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+
+class ConfigError(ValueError):
+    """A user-facing configuration error: the message is one line naming key, expected and actual."""
+
+
+@dataclass(frozen=True)
+class Rule:
+    kind: str  # int | float | bool | str | choice | int_list | str_or_null | float_or_null | int_or_auto | any
+    low: float | None = None
+    high: float | None = None
+    low_open: bool = False  # True: value must be > low (not >=)
+    choices: tuple[str, ...] = ()
+
+    def describe(self) -> str:
+        if self.kind == "choice":
+            return f"one of {', '.join(self.choices)}"
+        what = {"int": "an integer", "float": "a number", "bool": "true or false", "str": "a string",
+                "int_list": "a non-empty list of positive integers", "str_or_null": "a path or null",
+                "float_or_null": "a number or null", "int_or_auto": "auto or an integer", "any": "a value"}[self.kind]
+        if self.low is not None and self.high is not None:
+            left = "(" if self.low_open else "["
+            return f"{what} in {left}{self.low:g}, {self.high:g}]"
+        if self.low is not None:
+            return f"{what} {'>' if self.low_open else '>='} {self.low:g}"
+        return what
+
+    def ok(self, value: Any) -> bool:
+        if self.kind == "any":
+            return True
+        if self.kind in ("str_or_null", "float_or_null") and value is None:
+            return True
+        if self.kind == "int_or_auto" and value == "auto":
+            return True
+        if self.kind == "choice":
+            return value in self.choices
+        if self.kind == "bool":
+            return isinstance(value, bool)
+        if self.kind in ("str", "str_or_null"):
+            return isinstance(value, str)
+        if self.kind == "int_list":
+            return isinstance(value, (list, tuple)) and len(value) > 0 and all(
+                isinstance(v, int) and not isinstance(v, bool) and v > 0 for v in value
+            )
+        if self.kind in ("int", "int_or_auto") and (not isinstance(value, int) or isinstance(value, bool)):
+            return False
+        if self.kind in ("float", "float_or_null") and (
+            not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value)
+        ):
+            return False  # nan passes every comparison and inf every lower bound: neither is a setting
+        if self.low is not None and (value <= self.low if self.low_open else value < self.low):
+            return False
+        return self.high is None or value <= self.high
+
+
+def INT(low=None, high=None, low_open=False):
+    return Rule("int", low, high, low_open)
+
+
+def FLOAT(low=None, high=None, low_open=False):
+    return Rule("float", low, high, low_open)
+
+
+def CHOICE(*choices):
+    return Rule("choice", choices=choices)
+
+
+BOOL = Rule("bool")
+UNIT = FLOAT(0.0, 1.0)  # probabilities, discounts
+MAYBE_FLOAT = Rule("float_or_null")
+
+
+def key(default: Any, rule: Rule, doc: str):
+    """One config key of a dataclass: its default, its allowed values and what it does (the field's
+    metadata holds the rule and the doc; :func:`key_rules` reads them for validation)."""
+    if isinstance(default, (list, dict)):
+        return field(default_factory=lambda: copy.deepcopy(default), metadata={"rule": rule, "doc": doc})
+    return field(default=default, metadata={"rule": rule, "doc": doc})
+
+
+def key_rules(config: type, prefix: str = "") -> dict[str, Rule]:
+    """``{prefix + name: rule}`` of a :func:`key` dataclass (nested dataclasses as ``name.key``)."""
+    rules = {}
+    for f in dataclasses.fields(config):
+        if "rule" in f.metadata:
+            rules[f"{prefix}{f.name}"] = f.metadata["rule"]
+        else:
+            rules.update(key_rules(f.default_factory, f"{prefix}{f.name}."))
+    return rules
+
+
+def key_defaults(config: type) -> dict[str, Any]:
+    """The defaults of a :func:`key` dataclass as a plain dict (what Hydra composes)."""
+    out = {}
+    for f in dataclasses.fields(config):
+        value = f.default_factory() if f.default_factory is not dataclasses.MISSING else f.default
+        out[f.name] = key_defaults(type(value)) if dataclasses.is_dataclass(value) else value
+    return out
+
+
+def key_docs(config: type, prefix: str = "") -> dict[str, str]:
+    """``{prefix + name: doc}`` of a :func:`key` dataclass."""
+    docs = {}
+    for f in dataclasses.fields(config):
+        if "doc" in f.metadata:
+            docs[f"{prefix}{f.name}"] = f.metadata["doc"]
+        else:
+            docs.update(key_docs(f.default_factory, f"{prefix}{f.name}."))
+    return docs
+
+
+def show_value(value: Any) -> str:
+    return f"{value!r} ({type(value).__name__})" if isinstance(value, str) else repr(value)
+
+
+# deeprl's MLP's keys, checked before anything is built (other networks check their own keys when built)
+MLP_RULES = {"network.hidden_sizes": Rule("int_list"), "network.activation": CHOICE("relu", "tanh", "elu", "gelu", "silu")}

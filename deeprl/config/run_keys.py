@@ -1,0 +1,40 @@
+"""The keys every run has, whatever its algorithm and env: seeding, devices, the budget, evaluation
+and checkpoints. Read by ``deeprl.train``, ``deeprl/run.py`` (the bookkeeping) and the loops."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from deeprl.config.keys import BOOL, CHOICE, INT, Rule, key
+
+
+@dataclass
+class EvalKeys:
+    episodes: int = key(20, INT(1), "greedy episodes on a separate env instance")
+    interval_frames: int = key(10_000, INT(1), "frames between periodic evaluations")
+    seed_offset: int = key(1_000_000, INT(0), "eval env seed = seed + seed_offset, away from the training env's seeds")
+    stop_on_solve: bool = key(False, BOOL, "stop training once a periodic evaluation reaches env.solved_return")
+    video: bool = key(True, BOOL, "eval/video (and videos/*.gif): one evaluation episode, for pixel envs and CartPole")
+    video_every: int = key(5, INT(0), "... at the end of a run and every this many evaluations (0: only at the end)")
+
+
+@dataclass
+class CheckpointKeys:
+    interval_frames: int = key(10_000, INT(1), "frames between checkpoints")
+    keep_last: int = key(2, INT(1), "checkpoints kept on disk")
+    replay_buffer: bool = key(True, BOOL, "save the replay buffer too, so resume continues from the same data")
+
+
+@dataclass
+class RunKeys:
+    seed: int = key(0, INT(0), "drives torch, numpy, random, the envs and their action spaces")
+    device: str = key("cpu", CHOICE("cpu", "cuda", "auto"), "cpu | cuda | auto (cuda when available)")
+    threads: int | str = key("auto", Rule("int_or_auto", 1),
+                             "torch's intra-op threads: auto (1 per run; README \"Threads\") or a number")
+    total_frames: int = key(50_000, INT(1), "environment steps, summed over parallel envs")
+    resume: str | None = key(None, Rule("str_or_null"), "a run directory: continue its last checkpoint in the same directory")
+    progress: str = key("auto", CHOICE("auto", "bar", "lines", "off"), "auto (bar on a terminal, lines otherwise) | bar | lines | off")
+    compile: bool = key(False, BOOL, "torch.compile the update and the collector's policy (README \"Compile\")")
+    cudagraphs: bool = key(False, BOOL, "wrap the collector's policy in CUDA graphs (device=cuda only)")
+    eval: EvalKeys = field(default_factory=EvalKeys)
+    checkpoint: CheckpointKeys = field(default_factory=CheckpointKeys)

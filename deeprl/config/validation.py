@@ -1,0 +1,102 @@
+"""Validate a composed config before anything is built: every key's type and range (each key's
+:func:`~deeprl.config.keys.key` rule), then the rules between keys (the algorithm's ``check``).
+A failure raises :class:`ConfigError`, which the CLI prints as one line ``deeprl: error: <key>:
+expected ..., got ...`` and exits with status 2. No torch import, except for the device checks
+and the course MDPs' range checks, which come last."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from omegaconf import DictConfig, OmegaConf
+
+from deeprl.algos import algorithms
+from deeprl.config.devices import resolve_device
+from deeprl.config.envs import COURSE_ENVS, env_rules
+from deeprl.config.keys import CHOICE, MLP_RULES, ConfigError, Rule, key_rules, show_value
+from deeprl.config.run_keys import RunKeys
+
+
+def algorithm(name: Any):
+    """The algorithm class of ``algo.name``, or a ConfigError naming the known ones."""
+    found = algorithms()
+    if name not in found:
+        raise ConfigError(f"algo.name: expected one of {', '.join(found)}, got {show_value(name)}")
+    return found[name]
+
+
+def _flat(cfg: DictConfig, prefix: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key in cfg:
+        value = cfg[key]
+        path = f"{prefix}{key}"
+        if isinstance(value, DictConfig):
+            out.update(_flat(value, path + "."))
+        else:
+            out[path] = OmegaConf.to_object(value) if OmegaConf.is_config(value) else value
+    return out
+
+
+def validate(cfg: DictConfig) -> None:
+    """Raise ConfigError on the first bad key, naming the key, the allowed values and the value."""
+    algo, env = algorithm(cfg.algo.get("name")), cfg.env.get("name")
+    rules = {**key_rules(RunKeys), "logger.name": CHOICE("tensorboard", "none"), "env.name": Rule("str"),
+             **env_rules(env), "algo.name": CHOICE(algo.name), **key_rules(algo.Config, "algo.")}
+    values = {k: v for k, v in _flat(cfg).items() if not k.startswith(("network.", "hydra."))}
+    for key, value in values.items():
+        rule = rules.get(key)
+        if rule is None:
+            group = key.split(".")[0] if "." in key else None
+            known = sorted(k for k in rules if (k.split(".")[0] == group if group else "." not in k))
+            raise ConfigError(f"{key}: unknown config key; known keys here: {', '.join(known)}")
+        if not rule.ok(value):
+            raise ConfigError(f"{key}: expected {rule.describe()}, got {show_value(value)}")
+    for key in rules:
+        if key not in values:
+            raise ConfigError(f"{key}: missing from the config")
+    _check_default_network(cfg)
+    _cross_checks(cfg)
+
+
+def _check_default_network(cfg: DictConfig) -> None:
+    network = cfg.get("network")
+    if not isinstance(network, DictConfig) or network.get("_target_") != "deeprl.nets.MLP":
+        return
+    for key, rule in MLP_RULES.items():
+        value = OmegaConf.select(cfg, key)
+        value = OmegaConf.to_object(value) if OmegaConf.is_config(value) else value
+        if not rule.ok(value):
+            raise ConfigError(f"{key}: expected {rule.describe()}, got {show_value(value)}")
+
+
+def _check_course_env(cfg: DictConfig) -> None:
+    """Build the course MDP once, so its builder's range checks become one-line config errors."""
+    from deeprl.envs import env_kwargs, make_mdp
+
+    params = {k: v for k, v in env_kwargs(cfg.env).items() if k != "max_episode_steps"}
+    try:  # make_mdp turns the YAML's lists into the builders' tuples
+        make_mdp(cfg.env.name, **params)
+    except (ValueError, KeyError) as err:
+        message = str(err.args[0]) if err.args else type(err).__name__  # a KeyError's str() is quoted
+        raise ConfigError(message if message.startswith("env.") else f"env.{message}") from None
+
+
+def _cross_checks(cfg: DictConfig) -> None:
+    a, e = algorithm(cfg.algo.name), cfg.env
+    if (cfg.compile or cfg.cudagraphs) and a.family == "tabular":
+        raise ConfigError(f"compile: the tabular algo {a.name!r} has no network to compile")
+    if a.family == "tabular" and e.name not in COURSE_ENVS:
+        raise ConfigError(f"env: {a.name} needs a tabular course env ({', '.join(COURSE_ENVS)}), got {e.name!r}")
+    a.check(cfg)
+    # Last, the checks that import torch (and build a course MDP): every other error answers without it.
+    if cfg.device == "cuda" or cfg.cudagraphs:
+        import torch
+
+        if cfg.device == "cuda" and not torch.cuda.is_available():
+            raise ConfigError("device: expected cpu or auto on this machine (torch.cuda.is_available() is False), got 'cuda'")
+        if cfg.cudagraphs and resolve_device(cfg.device).type != "cuda":
+            raise ConfigError(f"cudagraphs: CUDA graphs need device=cuda, got device={cfg.device}")
+    if e.name in COURSE_ENVS:
+        _check_course_env(cfg)
+
+
