@@ -145,7 +145,7 @@ def _hydra_app() -> None:
 
     register_configs()  # the dataclass-defined groups' options, before Hydra composes
 
-    @hydra.main(config_path="../configs", config_name="config", version_base="1.3")
+    @hydra.main(config_path=str(CONFIG_DIR), config_name="config", version_base="1.3")
     def app(cfg: DictConfig) -> None:
         from deeprl.checkpoints import NoSpace
         from deeprl.run import Diverged, Interrupted

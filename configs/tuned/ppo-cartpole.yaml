@@ -1,12 +1,11 @@
 # @package _global_
-# PPO on CartPole-v1, tuned for time-to-solve over seeds 0-9 (python -m deeprl.bench; README): 32
-# copies of the torch CartPole, 1024 frames per batch (32 steps each), 10 epochs of 2 minibatches of
-# 512, GAE(0.9), a high step size annealed over 200k frames. Twenty gradient steps per batch make it
-# reliable: seeds 0-9 solve at 16k-25k frames (held-out seeds 10-19 at 16k-41k), where 4 epochs at
-# lr 2.5e-3 solved at 8k when lucky and needed up to 90k when not (same median time on seeds 0-9,
-# a third of the worst). Training stops at the first periodic evaluation that solves the task
-# (20 greedy episodes, mean >= 475), 8192 frames apart because one evaluation costs about as much
-# as collecting 8k frames.
+# PPO on CartPole-v1, tuned for time-to-solve (README, "deeprl vs Stable-Baselines3": the figures and
+# the command): 32 copies of the torch CartPole, 1024 frames per batch (32 steps each), 10 epochs of 2
+# minibatches of 512, GAE(0.9), a high step size annealed over 200k frames. About twenty gradient
+# steps per batch make it reliable across seeds (fewer epochs at a lower step size solve early on a
+# lucky seed and late on the others). Training stops at the first periodic evaluation that solves the
+# task (20 greedy episodes, mean >= 475), 8192 frames apart because one evaluation costs about as
+# much as collecting 8k frames.
 total_frames: 200000
 env:
   num_envs: 32

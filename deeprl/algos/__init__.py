@@ -20,6 +20,11 @@ def register(cls: type[Algorithm]) -> type[Algorithm]:
     return cls
 
 
+def unregister(name: str) -> None:
+    """Remove an algorithm added with :func:`register`."""
+    _REGISTERED.pop(name, None)
+
+
 def _concrete(cls: type) -> bool:
     return isinstance(cls, type) and issubclass(cls, Algorithm) and "name" in vars(cls) and not getattr(cls, "__abstractmethods__", ())
 
@@ -34,4 +39,4 @@ def algorithms() -> dict[str, type[Algorithm]]:
     return {**found, **_REGISTERED}
 
 
-__all__ = ["Algorithm", "algorithms", "register"]
+__all__ = ["Algorithm", "algorithms", "register", "unregister"]

@@ -143,8 +143,9 @@ class OffPolicyAlgorithm(DeepAlgorithm):
         """``frames`` more frames were collected (exploration schedules step here)."""
 
     def replayable(self, data: TensorDictBase) -> TensorDictBase | None:
-        """What of a collected batch ``[envs, time]`` enters the replay buffer (None: nothing yet)."""
-        return data
+        """The transitions of a collected batch ``[envs, time]`` that enter the replay buffer, flat
+        ``[envs * time]`` (None: nothing yet)."""
+        return data.reshape(-1)
 
 
 @dataclass

@@ -41,9 +41,7 @@ class Rule:
         return what
 
     def ok(self, value: Any) -> bool:
-        if self.kind == "any":
-            return True
-        if self.kind in ("str_or_null", "float_or_null") and value is None:
+        if self.kind == "any" or (value is None and self.kind in ("str_or_null", "float_or_null")):
             return True
         if self.kind == "int_or_auto" and value == "auto":
             return True
@@ -54,18 +52,23 @@ class Rule:
         if self.kind in ("str", "str_or_null"):
             return isinstance(value, str)
         if self.kind == "int_list":
-            return isinstance(value, (list, tuple)) and len(value) > 0 and all(
-                isinstance(v, int) and not isinstance(v, bool) and v > 0 for v in value
-            )
-        if self.kind in ("int", "int_or_auto") and (not isinstance(value, int) or isinstance(value, bool)):
-            return False
-        if self.kind in ("float", "float_or_null") and (
-            not isinstance(value, (int, float)) or isinstance(value, bool) or not math.isfinite(value)
-        ):
-            return False  # nan passes every comparison and inf every lower bound: neither is a setting
+            return isinstance(value, (list, tuple)) and len(value) > 0 and all(_is_int(v) and v > 0 for v in value)
+        numeric = _is_int(value) if self.kind in ("int", "int_or_auto") else _is_finite_number(value)
+        return numeric and self._in_range(value)
+
+    def _in_range(self, value: float) -> bool:
         if self.low is not None and (value <= self.low if self.low_open else value < self.low):
             return False
         return self.high is None or value <= self.high
+
+
+def _is_int(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _is_finite_number(value: Any) -> bool:
+    # nan passes every comparison and inf every lower bound: neither is a setting
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
 
 def INT(low=None, high=None, low_open=False):

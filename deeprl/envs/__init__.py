@@ -63,7 +63,7 @@ def _gym_vector(env_id: str, num_envs: int, device: str, **make_kwargs) -> EnvBa
     return GymWrapper(vec, device=device)
 
 
-# The builders take every parameter without a default: make_env fills them from the env's YAML
+# The builders take every parameter without a default: make_env fills them from the env's keys
 # (deeprl.config.env_defaults: the env's dataclass or YAML), the one definition the CLI composes too.
 
 
@@ -145,7 +145,7 @@ def make_env(
 
     ``kwargs`` are the env's own parameters (``max_episode_steps``; for course envs also the MDP
     builder's arguments, e.g. ``living_reward`` and ``noise`` for the gridworld); those not given
-    take their values from ``configs/env/<name>.yaml``, so ``make_env(name)`` is the env that
+    take their values from the env's keys (``deeprl.config.env_defaults``), so ``make_env(name)`` is the env that
     ``python -m deeprl.train env=<name>`` trains on. With ``seed``, copy ``i`` is seeded with ``seed + i``.
     """
     if name not in ENVS:

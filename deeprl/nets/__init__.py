@@ -159,31 +159,7 @@ def build_network(spec: NetworkSpec, obs_shape: Sequence[int], num_outputs: int,
     if isinstance(spec, nn.Module):
         net = spec
     else:
-        if spec is None:
-            factory, kwargs = MLP, {}
-        elif callable(spec):
-            factory, kwargs = spec, {}
-        else:
-            kwargs = dict(spec)
-            target = kwargs.pop("_target_", None)
-            if not target:
-                raise ConfigError("network._target_: expected a class or function path, got nothing")
-            try:
-                factory = get_object(target)
-            except Exception as err:  # Hydra wraps import errors in its own types
-                raise ConfigError(f"network._target_: cannot import {target!r} ({_root_cause(err)})") from None
-            if not callable(factory):
-                raise ConfigError(f"network._target_: {target!r} is not a class or function")
-            kwargs, dropped = _accepted(factory, kwargs)
-            # What network._target_=... leaves behind of the default network's keys is dropped with a
-            # note; any other key the target does not take is a mistake (a typo), refused.
-            leftover = {p for net in (MLP, MinAtarCNN, NatureCNN) for p in inspect.signature(net).parameters}
-            unknown = [k for k in dropped if k not in leftover]
-            if unknown:
-                takes = [p for p in inspect.signature(factory).parameters if p not in ("obs_shape", "num_outputs")]
-                raise ConfigError(f"network.{unknown[0]}: {target} takes no {unknown[0]!r}; it takes {', '.join(takes) or 'nothing'}")
-            if dropped:
-                print(f"deeprl: note: network: {target} takes no {', '.join(dropped)}; ignored")
+        factory, kwargs = _factory(spec)
         try:
             net = factory(obs_shape=obs_shape, num_outputs=num_outputs, **kwargs)
         except ConfigError:
@@ -197,6 +173,35 @@ def build_network(spec: NetworkSpec, obs_shape: Sequence[int], num_outputs: int,
             raise ConfigError(f"network: the factory must return a torch.nn.Module, got {type(net).__name__}")
     check_output_shape(net, obs_shape, num_outputs, role)
     return net
+
+
+def _factory(spec) -> tuple[Callable, dict]:
+    """(the callable that builds the network, its keyword arguments) from a factory or a config node."""
+    if spec is None:
+        return MLP, {}
+    if callable(spec):
+        return spec, {}
+    kwargs = dict(spec)
+    target = kwargs.pop("_target_", None)
+    if not target:
+        raise ConfigError("network._target_: expected a class or function path, got nothing")
+    try:
+        factory = get_object(target)
+    except Exception as err:  # Hydra wraps import errors in its own types
+        raise ConfigError(f"network._target_: cannot import {target!r} ({_root_cause(err)})") from None
+    if not callable(factory):
+        raise ConfigError(f"network._target_: {target!r} is not a class or function")
+    kwargs, dropped = _accepted(factory, kwargs)
+    # What network._target_=... leaves behind of the default network's keys is dropped with a
+    # note; any other key the target does not take is a mistake (a typo), refused.
+    leftover = {p for net in (MLP, MinAtarCNN, NatureCNN) for p in inspect.signature(net).parameters}
+    unknown = [k for k in dropped if k not in leftover]
+    if unknown:
+        takes = [p for p in inspect.signature(factory).parameters if p not in ("obs_shape", "num_outputs")]
+        raise ConfigError(f"network.{unknown[0]}: {target} takes no {unknown[0]!r}; it takes {', '.join(takes) or 'nothing'}")
+    if dropped:
+        print(f"deeprl: note: network: {target} takes no {', '.join(dropped)}; ignored")
+    return factory, kwargs
 
 
 def check_output_shape(net: nn.Module, obs_shape: Sequence[int], num_outputs: int, role: str) -> None:
