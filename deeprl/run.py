@@ -26,7 +26,8 @@ from torchrl.checkpoint import Checkpoint, GlobalRNGState, RunCheckpointer, Stop
 from torchrl.envs import EnvBase, ExplorationType, set_exploration_type
 
 from deeprl.checkpoints import DIGESTS, FREE_SPACE, NoSpace, add_file_digests, newest_verified, remove_stale_staging
-from deeprl.config import CONFIG_FILE, ConfigError
+from deeprl.config import CONFIG_FILE, ConfigError, resolve_device
+from deeprl.envs import ENVS, env_kwargs, make_env
 
 SUMMARY_FILE = "summary.json"
 LOG_FILE = "train.log"
@@ -145,9 +146,6 @@ def evaluate_policy(env: EnvBase, policy, max_steps: int, first_episode: bool = 
 def seeded_envs(cfg: DictConfig) -> tuple[EnvBase, EnvBase]:
     """Seed everything from ``cfg.seed``; the training env (``env.num_envs`` copies) and a separate
     evaluation env (one copy per evaluation episode, seeded away from the training env's seeds)."""
-    from deeprl.config import resolve_device
-    from deeprl.envs import env_kwargs, make_env
-
     seed_everything(cfg.seed)
     device = resolve_device(cfg.device)
     params = env_kwargs(cfg.env)
@@ -285,8 +283,6 @@ class Evaluator:
             print(f"deeprl: this run first solved at {state['solve_frames']} frames; it trains on to "
                   f"total_frames={cfg.total_frames} (stop-on-solve acts on the first solve only)", flush=True)
         # Videos of an evaluation episode: at the end, and every eval.video_every evaluations.
-        from deeprl.envs import ENVS
-
         self.frame = ENVS[cfg.env.name].frame if cfg.eval.video and video else None
         self.evaluations = 0
         self.max_steps = int(cfg.env.get("max_episode_steps", 10_000))

@@ -107,6 +107,16 @@ def test_the_registry_is_built_from_the_modules():
     assert {cls.family for cls in found.values()} == {"off_policy", "on_policy", "tabular"}
 
 
+def test_every_key_has_its_rule_and_doc_in_one_place():
+    from deeprl.config import key_docs, key_rules
+    from deeprl.config.envs import ENV_KEYS
+    from deeprl.config.run_keys import RunKeys
+
+    for config in [RunKeys, *(cls.Config for cls in algorithms().values()), *ENV_KEYS.values()]:
+        docs, rules = key_docs(config), key_rules(config)
+        assert docs.keys() == rules.keys() and all(doc.strip() for doc in docs.values()), config
+
+
 def test_the_bookkeeping_imports_no_algorithm():
     code = ("import sys\nimport deeprl.run, deeprl.checkpoints, deeprl.config, deeprl.loops.off_policy, deeprl.loops.on_policy\n"
             "print(sorted(m for m in sys.modules if m.startswith('deeprl.algos')))")

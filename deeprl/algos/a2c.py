@@ -42,12 +42,11 @@ class A2C(OnPolicyAlgorithm):
     def __init__(self, cfg: DictConfig, env, network=None):
         from torchrl.objectives import A2CLoss
 
-        from deeprl.nets.actor_critic import advantage_estimator, make_actor_critic
+        from deeprl.nets.actor_critic import advantage_estimator
 
         super().__init__(cfg, env, network)
         algo = cfg.algo
-        self.action_spec = env.action_spec_unbatched
-        self.actor, self.critic = make_actor_critic(cfg, env, network)
+        self.build_actor_critic(env, network)
         # Bootstraps from V(next state) through truncation and the rollout's end, not termination.
         self.estimator = advantage_estimator(algo, self.critic, algo.advantage)
         self.loss_module = A2CLoss(

@@ -196,6 +196,13 @@ class OnPolicyAlgorithm(DeepAlgorithm):
             raise ConfigError(f"algo.frames_per_batch: expected a multiple of env.num_envs ({cfg.env.num_envs}), "
                               f"got {cfg.algo.frames_per_batch}")
 
+    def build_actor_critic(self, env, network=None) -> None:
+        """``actor`` and ``critic`` (``deeprl/nets/actor_critic.py``) for ``env``'s actions, and ``action_spec``."""
+        from deeprl.nets.actor_critic import make_actor_critic
+
+        self.action_spec = env.action_spec_unbatched
+        self.actor, self.critic = make_actor_critic(self.cfg, env, network)
+
     def make_optimizer(self) -> None:
         """Adam over the loss module's parameters (actor and critic), eps 1e-5 as in the PPO paper's code."""
         from deeprl.run import make_adam

@@ -51,12 +51,11 @@ class PPO(OnPolicyAlgorithm):
     def __init__(self, cfg: DictConfig, env, network=None):
         from torchrl.objectives import ClipPPOLoss
 
-        from deeprl.nets.actor_critic import advantage_estimator, make_actor_critic
+        from deeprl.nets.actor_critic import advantage_estimator
 
         super().__init__(cfg, env, network)
         algo = cfg.algo
-        self.action_spec = env.action_spec_unbatched
-        self.actor, self.critic = make_actor_critic(cfg, env, network)
+        self.build_actor_critic(env, network)
         # GAE over each copy's [time] axis: bootstraps through truncation, not through termination.
         self.estimator = advantage_estimator(algo, self.critic, "gae")
         self.loss_module = ClipPPOLoss(

@@ -48,12 +48,11 @@ class Reinforce(OnPolicyAlgorithm):
         from torchrl.modules import ValueOperator
         from torchrl.objectives import ReinforceLoss
 
-        from deeprl.nets.actor_critic import ZeroValue, advantage_estimator, make_actor_critic
+        from deeprl.nets.actor_critic import ZeroValue, advantage_estimator
 
         super().__init__(cfg, env, network)
         algo = cfg.algo
-        self.action_spec = env.action_spec_unbatched
-        self.actor, self.critic = make_actor_critic(cfg, env, network)
+        self.build_actor_critic(env, network)
         baseline = self.critic
         if not algo.baseline:
             baseline = ValueOperator(ZeroValue(), in_keys=["observation"]).to(next(self.actor.parameters()).device)

@@ -12,7 +12,10 @@ from __future__ import annotations
 import re
 from typing import Iterable
 
+from hydra import compose as hydra_compose
+from hydra import initialize_config_dir
 from hydra.core.config_store import ConfigStore
+from hydra.core.global_hydra import GlobalHydra
 from omegaconf import DictConfig, OmegaConf
 
 from deeprl.algos import algorithms
@@ -91,10 +94,6 @@ def default_network(overrides: list[str]) -> list[str]:
 
 def compose(overrides: list[str]) -> DictConfig:
     """Compose ``configs/config.yaml`` with command-line style ``overrides`` (no ``hydra.*`` keys)."""
-    from hydra import compose as hydra_compose
-    from hydra import initialize_config_dir
-    from hydra.core.global_hydra import GlobalHydra  # hydra's composition API: imported when a config is composed
-
     _check_group_choices(overrides)
     overrides = default_network(list(overrides))
     register_configs()

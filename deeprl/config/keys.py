@@ -96,15 +96,25 @@ def key(default: Any, rule: Rule, doc: str):
     return field(default=default, metadata={"rule": rule, "doc": doc})
 
 
-def key_rules(config: type, prefix: str = "") -> dict[str, Rule]:
-    """``{prefix + name: rule}`` of a :func:`key` dataclass (nested dataclasses as ``name.key``)."""
-    rules = {}
+def _key_metadata(config: type, name: str, prefix: str) -> dict[str, Any]:
+    """``{prefix + key: the field's metadata[name]}`` of a :func:`key` dataclass (nested ones as ``name.key``)."""
+    out = {}
     for f in dataclasses.fields(config):
-        if "rule" in f.metadata:
-            rules[f"{prefix}{f.name}"] = f.metadata["rule"]
+        if name in f.metadata:
+            out[f"{prefix}{f.name}"] = f.metadata[name]
         else:
-            rules.update(key_rules(f.default_factory, f"{prefix}{f.name}."))
-    return rules
+            out.update(_key_metadata(f.default_factory, name, f"{prefix}{f.name}."))
+    return out
+
+
+def key_rules(config: type, prefix: str = "") -> dict[str, Rule]:
+    """``{prefix + name: rule}`` of a :func:`key` dataclass."""
+    return _key_metadata(config, "rule", prefix)
+
+
+def key_docs(config: type, prefix: str = "") -> dict[str, str]:
+    """``{prefix + name: doc}`` of a :func:`key` dataclass."""
+    return _key_metadata(config, "doc", prefix)
 
 
 def key_defaults(config: type) -> dict[str, Any]:
@@ -114,17 +124,6 @@ def key_defaults(config: type) -> dict[str, Any]:
         value = f.default_factory() if f.default_factory is not dataclasses.MISSING else f.default
         out[f.name] = key_defaults(type(value)) if dataclasses.is_dataclass(value) else value
     return out
-
-
-def key_docs(config: type, prefix: str = "") -> dict[str, str]:
-    """``{prefix + name: doc}`` of a :func:`key` dataclass."""
-    docs = {}
-    for f in dataclasses.fields(config):
-        if "doc" in f.metadata:
-            docs[f"{prefix}{f.name}"] = f.metadata["doc"]
-        else:
-            docs.update(key_docs(f.default_factory, f"{prefix}{f.name}."))
-    return docs
 
 
 def show_value(value: Any) -> str:

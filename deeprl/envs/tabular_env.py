@@ -28,6 +28,7 @@ from torchrl.data import Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
 from deeprl.envs.batched import declare_episode_specs, reset_output, step_output
+from deeprl.envs.course import COURSE_MDPS
 from deeprl.envs.mdp import TabularMDP
 
 
@@ -127,8 +128,6 @@ class TabularGymEnv(gym.Env):
 
     def __init__(self, mdp: TabularMDP | None = None, course: str | None = None, render_mode: str | None = None, **params):
         if mdp is None:
-            from deeprl.envs.course import COURSE_MDPS
-
             mdp = COURSE_MDPS[course](**params)
         self.mdp = mdp
         self.sampler = MDPSampler(mdp)

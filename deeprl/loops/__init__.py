@@ -9,6 +9,10 @@ import importlib
 from collections.abc import Iterable, Mapping
 
 import torch
+from torchrl.collectors import Collector
+
+from deeprl.config import policy_acceleration, resolve_device
+from deeprl.envs.course import COURSE_MDPS
 
 FAMILIES = {"off_policy": "deeprl.loops.off_policy", "on_policy": "deeprl.loops.on_policy", "tabular": "deeprl.loops.tabular"}
 
@@ -43,10 +47,6 @@ def mean_scalars(updates: Iterable[Mapping[str, torch.Tensor | None]]) -> dict[s
 
 def make_collector(cfg, env, policy, frames: int, **kwargs):
     """TorchRL's collector over ``env`` for ``frames`` frames (None when none are left)."""
-    from torchrl.collectors import Collector
-
-    from deeprl.config import policy_acceleration, resolve_device
-
     if frames <= 0:
         return None
     device = resolve_device(cfg.device)
@@ -60,10 +60,8 @@ def make_collector(cfg, env, policy, frames: int, **kwargs):
 
 def course_scorer(cfg):
     """On a course MDP, the scorer of a greedy policy against value iteration's; None elsewhere."""
-    from deeprl.envs.course import COURSE_MDPS
-
     if cfg.env.name not in COURSE_MDPS:
         return None
-    from deeprl.tabular.runs import CourseScorer
+    from deeprl.tabular.runs import CourseScorer  # it draws with matplotlib: loaded for course MDPs only
 
     return CourseScorer(cfg)

@@ -96,7 +96,7 @@ def stop_if_actor_not_finite(session: Session, actor, batch, where: str) -> None
 def policy_picture(run: Run, mdp, actor, frames: int, device) -> dict:
     """The course view of a policy-gradient agent: pi(a|s) in every state, drawn (``policy.png``
     and TensorBoard ``figures/policy``) and returned as {state: {action: probability}}."""
-    from deeprl.tabular.report import policy_figure
+    from deeprl.tabular.report import policy_figure  # matplotlib: loaded for course MDPs only
 
     S = mdp.num_states
     obs = TensorDict({"observation": torch.eye(S, device=device)}, batch_size=[S])
