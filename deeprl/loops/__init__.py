@@ -1,7 +1,7 @@
-"""The training loops, written once per family (``deeprl/algos/contract.py`` says what each calls):
-``off_policy`` (collector -> replay buffer -> updates on samples), ``on_policy`` (collector ->
-advantages -> epochs of minibatch updates) and ``tabular`` (the course methods). :func:`train`
-picks the loop of an algorithm's family."""
+"""The deep agents' training loops, written once per family (``deeprl/algos/contract.py`` says what
+each calls): ``off_policy`` (collector -> replay buffer -> updates on samples) and ``on_policy``
+(collector -> advantages -> epochs of minibatch updates). :func:`train` picks the loop of an
+algorithm's family; a tabular method runs its own ``learn`` on the same bookkeeping."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ from torchrl.collectors import Collector
 from deeprl.config import policy_acceleration, resolve_device
 from deeprl.envs.course import COURSE_MDPS
 
-FAMILIES = {"off_policy": "deeprl.loops.off_policy", "on_policy": "deeprl.loops.on_policy", "tabular": "deeprl.loops.tabular"}
+FAMILIES = {"off_policy": "deeprl.loops.off_policy", "on_policy": "deeprl.loops.on_policy"}
 
 
 def train(agent, run, env, eval_env) -> dict:
