@@ -103,7 +103,7 @@ def test_an_outside_algorithms_keys_are_validated_like_deeprls(tiny_q):
 def test_the_registry_is_built_from_the_modules():
     found = algorithms()
     assert set(found) == {"dqn", "ppo", "a2c", "reinforce", "value_iteration", "policy_iteration", "qlearning", "sarsa",
-                          "expected_sarsa", "linear_q", "due", "adp", "td0", "bandit"}
+                          "expected_sarsa", "linear_q", "due", "adp", "td0", "bandit", "sac", "td3"}
     assert {cls.family for cls in found.values()} == {"off_policy", "on_policy", "tabular"}
 
 

@@ -126,6 +126,7 @@ class OffPolicyAlgorithm(DeepAlgorithm):
 
     family = "off_policy"
     policy: Any  # the behaviour policy the collector runs (the actor with its exploration)
+    update_delay: int | None = None  # every update_delay-th update is followed by delayed_update (TD3's actor)
 
     @classmethod
     def check(cls, cfg: DictConfig) -> None:
@@ -141,6 +142,10 @@ class OffPolicyAlgorithm(DeepAlgorithm):
 
     def collected(self, frames: int) -> None:
         """``frames`` more frames were collected (exploration schedules step here)."""
+
+    def delayed_update(self, batch: TensorDictBase) -> Mapping[str, torch.Tensor]:
+        """The update made after every ``update_delay``-th :meth:`update`, on the same batch."""
+        raise NotImplementedError(f"{self.name} sets update_delay but has no delayed_update")
 
     def replayable(self, data: TensorDictBase) -> TensorDictBase | None:
         """The transitions of a collected batch ``[envs, time]`` that enter the replay buffer, flat

@@ -41,6 +41,30 @@ class CartPoleGymKeys(CartPoleKeys):
 
 
 @dataclass
+class PendulumKeys:
+    """Pendulum-v1 in torch, batched (deeprl/envs/pendulum.py): swing the rod up and hold it, a torque
+    in [-max_torque, max_torque]; reward -(theta^2 + 0.1 theta_dot^2 + 0.001 u^2), never terminated,
+    truncated at max_episode_steps. env=pendulum_gym runs Gymnasium's own Pendulum-v1 instead."""
+
+    name: str = key("pendulum", Rule("str"), "the env")
+    num_envs: int = key(8, INT(1), "parallel envs stepped as one batch")
+    max_episode_steps: int = key(200, INT(1), "truncation")
+    solved_return: float = key(-200.0, FLOAT(), "the mean greedy return that counts as solved (the best is 0)")
+    g: float = key(10.0, FLOAT(0.0, low_open=True), "gravity, m/s^2")
+    max_torque: float = key(2.0, FLOAT(0.0, low_open=True), "the action bound: torques in [-max_torque, max_torque]")
+
+
+@dataclass
+class PendulumGymKeys:
+    """Gymnasium's Pendulum-v1 through a SyncVectorEnv: the reference the torch pendulum is tested against."""
+
+    name: str = key("pendulum_gym", Rule("str"), "the env")
+    num_envs: int = key(8, INT(1), "parallel envs stepped as one batch")
+    max_episode_steps: int = key(200, INT(1), "truncation")
+    solved_return: float = key(-200.0, FLOAT(), "the mean greedy return that counts as solved (the best is 0)")
+
+
+@dataclass
 class PixelGameKeys:
     """A MinAtar-rule game in torch (deeprl/envs/minatar/): observations [N, C, 10, 10], batched."""
 
@@ -107,7 +131,8 @@ class AtariKeys:
 
 
 ENV_KEYS: dict[str, type] = {
-    "cartpole": CartPoleKeys, "cartpole_gym": CartPoleGymKeys, "catch": CatchKeys, "breakout": BreakoutKeys,
+    "cartpole": CartPoleKeys, "cartpole_gym": CartPoleGymKeys, "pendulum": PendulumKeys, "pendulum_gym": PendulumGymKeys,
+    "catch": CatchKeys, "breakout": BreakoutKeys,
     "freeway": FreewayKeys, "space_invaders": SpaceInvadersKeys, "atari": AtariKeys,
 }
 

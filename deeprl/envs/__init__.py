@@ -35,7 +35,8 @@ from deeprl.envs.course import COURSE_MDPS
 from deeprl.envs.mdp import TabularMDP
 from deeprl.envs.minatar.games import GAMES
 from deeprl.envs.minatar.games import register_gym_envs as register_pixel_gym_envs
-from deeprl.envs.render import atari_frame, cartpole_frame, pixel_frame
+from deeprl.envs.pendulum import PendulumEnv
+from deeprl.envs.render import atari_frame, cartpole_frame, pendulum_frame, pixel_frame
 from deeprl.envs.tabular_env import TabularEnv, register_gym_envs
 
 # TorchRL's GymWrapper announces at INFO level that CartPole's empty info dict has no specs.
@@ -74,6 +75,15 @@ def _cartpole(num_envs: int, device: str, max_episode_steps: int):
 def _cartpole_gym(num_envs: int, device: str, max_episode_steps: int):
     # Gymnasium's TimeLimit truncates; make_env adds no limit of its own.
     return _gym_vector("CartPole-v1", num_envs, device, max_episode_steps=max_episode_steps), None
+
+
+def _pendulum(num_envs: int, device: str, max_episode_steps: int, g: float, max_torque: float):
+    return PendulumEnv(num_envs, device, max_steps=max_episode_steps, g=g, max_torque=max_torque), None
+
+
+def _pendulum_gym(num_envs: int, device: str, max_episode_steps: int):
+    # Gymnasium's TimeLimit truncates; GymWrapper reads the float64 rewards as float32, as the torch pendulum's
+    return _gym_vector("Pendulum-v1", num_envs, device, max_episode_steps=max_episode_steps), None
 
 
 def make_mdp(name: str, **params) -> TabularMDP:
@@ -124,6 +134,9 @@ ENVS: dict[str, EnvInfo] = {
                       functools.partial(pixel_frame, channels=len(game.channels)))
         for name, game in GAMES.items()
     },
+    "pendulum": EnvInfo("pendulum", _pendulum, "Pendulum-v1's dynamics in torch, batched (3 floats, a torque in [-2, 2])",
+                        pendulum_frame),
+    "pendulum_gym": EnvInfo("pendulum_gym", _pendulum_gym, "Gymnasium Pendulum-v1 in a SyncVectorEnv", pendulum_frame),
     "atari": EnvInfo("atari", _atari, "Atari 2600 through ale-py with the DQN preprocessing (84x84x4)", atari_frame),
 }
 register_gym_envs()

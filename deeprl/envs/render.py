@@ -30,6 +30,20 @@ def cartpole_frame(observation: torch.Tensor, width: int = 240, height: int = 16
     return image
 
 
+def pendulum_frame(observation: torch.Tensor, size: int = 160) -> np.ndarray:
+    """The rod (a line from the pivot at angle theta, 0 upright) from (cos theta, sin theta, theta_dot)."""
+    cos, sin = float(observation[0]), float(observation[1])
+    image = np.full((size, size, 3), 255, dtype=np.uint8)
+    centre, length = size / 2, size * 0.4
+    for s in np.linspace(0.0, 1.0, 80):
+        px, py = int(round(centre + s * length * sin)), int(round(centre - s * length * cos))
+        if 0 <= px < size and 0 <= py < size:
+            image[max(py - 2, 0):py + 3, max(px - 2, 0):px + 3] = (200, 80, 80)
+    c = int(centre)
+    image[c - 3:c + 4, c - 3:c + 4] = (40, 40, 40)
+    return image
+
+
 def pixel_frame(observation: torch.Tensor, channels: int) -> np.ndarray:
     """A pixel game's ``[C, 10, 10]`` observation; of a frame stack ``[k * C, 10, 10]``, the newest frame."""
     from deeprl.envs.minatar import rgb

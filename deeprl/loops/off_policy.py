@@ -39,7 +39,7 @@ def train(agent, run: Run, env, eval_env) -> dict:
         agent.set_progress(min(1.0, state["frames"] / cfg.total_frames))
         scalars = {}
         if state["frames"] >= algo.warmup_frames and len(replay_buffer) >= algo.batch_size:
-            scalars = mean_scalars(update(replay_buffer.sample()) for _ in range(algo.updates_per_batch))
+            scalars = mean_scalars(updates(agent, update, replay_buffer, state["updates"], algo.updates_per_batch))
             state["updates"] += algo.updates_per_batch
         collector.update_policy_weights_()
         session.log_batch({**session.episode_scalars(data, updated=bool(scalars)), **agent.batch_scalars(data), **scalars})
@@ -50,3 +50,14 @@ def train(agent, run: Run, env, eval_env) -> dict:
 
     # ---- final greedy evaluation on fresh episodes, summary.json --------------------------
     return evaluator.finish(state["frames"], stopped_on_solve)
+
+
+def updates(agent, update, replay_buffer, done: int, n: int):
+    """``n`` updates on fresh samples, ``done`` updates made before; after every
+    ``agent.update_delay``-th update (counted over the run), the delayed one on the same sample."""
+    for i in range(done, done + n):
+        sample = replay_buffer.sample()
+        scalars = dict(update(sample))
+        if agent.update_delay is not None and (i + 1) % agent.update_delay == 0:
+            scalars.update(agent.delayed_update(sample))
+        yield scalars

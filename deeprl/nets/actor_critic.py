@@ -89,6 +89,9 @@ def make_actor_critic(cfg: DictConfig, env, network=None) -> tuple[Probabilistic
     device = resolve_device(cfg.device)
     obs_shape = env.observation_spec["observation"].shape[env.batch_dims:]
     action_spec = env.action_spec_unbatched
+    if action_spec.domain != "discrete":
+        raise ConfigError(f"env: {algo.name} here takes discrete actions only; this env's are continuous "
+                          f"({type(action_spec).__name__} of shape {list(action_spec.shape)}): use sac or td3")
     num_actions = action_spec.space.n
     actor_spec, critic_spec = _network_specs(cfg, network)
     if algo.shared_torso:

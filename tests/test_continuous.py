@@ -1,0 +1,176 @@
+"""Continuous control: the torch Pendulum against Gymnasium's, the squashed Gaussian's log-probability,
+TD3's target smoothing, SAC's temperature, SAC's resume, smoke runs through the CLI and the one-line
+refusals of actions an algorithm cannot take."""
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+from conftest import TINY, read_summary, run_cli, scalars
+from torch import nn
+
+from deeprl.envs import make_env
+from deeprl.envs.pendulum import PendulumEnv
+from deeprl.train import resolve_config
+
+# A budget that runs every part of an off-policy continuous run (warm-up, updates, eval, checkpoint).
+TINY_CONTINUOUS = ["env=pendulum", *[o for o in TINY if not o.startswith("algo.eps_anneal")], "algo.updates_per_batch=4"]
+
+
+def test_pendulum_steps_as_gymnasiums_from_the_same_states_and_actions():
+    rng = np.random.default_rng(0)
+    reference = gym.make("Pendulum-v1").unwrapped
+    reference.reset(seed=0)
+    n = 256
+    # states past the speed limit and torques past the bounds: both clipping rules are exercised
+    states = np.stack([rng.uniform(-2 * math.pi, 2 * math.pi, n), rng.uniform(-10, 10, n)], -1)
+    torques = rng.uniform(-3, 3, n).astype(np.float32)
+    env = PendulumEnv(n)
+    td = env.reset()
+    env.state = torch.as_tensor(states, dtype=torch.float64)  # the same states as the reference's
+    td = env.step(td.set("action", torch.as_tensor(torques).reshape(n, 1)))
+    for i in range(n):
+        reference.state = states[i].copy()
+        obs, reward, terminated, truncated, _ = reference.step(np.array([torques[i]]))
+        torch.testing.assert_close(td["next", "observation"][i], torch.as_tensor(obs), atol=1e-5, rtol=1e-5)
+        assert td["next", "reward"][i].item() == pytest.approx(float(reward), abs=1e-4)
+        assert not terminated and not td["next", "terminated"][i].item()
+
+
+def test_pendulum_truncates_at_200_steps_like_gymnasiums():
+    ours, theirs = make_env("pendulum", 2, seed=0), make_env("pendulum_gym", 2, seed=0)
+    for env in (ours, theirs):
+        rollout = env.rollout(200, break_when_any_done=False)
+        truncated = rollout["next", "truncated"].squeeze(-1)
+        assert truncated[:, :199].sum() == 0 and truncated[:, 199].all()
+        assert not rollout["next", "terminated"].any()
+
+
+def test_the_squashed_gaussian_log_prob_has_the_tanh_correction():
+    from deeprl.nets.continuous import make_tanh_normal_actor
+
+    cfg = resolve_config(["algo=sac", "env=pendulum"])
+    env = make_env("pendulum", 4, seed=0)
+    actor = make_tanh_normal_actor(cfg, env)
+    td = env.reset()
+    dist = actor.get_dist(actor[0](td.clone()))
+    loc, scale = actor[0](td.clone())["loc"], actor[0](td.clone())["scale"]
+    x = torch.tensor([[-1.5], [-0.2], [0.3], [1.1]])
+    action = 2.0 * torch.tanh(x)  # bounds [-2, 2]
+    by_hand = torch.distributions.Normal(loc, scale).log_prob(x) - torch.log(2.0 * (1 - torch.tanh(x) ** 2))
+    torch.testing.assert_close(dist.log_prob(action), by_hand.sum(-1), atol=1e-4, rtol=1e-4)
+
+
+class ZeroActor(nn.Module):
+    """mu(s) = 0 for every state (tanh(0) is the middle of the bounds)."""
+
+    def __init__(self, obs_shape, num_outputs):
+        super().__init__()
+        self.bias = nn.Parameter(torch.zeros(num_outputs))
+
+    def forward(self, obs):
+        return obs[:, :1] * 0 + self.bias
+
+
+class ActionAsValue(nn.Module):
+    """Q(s, a) = a: the target value shows the smoothed target action itself."""
+
+    def __init__(self, obs_shape, action_dim, num_outputs=1):
+        super().__init__()
+        self.weight = nn.Parameter(torch.ones(()))
+
+    def forward(self, observation, action):
+        return action * self.weight
+
+
+def _batch(env, frames=512):
+    return env.rollout(frames // env.batch_size[0], break_when_any_done=False).reshape(-1)
+
+
+def test_td3_target_smoothing_noise_stays_within_its_clip():
+    from deeprl.algos.td3 import TD3
+
+    cfg = resolve_config(["algo=td3", "env=pendulum", "algo.policy_noise=10.0", "algo.noise_clip=0.1"])
+    env = make_env("pendulum", 8, seed=0)
+    agent = TD3(cfg, env, network={"actor": ZeroActor, "critic": ActionAsValue})
+    _, metadata = agent.loss_module.value_loss(_batch(env))
+    smoothed = metadata["next_state_value"]  # min over the twins of Q(s', mu'(s') + noise) = the noise
+    clip = 0.1 * 2.0  # noise_clip in units of the half-range (2 N m)
+    assert smoothed.abs().max() <= clip + 1e-6
+    assert smoothed.abs().max() > 0.9 * clip  # a noise std of 10 half-ranges reaches the clip
+
+
+@pytest.mark.parametrize("target_entropy, direction", [(5.0, 1), (-20.0, -1)])
+def test_sac_temperature_moves_toward_the_target_entropy(target_entropy, direction):
+    from deeprl.algos.sac import SAC
+
+    cfg = resolve_config(["algo=sac", "env=pendulum", f"algo.target_entropy={target_entropy}", "algo.alpha_lr=0.01"])
+    env = make_env("pendulum", 8, seed=0)
+    agent = SAC(cfg, env)
+    batch = _batch(env, 256)
+    alphas = [float(agent.update(batch)["train/alpha"]) for _ in range(20)]
+    # below the target entropy alpha grows (more entropy pays), above it alpha shrinks
+    assert (alphas[-1] - alphas[0]) * direction > 0, alphas
+
+
+def test_a_sac_run_resumes_with_its_buffer_targets_and_temperature(tmp_path):
+    from torchrl.checkpoint import Checkpoint
+    from torchrl.data import LazyTensorStorage, ReplayBuffer
+
+    from deeprl.algos.sac import SAC
+    from deeprl.run import save_filled_part_only
+
+    run_dir = tmp_path / "run"
+    first = run_cli("deeprl.train", "algo=sac", f"hydra.run.dir={run_dir}", *TINY_CONTINUOUS)
+    assert first.returncode == 0, first.stderr
+    cfg = resolve_config(["algo=sac", *TINY_CONTINUOUS])
+    env = make_env("pendulum", 2, seed=0)
+    fresh, loaded = SAC(cfg, env), SAC(cfg, env)
+    replay_buffer = ReplayBuffer(storage=LazyTensorStorage(cfg.algo.buffer_size))
+    save_filled_part_only(replay_buffer.storage)
+    saved = {**loaded.checkpoint_components(), "replay_buffer": replay_buffer}
+    Checkpoint(**saved).load(max((run_dir / "checkpoints").glob("checkpoint-*")), components=set(saved))
+    assert len(replay_buffer) == 512  # every transition of the run
+    assert loaded.loss_module.log_alpha.item() != fresh.loss_module.log_alpha.item()  # alpha moved and came back
+    ours, theirs = (a.loss_module.target_qvalue_network_params.flatten_keys() for a in (loaded, fresh))
+    assert ours.shape == (2,)  # both target critics
+    assert all(not torch.equal(ours[k], theirs[k]) for k in ours.keys())
+    resumed = run_cli("deeprl.train", f"resume={run_dir}", "total_frames=768")
+    assert resumed.returncode == 0, resumed.stderr
+    assert f"resumed {run_dir} at 512 frames" in resumed.stdout
+    summary = read_summary(run_dir)
+    # 4 updates in each 64-frame batch from the warm-up's end (128 frames) on: batches 2 to 12
+    assert summary["frames"] == 768 and summary["updates"] == 4 * 11
+    assert [step for step, _ in scalars(run_dir)["train/alpha"]][-1] == 768
+
+
+@pytest.mark.parametrize("algo, tags", [
+    ("sac", {"loss/actor", "loss/qvalue", "loss/alpha", "train/alpha", "train/entropy"}),
+    ("td3", {"loss/actor", "loss/qvalue"}),
+])
+def test_a_continuous_algorithm_trains_through_the_cli(algo, tags, tmp_path):
+    run_dir = tmp_path / "run"
+    proc = run_cli("deeprl.train", f"algo={algo}", f"hydra.run.dir={run_dir}", *TINY_CONTINUOUS)
+    assert proc.returncode == 0, proc.stderr
+    summary = read_summary(run_dir)
+    assert (summary["algo"], summary["env"], summary["frames"]) == (algo, "pendulum", 512)
+    assert -2000 < summary["eval_return_mean"] <= 0
+    assert tags | {"eval/episode_return", "train/episode_return"} <= set(scalars(run_dir))
+    evaluated = run_cli("deeprl.evaluate", str(run_dir), "--episodes", "2")
+    assert evaluated.returncode == 0, evaluated.stderr
+
+
+@pytest.mark.parametrize("args, line", [
+    (["algo=dqn", "env=pendulum"], "env: dqn needs discrete actions; this env's are continuous (BoundedContinuous of shape [1]): "
+                                   "use sac or td3"),
+    (["algo=sac", "env=cartpole"], "env: sac needs continuous, bounded actions; this env's are OneHot (discrete: use dqn, ppo, "
+                                   "a2c or reinforce)"),
+    (["algo=td3", "env=pendulum", "env.max_torque=-1"], "env.max_torque: expected a number > 0, got -1"),
+])
+def test_actions_an_algorithm_cannot_take_are_refused_in_one_line(args, line, tmp_path):
+    proc = run_cli("deeprl.train", *args, f"hydra.run.dir={tmp_path / 'run'}")
+    assert proc.returncode == 2
+    assert proc.stderr == f"deeprl: error: {line}\n"
+    assert not (tmp_path / "run").exists()
