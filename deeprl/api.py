@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Sequence
 
-from omegaconf import open_dict
+from omegaconf import OmegaConf, open_dict
 
 
 def learn(
@@ -31,7 +31,7 @@ def learn(
     check_network_spec(network)  # before anything is written
     cfg = resolve_config([f"algo={algo}", f"env={env}", *overrides])
     if network is not None:
-        with open_dict(cfg):
-            cfg.network = network_config(network)  # record what was used
+        with open_dict(cfg):  # record what was used; the roles a dict leaves out keep the composed network
+            cfg.network = network_config(network, composed=OmegaConf.to_container(cfg.network))
     target = run_dir or cfg.get("resume") or default_run_dir(cfg)
     return run_training(cfg, target, network=network)

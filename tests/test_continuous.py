@@ -174,3 +174,31 @@ def test_actions_an_algorithm_cannot_take_are_refused_in_one_line(args, line, tm
     assert proc.returncode == 2
     assert proc.stderr == f"deeprl: error: {line}\n"
     assert not (tmp_path / "run").exists()
+
+
+def test_the_custom_sac_critic_example_trains(tmp_path):
+    import deeprl
+    from examples.custom_sac_critic import LayerNormCritic
+
+    summary = deeprl.learn("sac", "pendulum", network={"critic": LayerNormCritic}, run_dir=tmp_path / "run",
+                           overrides=[o for o in TINY_CONTINUOUS if not o.startswith("env=")])
+    assert summary["frames"] == 512 and summary["updates"] == 4 * 7
+    assert "LayerNormCritic" in (tmp_path / "run" / "config.yaml").read_text()
+
+
+def test_a_critic_of_the_wrong_shape_is_refused_in_one_line(tmp_path):
+    import deeprl
+    from deeprl.config import ConfigError
+
+    class Wrong(nn.Module):
+        def __init__(self, obs_shape, action_dim, num_outputs=1):
+            super().__init__()
+            self.linear = nn.Linear(obs_shape[0] + action_dim, 3)
+
+        def forward(self, observation, action):
+            return self.linear(torch.cat([observation, action], -1))
+
+    with pytest.raises(ConfigError, match=r"^network: critic output shape: expected \[2, 1\] \(batch, 1 output\) for "
+                                          r"observations \[2, 3\] and actions \[2, 1\], got \[2, 3\]$"):
+        deeprl.learn("sac", "pendulum", network={"critic": Wrong}, run_dir=tmp_path / "run")
+    assert not (tmp_path / "run").exists()

@@ -124,6 +124,15 @@ class OneBatchDim(nn.Module):
 NetworkSpec = nn.Module | Callable[..., nn.Module] | dict | None
 
 
+def role_spec(cfg, network, role: str):
+    """The spec of ``role`` ("actor", "critic"): the user's ``{"actor": ..., "critic": ...}`` entry,
+    else the run's config (for a Python-API dict, the composed network it recorded for that role)."""
+    if isinstance(network, dict) and role in network:
+        return network[role]
+    recorded = cfg.network.get(role) if cfg.network.get("_python_api_") else None
+    return cfg.network if recorded is None else recorded
+
+
 def check_network_spec(spec: Any) -> None:
     """Refuse, with a TypeError naming ``network``, what is not a network spec: a module, a class or
     factory, a config node, or ``{"actor": ..., "critic": ...}`` of those (or None)."""
@@ -231,16 +240,18 @@ def _root_cause(err: BaseException) -> str:
     return f"{type(err).__name__}: {err}"
 
 
-def network_config(spec: Any) -> dict | None:
-    """A config node describing a Python-API network, so a run's config says what was used."""
+def network_config(spec: Any, composed: dict | None = None) -> dict | None:
+    """A config node describing a Python-API network, so a run's config says what was used; of
+    ``{"actor": ..., "critic": ...}`` the role left out is the ``composed`` config's network."""
     if spec is None:
         return None
     if isinstance(spec, dict):  # {"actor": ..., "critic": ...} for the actor-critic agents
-        return {"_python_api_": True, **{role: network_config(part) for role, part in spec.items()}}
+        roles = {role: composed for role in ("actor", "critic") if composed is not None}
+        return {"_python_api_": True, **roles, **{role: network_config(part) for role, part in spec.items()}}
     obj = type(spec) if isinstance(spec, nn.Module) else spec
     name = f"{getattr(obj, '__module__', '?')}.{getattr(obj, '__qualname__', repr(obj))}"
     return {"_target_": name, "_python_api_": True}
 
 
 __all__ = ["MLP", "MinAtarCNN", "NatureCNN", "OneBatchDim", "build_network", "check_network_spec", "check_output_shape",
-           "network_config", "ACTIVATIONS"]
+           "network_config", "role_spec", "ACTIVATIONS"]

@@ -20,7 +20,7 @@ from torchrl.modules import OneHotCategorical, ProbabilisticActor, ValueOperator
 from torchrl.objectives.value import GAE, TD1Estimator
 
 from deeprl.config import ConfigError, resolve_device
-from deeprl.nets import ACTIVATIONS, OneBatchDim, build_network
+from deeprl.nets import ACTIVATIONS, OneBatchDim, build_network, role_spec
 
 
 class ZeroValue(nn.Module):
@@ -71,7 +71,7 @@ def orthogonal_init(net: nn.Module, output_gain: float) -> None:
 def _network_specs(cfg: DictConfig, network) -> tuple[Any, Any]:
     """(actor spec, critic spec): a dict {"actor": ..., "critic": ...}, one spec for both, or the config."""
     if isinstance(network, dict) and ("actor" in network or "critic" in network):
-        return network.get("actor", cfg.network), network.get("critic", cfg.network)
+        return role_spec(cfg, network, "actor"), role_spec(cfg, network, "critic")
     spec = cfg.network if network is None else network
     if isinstance(spec, nn.Module):
         raise ConfigError("network: an actor-critic needs two networks; pass a class or factory, or "

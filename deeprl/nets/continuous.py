@@ -26,7 +26,7 @@ from torchrl.envs import ExplorationType, set_exploration_type
 from torchrl.modules import ProbabilisticActor, TanhModule, TanhNormal, ValueOperator
 
 from deeprl.config import ConfigError, resolve_device
-from deeprl.nets import MLP, OneBatchDim, build_network
+from deeprl.nets import MLP, OneBatchDim, build_network, role_spec
 
 
 class QCritic(nn.Module):
@@ -61,15 +61,21 @@ class _TwoInputs(nn.Module):
 
 
 def _actor_and_critic_specs(cfg: DictConfig, network) -> tuple[Any, Any]:
-    """(actor spec, critic spec): ``{"actor": ..., "critic": ...}``, one actor spec, or the config;
-    the critic is deeprl's :class:`QCritic` with the MLP's keys unless given."""
-    mlp_keys = {}
-    if isinstance(cfg.network, DictConfig) and cfg.network.get("_target_") == "deeprl.nets.MLP":
-        mlp_keys = {k: cfg.network[k] for k in ("hidden_sizes", "activation") if k in cfg.network}
-    default_critic = {"_target_": "deeprl.nets.continuous.QCritic", **mlp_keys}
+    """(actor spec, critic spec): ``{"actor": ..., "critic": ...}``, one actor spec, or the config.
+    The critic is :class:`QCritic` unless given, with the MLP's keys where the network is deeprl's MLP
+    (a network given for the actor alone is an actor: it takes no action)."""
     if isinstance(network, dict) and ("actor" in network or "critic" in network):
-        return network.get("actor", cfg.network), network.get("critic", default_critic)
-    return (cfg.network if network is None else network), default_critic
+        actor, critic = role_spec(cfg, network, "actor"), role_spec(cfg, network, "critic")
+    else:
+        actor = cfg.network if network is None else network
+        critic = cfg.network if network is None and _is_mlp(cfg.network) else {"_target_": "deeprl.nets.MLP"}
+    if _is_mlp(critic):
+        critic = {**{k: v for k, v in dict(critic).items() if k != "_python_api_"}, "_target_": "deeprl.nets.continuous.QCritic"}
+    return actor, critic
+
+
+def _is_mlp(spec) -> bool:
+    return isinstance(spec, (dict, DictConfig)) and spec.get("_target_") == "deeprl.nets.MLP"
 
 
 def build_critic(spec, obs_shape: Sequence[int], action_dim: int, device) -> nn.Module:

@@ -1,0 +1,19 @@
+# @package _global_
+# TD3 on Pendulum-v1 (the torch pendulum), tuned for time-to-solve (README, "Continuous control":
+# the figures and the command). Small networks and half a gradient step per frame: a TD3Loss step with
+# 64 hidden units costs under half of one with 256, and Pendulum needs no more capacity, so fewer
+# and cheaper steps at a higher step size buy more learning per second.
+# Training stops at the first periodic evaluation that solves the task (20 greedy episodes with
+# mean >= -200); evaluations are 2048 frames apart because Pendulum is solved within ~10k frames.
+total_frames: 50000
+env:
+  num_envs: 8
+algo:
+  frames_per_batch: 64
+  updates_per_batch: 32
+  lr: 0.001
+network:
+  hidden_sizes: [64, 64]
+eval:
+  interval_frames: 2048
+  stop_on_solve: true
