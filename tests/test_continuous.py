@@ -164,7 +164,7 @@ def test_a_continuous_algorithm_trains_through_the_cli(algo, tags, tmp_path):
 
 @pytest.mark.parametrize("args, line", [
     (["algo=dqn", "env=pendulum"], "env: dqn needs discrete actions; this env's are continuous (BoundedContinuous of shape [1]): "
-                                   "use sac or td3"),
+                                   "use sac, td3, ppo, a2c or reinforce"),
     (["algo=sac", "env=cartpole"], "env: sac needs continuous, bounded actions; this env's are OneHot (discrete: use dqn, ppo, "
                                    "a2c or reinforce)"),
     (["algo=td3", "env=pendulum", "env.max_torque=-1"], "env.max_torque: expected a number > 0, got -1"),
@@ -202,3 +202,123 @@ def test_a_critic_of_the_wrong_shape_is_refused_in_one_line(tmp_path):
                                           r"observations \[2, 3\] and actions \[2, 1\], got \[2, 3\]$"):
         deeprl.learn("sac", "pendulum", network={"critic": Wrong}, run_dir=tmp_path / "run")
     assert not (tmp_path / "run").exists()
+
+
+# ---- Gaussian policies in the policy-gradient family -------------------------------------------
+
+TINY_PG = ["env=pendulum", "total_frames=512", "env.num_envs=2", "env.max_episode_steps=32", "algo.frames_per_batch=128",
+           "eval.episodes=2", "eval.interval_frames=256", "checkpoint.interval_frames=256"]
+
+
+@pytest.mark.parametrize("algo, distribution, log_std", [
+    ("ppo", "auto", "state_independent"),
+    ("a2c", "normal", "state_dependent"),
+    ("reinforce", "tanh_normal", "state_dependent"),
+])
+def test_a_policy_gradient_algorithm_trains_on_continuous_actions_through_the_cli(algo, distribution, log_std, tmp_path):
+    run_dir = tmp_path / "run"
+    extra = ["algo.minibatch_size=64"] if algo == "ppo" else []
+    proc = run_cli("deeprl.train", f"algo={algo}", f"algo.distribution={distribution}", f"algo.log_std={log_std}",
+                   f"hydra.run.dir={run_dir}", *TINY_PG, *extra)
+    assert proc.returncode == 0, proc.stderr
+    summary = read_summary(run_dir)
+    assert (summary["algo"], summary["env"], summary["frames"]) == (algo, "pendulum", 512)
+    assert summary["updates"] > 0
+    assert -500 < summary["eval_return_mean"] <= 0  # 32 steps of at most -16.3 each
+    assert {"loss/policy", "eval/episode_return"} <= set(scalars(run_dir))
+    evaluated = run_cli("deeprl.evaluate", str(run_dir), "--episodes", "2")
+    assert evaluated.returncode == 0, evaluated.stderr
+
+
+def _pg_agent(*overrides, network=None):
+    from deeprl.algos.ppo import PPO
+
+    cfg = resolve_config(["algo=ppo", "env=pendulum", "env.num_envs=4", *overrides])
+    env, _ = PPO.make_envs(cfg)
+    return PPO(cfg, env, network), env
+
+
+def test_the_state_independent_tanh_normal_policy_scores_actions_by_hand():
+    agent, env = _pg_agent()
+    scale_module = agent.actor[0].module[-1]  # AddStateIndependentNormalScale
+    with torch.no_grad():
+        scale_module.state_independent_scale.fill_(math.log(0.5))  # log std: std 0.5
+    td = agent.actor[0](env.reset())
+    torch.testing.assert_close(td["scale"], torch.full((4, 1), 0.5))
+    x = torch.tensor([[-1.5], [-0.2], [0.3], [1.1]])  # pre-tanh samples; bounds [-2, 2]
+    by_hand = torch.distributions.Normal(td["loc"], 0.5).log_prob(x) - torch.log(2.0 * (1 - torch.tanh(x) ** 2))
+    torch.testing.assert_close(agent.actor.get_dist(td).log_prob(2.0 * torch.tanh(x)), by_hand.sum(-1),
+                               atol=1e-4, rtol=1e-4)
+
+
+class FarMean(nn.Module):
+    """A mean of 10 N m for every state, far past the bounds of [-2, 2] (and log std 0 if asked)."""
+
+    def __init__(self, obs_shape, num_outputs):
+        super().__init__()
+        self.num_outputs = num_outputs
+        self.bias = nn.Parameter(torch.tensor([10.0, 0.0][:num_outputs]))
+
+    def forward(self, obs):
+        return obs[:, :1] * 0 + self.bias
+
+
+def test_normal_samples_reach_the_env_clipped_and_the_loss_scores_them_unclipped():
+    from deeprl.envs import make_env
+
+    agent, env = _pg_agent("algo.distribution=normal", network={"actor": FarMean, "critic": FarMean})
+    rollout = env.rollout(5, agent.actor, break_when_any_done=False)
+    raw = rollout["action"]
+    assert (raw > 2.0).any()  # the collected batch keeps the unclipped sample...
+    log_prob = agent.actor.get_dist(agent.actor[0](rollout.select("observation").clone())).log_prob(raw)
+    torch.testing.assert_close(log_prob, rollout["action_log_prob"])  # ...and its log-probability
+    plain = make_env("pendulum", 4, seed=0)  # the same env without the clip, fed clipped actions
+    td = plain.reset()
+    for t in range(5):
+        td["action"] = raw[:, t].clamp(-2.0, 2.0)
+        td = plain.step(td)
+        torch.testing.assert_close(td["next", "observation"], rollout["next", "observation"][:, t])
+        td = td["next"].exclude("reward", "done", "terminated", "truncated")
+
+
+@pytest.mark.parametrize("distribution, expected", [("normal", 2.0), ("tanh_normal", 2.0 * math.tanh(10.0))])
+def test_the_greedy_action_of_a_gaussian_policy_lies_inside_the_bounds(distribution, expected):
+    from torchrl.envs import ExplorationType, set_exploration_type
+
+    agent, env = _pg_agent(f"algo.distribution={distribution}", network={"actor": FarMean, "critic": FarMean})
+    greedy = agent.eval_policy()(env.reset())["action"]
+    torch.testing.assert_close(greedy, torch.full((4, 1), expected))
+    if distribution == "tanh_normal":  # what TorchRL's actor returns in deterministic mode
+        with set_exploration_type(ExplorationType.DETERMINISTIC):
+            torch.testing.assert_close(agent.actor(env.reset())["action"], greedy)
+
+
+@pytest.mark.parametrize("args, line", [
+    (["algo=ppo", "env=pendulum", "algo.distribution=categorical"],
+     "algo.distribution: 'categorical' needs discrete actions; this env's are continuous (BoundedContinuous of shape "
+     "[1]): use auto, tanh_normal or normal"),
+    (["algo=a2c", "env=cartpole", "algo.distribution=tanh_normal"],
+     "algo.distribution: 'tanh_normal' needs continuous actions; this env's are discrete (OneHot): use auto, "
+     "categorical or one_hot_categorical"),
+    (["algo=ppo", "env=pendulum", "algo.log_std=learned"],
+     "algo.log_std: expected one of state_independent, state_dependent, got 'learned' (str)"),
+])
+def test_a_distribution_that_does_not_fit_the_actions_is_refused_in_one_line(args, line, tmp_path):
+    proc = run_cli("deeprl.train", *args, f"hydra.run.dir={tmp_path / 'run'}")
+    assert proc.returncode == 2
+    assert proc.stderr == f"deeprl: error: {line}\n"
+    assert not (tmp_path / "run").exists()
+
+
+def test_a_gaussian_actor_network_of_the_wrong_shape_or_with_nan_actions_is_refused():
+    from deeprl.config import ConfigError
+
+    class NaNMean(FarMean):
+        def forward(self, obs):
+            return super().forward(obs) * float("nan")
+
+    # state_dependent wants mean and log std: 2 outputs for Pendulum's one torque
+    with pytest.raises(ConfigError, match=r"actor network.*2"):
+        _pg_agent("algo.log_std=state_dependent", network={"actor": lambda obs_shape, num_outputs: FarMean(obs_shape, 1)})
+    with pytest.raises(ConfigError, match=r"^network: the actor network's actions are not finite"):
+        _pg_agent(network={"actor": NaNMean})

@@ -167,8 +167,12 @@ class OnPolicyConfig:
                     "torch (layers' own defaults) | orthogonal (gain sqrt 2; policy output 0.01, value output 1)")
     shared_torso: bool = key(False, BOOL, "true: one torso (network, torso_features outputs) feeds both heads")
     torso_features: int = key(64, INT(1), "the shared torso's outputs")
-    distribution: str = key("auto", CHOICE("auto", "categorical", "one_hot_categorical"),
-                            "auto (from the action spec) | categorical | one_hot_categorical")
+    distribution: str = key("auto", CHOICE("auto", "categorical", "one_hot_categorical", "tanh_normal", "normal"),
+                            "auto (categorical for discrete actions, tanh_normal for continuous) | categorical | "
+                            "one_hot_categorical | tanh_normal (a Gaussian squashed into the action bounds) | "
+                            "normal (a Gaussian, its samples clipped to the bounds)")
+    log_std: str = key("state_independent", CHOICE("state_independent", "state_dependent"),
+                       "a Gaussian's log std: a learned vector | the network's second half of outputs")
 
 
 class OnPolicyAlgorithm(DeepAlgorithm):
@@ -200,6 +204,19 @@ class OnPolicyAlgorithm(DeepAlgorithm):
         if cfg.algo.frames_per_batch % cfg.env.num_envs:
             raise ConfigError(f"algo.frames_per_batch: expected a multiple of env.num_envs ({cfg.env.num_envs}), "
                               f"got {cfg.algo.frames_per_batch}")
+
+    @classmethod
+    def make_envs(cls, cfg: DictConfig) -> tuple[Any, Any]:
+        """The training env clips ``normal`` samples to the action bounds on their way in (TorchRL's
+        ClipTransform on the inverse path): the collected batch keeps the unclipped sample, whose
+        log-probability the loss compares. Evaluation's greedy policy clips its own mean."""
+        env, eval_env = super().make_envs(cfg)
+        spec = env.action_spec_unbatched
+        if cfg.algo.distribution == "normal" and spec.domain == "continuous" and hasattr(spec.space, "low"):
+            from torchrl.envs import ClipTransform
+
+            env.append_transform(ClipTransform(in_keys_inv=["action"], low=spec.space.low, high=spec.space.high))
+        return env, eval_env
 
     def build_actor_critic(self, env, network=None) -> None:
         """``actor`` and ``critic`` (``deeprl/nets/actor_critic.py``) for ``env``'s actions, and ``action_spec``."""

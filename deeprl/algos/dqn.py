@@ -67,7 +67,7 @@ def make_q_actor(cfg: DictConfig, env, network=None):
     action_spec = env.action_spec_unbatched
     if action_spec.domain != "discrete":
         raise ConfigError(f"env: dqn needs discrete actions; this env's are continuous ({type(action_spec).__name__} "
-                          f"of shape {list(action_spec.shape)}): use sac or td3")
+                          f"of shape {list(action_spec.shape)}): use sac, td3, ppo, a2c or reinforce")
     q_net = build_network(cfg.network if network is None else network, obs_shape, action_spec.space.n, "Q-network")
     return QValueActor(q_net, in_keys=["observation"], spec=action_spec).to(resolve_device(cfg.device))
 

@@ -85,11 +85,12 @@ def epochs_of_updates(agent, update, data, session: Session, device) -> tuple[di
 
 @torch.no_grad()
 def stop_if_actor_not_finite(session: Session, actor, batch, where: str) -> None:
-    """After an error in ``where``: if the actor's logits on ``batch`` are not finite, the run has
-    diverged (torch's distributions refuse NaN logits with an error of their own); stop it so."""
-    logits = actor[0](batch.select("observation").clone())["logits"]
-    if not torch.isfinite(logits).all():
-        session.stop_diverged(f"actor logits ({where})", float("nan"))
+    """After an error in ``where``: if the actor's distribution parameters (logits, or loc and
+    scale) on ``batch`` are not finite, the run has diverged (torch's distributions refuse NaN
+    parameters with an error of their own); stop it so."""
+    params = actor[0](batch.select("observation").clone())
+    if not all(torch.isfinite(params[key]).all() for key in actor[0].out_keys):
+        session.stop_diverged(f"actor {', '.join(actor[0].out_keys)} ({where})", float("nan"))
 
 
 @torch.no_grad()

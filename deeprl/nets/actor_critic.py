@@ -1,6 +1,7 @@
 """The policy-gradient family's actor and critic from TorchRL parts: a stochastic policy (logits ->
-categorical distribution) and a state-value critic, on separate torsos or one shared torso, the
-greedy policy read off the logits, and the advantage estimators (GAE, TD(1)).
+categorical distribution for discrete actions; mean and std -> Gaussian for continuous ones) and a
+state-value critic, on separate torsos or one shared torso, the greedy policy read off the
+distribution's parameters, and the advantage estimators (GAE, TD(1)).
 
 Termination vs truncation: the value estimators bootstrap from ``("next", "state_value")`` unless
 ``("next", "terminated")``; a time-limit truncation keeps its bootstrap (the env keeps the true last
@@ -13,14 +14,15 @@ from typing import Any
 
 import torch
 from omegaconf import DictConfig
-from tensordict.nn import TensorDictModule, TensorDictSequential
+from tensordict.nn import AddStateIndependentNormalScale, NormalParamExtractor, TensorDictModule, TensorDictSequential
 from torch import nn
 from torchrl.data import Categorical as CategoricalSpec
-from torchrl.modules import OneHotCategorical, ProbabilisticActor, ValueOperator
+from torchrl.modules import IndependentNormal, OneHotCategorical, ProbabilisticActor, TanhNormal, ValueOperator
 from torchrl.objectives.value import GAE, TD1Estimator
 
 from deeprl.config import ConfigError, resolve_device
 from deeprl.nets import ACTIVATIONS, OneBatchDim, build_network, role_spec
+from deeprl.nets.continuous import check_finite_actions
 
 
 class ZeroValue(nn.Module):
@@ -30,19 +32,61 @@ class ZeroValue(nn.Module):
         return obs.new_zeros(obs.shape[:-1] + (1,))
 
 
-def _distribution(name: str, action_spec):
+def _categorical(name: str, action_spec):
+    """The discrete policy's distribution over ``action_spec``'s actions (indices or one-hot)."""
     one_hot = not isinstance(action_spec, CategoricalSpec)
     if name == "auto":
         name = "one_hot_categorical" if one_hot else "categorical"
+    if name in GAUSSIANS:
+        raise ConfigError(f"algo.distribution: {name!r} needs continuous actions; this env's are discrete "
+                          f"({type(action_spec).__name__}): use auto, categorical or one_hot_categorical")
     if name == "categorical":
         if one_hot:
-            raise ConfigError("algo.distribution: 'categorical' needs index actions; this env's actions are one-hot (use auto)")
+            raise ConfigError("algo.distribution: 'categorical' needs index actions; this env's are one-hot (use auto)")
         return torch.distributions.Categorical
-    if name == "one_hot_categorical":
-        if not one_hot:
-            raise ConfigError("algo.distribution: 'one_hot_categorical' needs one-hot actions; this env's are indices (use auto)")
-        return OneHotCategorical
-    raise ConfigError(f"algo.distribution: expected auto, categorical or one_hot_categorical, got {name!r}")
+    if not one_hot:
+        raise ConfigError("algo.distribution: 'one_hot_categorical' needs one-hot actions; this env's are indices (use auto)")
+    return OneHotCategorical
+
+
+# A Gaussian policy's two forms (algo.distribution): ``tanh_normal`` squashes the Gaussian into the
+# bounds (every sample is a valid action; its log-probability carries the tanh correction), as
+# TorchRL's continuous PPO examples do; ``normal`` is SB3's default: an unsquashed Gaussian whose
+# samples are clipped to the bounds on their way to the env (make_envs), the unclipped sample
+# being what the loss scores.
+GAUSSIANS = ("tanh_normal", "normal")
+
+
+def _gaussian(name: str, action_spec, device) -> tuple[type, dict]:
+    """(distribution class, its keyword arguments) of the continuous policy over ``action_spec``."""
+    if name in ("categorical", "one_hot_categorical"):
+        raise ConfigError(f"algo.distribution: {name!r} needs discrete actions; this env's are continuous "
+                          f"({type(action_spec).__name__} of shape {list(action_spec.shape)}): use auto, tanh_normal "
+                          "or normal")
+    if name == "normal":
+        return IndependentNormal, {"tanh_loc": False}
+    low, high = action_bounds(action_spec)
+    return TanhNormal, {"low": low.to(device), "high": high.to(device), "tanh_loc": False}
+
+
+def action_bounds(action_spec) -> tuple[torch.Tensor, torch.Tensor]:
+    """(low, high) of a bounded continuous action spec; one line for an unbounded one."""
+    space = getattr(action_spec, "space", None)
+    if not hasattr(space, "low"):
+        raise ConfigError(f"env: a Gaussian policy here needs bounded actions; this env's are "
+                          f"{type(action_spec).__name__} without bounds")
+    return space.low, space.high
+
+
+def _scale_module(algo: DictConfig, action_dim: int) -> tuple[nn.Module, int]:
+    """(the module that turns the network's output into (loc, scale), the network's outputs).
+
+    ``state_independent``: the network gives the mean, and a learned vector gives log std (TorchRL's
+    AddStateIndependentNormalScale; exp(0) = 1 at the start, as in SB3 and CleanRL).
+    ``state_dependent``: the network gives the mean, then log std (NormalParamExtractor, exp)."""
+    if algo.log_std == "state_independent":
+        return AddStateIndependentNormalScale(action_dim, scale_mapping="exp", scale_lb=1e-6), action_dim
+    return NormalParamExtractor(scale_mapping="exp", scale_lb=1e-6), 2 * action_dim
 
 
 class _Head(nn.Module):
@@ -79,49 +123,80 @@ def _network_specs(cfg: DictConfig, network) -> tuple[Any, Any]:
     return spec, spec
 
 
-def make_actor_critic(cfg: DictConfig, env, network=None) -> tuple[ProbabilisticActor, ValueOperator]:
-    """The stochastic policy (logits -> distribution over actions) and the state-value critic.
-
-    Separate torsos by default (``network`` built twice: ``num_outputs`` = actions, then 1);
-    with ``algo.shared_torso`` one torso with ``algo.torso_features`` outputs feeds two heads.
-    """
+def _policy_parts(cfg: DictConfig, action_spec, device) -> tuple[int, list[nn.Module], list[str], type, dict]:
+    """What the policy network feeds: (its outputs, modules after it, the keys they write, the
+    distribution class, its keyword arguments), for a discrete or a continuous ``action_spec``."""
     algo = cfg.algo
+    if action_spec.domain == "discrete":
+        return action_spec.space.n, [], ["logits"], _categorical(algo.distribution, action_spec), {}
+    dist, kwargs = _gaussian(algo.distribution, action_spec, device)
+    scale, outputs = _scale_module(algo, action_spec.shape[-1])
+    return outputs, [scale], ["loc", "scale"], dist, kwargs
+
+
+def _torsos(cfg: DictConfig, network, obs_shape, policy_outputs: int) -> tuple[nn.Module, nn.Module]:
+    """(policy network, value network): separate torsos, or one shared torso with two heads."""
+    algo = cfg.algo
+    actor_spec, critic_spec = _network_specs(cfg, network)
+    if not algo.shared_torso:
+        return (build_network(actor_spec, obs_shape, policy_outputs, "actor network"),
+                build_network(critic_spec, obs_shape, 1, "critic network"))
+    torso = build_network(actor_spec, obs_shape, algo.torso_features, "shared torso")
+    activation = cfg.network.get("activation", "tanh") if isinstance(cfg.network, DictConfig) else "tanh"
+    return (_Head(torso, algo.torso_features, policy_outputs, activation),
+            _Head(torso, algo.torso_features, 1, activation))
+
+
+def make_actor_critic(cfg: DictConfig, env, network=None) -> tuple[ProbabilisticActor, ValueOperator]:
+    """The stochastic policy and the state-value critic.
+
+    Discrete actions: the network's logits -> a categorical distribution. Continuous actions: the
+    network's mean (and log std with ``algo.log_std=state_dependent``) -> a Gaussian, squashed into
+    the bounds (``tanh_normal``, what ``auto`` picks) or not (``normal``).
+    Separate torsos by default (``network`` built twice: ``num_outputs`` = the policy's outputs,
+    then 1); with ``algo.shared_torso`` one torso with ``algo.torso_features`` outputs feeds two heads.
+    """
     device = resolve_device(cfg.device)
     obs_shape = env.observation_spec["observation"].shape[env.batch_dims:]
     action_spec = env.action_spec_unbatched
-    if action_spec.domain != "discrete":
-        raise ConfigError(f"env: {algo.name} here takes discrete actions only; this env's are continuous "
-                          f"({type(action_spec).__name__} of shape {list(action_spec.shape)}): use sac or td3")
-    num_actions = action_spec.space.n
-    actor_spec, critic_spec = _network_specs(cfg, network)
-    if algo.shared_torso:
-        torso = build_network(actor_spec, obs_shape, algo.torso_features, "shared torso")
-        activation = cfg.network.get("activation", "tanh") if isinstance(cfg.network, DictConfig) else "tanh"
-        policy_net = _Head(torso, algo.torso_features, num_actions, activation)
-        value_net = _Head(torso, algo.torso_features, 1, activation)
-    else:
-        policy_net = build_network(actor_spec, obs_shape, num_actions, "actor network")
-        value_net = build_network(critic_spec, obs_shape, 1, "critic network")
-    if algo.init == "orthogonal":
+    outputs, after, param_keys, distribution, distribution_kwargs = _policy_parts(cfg, action_spec, device)
+    policy_net, value_net = _torsos(cfg, network, obs_shape, outputs)
+    if cfg.algo.init == "orthogonal":
         for net, gain in ((value_net, 1.0), (policy_net, 0.01)):
             orthogonal_init(net, gain)
-    policy_net, value_net = OneBatchDim(policy_net, len(obs_shape)), OneBatchDim(value_net, len(obs_shape))
+    policy_net = nn.Sequential(OneBatchDim(policy_net, len(obs_shape)), *after)
+    value_net = OneBatchDim(value_net, len(obs_shape))
     actor = ProbabilisticActor(
-        TensorDictModule(policy_net, in_keys=["observation"], out_keys=["logits"]),
-        in_keys=["logits"],
-        distribution_class=_distribution(algo.distribution, action_spec),
+        TensorDictModule(policy_net, in_keys=["observation"], out_keys=param_keys),
+        in_keys=param_keys,
+        distribution_class=distribution,
+        distribution_kwargs=distribution_kwargs,
         return_log_prob=True,  # the behaviour log-probabilities PPO's ratio needs
         spec=action_spec,
     ).to(device)
     critic = ValueOperator(value_net, in_keys=["observation"]).to(device)
+    if action_spec.domain == "continuous":
+        check_finite_actions(actor, env)
     return actor, critic
 
 
 def greedy_policy(actor: ProbabilisticActor, action_spec) -> TensorDictSequential:
-    """The actor's most probable action, read off its logits without building the distribution
-    (what ``ProbabilisticActor`` returns in deterministic mode, at a fraction of the cost): the
-    evaluation loop's policy, where each step's overhead is the price."""
-    logits_module = actor[0]  # observation -> logits
+    """The policy's deterministic action, computed from the distribution's parameters without
+    building the distribution (what ``ProbabilisticActor`` returns in deterministic mode, at a
+    fraction of the cost): the evaluation loop's policy, where each step's overhead is the price.
+
+    Discrete: the most probable action. ``tanh_normal``: the squashed mean. ``normal``: the mean,
+    clipped to the bounds (what the env would receive)."""
+    params = actor[0]  # observation -> logits, or loc and scale
+    if action_spec.domain == "continuous":
+        low, high = (bound.to(next(actor.parameters()).device) for bound in action_bounds(action_spec))
+        if actor[-1].distribution_class is TanhNormal:
+            def deterministic(loc: torch.Tensor) -> torch.Tensor:
+                return low + (high - low) * (torch.tanh(loc) + 1) / 2
+        else:
+            def deterministic(loc: torch.Tensor) -> torch.Tensor:
+                return torch.maximum(torch.minimum(loc, high), low)
+        return TensorDictSequential(params, TensorDictModule(deterministic, in_keys=["loc"], out_keys=["action"]))
     one_hot = not isinstance(action_spec, CategoricalSpec)
 
     def most_probable(logits: torch.Tensor) -> torch.Tensor:
@@ -129,7 +204,7 @@ def greedy_policy(actor: ProbabilisticActor, action_spec) -> TensorDictSequentia
         action = nn.functional.one_hot(best, logits.shape[-1]) if one_hot else best
         return action.to(action_spec.dtype)
 
-    return TensorDictSequential(logits_module, TensorDictModule(most_probable, in_keys=["logits"], out_keys=["action"]))
+    return TensorDictSequential(params, TensorDictModule(most_probable, in_keys=["logits"], out_keys=["action"]))
 
 
 def advantage_estimator(algo: DictConfig, critic: ValueOperator, kind: str):
