@@ -5,13 +5,15 @@ Two sections, run by hand on an otherwise idle machine (not in CI):
 * **throughput**: env steps per second of each batched env (cartpole, gridworld, and the pixel
   games once they exist) at batch sizes 1, 64 and 4096, stepping random actions through the
   TorchRL env (``env.rollout``).
-* **solve**: time-to-solve CartPole-v1 for DQN and PPO with their default configs: the
-  wall-clock until a 20-episode deterministic evaluation reaches 475, per seed (median and
-  worst), and each run's peak memory. When the ``bench`` extra (stable-baselines3) is
-  installed, SB3 runs the same seeds with rl-zoo's tuned hyperparameters in the same
-  benchmark, evaluated the same way (20 deterministic episodes, at the same frame interval as
-  deeprl's default config). Every run is its own process, one after another, and every run of
-  both frameworks gets the same torch thread count (``--threads``, default 1, deeprl's ``auto``).
+* **solve**: time-to-solve one task (``--task``): CartPole-v1 for DQN and PPO, or Pendulum-v1 for
+  PPO, SAC and TD3, with deeprl's default configs (``configs/tuned/<algo>-<task>.yaml``): the
+  wall-clock until a 20-episode deterministic evaluation reaches the env's ``solved_return``
+  (475; -200), per seed (median and worst), and each run's peak memory. When the ``bench`` extra
+  (stable-baselines3) is installed, SB3 runs the same seeds with rl-zoo's tuned hyperparameters
+  in the same benchmark, evaluated the same way (20 deterministic episodes, each copy's first,
+  at the same frame interval as deeprl's config). Every run is its own process, one after
+  another, and every run of both frameworks gets the same torch thread count (``--threads``,
+  default 1, deeprl's ``auto``).
 
 For both frameworks the table gives the time to the first solving evaluation with and without
 the time spent evaluating, and the training-only time of SB3's whole rl-zoo budget (its
@@ -19,6 +21,7 @@ usual "100k steps" figure).
 
     python -m deeprl.bench                           # everything, seeds 0 1 2
     python -m deeprl.bench --sections solve --algos ppo --seeds 0 1 2 3 4
+    python -m deeprl.bench --sections solve --task pendulum --seeds 0 1 2
     python -m deeprl.bench --sections throughput --no-sb3
     python -m deeprl.bench --sections solve --algos ppo --no-sb3 -- algo.epochs=4   # deeprl with overrides
 
@@ -37,18 +40,38 @@ import sys
 import time
 from pathlib import Path
 
-SOLVED = 475.0
 EVAL_EPISODES = 20
 
-# rl-zoo's tuned CartPole-v1 hyperparameters (hyperparams/ppo.yml, hyperparams/dqn.yml).
+# The tasks the solve section runs: deeprl's env, Gymnasium's id for SB3, the algorithms compared.
+# "Solved" is each env's own solved_return (CartPole-v1: 475; Pendulum-v1: -200), read from deeprl's config.
+TASKS = {
+    "cartpole": dict(gym_id="CartPole-v1", algos=("ppo", "dqn")),
+    "pendulum": dict(gym_id="Pendulum-v1", algos=("ppo", "sac", "td3")),
+    # no solved_return: the comparison is the final evaluation after the budget, and its wall-clock
+    "mujoco": dict(gym_id="HalfCheetah-v5", algos=("sac",)),
+}
+
+# rl-zoo's tuned hyperparameters (hyperparams/{ppo,dqn,sac,td3}.yml), keyed (algo, task). TD3's
+# noise_std is rl-zoo's absolute Gaussian action noise; SB3's other defaults stand (SAC: [256, 256],
+# batch 256, one gradient step per frame after 100 random ones).
 RL_ZOO = {
-    "ppo": dict(n_envs=8, n_timesteps=100_000, kwargs=dict(
+    ("ppo", "cartpole"): dict(n_envs=8, n_timesteps=100_000, kwargs=dict(
         n_steps=32, batch_size=256, gae_lambda=0.8, gamma=0.98, n_epochs=20, ent_coef=0.0,
         learning_rate="lin_0.001", clip_range="lin_0.2")),
-    "dqn": dict(n_envs=1, n_timesteps=50_000, kwargs=dict(
+    ("dqn", "cartpole"): dict(n_envs=1, n_timesteps=50_000, kwargs=dict(
         learning_rate=2.3e-3, batch_size=64, buffer_size=100_000, learning_starts=1000, gamma=0.99,
         target_update_interval=10, train_freq=256, gradient_steps=128, exploration_fraction=0.16,
         exploration_final_eps=0.04, policy_kwargs=dict(net_arch=[256, 256]))),
+    ("ppo", "pendulum"): dict(n_envs=4, n_timesteps=100_000, kwargs=dict(
+        n_steps=1024, gae_lambda=0.95, gamma=0.9, n_epochs=10, ent_coef=0.0, learning_rate=1e-3,
+        clip_range=0.2, use_sde=True, sde_sample_freq=4)),
+    ("sac", "pendulum"): dict(n_envs=1, n_timesteps=20_000, kwargs=dict(learning_rate=1e-3)),
+    ("td3", "pendulum"): dict(n_envs=1, n_timesteps=20_000, noise_std=0.1, kwargs=dict(
+        gamma=0.98, buffer_size=200_000, learning_starts=10_000, gradient_steps=-1, train_freq=(1, "episode"),
+        learning_rate=1e-3, policy_kwargs=dict(net_arch=[400, 300]))),
+    # rl-zoo's HalfCheetah (mujoco-defaults): SB3's SAC defaults and 10k random steps, over 100k
+    # steps here (rl-zoo's budget is 1M); deeprl runs the same budget (total_frames=100000)
+    ("sac", "mujoco"): dict(n_envs=1, n_timesteps=100_000, kwargs=dict(learning_starts=10_000)),
 }
 
 
@@ -115,49 +138,64 @@ def _run_child(module: str, args: list[str], peak_file: Path) -> tuple[int, floa
     return proc.returncode, seconds, peak
 
 
-def deeprl_solve(algo: str, seed: int, out: Path, overrides: list[str] = ()) -> dict:
+def deeprl_solve(algo: str, task: str, seed: int, out: Path, overrides: list[str] = ()) -> dict:
     run_dir = out / f"deeprl-{algo}-s{seed}"
-    code, process_s, peak = _run_child("deeprl.train", [f"algo={algo}", "env=cartpole", f"seed={seed}",
+    code, process_s, peak = _run_child("deeprl.train", [f"algo={algo}", f"env={task}", f"seed={seed}",
                                         f"hydra.run.dir={run_dir}", "progress=off", *overrides],
                                        out / f"deeprl-{algo}-s{seed}.peak")
     if code != 0:
         raise SystemExit(f"deeprl.bench: deeprl {algo} seed {seed} failed (exit {code})")
     s = json.loads((run_dir / "summary.json").read_text())
-    solved_at = s["solve_seconds"]  # the first evaluation that reached 475
+    solved_at = s["solve_seconds"]  # the first evaluation that reached the env's solved_return
     return {"framework": "deeprl", "algo": algo, "seed": seed, "time_to_solve": solved_at,
             "time_to_solve_no_eval": None if solved_at is None else solved_at - s["solve_eval_seconds"],
             "frames_to_solve": s["solve_frames"],
-            "final_eval": s["eval_return_mean"], "budget_train_seconds": None,
+            "final_eval": s["eval_return_mean"],
+            # the whole budget's training time where the run did not stop early
+            "budget_train_seconds": None if s["stopped_on_solve"] else s["wall_seconds"] - s["eval_seconds"],
             "peak_mib": peak, "process_seconds": process_s}
 
 
-def sb3_solve(algo: str, seed: int, out: Path, eval_interval: int, threads: int) -> dict:
+def sb3_solve(algo: str, task: str, seed: int, out: Path, eval_interval: int, threads: int) -> dict:
     result = out / f"sb3-{algo}-s{seed}.json"
-    code, process_s, peak = _run_child("deeprl.bench", ["--sb3-child", algo, str(seed), str(eval_interval),
+    code, process_s, peak = _run_child("deeprl.bench", ["--sb3-child", algo, task, str(seed), str(eval_interval),
                                         str(result), str(threads)], out / f"sb3-{algo}-s{seed}.peak")
     if code != 0:
         raise SystemExit(f"deeprl.bench: SB3 {algo} seed {seed} failed (exit {code})")
     return {**json.loads(result.read_text()), "peak_mib": peak, "process_seconds": process_s}
 
 
-def sb3_child(algo: str, seed: int, eval_interval: int, result: str, threads: int) -> None:
-    """One SB3 run with rl-zoo's hyperparameters over its whole budget, evaluating every
-    ``eval_interval`` frames, on deeprl's thread count; records when the first evaluation reached 475."""
-    import torch
-    from stable_baselines3 import DQN, PPO
-    from stable_baselines3.common.callbacks import BaseCallback
-    from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.evaluation import evaluate_policy
+def _sb3_model(algo: str, task: str, env, seed: int):
+    """SB3's ``algo`` with rl-zoo's hyperparameters for ``task`` on ``env``."""
+    import numpy as np
+    import stable_baselines3
+    from stable_baselines3.common.noise import NormalActionNoise
 
-    torch.set_num_threads(threads)
-    spec = RL_ZOO[algo]
+    spec = RL_ZOO[(algo, task)]
     kwargs = dict(spec["kwargs"])
     for key in ("learning_rate", "clip_range"):  # rl-zoo's "lin_x": x * remaining progress
         if isinstance(kwargs.get(key), str):
             start_value = float(kwargs[key].split("_")[1])
             kwargs[key] = lambda progress, v=start_value: progress * v
-    env = make_vec_env("CartPole-v1", n_envs=spec["n_envs"], seed=seed)
-    eval_env = make_vec_env("CartPole-v1", n_envs=EVAL_EPISODES, seed=seed + 1_000_000)
+    if "noise_std" in spec:
+        n = env.action_space.shape[-1]
+        kwargs["action_noise"] = NormalActionNoise(np.zeros(n), spec["noise_std"] * np.ones(n))
+    return getattr(stable_baselines3, algo.upper())("MlpPolicy", env, seed=seed, verbose=0, device="cpu", **kwargs)
+
+
+def sb3_child(algo: str, task: str, seed: int, eval_interval: int, result: str, threads: int) -> None:
+    """One SB3 run with rl-zoo's hyperparameters over its whole budget, evaluating every
+    ``eval_interval`` frames, on deeprl's thread count; records when the first evaluation solved the task."""
+    import torch
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.evaluation import evaluate_policy
+
+    torch.set_num_threads(threads)
+    spec, gym_id, solved = RL_ZOO[(algo, task)], TASKS[task]["gym_id"], _solved_return(task)
+    env = make_vec_env(gym_id, n_envs=spec["n_envs"], seed=seed)
+    # evaluate_policy spreads the 20 episodes over the 20 copies: each copy's first episode
+    eval_env = make_vec_env(gym_id, n_envs=EVAL_EPISODES, seed=seed + 1_000_000)
 
     class Clock(BaseCallback):
         def __init__(self):
@@ -171,14 +209,14 @@ def sb3_child(algo: str, seed: int, eval_interval: int, result: str, threads: in
                 t = time.monotonic()
                 mean, _ = evaluate_policy(self.model, eval_env, n_eval_episodes=EVAL_EPISODES, deterministic=True)
                 self.eval_seconds += time.monotonic() - t
-                if self.solved is None and mean >= SOLVED:
+                if self.solved is None and solved is not None and mean >= solved:
                     elapsed = time.monotonic() - self.start
                     self.solved = {"time_to_solve": elapsed, "time_to_solve_no_eval": elapsed - self.eval_seconds,
                                    "frames_to_solve": self.num_timesteps}
             return True
 
     clock = Clock()
-    model = (PPO if algo == "ppo" else DQN)("MlpPolicy", env, seed=seed, verbose=0, device="cpu", **kwargs)
+    model = _sb3_model(algo, task, env, seed)
     model.learn(spec["n_timesteps"], callback=clock)
     budget = time.monotonic() - clock.start - clock.eval_seconds
     final, _ = evaluate_policy(model, eval_env, n_eval_episodes=EVAL_EPISODES, deterministic=True)
@@ -187,10 +225,17 @@ def sb3_child(algo: str, seed: int, eval_interval: int, result: str, threads: in
                                         "final_eval": float(final), "budget_train_seconds": budget}))
 
 
-def _eval_interval(algo: str, overrides: list[str] = ()) -> int:
+def _solved_return(task: str) -> float | None:
     from deeprl.train import resolve_config
 
-    return int(resolve_config([f"algo={algo}", "env=cartpole", *overrides]).eval.interval_frames)
+    solved = resolve_config([f"env={task}"]).env.solved_return
+    return None if solved is None else float(solved)
+
+
+def _eval_interval(algo: str, task: str, overrides: list[str] = ()) -> int:
+    from deeprl.train import resolve_config
+
+    return int(resolve_config([f"algo={algo}", f"env={task}", *overrides]).eval.interval_frames)
 
 
 # ---- the table ------------------------------------------------------------------------------
@@ -252,18 +297,17 @@ def markdown(throughput_rows: list[dict], solve_rows: list[dict], summary: list[
     return "\n".join(lines) + "\n"
 
 
-def main(argv: list[str] | None = None) -> None:
-    argv = sys.argv[1:] if argv is None else argv
-    if argv[:1] == ["--sb3-child"]:
-        algo, seed, interval, result, threads = argv[1:6]
-        sb3_child(algo, int(seed), int(interval), result, int(threads))
-        return
+def _arguments(argv: list[str]) -> argparse.Namespace:
     parser = argparse.ArgumentParser(prog="python -m deeprl.bench", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--sections", nargs="+", default=["throughput", "solve"], choices=["throughput", "solve"])
     parser.add_argument("--envs", nargs="+", default=["cartpole", "gridworld", "breakout"])
     parser.add_argument("--batch-sizes", nargs="+", type=int, default=[1, 64, 4096])
-    parser.add_argument("--algos", nargs="+", default=["ppo", "dqn"], choices=["ppo", "dqn"])
+    parser.add_argument("--task", default="cartpole", choices=sorted(TASKS),
+                        help="the solve section's env: cartpole (ppo, dqn), pendulum (ppo, sac, td3) or mujoco "
+                             "(HalfCheetah-v5: sac)")
+    parser.add_argument("--algos", nargs="+", default=None, choices=sorted({a for t in TASKS.values() for a in t["algos"]}),
+                        help="default: the task's algorithms")
     parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
     parser.add_argument("--no-sb3", action="store_true", help="skip Stable-Baselines3 even if installed")
     parser.add_argument("--threads", type=int, default=1,
@@ -271,6 +315,42 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--out", default="runs/bench", help="directory for runs, bench.md and bench.json")
     parser.add_argument("overrides", nargs="*", help="key=value overrides for deeprl's runs (after --)")
     args = parser.parse_args(argv)
+    args.algos = args.algos or list(TASKS[args.task]["algos"])
+    if missing := [a for a in args.algos if a not in TASKS[args.task]["algos"]]:
+        parser.error(f"--algos: {', '.join(missing)} not compared on {args.task}; expected some of "
+                     f"{', '.join(TASKS[args.task]['algos'])}")
+    return args
+
+
+def solve_section(args: argparse.Namespace, intervals: dict[str, int], out: Path) -> list[dict]:
+    """Each algorithm's seeds, deeprl then SB3 for each seed, one process after another."""
+    try:
+        import stable_baselines3  # noqa: F401
+
+        with_sb3 = not args.no_sb3
+    except ImportError:
+        with_sb3 = False
+        print("solve: stable-baselines3 not installed (pip install -e '.[bench]'); deeprl only", flush=True)
+    rows: list[dict] = []
+    for algo in args.algos:
+        for seed in args.seeds:
+            runs = [deeprl_solve(algo, args.task, seed, out, [f"threads={args.threads}", *args.overrides])]
+            if with_sb3:
+                runs.append(sb3_solve(algo, args.task, seed, out, intervals[algo], args.threads))
+            for r in runs:
+                print(f"solve: {r['framework']} {algo} seed {seed}: time to solve {_fmt(r['time_to_solve'])} s "
+                      f"(final eval {r['final_eval']:.1f}, peak {r['peak_mib']:.0f} MiB)", flush=True)
+            rows += runs
+    return rows
+
+
+def main(argv: list[str] | None = None) -> None:
+    argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["--sb3-child"]:
+        algo, task, seed, interval, result, threads = argv[1:7]
+        sb3_child(algo, task, int(seed), int(interval), result, int(threads))
+        return
+    args = _arguments(argv)
     # deeprl's eval interval per algo (SB3 evaluates at the same one); a bad override fails here, in
     # one line, before any run
     from deeprl.config import ConfigError
@@ -278,7 +358,7 @@ def main(argv: list[str] | None = None) -> None:
     intervals = {}
     for algo in args.algos if "solve" in args.sections else ():
         try:
-            intervals[algo] = _eval_interval(algo, args.overrides)
+            intervals[algo] = _eval_interval(algo, args.task, args.overrides)
         except ConfigError as err:
             raise SystemExit(f"deeprl.bench: algo={algo}: {err}") from None
     out = Path(args.out) / time.strftime("%Y-%m-%d_%H-%M-%S")
@@ -288,31 +368,13 @@ def main(argv: list[str] | None = None) -> None:
     apply_threads(args.threads)  # the throughput section runs in this process
 
     throughput_rows = throughput(args.envs, args.batch_sizes) if "throughput" in args.sections else []
-    solve_rows: list[dict] = []
-    if "solve" in args.sections:
-        try:
-            import stable_baselines3  # noqa: F401
-
-            with_sb3 = not args.no_sb3
-        except ImportError:
-            with_sb3 = False
-            print("solve: stable-baselines3 not installed (pip install -e '.[bench]'); deeprl only", flush=True)
-        for algo in args.algos:
-            interval = intervals[algo]
-            for seed in args.seeds:
-                runs = [deeprl_solve(algo, seed, out, [f"threads={args.threads}", *args.overrides])]
-                if with_sb3:
-                    runs.append(sb3_solve(algo, seed, out, interval, args.threads))
-                for r in runs:
-                    print(f"solve: {r['framework']} {algo} seed {seed}: time to solve {_fmt(r['time_to_solve'])} s "
-                          f"(final eval {r['final_eval']:.1f}, peak {r['peak_mib']:.0f} MiB)", flush=True)
-                solve_rows += runs
+    solve_rows = solve_section(args, intervals, out) if "solve" in args.sections else []
     summary = summarise(solve_rows)
     table = markdown(throughput_rows, solve_rows, summary)
     (out / "bench.md").write_text(table)
     (out / "bench.json").write_text(json.dumps(
-        {"throughput": throughput_rows, "solve": solve_rows, "summary": summary, "deeprl_overrides": args.overrides,
-         "threads": args.threads},
+        {"throughput": throughput_rows, "task": args.task, "solve": solve_rows, "summary": summary,
+         "deeprl_overrides": args.overrides, "threads": args.threads},
         indent=2))
     print("\n" + table + f"\nwritten: {out / 'bench.md'}, {out / 'bench.json'}")
 

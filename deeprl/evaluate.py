@@ -25,7 +25,7 @@ def evaluate_run(run_dir: str | Path, episodes: int = 20, network=None, seed: in
     from torchrl.checkpoint import Checkpoint
 
     from deeprl.checkpoints import newest_verified
-    from deeprl.envs import env_kwargs, make_env
+    from deeprl.envs import env_checkpoint_components, env_kwargs, freeze_observation_statistics, make_env
     from deeprl.run import CHECKPOINT_DIR, evaluate_policy, seed_everything
 
     if not isinstance(episodes, int) or isinstance(episodes, bool) or episodes < 1:
@@ -41,10 +41,15 @@ def evaluate_run(run_dir: str | Path, episodes: int = 20, network=None, seed: in
     apply_threads(cfg.get("threads", "auto"))  # runs from before the threads key have none
     seed_everything(seed)
     device = resolve_device(cfg.device if cfg.device != "cuda" or torch.cuda.is_available() else "cpu")
-    env = make_env(cfg.env.name, episodes, device, seed=seed, **env_kwargs(cfg.env))
+    params = env_kwargs(cfg.env)
+    if "reward_scale" in params:  # returns in the task's own units, as in training's evaluations
+        params["reward_scale"] = 1.0
+    env = make_env(cfg.env.name, episodes, device, seed=seed, **params)
     agent = algorithm(cfg.algo.name)(cfg, env, network)
-    policy, components = agent.eval_policy(), agent.eval_components()
+    # the env's own state too: a normalising env's observation statistics, frozen after loading
+    policy, components = agent.eval_policy(), {**agent.eval_components(), **env_checkpoint_components(env)}
     Checkpoint(**components).load(path, components=set(components), map_location=device)
+    freeze_observation_statistics(env)
     return evaluate_policy(env, policy, int(cfg.env.get("max_episode_steps", 10_000)))
 
 

@@ -27,7 +27,7 @@ from torchrl.envs import EnvBase, ExplorationType, set_exploration_type
 
 from deeprl.checkpoints import DIGESTS, FREE_SPACE, NoSpace, add_file_digests, newest_verified, remove_stale_staging
 from deeprl.config import CONFIG_FILE, ConfigError, resolve_device
-from deeprl.envs import ENVS, env_kwargs, make_env
+from deeprl.envs import ENVS, env_kwargs, make_env, share_observation_statistics
 
 SUMMARY_FILE = "summary.json"
 LOG_FILE = "train.log"
@@ -152,7 +152,10 @@ def seeded_envs(cfg: DictConfig) -> tuple[EnvBase, EnvBase]:
     env = make_env(cfg.env.name, cfg.env.num_envs, device, seed=cfg.seed, **params)
     if "life_loss_terminal" in params:  # a lost life ends an episode in training only
         params["life_loss_terminal"] = False
+    if "reward_scale" in params:  # evaluation returns are in the task's own units
+        params["reward_scale"] = 1.0
     eval_env = make_env(cfg.env.name, cfg.eval.episodes, device, seed=cfg.seed + cfg.eval.seed_offset, **params)
+    share_observation_statistics(env, eval_env)  # a normalising env's running statistics, frozen in eval_env
     return env, eval_env
 
 

@@ -37,3 +37,20 @@ def test_a_bad_override_is_refused_in_one_line_before_any_run(tmp_path):
     assert proc.stderr.strip().splitlines()[-1].startswith("deeprl.bench: algo=ppo: algo.epochz")
     assert "Traceback" not in proc.stderr
     assert not any(tmp_path.rglob("summary.json"))
+
+
+def test_an_algorithm_the_task_does_not_compare_is_refused_in_one_line(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "deeprl.bench", "--sections", "solve", "--task", "pendulum",
+                           "--algos", "dqn", "--no-sb3", "--out", str(tmp_path)], capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 2
+    assert proc.stderr.strip().splitlines()[-1].endswith(
+        "error: --algos: dqn not compared on pendulum; expected some of ppo, sac, td3")
+    assert not any(tmp_path.rglob("summary.json"))
+
+
+def test_every_compared_pair_has_rl_zoo_hyperparameters_for_sb3():
+    from deeprl.bench import RL_ZOO, TASKS, _solved_return
+
+    assert {(a, t) for t, task in TASKS.items() for a in task["algos"]} == set(RL_ZOO)
+    assert (_solved_return("cartpole"), _solved_return("pendulum")) == (475.0, -200.0)

@@ -130,10 +130,25 @@ class AtariKeys:
     life_loss_terminal: bool = key(True, BOOL, "a lost life ends the training episode (training env only)")
 
 
+@dataclass
+class MujocoKeys:
+    """A Gymnasium MuJoCo task (pip install -e ".[mujoco]"; deeprl/envs/mujoco.py), its copies in a
+    SyncVectorEnv, float32 observations; optional running observation normalisation (its statistics
+    in every checkpoint) and a reward scale for the learner (returns stay in the task's units)."""
+
+    name: str = key("mujoco", Rule("str"), "the env")
+    id: str = key("HalfCheetah-v5", Rule("str"), "any Gymnasium MuJoCo id: HalfCheetah-v5, Hopper-v5, Ant-v5, ...")
+    num_envs: int = key(1, INT(1), "copies stepped one after another in a SyncVectorEnv")
+    max_episode_steps: int = key(1000, INT(1), "Gymnasium's TimeLimit: truncation")
+    solved_return: float | None = key(None, MAYBE_FLOAT, "the mean greedy return that counts as solved (null: none)")
+    normalize_observations: bool = key(False, BOOL, "standardise observations by running statistics (TorchRL VecNormV2)")
+    reward_scale: float = key(1.0, FLOAT(0.0, low_open=True), "the learner's reward is the task's times this")
+
+
 ENV_KEYS: dict[str, type] = {
     "cartpole": CartPoleKeys, "cartpole_gym": CartPoleGymKeys, "pendulum": PendulumKeys, "pendulum_gym": PendulumGymKeys,
     "catch": CatchKeys, "breakout": BreakoutKeys,
-    "freeway": FreewayKeys, "space_invaders": SpaceInvadersKeys, "atari": AtariKeys,
+    "freeway": FreewayKeys, "space_invaders": SpaceInvadersKeys, "atari": AtariKeys, "mujoco": MujocoKeys,
 }
 
 

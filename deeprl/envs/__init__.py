@@ -35,6 +35,8 @@ from deeprl.envs.course import COURSE_MDPS
 from deeprl.envs.mdp import TabularMDP
 from deeprl.envs.minatar.games import GAMES
 from deeprl.envs.minatar.games import register_gym_envs as register_pixel_gym_envs
+from deeprl.envs.mujoco import checkpoint_components as env_checkpoint_components
+from deeprl.envs.mujoco import freeze_observation_statistics, make_mujoco, share_observation_statistics
 from deeprl.envs.pendulum import PendulumEnv
 from deeprl.envs.render import atari_frame, cartpole_frame, pendulum_frame, pixel_frame
 from deeprl.envs.tabular_env import TabularEnv, register_gym_envs
@@ -53,7 +55,7 @@ class EnvInfo:
     frame: Callable | None = None  # one copy's observation -> RGB frame, for evaluation videos
 
 
-def _gym_vector(env_id: str, num_envs: int, device: str, **make_kwargs) -> EnvBase:
+def gym_vector(env_id: str, num_envs: int, device: str, **make_kwargs) -> EnvBase:
     # SyncVectorEnv steps the copies in this process: on 2 cores it beats subprocesses, and
     # SAME_STEP autoreset puts the true final observation in ("next", obs), so truncated
     # transitions bootstrap from the real last state, not from the reset state.
@@ -74,7 +76,7 @@ def _cartpole(num_envs: int, device: str, max_episode_steps: int):
 
 def _cartpole_gym(num_envs: int, device: str, max_episode_steps: int):
     # Gymnasium's TimeLimit truncates; make_env adds no limit of its own.
-    return _gym_vector("CartPole-v1", num_envs, device, max_episode_steps=max_episode_steps), None
+    return gym_vector("CartPole-v1", num_envs, device, max_episode_steps=max_episode_steps), None
 
 
 def _pendulum(num_envs: int, device: str, max_episode_steps: int, g: float, max_torque: float):
@@ -83,7 +85,7 @@ def _pendulum(num_envs: int, device: str, max_episode_steps: int, g: float, max_
 
 def _pendulum_gym(num_envs: int, device: str, max_episode_steps: int):
     # Gymnasium's TimeLimit truncates; GymWrapper reads the float64 rewards as float32, as the torch pendulum's
-    return _gym_vector("Pendulum-v1", num_envs, device, max_episode_steps=max_episode_steps), None
+    return gym_vector("Pendulum-v1", num_envs, device, max_episode_steps=max_episode_steps), None
 
 
 def make_mdp(name: str, **params) -> TabularMDP:
@@ -115,6 +117,10 @@ def _pixel(name: str):
     return build
 
 
+def _mujoco(num_envs: int, device: str, max_episode_steps: int, **params):
+    return make_mujoco(num_envs, device, max_episode_steps=max_episode_steps, **params), None
+
+
 def _atari(num_envs: int, device: str, max_episode_steps: int, **params):
     from deeprl.envs.atari import make_atari  # ale-py is optional (the atari extra)
 
@@ -137,6 +143,7 @@ ENVS: dict[str, EnvInfo] = {
     "pendulum": EnvInfo("pendulum", _pendulum, "Pendulum-v1's dynamics in torch, batched (3 floats, a torque in [-2, 2])",
                         pendulum_frame),
     "pendulum_gym": EnvInfo("pendulum_gym", _pendulum_gym, "Gymnasium Pendulum-v1 in a SyncVectorEnv", pendulum_frame),
+    "mujoco": EnvInfo("mujoco", _mujoco, "A Gymnasium MuJoCo task (env.id: HalfCheetah-v5, ...) in a SyncVectorEnv"),
     "atari": EnvInfo("atari", _atari, "Atari 2600 through ale-py with the DQN preprocessing (84x84x4)", atari_frame),
 }
 register_gym_envs()
@@ -169,7 +176,7 @@ def make_env(
         raise ValueError(f"num_envs: expected an integer >= 1, got {num_envs}")
     base, time_limit = ENVS[name].builder(num_envs=num_envs, device=str(device), **{**env_defaults(name), **kwargs})
     env = base if isinstance(base, TransformedEnv) else TransformedEnv(base)
-    if "step_count" not in env.base_env.observation_spec.keys():  # the torch envs keep their own books
+    if "step_count" not in env.observation_spec.keys():  # the torch envs (and mujoco's builder) keep their own books
         env.append_transform(RewardSum())
         env.append_transform(StepCounter(max_steps=time_limit))  # a time limit truncates, never terminates
     if seed is not None:
@@ -182,4 +189,5 @@ def env_kwargs(env_cfg) -> dict:
     return {k: v for k, v in env_cfg.items() if k not in ENV_SHARED_KEYS}
 
 
-__all__ = ["make_env", "make_mdp", "env_names", "env_kwargs", "ENVS"]
+__all__ = ["make_env", "make_mdp", "env_names", "env_kwargs", "ENVS", "env_checkpoint_components",
+           "freeze_observation_statistics", "share_observation_statistics"]

@@ -7,6 +7,7 @@ from __future__ import annotations
 from torchrl.data import LazyTensorStorage, ReplayBuffer
 
 from deeprl.config import resolve_device
+from deeprl.envs import env_checkpoint_components
 from deeprl.loops import compiled_update, course_scorer, make_collector, mean_scalars, new_state
 from deeprl.run import Evaluator, Run, Session, save_filled_part_only, whole_batches
 
@@ -20,7 +21,8 @@ def train(agent, run: Run, env, eval_env) -> dict:
     save_filled_part_only(replay_buffer.storage)  # checkpoints hold the transitions, not the capacity
 
     # ---- checkpointing (restores everything when resuming), evaluation, bookkeeping ---------
-    state = run.checkpointing(new_state(), **agent.checkpoint_components(), replay_buffer=replay_buffer)
+    state = run.checkpointing(new_state(), **agent.checkpoint_components(), **env_checkpoint_components(env),
+                              replay_buffer=replay_buffer)
     evaluator = Evaluator(cfg, run, eval_env, agent.eval_policy(), state, device, scorer=course_scorer(cfg))
     session = Session(cfg, run, env, state, evaluator)
     collector = make_collector(  # whole batches: Session rounds the budget up, and the warm-up here

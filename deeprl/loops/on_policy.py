@@ -9,6 +9,7 @@ import torch
 from tensordict import TensorDict
 
 from deeprl.config import resolve_device
+from deeprl.envs import env_checkpoint_components
 from deeprl.loops import compiled_update, course_scorer, make_collector, mean_scalars, new_state
 from deeprl.run import Evaluator, Run, Session
 
@@ -16,10 +17,7 @@ from deeprl.run import Evaluator, Run, Session
 def train(agent, run: Run, env, eval_env) -> dict:
     cfg = agent.cfg
     device = resolve_device(cfg.device)
-    components = {"actor": agent.actor, "optimizer": agent.optimizer}
-    if agent.critic is not None:
-        components["critic"] = agent.critic
-    state = run.checkpointing(new_state(), **components)
+    state = run.checkpointing(new_state(), **agent.checkpoint_components(), **env_checkpoint_components(env))
     scorer = course_scorer(cfg)
     evaluator = Evaluator(cfg, run, eval_env, agent.eval_policy(), state, device, scorer=scorer)
     session = Session(cfg, run, env, state, evaluator)
