@@ -63,6 +63,9 @@ class PPO(OnPolicyAlgorithm):
             self.critic,
             clip_epsilon=algo.clip_epsilon,
             entropy_coeff=algo.entropy_coef,
+            # no entropy term at all without its bonus: a TanhNormal's entropy is a Monte Carlo estimate (one
+            # more sample and log-prob per step, a quarter of a PPO step on Pendulum)
+            entropy_bonus=algo.entropy_coef > 0,
             critic_coeff=algo.value_coef,
             loss_critic_type=algo.value_loss,
             normalize_advantage=algo.normalize_advantage,  # per minibatch, inside the loss

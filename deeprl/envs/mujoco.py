@@ -18,6 +18,7 @@ truncated episode is kept for its bootstrap), float64 observations are cast to f
 
 from __future__ import annotations
 
+import logging
 import warnings
 
 import torch
@@ -32,9 +33,13 @@ def make_mujoco(num_envs: int, device: str, id: str, max_episode_steps: int, nor
     from deeprl.envs import gym_vector
 
     try:
-        import mujoco  # noqa: F401  (the extra; Gymnasium's own error names a different package)
+        import mujoco  # the extra; Gymnasium's own error names a different package
     except ImportError:
         raise ConfigError('env=mujoco: needs the mujoco extra: pip install -e ".[mujoco]"') from None
+    # MuJoCo prints its warnings to stderr and appends them to MUJOCO_LOG.TXT in the working
+    # directory; through Python's logging instead, without the deprecation that MuJoCo >= 3.3 raises
+    # for every env built from Gymnasium's own model files ('settotalmass'), which no user can act on.
+    mujoco.set_mju_user_warning(_log_mujoco_warning)
     try:
         base = gym_vector(id, num_envs, device, max_episode_steps=max_episode_steps)
     except Exception as err:  # gymnasium.error.NameNotFound, ... : Gymnasium's message names the id
@@ -51,6 +56,11 @@ def make_mujoco(num_envs: int, device: str, id: str, max_episode_steps: int, nor
     if reward_scale != 1.0:
         env.append_transform(RewardScaling(loc=0.0, scale=reward_scale))
     return env
+
+
+def _log_mujoco_warning(message: str) -> None:
+    if "'settotalmass' is deprecated" not in message:
+        logging.getLogger("deeprl.mujoco").warning("MuJoCo: %s", message)
 
 
 def observation_normalizer(env: EnvBase) -> VecNormV2 | None:
