@@ -286,7 +286,7 @@ class Evaluator:
             print(f"deeprl: this run first solved at {state['solve_frames']} frames; it trains on to "
                   f"total_frames={cfg.total_frames} (stop-on-solve acts on the first solve only)", flush=True)
         # Videos of an evaluation episode: at the end, and every eval.video_every evaluations.
-        self.frame = ENVS[cfg.env.name].frame if cfg.eval.video and video else None
+        self.frame = ENVS[cfg.env.name].frame_function(cfg.env, eval_env) if cfg.eval.video and video else None
         self.evaluations = 0
         self.max_steps = int(cfg.env.get("max_episode_steps", 10_000))
         self.last: float | None = None

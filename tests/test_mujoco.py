@@ -18,6 +18,22 @@ TINY = ["env=mujoco", "env.id=HalfCheetah-v5", "env.max_episode_steps=50", "tota
         "eval.interval_frames=256", "checkpoint.interval_frames=256", "network.hidden_sizes=[32,32]"]
 
 
+def _random_actions(env, steps: int) -> torch.Tensor:
+    torch.manual_seed(0)
+    return env.full_action_spec.rand((steps,)).get("action")  # [time, envs, action_dim]
+
+
+def _step_through(env, actions) -> list:
+    """Each step's ("next", ...) entries for the given [time, envs, ...] actions, from a reset."""
+    out, td = [], env.reset()
+    for action in actions:
+        td["action"] = action
+        td = env.step(td)
+        out.append(td["next"].clone())
+        td = td["next"].exclude("reward", "done", "terminated", "truncated")
+    return out
+
+
 @pytest.mark.parametrize("name", ["mujoco", "pendulum", "pendulum_gym"])
 def test_the_continuous_envs_pass_torchrl_check_env_specs(name):
     env = make_env(name, 2, seed=0, **({"normalize_observations": True, "reward_scale": 0.1} if name == "mujoco" else {}))
@@ -29,16 +45,8 @@ def test_the_continuous_envs_pass_torchrl_check_env_specs(name):
 def test_the_reward_scale_scales_what_the_learner_sees_and_not_the_logged_return():
     plain = make_env("mujoco", 2, seed=0, max_episode_steps=20)
     scaled = make_env("mujoco", 2, seed=0, max_episode_steps=20, reward_scale=0.1)
-    torch.manual_seed(0)
-    actions = plain.full_action_spec.rand((20,)).get("action").transpose(0, 1)  # [envs, time, 6]
-    ours, theirs = [], []
-    for env, out in ((plain, ours), (scaled, theirs)):
-        td = env.reset()
-        for t in range(20):
-            td["action"] = actions[:, t]
-            td = env.step(td)
-            out.append(td["next"].clone())
-            td = td["next"].exclude("reward", "done", "terminated", "truncated")
+    actions = _random_actions(plain, 20)
+    ours, theirs = _step_through(plain, actions), _step_through(scaled, actions)
     torch.testing.assert_close(theirs[5]["reward"], 0.1 * ours[5]["reward"])
     torch.testing.assert_close(theirs[-1]["episode_reward"], ours[-1]["episode_reward"])  # in the task's units
     assert ours[-1]["truncated"].all() and not ours[-1]["terminated"].any()  # the 20-step TimeLimit
@@ -96,3 +104,32 @@ def test_an_unknown_mujoco_id_is_refused_in_one_line(tmp_path):
     assert len(lines) == 1 and lines[0].startswith(
         "deeprl: error: env.id: expected a Gymnasium MuJoCo id such as HalfCheetah-v5, got 'HalfCheeta-v5'"), proc.stderr
     assert not (tmp_path / "run").exists()
+
+
+def test_td3_trains_on_mujoco_with_its_tuned_config_through_the_cli(tmp_path):
+    run_dir = tmp_path / "run"
+    proc = run_cli("deeprl.train", "algo=td3", f"hydra.run.dir={run_dir}", *TINY)
+    assert proc.returncode == 0, proc.stderr
+    config = (run_dir / "config.yaml").read_text()
+    assert "buffer_size: 1000000" in config and "lr: 0.0003" in config  # configs/tuned/td3-mujoco.yaml
+    assert read_summary(run_dir)["frames"] == 512
+
+
+def test_an_evaluation_frame_draws_the_state_behind_a_normalised_observation():
+    import numpy as np
+
+    from deeprl.envs.mujoco import frame_function
+
+    cfg = resolve_config(["algo=sac", *TINY])
+    raw_env = make_env("mujoco", 1, seed=0, max_episode_steps=50)
+    normalising = make_env("mujoco", 1, seed=0, max_episode_steps=50, normalize_observations=True)
+    actions = _random_actions(raw_env, 12)
+    raw, normalised = _step_through(raw_env, actions), _step_through(normalising, actions)
+    draw_raw, draw_normalised = frame_function(cfg.env, raw_env, size=64), frame_function(cfg.env, normalising, size=64)
+    if draw_raw is None:
+        pytest.skip("MuJoCo cannot render on this machine (no OpenGL backend)")
+    assert not torch.allclose(normalised[-1]["observation"][0], raw[-1]["observation"][0])
+    ours, theirs = draw_normalised(normalised[-1]["observation"][0]), draw_raw(raw[-1]["observation"][0])
+    assert ours.shape == (64, 64, 3) and ours.dtype == np.uint8
+    assert np.abs(ours.astype(int) - theirs.astype(int)).mean() < 1.0  # the same state, drawn the same
+    assert np.abs(theirs.astype(int) - draw_raw(raw[0]["observation"][0]).astype(int)).mean() > 1.0  # another state

@@ -36,6 +36,7 @@ from deeprl.envs.mdp import TabularMDP
 from deeprl.envs.minatar.games import GAMES
 from deeprl.envs.minatar.games import register_gym_envs as register_pixel_gym_envs
 from deeprl.envs.mujoco import checkpoint_components as env_checkpoint_components
+from deeprl.envs.mujoco import frame_function as mujoco_frame_function
 from deeprl.envs.mujoco import freeze_observation_statistics, make_mujoco, share_observation_statistics
 from deeprl.envs.pendulum import PendulumEnv
 from deeprl.envs.render import atari_frame, cartpole_frame, pendulum_frame, pixel_frame
@@ -53,6 +54,14 @@ class EnvInfo:
     builder: Callable[..., tuple[EnvBase, int | None]]  # -> (env, time limit make_env's StepCounter applies)
     description: str
     frame: Callable | None = None  # one copy's observation -> RGB frame, for evaluation videos
+    # (env config, evaluation env) -> such a function or None: for a simulator that draws its state
+    make_frame: Callable | None = None
+
+    def frame_function(self, env_cfg, eval_env) -> Callable | None:
+        """The evaluation videos' observation -> RGB frame (None: this env has no videos)."""
+        if self.frame is not None or self.make_frame is None:
+            return self.frame
+        return self.make_frame(env_cfg, eval_env)
 
 
 def gym_vector(env_id: str, num_envs: int, device: str, **make_kwargs) -> EnvBase:
@@ -143,7 +152,8 @@ ENVS: dict[str, EnvInfo] = {
     "pendulum": EnvInfo("pendulum", _pendulum, "Pendulum-v1's dynamics in torch, batched (3 floats, a torque in [-2, 2])",
                         pendulum_frame),
     "pendulum_gym": EnvInfo("pendulum_gym", _pendulum_gym, "Gymnasium Pendulum-v1 in a SyncVectorEnv", pendulum_frame),
-    "mujoco": EnvInfo("mujoco", _mujoco, "A Gymnasium MuJoCo task (env.id: HalfCheetah-v5, ...) in a SyncVectorEnv"),
+    "mujoco": EnvInfo("mujoco", _mujoco, "A Gymnasium MuJoCo task (env.id: HalfCheetah-v5, ...) in a SyncVectorEnv",
+                      make_frame=mujoco_frame_function),
     "atari": EnvInfo("atari", _atari, "Atari 2600 through ale-py with the DQN preprocessing (84x84x4)", atari_frame),
 }
 register_gym_envs()

@@ -19,9 +19,13 @@ truncated episode is kept for its bootstrap), float64 observations are cast to f
 from __future__ import annotations
 
 import logging
+import os
 import warnings
+from typing import Callable
 
+import numpy as np
 import torch
+from tensordict import TensorDict
 from torchrl.envs import DoubleToFloat, EnvBase, RewardScaling, RewardSum, StepCounter, TransformedEnv, VecNormV2
 
 from deeprl.config import ConfigError
@@ -75,6 +79,40 @@ def share_observation_statistics(source: EnvBase, target: EnvBase) -> None:
     if ours is not None and theirs is not None:
         theirs.set_extra_state(ours.get_extra_state())  # wraps the same tensors, copies nothing
         theirs.freeze()
+
+
+def frame_function(env_cfg, eval_env: EnvBase, size: int = 160) -> Callable[[torch.Tensor], np.ndarray] | None:
+    """One copy's observation -> the simulator's picture of that state, for evaluation videos; None
+    where the task's observation does not hold its state or nothing can render here (one log line).
+
+    The observation is Gymnasium's ``observation_structure``: the joint positions (less the first
+    ``skipped_qpos``, the x (and y) position, drawn at 0: the tracking camera follows the body
+    anyway), then the joint velocities. A normalising env's observations are mapped back first."""
+    import gymnasium as gym
+
+    os.environ.setdefault("MUJOCO_GL", "egl")  # headless machines: Gymnasium's default (glfw) needs a display
+    try:
+        simulator = gym.make(env_cfg.id, render_mode="rgb_array", width=size, height=size)
+        simulator.reset(seed=0)
+        simulator.render()
+    except Exception as err:  # no OpenGL backend: mujoco.FatalError, AttributeError, ImportError, ...
+        logging.getLogger("deeprl.mujoco").warning("no evaluation videos: MuJoCo cannot render here (%s: %s)",
+                                                   type(err).__name__, str(err).splitlines()[0] if str(err) else "")
+        return None
+    structure = getattr(simulator.unwrapped, "observation_structure", None) or {}
+    if "qpos" not in structure or "qvel" not in structure:
+        return None
+    skipped, nq, nv = structure.get("skipped_qpos", 0), structure["qpos"], structure["qvel"]
+    normalizer = observation_normalizer(eval_env)
+
+    def frame(observation: torch.Tensor) -> np.ndarray:
+        if normalizer is not None:
+            observation = normalizer.denorm(TensorDict(observation=observation.unsqueeze(0)))["observation"][0]
+        values = observation.double().cpu().numpy()
+        simulator.unwrapped.set_state(np.concatenate([np.zeros(skipped), values[:nq]]), values[nq:nq + nv])
+        return simulator.render()
+
+    return frame
 
 
 def freeze_observation_statistics(env: EnvBase) -> None:
