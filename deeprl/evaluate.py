@@ -25,8 +25,8 @@ def evaluate_run(run_dir: str | Path, episodes: int = 20, network=None, seed: in
     from torchrl.checkpoint import Checkpoint
 
     from deeprl.checkpoints import newest_verified
-    from deeprl.envs import env_checkpoint_components, env_kwargs, freeze_observation_statistics, make_env
-    from deeprl.run import CHECKPOINT_DIR, evaluate_policy, seed_everything
+    from deeprl.envs import env_checkpoint_components, freeze_observation_statistics, make_env
+    from deeprl.run import CHECKPOINT_DIR, evaluate_policy, evaluation_env_kwargs, seed_everything
 
     if not isinstance(episodes, int) or isinstance(episodes, bool) or episodes < 1:
         raise ValueError(f"episodes: expected an integer >= 1, got {episodes!r}")
@@ -41,10 +41,7 @@ def evaluate_run(run_dir: str | Path, episodes: int = 20, network=None, seed: in
     apply_threads(cfg.get("threads", "auto"))  # runs from before the threads key have none
     seed_everything(seed)
     device = resolve_device(cfg.device if cfg.device != "cuda" or torch.cuda.is_available() else "cpu")
-    params = env_kwargs(cfg.env)
-    if "reward_scale" in params:  # returns in the task's own units, as in training's evaluations
-        params["reward_scale"] = 1.0
-    env = make_env(cfg.env.name, episodes, device, seed=seed, **params)
+    env = make_env(cfg.env.name, episodes, device, seed=seed, **evaluation_env_kwargs(cfg.env))
     agent = algorithm(cfg.algo.name)(cfg, env, network)
     # the env's own state too: a normalising env's observation statistics, frozen after loading
     policy, components = agent.eval_policy(), {**agent.eval_components(), **env_checkpoint_components(env)}

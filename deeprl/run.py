@@ -148,15 +148,22 @@ def seeded_envs(cfg: DictConfig) -> tuple[EnvBase, EnvBase]:
     evaluation env (one copy per evaluation episode, seeded away from the training env's seeds)."""
     seed_everything(cfg.seed)
     device = resolve_device(cfg.device)
-    params = env_kwargs(cfg.env)
-    env = make_env(cfg.env.name, cfg.env.num_envs, device, seed=cfg.seed, **params)
-    if "life_loss_terminal" in params:  # a lost life ends an episode in training only
-        params["life_loss_terminal"] = False
-    if "reward_scale" in params:  # evaluation returns are in the task's own units
-        params["reward_scale"] = 1.0
-    eval_env = make_env(cfg.env.name, cfg.eval.episodes, device, seed=cfg.seed + cfg.eval.seed_offset, **params)
+    env = make_env(cfg.env.name, cfg.env.num_envs, device, seed=cfg.seed, **env_kwargs(cfg.env))
+    eval_env = make_env(cfg.env.name, cfg.eval.episodes, device, seed=cfg.seed + cfg.eval.seed_offset,
+                        **evaluation_env_kwargs(cfg.env))
     share_observation_statistics(env, eval_env)  # a normalising env's running statistics, frozen in eval_env
     return env, eval_env
+
+
+def evaluation_env_kwargs(env_cfg) -> dict:
+    """The env parameters of an evaluation env (here and in ``deeprl.evaluate``): whole episodes and
+    the task's own rewards, whatever the training env changes for the learner."""
+    params = env_kwargs(env_cfg)
+    if "life_loss_terminal" in params:  # a lost life ends an episode in training only
+        params["life_loss_terminal"] = False
+    if "reward_scale" in params:  # the learner's reward scale; returns stay in the task's units
+        params["reward_scale"] = 1.0
+    return params
 
 
 def whole_batches(frames: int, frames_per_batch: int) -> int:

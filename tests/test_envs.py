@@ -171,3 +171,16 @@ def test_make_env_and_the_env_config_share_their_defaults():
     assert env.base_env.max_steps == env_defaults("freeway")["max_episode_steps"] == 3000  # not 1000
     assert env.base_env.sticky == 0.1
     assert make_env("freeway", max_episode_steps=7).base_env.max_steps == 7  # an argument still wins
+
+
+def test_evaluation_envs_play_whole_episodes_in_the_tasks_own_rewards():
+    """Training and deeprl.evaluate build their evaluation envs from the same parameters: no lost
+    life ends an Atari evaluation episode, and no reward scale changes a MuJoCo return."""
+    from deeprl.run import evaluation_env_kwargs
+    from deeprl.train import resolve_config
+
+    atari = resolve_config(["algo=dqn", "env=atari", "env.life_loss_terminal=true"]).env
+    mujoco = resolve_config(["algo=sac", "env=mujoco", "env.reward_scale=5", "env.normalize_observations=true"]).env
+    assert evaluation_env_kwargs(atari)["life_loss_terminal"] is False
+    assert evaluation_env_kwargs(mujoco) == {"id": "HalfCheetah-v5", "max_episode_steps": 1000,
+                                             "normalize_observations": True, "reward_scale": 1.0}
