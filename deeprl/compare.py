@@ -1,0 +1,418 @@
+"""``python -m deeprl.compare RUN_OR_SWEEP_DIR ...``: many runs -> one comparison, offline, from
+the run directories deeprl writes (``config.yaml``, ``summary.json``, ``tb/``).
+
+Runs are grouped by their config minus the seed (and minus what does not change what is learnt:
+``resume``, ``progress``, ``threads``, ``checkpoint.*``, ``eval.video*``); each group is labelled by
+the keys whose values differ between groups. Then, written to ``--out`` (default: the first
+directory given, under ``compare/``):
+
+* ``curves.png`` (and the TensorBoard image ``compare/curves`` in ``--out``/tb): a scalar tag
+  (``--tag``, default ``eval/episode_return``) per group on a common frame grid, IQM or mean over
+  the seeds (``--stat``) with a 95% stratified-bootstrap band (rliable), each seed's curve faint
+  behind it;
+* ``scores.md``, ``scores.csv``, ``scores.json``: per group the final evaluation's IQM, median,
+  mean and optimality gap (below the env's ``solved_return``) with 95% stratified-bootstrap
+  intervals (rliable), runs, seeds, failed runs, time-to-solve (median, worst), frames to solve and
+  wall-clock; and the probability that each group improves on each other group (rliable);
+* ``profile.png``: rliable's performance profile of the final scores.
+
+Runs that are still going (their ``run.lock`` is held) or that stopped without a ``summary.json``
+(crashed, killed) are listed as such and left out of the statistics, never dropped silently.
+
+``rliable`` is the ``compare`` extra (``pip install -e ".[compare]"``). rliable pins ``arch<8``,
+and arch 7 does not import beside pandas 3, so the extra pins ``pandas<3``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import fcntl
+import json
+import statistics
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from deeprl.config import ConfigError
+
+IGNORED_KEYS = ("seed", "resume", "progress", "threads", "checkpoint.", "eval.video", "hydra.")
+REPS = 2000  # bootstrap replications: the intervals' second digit is stable at this count for 3-20 seeds
+CI = 0.95
+
+
+@dataclass
+class RunRecord:
+    """One run directory: its resolved config (flattened), summary (None until it finishes) and status."""
+
+    path: Path
+    config: dict[str, Any]
+    summary: dict | None
+    status: str  # finished | diverged | running | crashed
+    curve: list[tuple[int, float]] = field(default_factory=list)
+
+    @property
+    def seed(self) -> int:
+        return int(self.config.get("seed", 0))
+
+
+def _flatten(node: Any, prefix: str = "") -> dict[str, Any]:
+    if isinstance(node, dict):
+        out: dict[str, Any] = {}
+        for k, v in node.items():
+            out.update(_flatten(v, f"{prefix}{k}."))
+        return out
+    return {prefix[:-1]: tuple(node) if isinstance(node, list) else node}
+
+
+def _is_running(run_dir: Path) -> bool:
+    """Whether a deeprl process holds the run's ``run.lock`` (deeprl.run.lock_run_dir's flock)."""
+    lock = run_dir / "run.lock"
+    if not lock.exists():
+        return False
+    with open(lock, "a+", encoding="utf-8") as handle:
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            return True
+        fcntl.flock(handle, fcntl.LOCK_UN)
+    return False
+
+
+def find_runs(dirs: list[Path]) -> list[RunRecord]:
+    """Every deeprl run directory at or below ``dirs`` (one holding ``config.yaml`` and ``train.log``)."""
+    from omegaconf import OmegaConf
+
+    seen, runs = set(), []
+    for root in dirs:
+        for config_file in sorted(Path(root).rglob("config.yaml")):
+            run_dir = config_file.parent.resolve()
+            if run_dir in seen or not (run_dir / "train.log").is_file():
+                continue
+            seen.add(run_dir)
+            config = _flatten(OmegaConf.to_container(OmegaConf.load(config_file), resolve=False))
+            summary_file = run_dir / "summary.json"
+            summary = json.loads(summary_file.read_text()) if summary_file.is_file() else None
+            if summary is not None:
+                status = "diverged" if summary.get("diverged") else "finished"
+            else:
+                status = "running" if _is_running(run_dir) else "crashed"
+            runs.append(RunRecord(run_dir, config, summary, status))
+    return runs
+
+
+def _group_key(config: dict[str, Any]) -> tuple:
+    return tuple(sorted((k, v) for k, v in config.items() if not k.startswith(IGNORED_KEYS)))
+
+
+def group_runs(runs: list[RunRecord]) -> dict[str, list[RunRecord]]:
+    """Runs grouped by config minus the seed, in a stable order, each group labelled by its algo and
+    env and by the keys whose values differ between groups of the same algo and env (what a sweep
+    varied; not an algorithm's own defaults)."""
+    groups: dict[tuple, list[RunRecord]] = {}
+    for run in runs:
+        groups.setdefault(_group_key(run.config), []).append(run)
+    configs = {key: dict(key) for key in groups}
+    labelled: dict[str, list[RunRecord]] = {}
+    for key, config in configs.items():
+        peers = [c for c in configs.values() if _same_task(c, config)]
+        varied = [k for k in sorted(config) if k not in NAMES and len({_show(c.get(k)) for c in peers}) > 1]
+        label = " ".join(f"{k}={_show(config.get(k))}" for k in (*NAMES, *varied))
+        labelled[label] = sorted(groups[key], key=lambda r: (r.seed, str(r.path)))
+    return dict(sorted(labelled.items()))
+
+
+NAMES = ("algo.name", "env.name")
+
+
+def _same_task(a: dict, b: dict) -> bool:
+    return all(a.get(k) == b.get(k) for k in NAMES)
+
+
+def _show(value: Any) -> str:
+    return "[" + ",".join(map(str, value)) + "]" if isinstance(value, tuple) else str(value)
+
+
+def read_curves(runs: list[RunRecord], tag: str) -> None:
+    """Each run's ``tag`` from its TensorBoard events, as (frames, value) pairs; one line if no run logged it."""
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    tags: set[str] = set()
+    for run in runs:
+        accumulator = EventAccumulator(str(run.path / "tb"), size_guidance={"scalars": 0})
+        accumulator.Reload()
+        logged = accumulator.Tags().get("scalars", [])
+        tags.update(logged)
+        if tag in logged:
+            run.curve = [(e.step, e.value) for e in accumulator.Scalars(tag)]
+    if not any(run.curve for run in runs):
+        raise ConfigError(f"--tag: no run logged {tag!r}; the runs logged: {', '.join(sorted(tags)) or 'nothing'}")
+
+
+# ---- statistics (rliable) -----------------------------------------------------------------
+
+
+def _rliable():
+    try:
+        from rliable import library, metrics
+    except ImportError:
+        raise ConfigError('deeprl.compare needs rliable: pip install -e ".[compare]"') from None
+    return library, metrics
+
+
+def interval_estimates(score_dict: dict, func, reps: int = REPS, seed: int = 0) -> tuple[dict, dict]:
+    """rliable's stratified-bootstrap point estimates and 95% intervals, reproducible: rliable's
+    StratifiedBootstrap draws its resamples from NumPy's global RNG (``np.random.choice`` in
+    ``update_indices``), not from the ``random_state`` it takes, so that RNG is seeded here (and
+    restored after)."""
+    library, _ = _rliable()
+    saved = np.random.get_state()
+    np.random.seed(seed)
+    try:
+        return library.get_interval_estimates(score_dict, func, reps=reps, confidence_interval_size=CI)
+    finally:
+        np.random.set_state(saved)
+
+
+def score_table(groups: dict[str, list[RunRecord]], seed: int = 0) -> list[dict]:
+    """Per group: final-evaluation IQM, median, mean and optimality gap with 95% stratified-bootstrap
+    intervals, plus the runs' counts, time-to-solve and wall-clock."""
+    library, metrics = _rliable()
+    rows = []
+    for label, runs in groups.items():
+        done = [r for r in runs if r.status == "finished"]
+        row = {"group": label, "runs": len(runs), "seeds": len({r.seed for r in runs}),
+               "failed": sum(r.status in ("crashed", "diverged") for r in runs),
+               "running": sum(r.status == "running" for r in runs), **_solve_stats(done)}
+        if done:
+            scores = np.array([[r.summary["eval_return_mean"]] for r in done])  # [runs, 1 task]
+            gap_to = runs[0].config.get("env.solved_return")
+            # the median over runs: rliable's aggregate_median is the median of the per-task means,
+            # which for one env is the mean
+            funcs = {"iqm": metrics.aggregate_iqm, "median": np.median, "mean": metrics.aggregate_mean}
+            if gap_to is not None:
+                funcs["optimality_gap"] = lambda s, g=float(gap_to): metrics.aggregate_optimality_gap(s, gamma=g)
+            for name, func in funcs.items():
+                point, interval = interval_estimates({label: scores}, lambda s, f=func: np.array([f(s)]), seed=seed)
+                row[name] = float(point[label][0])
+                row[f"{name}_ci"] = [float(interval[label][0][0]), float(interval[label][1][0])]
+        rows.append(row)
+    return rows
+
+
+def _solve_stats(runs: list[RunRecord]) -> dict[str, Any]:
+    """Time-to-solve (median and worst over the runs, None unless every run solved), frames to solve, wall-clock."""
+    seconds = [r.summary.get("solve_seconds") for r in runs]
+    frames = [r.summary.get("solve_frames") for r in runs]
+    all_solved = bool(runs) and None not in seconds
+    return {
+        "solved_runs": sum(s is not None for s in seconds),
+        "solve_seconds_median": statistics.median(seconds) if all_solved else None,
+        "solve_seconds_worst": max(seconds) if all_solved else None,
+        "solve_frames_median": statistics.median(frames) if all_solved else None,
+        "wall_seconds_median": statistics.median([r.summary["wall_seconds"] for r in runs]) if runs else None,
+    }
+
+
+def improvement_probabilities(groups: dict[str, list[RunRecord]], seed: int = 0) -> list[dict]:
+    """P(X > Y) for every pair of groups on their final scores, with a 95% interval (rliable)."""
+    library, metrics = _rliable()
+    finals = {label: np.array([[r.summary["eval_return_mean"]] for r in runs if r.status == "finished"])
+              for label, runs in groups.items()}
+    out = []
+    labels = [label for label, scores in finals.items() if len(scores)]
+    for i, x in enumerate(labels):  # P(Y > X) = 1 - P(X > Y) (ties count one half): one order per pair
+        for y in labels[i + 1:]:
+            scores_x, scores_y = finals[x], finals[y]
+            pair = f"{x} > {y}"
+            point, interval = interval_estimates(
+                {pair: [scores_x, scores_y]}, lambda a, b: np.array([metrics.probability_of_improvement(a, b)]), seed=seed)
+            out.append({"x": x, "y": y, "probability": float(point[pair][0]),
+                        "ci": [float(interval[pair][0][0]), float(interval[pair][1][0])]})
+    return out
+
+
+def curve_statistics(runs: list[RunRecord], stat: str, points: int = 50, seed: int = 0) -> dict[str, np.ndarray]:
+    """The group's curves on a common frame grid (frames up to the shortest run's last point, so every
+    seed counts at every point): ``frames``, each seed's ``values`` [seeds, points], the ``stat``
+    and its 95% stratified-bootstrap band ``low``/``high`` (rliable)."""
+    library, metrics = _rliable()
+    curves = [np.array(r.curve, dtype=float) for r in runs if r.curve]
+    end = min(c[-1, 0] for c in curves)
+    start = min(c[0, 0] for c in curves)
+    frames = np.linspace(start, end, points) if end > start else np.array([end])
+    values = np.stack([np.interp(frames, c[:, 0], c[:, 1]) for c in curves])  # [seeds, points]
+    aggregate = metrics.aggregate_iqm if stat == "iqm" else metrics.aggregate_mean
+
+    def per_point(scores: np.ndarray) -> np.ndarray:  # scores [seeds, 1 task, points]
+        return np.array([aggregate(scores[..., i]) for i in range(scores.shape[-1])])
+
+    point, interval = interval_estimates({"curve": values[:, None, :]}, per_point, reps=max(200, REPS // 10), seed=seed)
+    return {"frames": frames, "values": values, "stat": point["curve"], "low": interval["curve"][0],
+            "high": interval["curve"][1]}
+
+
+# ---- figures and tables -------------------------------------------------------------------
+
+
+def draw_curves(groups: dict[str, list[RunRecord]], tag: str, stat: str):
+    """The figure of every group's curve (stat and band), each seed faint behind it."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    for i, (label, runs) in enumerate(groups.items()):
+        if not any(r.curve for r in runs):
+            continue
+        c = curve_statistics(runs, stat)
+        color = f"C{i % 10}"
+        for seed_curve in c["values"]:
+            ax.plot(c["frames"], seed_curve, color=color, alpha=0.15, linewidth=0.8)
+        ax.fill_between(c["frames"], c["low"], c["high"], color=color, alpha=0.25)
+        ax.plot(c["frames"], c["stat"], color=color, label=f"{label} ({len(c['values'])} seeds)")
+    ax.set_xlabel("frames")
+    ax.set_ylabel(f"{tag} ({stat.upper() if stat == 'iqm' else stat}, 95% CI)")
+    ax.legend(fontsize=7)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
+def draw_profile(groups: dict[str, list[RunRecord]]):
+    """rliable's performance profile: the fraction of each group's runs with a final score above tau."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    library, _ = _rliable()
+    from rliable import plot_utils
+
+    finals = {label: np.array([[r.summary["eval_return_mean"]] for r in runs if r.status == "finished"])
+              for label, runs in groups.items()}
+    finals = {k: v for k, v in finals.items() if len(v)}
+    every = np.concatenate([v.ravel() for v in finals.values()])
+    taus = np.linspace(every.min(), every.max(), 101)
+    profiles, cis = library.create_performance_profile(finals, taus, reps=REPS)
+    fig, ax = plt.subplots(figsize=(7, 4))
+    plot_utils.plot_performance_profiles(profiles, taus, performance_profile_cis=cis, ax=ax,
+                                         colors=dict(zip(finals, plot_utils.sns.color_palette("colorblind"))),
+                                         xlabel=r"final evaluation return $\tau$")
+    ax.legend(list(finals), fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def _interval(row: dict, name: str) -> str:
+    if name not in row:
+        return "—"
+    low, high = row[f"{name}_ci"]
+    return f"{row[name]:.1f} [{low:.1f}, {high:.1f}]"
+
+
+def _maybe(value, digits: int = 1) -> str:
+    return "—" if value is None else f"{value:.{digits}f}" if isinstance(value, float) else str(value)
+
+
+def markdown(rows: list[dict], probabilities: list[dict], runs: list[RunRecord]) -> str:
+    lines = ["| group | runs | seeds | failed | running | IQM [95% CI] | median | mean | optimality gap | "
+             "solved | time to solve s (median, worst) | frames to solve | wall-clock s |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['group']} | {r['runs']} | {r['seeds']} | {r['failed']} | {r['running']} | "
+                     f"{_interval(r, 'iqm')} | {_interval(r, 'median')} | {_interval(r, 'mean')} | "
+                     f"{_interval(r, 'optimality_gap')} | {r['solved_runs']}/{r['runs']} | "
+                     f"{_maybe(r['solve_seconds_median'])}, {_maybe(r['solve_seconds_worst'])} | "
+                     f"{_maybe(r['solve_frames_median'])} | {_maybe(r['wall_seconds_median'])} |")
+    if probabilities:
+        lines += ["", "| X | Y | P(X > Y) [95% CI] |", "|---|---|---|"]
+        lines += [f"| {p['x']} | {p['y']} | {p['probability']:.2f} [{p['ci'][0]:.2f}, {p['ci'][1]:.2f}] |"
+                  for p in probabilities]
+    unfinished = [r for r in runs if r.status != "finished"]
+    if unfinished:
+        lines += ["", "Not in the statistics:", ""] + [f"- {r.path}: {r.status}" for r in unfinished]
+    return "\n".join(lines) + "\n"
+
+
+def write_outputs(out: Path, groups, runs, tag: str, stat: str) -> dict:
+    """Every figure and table of the comparison in ``out``; returns the JSON written."""
+    from torch.utils.tensorboard import SummaryWriter
+
+    out.mkdir(parents=True, exist_ok=True)
+    rows, probabilities = score_table(groups), improvement_probabilities(groups)
+    figure = draw_curves(groups, tag, stat)
+    figure.savefig(out / "curves.png", dpi=120)
+    with SummaryWriter(str(out / "tb")) as writer:
+        writer.add_figure("compare/curves", figure)
+    if any(r.get("iqm") is not None for r in rows):
+        draw_profile(groups).savefig(out / "profile.png", dpi=120)
+    (out / "scores.md").write_text(markdown(rows, probabilities, runs))
+    fields = [k for k in rows[0] if not k.endswith("_ci")]
+    with open(out / "scores.csv", "w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=fields, extrasaction="ignore")
+        writer.writeheader()
+        writer.writerows(rows)
+    result = {"tag": tag, "stat": stat, "groups": rows, "probability_of_improvement": probabilities,
+              "runs": [{"path": str(r.path), "group": g, "seed": r.seed, "status": r.status}
+                       for g, rs in groups.items() for r in rs]}
+    (out / "scores.json").write_text(json.dumps(result, indent=2))
+    return result
+
+
+# ---- the command --------------------------------------------------------------------------
+
+
+def latest_sweep(root: Path = Path("multirun")) -> Path:
+    """The newest Hydra sweep directory (``multirun/<date>/<time>``)."""
+    sweeps = sorted(p for p in root.glob("*/*") if p.is_dir())
+    if not sweeps:
+        raise ConfigError(f"--latest: expected a sweep under {root}/ (python -m deeprl.train -m ...), found none")
+    return sweeps[-1]
+
+
+def compare(dirs: list[Path], tag: str = "eval/episode_return", stat: str = "iqm", out: Path | None = None) -> dict:
+    """Compare the runs below ``dirs``; writes everything to ``out`` and returns the summary."""
+    missing = [str(d) for d in dirs if not Path(d).is_dir()]
+    if missing:
+        raise ConfigError(f"directories: expected run or sweep directories, got {', '.join(missing)} (not found)")
+    runs = find_runs(dirs)
+    if not runs:
+        raise ConfigError(f"directories: no deeprl runs (config.yaml and train.log) below {', '.join(map(str, dirs))}")
+    groups = group_runs(runs)
+    envs = {r.config.get("env.name") for r in runs}
+    if len(envs) > 1:
+        print(f"deeprl.compare: warning: the groups train on different envs ({', '.join(sorted(map(str, envs)))}) "
+              "and their returns are not normalised: compare them within each env", file=sys.stderr)
+    read_curves(runs, tag)
+    return write_outputs(Path(out) if out else Path(dirs[0]) / "compare", groups, runs, tag, stat)
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(prog="python -m deeprl.compare", description=__doc__.split("\n\n")[0],
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("dirs", nargs="*", type=Path, help="run or sweep directories (every run below them)")
+    parser.add_argument("--latest", action="store_true", help="the newest sweep under multirun/")
+    parser.add_argument("--tag", default="eval/episode_return", help="the TensorBoard scalar to draw")
+    parser.add_argument("--stat", default="iqm", choices=["iqm", "mean"], help="the curves' statistic over seeds")
+    parser.add_argument("--out", type=Path, default=None, help="where to write (default: <first dir>/compare)")
+    args = parser.parse_args(argv)
+    try:
+        dirs = [*args.dirs, *([latest_sweep()] if args.latest else [])]
+        if not dirs:
+            raise ConfigError("directories: expected at least one run or sweep directory, or --latest")
+        result = compare(dirs, args.tag, args.stat, args.out)
+    except ConfigError as err:
+        print(f"deeprl.compare: error: {err}", file=sys.stderr)
+        raise SystemExit(2) from None
+    out = args.out or dirs[0] / "compare"
+    print((out / "scores.md").read_text() + f"\nwritten: {out}/ (curves.png, profile.png, scores.md, scores.csv, "
+          f"scores.json, tb/): {len(result['runs'])} runs in {len(result['groups'])} groups")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,154 @@
+"""``python -m deeprl.compare``: grouping by config minus seed, rliable's statistics on a fixed set of
+returns, failed and running runs shown as such, the one-line refusals, and a real sweep compared."""
+
+import fcntl
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+pytest.importorskip("rliable")
+
+from conftest import run_cli  # noqa: E402
+from omegaconf import OmegaConf  # noqa: E402
+
+from deeprl.compare import compare, find_runs, group_runs  # noqa: E402
+from deeprl.train import resolve_config  # noqa: E402
+
+FINALS = {"ppo": [490.0, 500.0, 420.0, 480.0, 500.0, 130.0], "dqn": [300.0, 500.0, 250.0, 410.0, 200.0, 460.0]}
+
+
+def _fake_run(run_dir, algo, seed, final, overrides=(), finished=True, curve=((1000, 20.0), (2000, 100.0))):
+    """A run directory as deeprl.train leaves it: config.yaml, train.log, tb/ events, summary.json."""
+    from torch.utils.tensorboard import SummaryWriter
+
+    cfg = resolve_config([f"algo={algo}", f"seed={seed}", *overrides])
+    run_dir.mkdir(parents=True)
+    OmegaConf.save(cfg, run_dir / "config.yaml")
+    (run_dir / "train.log").write_text("deeprl: ...\n")
+    with SummaryWriter(str(run_dir / "tb")) as writer:
+        for step, value in (*curve, (3000, final)):
+            writer.add_scalar("eval/episode_return", value, step)
+        writer.add_scalar("train/loss", 1.0, 3000)
+    if finished:
+        solved = final >= 475
+        (run_dir / "summary.json").write_text(json.dumps({
+            "eval_return_mean": final, "wall_seconds": 10.0 + seed, "diverged": False,
+            "solve_seconds": 5.0 + seed if solved else None, "solve_frames": 2048 if solved else None}))
+
+
+@pytest.fixture
+def sweep(tmp_path):
+    for algo, finals in FINALS.items():
+        for seed, final in enumerate(finals):
+            _fake_run(tmp_path / "sweep" / f"{algo}-s{seed}", algo, seed, final)
+    return tmp_path / "sweep"
+
+
+def test_runs_are_grouped_by_config_minus_seed_and_labelled_by_what_differs(sweep, tmp_path):
+    _fake_run(sweep / "ppo-lr-s0", "ppo", 0, 500.0, ["algo.lr=0.01"])
+    groups = group_runs(find_runs([sweep]))
+    assert list(groups) == ["algo.name=dqn env.name=cartpole", "algo.name=ppo env.name=cartpole algo.lr=0.005",
+                            "algo.name=ppo env.name=cartpole algo.lr=0.01"]
+    assert [r.seed for r in groups["algo.name=ppo env.name=cartpole algo.lr=0.005"]] == [0, 1, 2, 3, 4, 5]
+
+
+def test_the_final_scores_are_rliables_iqm_median_mean_and_gap_with_bootstrap_intervals(sweep, tmp_path):
+    from rliable import library, metrics
+
+    result = compare([sweep], out=tmp_path / "out")
+    rows = {row["group"].split()[0]: row for row in result["groups"]}
+    ppo = np.array(FINALS["ppo"])
+    # IQM of 6 runs: the middle half, runs 2.5 to 4.5 of the sorted 6 (scipy's trim_mean at 25%)
+    middle = np.sort(ppo)[1:5]  # 420, 480, 490, 500: trim_mean cuts int(0.25 * 6) = 1 from each end
+    assert rows["algo.name=ppo"]["iqm"] == pytest.approx(middle.mean())
+    assert rows["algo.name=ppo"]["median"] == pytest.approx(np.median(ppo))
+    assert rows["algo.name=ppo"]["mean"] == pytest.approx(ppo.mean())
+    assert rows["algo.name=ppo"]["optimality_gap"] == pytest.approx(np.maximum(475 - ppo, 0).mean())
+    np.random.seed(0)  # rliable's StratifiedBootstrap resamples with NumPy's global RNG
+    _, interval = library.get_interval_estimates({"x": ppo[:, None]}, lambda s: np.array([metrics.aggregate_iqm(s)]),
+                                                 reps=2000)
+    assert rows["algo.name=ppo"]["iqm_ci"] == pytest.approx([interval["x"][0][0], interval["x"][1][0]])
+    low, high = rows["algo.name=dqn"]["mean_ci"]
+    assert low < np.mean(FINALS["dqn"]) < high
+    assert rows["algo.name=ppo"]["solved_runs"] == 4 and rows["algo.name=ppo"]["solve_seconds_median"] is None
+    (pair,) = result["probability_of_improvement"]
+    assert (pair["x"], pair["y"]) == ("algo.name=dqn env.name=cartpole", "algo.name=ppo env.name=cartpole")
+    wins = sum((a > b) + 0.5 * (a == b) for a in FINALS["dqn"] for b in FINALS["ppo"]) / 36
+    assert pair["probability"] == pytest.approx(wins)
+    for name in ("curves.png", "profile.png", "scores.md", "scores.csv", "scores.json"):
+        assert (tmp_path / "out" / name).stat().st_size > 0
+    assert any((tmp_path / "out" / "tb").iterdir())
+
+
+def test_a_crashed_run_and_a_running_one_are_shown_not_dropped(sweep, tmp_path):
+    _fake_run(sweep / "ppo-s6", "ppo", 6, 0.0, finished=False)
+    _fake_run(sweep / "ppo-s7", "ppo", 7, 0.0, finished=False)
+    with open(sweep / "ppo-s7" / "run.lock", "a+") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)  # as a live deeprl.train holds it
+        result = compare([sweep], out=tmp_path / "out")
+    statuses = {r["seed"]: r["status"] for r in result["runs"] if r["group"].startswith("algo.name=ppo")}
+    assert statuses[6] == "crashed" and statuses[7] == "running" and statuses[0] == "finished"
+    ppo = next(row for row in result["groups"] if row["group"].startswith("algo.name=ppo"))
+    assert (ppo["runs"], ppo["failed"], ppo["running"]) == (8, 1, 1)
+    assert ppo["mean"] == pytest.approx(np.mean(FINALS["ppo"]))  # the finished six only
+    table = (tmp_path / "out" / "scores.md").read_text()
+    assert f"- {sweep.resolve() / 'ppo-s6'}: crashed" in table and f"- {sweep.resolve() / 'ppo-s7'}: running" in table
+
+
+def _compare_cli(*args):
+    return subprocess.run([sys.executable, "-m", "deeprl.compare", *map(str, args)], capture_output=True, text=True,
+                          timeout=300)
+
+
+def test_a_directory_without_runs_and_a_tag_no_run_logged_are_refused_in_one_line(sweep, tmp_path):
+    (tmp_path / "empty").mkdir()
+    proc = _compare_cli(tmp_path / "empty")
+    assert proc.returncode == 2
+    assert proc.stderr == f"deeprl.compare: error: directories: no deeprl runs (config.yaml and train.log) below " \
+                          f"{tmp_path / 'empty'}\n"
+    proc = _compare_cli(sweep, "--tag", "eval/retrun", "--out", tmp_path / "out")
+    assert proc.returncode == 2
+    assert proc.stderr == ("deeprl.compare: error: --tag: no run logged 'eval/retrun'; the runs logged: "
+                           "eval/episode_return, train/loss\n")
+
+
+def test_groups_on_different_envs_get_a_warning_line(sweep, tmp_path):
+    _fake_run(sweep / "ppo-gridworld-s0", "ppo", 0, 0.5, ["env=gridworld"])
+    proc = _compare_cli(sweep, "--out", tmp_path / "out")
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stderr.startswith("deeprl.compare: warning: the groups train on different envs (cartpole, gridworld)")
+
+
+def test_without_rliable_the_command_names_the_extra(sweep, tmp_path, monkeypatch):
+    import builtins
+
+    from deeprl.config import ConfigError
+
+    real_import = builtins.__import__
+
+    def no_rliable(name, *args, **kwargs):
+        if name.startswith("rliable"):
+            raise ImportError(name)
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_rliable)
+    with pytest.raises(ConfigError, match=r'^deeprl.compare needs rliable: pip install -e "\.\[compare\]"$'):
+        compare([sweep], out=tmp_path / "out")
+
+
+def test_a_real_sweep_is_compared_whole(tmp_path):
+    sweep_dir = tmp_path / "multirun"
+    tiny = ["total_frames=1024", "env.num_envs=2", "algo.frames_per_batch=512", "eval.episodes=2",
+            "eval.interval_frames=512", "checkpoint.interval_frames=512", "eval.video=false"]
+    proc = run_cli("deeprl.train", "-m", "algo=ppo,a2c", "seed=0,1", f"hydra.sweep.dir={sweep_dir}",
+                   *tiny)
+    assert proc.returncode == 0, proc.stderr
+    compared = _compare_cli(sweep_dir, "--stat", "mean")
+    assert compared.returncode == 0, compared.stderr
+    result = json.loads((sweep_dir / "compare" / "scores.json").read_text())
+    assert [(g["group"], g["runs"], g["seeds"]) for g in result["groups"]] == [
+        ("algo.name=a2c env.name=cartpole", 2, 2), ("algo.name=ppo env.name=cartpole", 2, 2)]
+    assert "4 runs in 2 groups" in compared.stdout
