@@ -16,6 +16,9 @@ directory given, under ``compare/``):
   wall-clock; and the probability that each group improves on each other group (rliable);
 * ``profile.png``: rliable's performance profile of the final scores.
 
+Groups on different envs (returns on different scales) get a warning line, one table per env, and
+improvement probabilities only between groups of the same env.
+
 Runs that are still going (their ``run.lock`` is held) or that stopped without a ``summary.json``
 (crashed, killed) are listed as such and left out of the statistics, never dropped silently.
 
@@ -37,7 +40,7 @@ from typing import Any
 
 import numpy as np
 
-from deeprl.config import ConfigError
+from deeprl.config import ConfigError, flat_keys
 
 IGNORED_KEYS = ("seed", "resume", "progress", "threads", "checkpoint.", "eval.video", "hydra.")
 REPS = 2000  # bootstrap replications: the intervals' second digit is stable at this count for 3-20 seeds
@@ -57,15 +60,6 @@ class RunRecord:
     @property
     def seed(self) -> int:
         return int(self.config.get("seed", 0))
-
-
-def _flatten(node: Any, prefix: str = "") -> dict[str, Any]:
-    if isinstance(node, dict):
-        out: dict[str, Any] = {}
-        for k, v in node.items():
-            out.update(_flatten(v, f"{prefix}{k}."))
-        return out
-    return {prefix[:-1]: tuple(node) if isinstance(node, list) else node}
 
 
 def _is_running(run_dir: Path) -> bool:
@@ -93,7 +87,8 @@ def find_runs(dirs: list[Path]) -> list[RunRecord]:
             if run_dir in seen or not (run_dir / "train.log").is_file():
                 continue
             seen.add(run_dir)
-            config = _flatten(OmegaConf.to_container(OmegaConf.load(config_file), resolve=False))
+            config = {k: tuple(v) if isinstance(v, list) else v  # hashable: groups are keyed by config
+                      for k, v in flat_keys(OmegaConf.to_container(OmegaConf.load(config_file), resolve=False)).items()}
             summary_file = run_dir / "summary.json"
             summary = json.loads(summary_file.read_text()) if summary_file.is_file() else None
             if summary is not None:
@@ -184,7 +179,7 @@ def score_table(groups: dict[str, list[RunRecord]], seed: int = 0) -> list[dict]
     rows = []
     for label, runs in groups.items():
         done = [r for r in runs if r.status == "finished"]
-        row = {"group": label, "runs": len(runs), "seeds": len({r.seed for r in runs}),
+        row = {"group": label, "env": runs[0].config.get("env.name"), "runs": len(runs), "seeds": len({r.seed for r in runs}),
                "failed": sum(r.status in ("crashed", "diverged") for r in runs),
                "running": sum(r.status == "running" for r in runs), **_solve_stats(done)}
         if done:
@@ -224,8 +219,11 @@ def improvement_probabilities(groups: dict[str, list[RunRecord]], seed: int = 0)
               for label, runs in groups.items()}
     out = []
     labels = [label for label, scores in finals.items() if len(scores)]
+    env = {label: groups[label][0].config.get("env.name") for label in labels}
     for i, x in enumerate(labels):  # P(Y > X) = 1 - P(X > Y) (ties count one half): one order per pair
         for y in labels[i + 1:]:
+            if env[x] != env[y]:  # returns of different envs are not on one scale
+                continue
             scores_x, scores_y = finals[x], finals[y]
             pair = f"{x} > {y}"
             point, interval = interval_estimates(
@@ -320,6 +318,24 @@ def _maybe(value, digits: int = 1) -> str:
 
 
 def markdown(rows: list[dict], probabilities: list[dict], runs: list[RunRecord]) -> str:
+    """The scores table (one per env when the groups' envs differ), the pairs, the runs left out."""
+    envs = sorted({str(r["env"]) for r in rows})
+    lines: list[str] = []
+    for env in envs:
+        if len(envs) > 1:
+            lines += [f"### env.name={env}", ""]
+        lines += _score_lines([r for r in rows if str(r["env"]) == env]) + [""]
+    if probabilities:
+        lines += ["| X | Y | P(X > Y) [95% CI] |", "|---|---|---|"]
+        lines += [f"| {p['x']} | {p['y']} | {p['probability']:.2f} [{p['ci'][0]:.2f}, {p['ci'][1]:.2f}] |"
+                  for p in probabilities] + [""]
+    unfinished = [r for r in runs if r.status != "finished"]
+    if unfinished:
+        lines += ["Not in the statistics:", ""] + [f"- {r.path}: {r.status}" for r in unfinished]
+    return "\n".join(lines).rstrip("\n") + "\n"
+
+
+def _score_lines(rows: list[dict]) -> list[str]:
     lines = ["| group | runs | seeds | failed | running | IQM [95% CI] | median | mean | optimality gap | "
              "solved | time to solve s (median, worst) | frames to solve | wall-clock s |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
@@ -329,14 +345,7 @@ def markdown(rows: list[dict], probabilities: list[dict], runs: list[RunRecord])
                      f"{_interval(r, 'optimality_gap')} | {r['solved_runs']}/{r['runs']} | "
                      f"{_maybe(r['solve_seconds_median'])}, {_maybe(r['solve_seconds_worst'])} | "
                      f"{_maybe(r['solve_frames_median'])} | {_maybe(r['wall_seconds_median'])} |")
-    if probabilities:
-        lines += ["", "| X | Y | P(X > Y) [95% CI] |", "|---|---|---|"]
-        lines += [f"| {p['x']} | {p['y']} | {p['probability']:.2f} [{p['ci'][0]:.2f}, {p['ci'][1]:.2f}] |"
-                  for p in probabilities]
-    unfinished = [r for r in runs if r.status != "finished"]
-    if unfinished:
-        lines += ["", "Not in the statistics:", ""] + [f"- {r.path}: {r.status}" for r in unfinished]
-    return "\n".join(lines) + "\n"
+    return lines
 
 
 def write_outputs(out: Path, groups, runs, tag: str, stat: str) -> dict:
@@ -387,7 +396,7 @@ def compare(dirs: list[Path], tag: str = "eval/episode_return", stat: str = "iqm
     envs = {r.config.get("env.name") for r in runs}
     if len(envs) > 1:
         print(f"deeprl.compare: warning: the groups train on different envs ({', '.join(sorted(map(str, envs)))}) "
-              "and their returns are not normalised: compare them within each env", file=sys.stderr)
+              "and their returns are not normalised: one table per env, pairs within an env", file=sys.stderr)
     read_curves(runs, tag)
     return write_outputs(Path(out) if out else Path(dirs[0]) / "compare", groups, runs, tag, stat)
 

@@ -26,10 +26,12 @@ from torchrl.checkpoint import Checkpoint, GlobalRNGState, RunCheckpointer, Stop
 from torchrl.envs import EnvBase, ExplorationType, set_exploration_type
 
 from deeprl.checkpoints import DIGESTS, FREE_SPACE, NoSpace, add_file_digests, newest_verified, remove_stale_staging
-from deeprl.config import CONFIG_FILE, ConfigError, resolve_device
+from deeprl.config import CONFIG_FILE, ConfigError, flat_keys, resolve_device
 from deeprl.envs import ENVS, env_kwargs, make_env, share_observation_statistics
 
 SUMMARY_FILE = "summary.json"
+HPARAMS_DIR = "hparams"  # under tb/: TensorBoard's HParams dashboard reads the run's keys and metrics there
+HPARAMS_METRICS = ("eval_return_mean", "solve_seconds", "solve_frames", "frames", "wall_seconds")
 LOG_FILE = "train.log"
 CHECKPOINT_DIR = "checkpoints"
 TB_DIR = "tb"
@@ -624,7 +626,29 @@ class Run:
             **fields,
         }
         atomic_write_text(self.dir / SUMMARY_FILE, json.dumps(summary, indent=2) + "\n")
+        if not isinstance(self.writer, _NullWriter):
+            self.log_hparams(summary)
         self.writer.flush()
         self.writer.close()
         return summary
+
+    def log_hparams(self, summary: dict) -> None:
+        """TensorBoard's HParams dashboard: the run's keys and its final metrics, in ``tb/hparams/``.
+        The directory is written anew at each finish (a resumed run's too), so a run is one entry."""
+        from torch.utils.tensorboard import SummaryWriter
+        from torch.utils.tensorboard.summary import hparams
+
+        directory = self.dir / TB_DIR / HPARAMS_DIR
+        if directory.is_dir():
+            for stale in directory.iterdir():
+                stale.unlink()
+        keys = {k: v if isinstance(v, (bool, int, float, str)) else str(v)
+                for k, v in flat_keys(OmegaConf.to_container(self.cfg, resolve=True)).items()
+                if not k.startswith(("hydra.", "resume"))}
+        metrics = {f"hparams/{name}": float(summary[name]) for name in HPARAMS_METRICS if summary.get(name) is not None}
+        with SummaryWriter(str(directory)) as writer:
+            for event in hparams(keys, metrics):  # experiment, session start, session end
+                writer.file_writer.add_summary(event)
+            for tag, value in metrics.items():
+                writer.add_scalar(tag, value, int(summary["frames"]))
 

@@ -115,11 +115,16 @@ def test_a_directory_without_runs_and_a_tag_no_run_logged_are_refused_in_one_lin
                            "eval/episode_return, train/loss\n")
 
 
-def test_groups_on_different_envs_get_a_warning_line(sweep, tmp_path):
+def test_groups_on_different_envs_get_a_warning_line_and_a_table_each(sweep, tmp_path):
     _fake_run(sweep / "ppo-gridworld-s0", "ppo", 0, 0.5, ["env=gridworld"])
     proc = _compare_cli(sweep, "--out", tmp_path / "out")
     assert proc.returncode == 0, proc.stderr
-    assert proc.stderr.startswith("deeprl.compare: warning: the groups train on different envs (cartpole, gridworld)")
+    assert proc.stderr == ("deeprl.compare: warning: the groups train on different envs (cartpole, gridworld) and "
+                           "their returns are not normalised: one table per env, pairs within an env\n")
+    table = (tmp_path / "out" / "scores.md").read_text()
+    assert "### env.name=cartpole" in table and "### env.name=gridworld" in table
+    pairs = json.loads((tmp_path / "out" / "scores.json").read_text())["probability_of_improvement"]
+    assert [(p["x"], p["y"]) for p in pairs] == [("algo.name=dqn env.name=cartpole", "algo.name=ppo env.name=cartpole")]
 
 
 def test_without_rliable_the_command_names_the_extra(sweep, tmp_path, monkeypatch):

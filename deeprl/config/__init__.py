@@ -6,7 +6,7 @@ their modules."""
 
 from deeprl.config.devices import apply_threads, policy_acceleration, resolve_device, resolve_threads
 from deeprl.config.envs import COURSE_ENVS, ENV_SHARED_KEYS, PIXEL_ENVS, env_defaults
-from deeprl.config.files import CONFIG_DIR, CONFIG_FILE, GROUPS, load_run_config
+from deeprl.config.files import CONFIG_DIR, CONFIG_FILE, GROUPS, flat_keys, load_run_config
 from deeprl.config.keys import (
     BOOL,
     CHOICE,
@@ -24,7 +24,7 @@ from deeprl.config.keys import (
     show_value,
 )
 
-__all__ = ["BOOL", "CHOICE", "CONFIG_DIR", "CONFIG_FILE", "COURSE_ENVS", "ENV_SHARED_KEYS", "FLOAT", "GROUPS", "INT",
+__all__ = ["BOOL", "CHOICE", "CONFIG_DIR", "CONFIG_FILE", "COURSE_ENVS", "ENV_SHARED_KEYS", "FLOAT", "GROUPS", "INT", "flat_keys",
            "MAYBE_FLOAT", "MLP_RULES", "PIXEL_ENVS", "UNIT", "ConfigError", "Rule", "apply_threads", "env_defaults",
            "key", "key_defaults", "key_docs", "key_rules", "load_run_config", "policy_acceleration", "resolve_device",
            "resolve_threads", "show_value"]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 
@@ -19,3 +20,13 @@ def load_run_config(run_dir: str | Path, key: str = "resume") -> DictConfig:
     if not path.is_file():
         raise ConfigError(f"{key}: expected a run directory holding {CONFIG_FILE}, got {str(run_dir)!r}")
     return OmegaConf.load(path)
+
+
+def flat_keys(node: Any, prefix: str = "") -> dict[str, Any]:
+    """A config container's leaves under dotted keys (``{"algo": {"lr": 1e-3}}`` -> ``{"algo.lr": 1e-3}``)."""
+    if not isinstance(node, dict):
+        return {prefix[:-1]: node}
+    out: dict[str, Any] = {}
+    for k, v in node.items():
+        out.update(flat_keys(v, f"{prefix}{k}."))
+    return out
