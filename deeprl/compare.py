@@ -29,9 +29,11 @@ and arch 7 does not import beside pandas 3, so the extra pins ``pandas<3``.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import csv
 import fcntl
 import json
+import logging
 import statistics
 import sys
 from dataclasses import dataclass, field
@@ -158,18 +160,27 @@ def _rliable():
     return library, metrics
 
 
-def interval_estimates(score_dict: dict, func, reps: int = REPS, seed: int = 0) -> tuple[dict, dict]:
-    """rliable's stratified-bootstrap point estimates and 95% intervals, reproducible: rliable's
-    StratifiedBootstrap draws its resamples from NumPy's global RNG (``np.random.choice`` in
-    ``update_indices``), not from the ``random_state`` it takes, so that RNG is seeded here (and
-    restored after)."""
-    library, _ = _rliable()
-    saved = np.random.get_state()
+@contextlib.contextmanager
+def _rliable_seeded(seed: int):
+    """Around a call into rliable: NumPy's global RNG seeded (rliable's StratifiedBootstrap draws its
+    resamples from it, ``np.random.choice`` in ``update_indices``, not from the ``random_state`` it
+    takes), and the process's logging as it was (rliable logs through the ``logging`` module's
+    functions, whose first call attaches a stderr handler to the root logger). Both restored after."""
+    saved, handlers = np.random.get_state(), list(logging.root.handlers)
     np.random.seed(seed)
     try:
-        return library.get_interval_estimates(score_dict, func, reps=reps, confidence_interval_size=CI)
+        yield
     finally:
         np.random.set_state(saved)
+        for handler in [h for h in logging.root.handlers if h not in handlers]:
+            logging.root.removeHandler(handler)
+
+
+def interval_estimates(score_dict: dict, func, reps: int = REPS, seed: int = 0) -> tuple[dict, dict]:
+    """rliable's stratified-bootstrap point estimates and 95% intervals, reproducible."""
+    library, _ = _rliable()
+    with _rliable_seeded(seed):
+        return library.get_interval_estimates(score_dict, func, reps=reps, confidence_interval_size=CI)
 
 
 def score_table(groups: dict[str, list[RunRecord]], seed: int = 0) -> list[dict]:
@@ -296,7 +307,8 @@ def draw_profile(groups: dict[str, list[RunRecord]]):
     finals = {k: v for k, v in finals.items() if len(v)}
     every = np.concatenate([v.ravel() for v in finals.values()])
     taus = np.linspace(every.min(), every.max(), 101)
-    profiles, cis = library.create_performance_profile(finals, taus, reps=REPS)
+    with _rliable_seeded(0):
+        profiles, cis = library.create_performance_profile(finals, taus, reps=REPS)
     fig, ax = plt.subplots(figsize=(7, 4))
     plot_utils.plot_performance_profiles(profiles, taus, performance_profile_cis=cis, ax=ax,
                                          colors=dict(zip(finals, plot_utils.sns.color_palette("colorblind"))),

@@ -8,6 +8,18 @@ import pytest
 
 REPO = Path(__file__).resolve().parent.parent
 
+# absl's logging (imported by rliable, the compare extra) binds its stderr handler to whatever
+# sys.stderr is when it is imported: under pytest, a capture file. Hydra's logging set-up
+# (logging.config.dictConfig, in the tests that compose in this process) closes every existing
+# handler, and absl's handler closes its stream unless it is the process's own stderr; so it gets
+# the process's stderr, which it leaves open.
+try:
+    import absl.logging
+
+    absl.logging.get_absl_handler().python_handler.stream = sys.__stderr__
+except ImportError:
+    pass
+
 # A budget that exercises every part of a DQN run (warm-up, updates, eval, checkpoint) in seconds.
 TINY = [
     "total_frames=512",

@@ -39,6 +39,18 @@ def _fake_run(run_dir, algo, seed, final, overrides=(), finished=True, curve=((1
             "solve_seconds": 5.0 + seed if solved else None, "solve_frames": 2048 if solved else None}))
 
 
+def _compare_cli(*args):
+    return subprocess.run([sys.executable, "-m", "deeprl.compare", *map(str, args)], capture_output=True, text=True,
+                          timeout=300)
+
+
+def _compared(sweep, out) -> dict:
+    """scores.json of ``python -m deeprl.compare sweep --out out``, the command as users run it."""
+    proc = _compare_cli(sweep, "--out", out)
+    assert proc.returncode == 0, proc.stderr
+    return json.loads((out / "scores.json").read_text())
+
+
 @pytest.fixture
 def sweep(tmp_path):
     for algo, finals in FINALS.items():
@@ -58,7 +70,7 @@ def test_runs_are_grouped_by_config_minus_seed_and_labelled_by_what_differs(swee
 def test_the_final_scores_are_rliables_iqm_median_mean_and_gap_with_bootstrap_intervals(sweep, tmp_path):
     from rliable import library, metrics
 
-    result = compare([sweep], out=tmp_path / "out")
+    result = _compared(sweep, tmp_path / "out")
     rows = {row["group"].split()[0]: row for row in result["groups"]}
     ppo = np.array(FINALS["ppo"])
     # IQM of 6 runs: the middle half, runs 2.5 to 4.5 of the sorted 6 (scipy's trim_mean at 25%)
@@ -88,7 +100,7 @@ def test_a_crashed_run_and_a_running_one_are_shown_not_dropped(sweep, tmp_path):
     _fake_run(sweep / "ppo-s7", "ppo", 7, 0.0, finished=False)
     with open(sweep / "ppo-s7" / "run.lock", "a+") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)  # as a live deeprl.train holds it
-        result = compare([sweep], out=tmp_path / "out")
+        result = _compared(sweep, tmp_path / "out")
     statuses = {r["seed"]: r["status"] for r in result["runs"] if r["group"].startswith("algo.name=ppo")}
     assert statuses[6] == "crashed" and statuses[7] == "running" and statuses[0] == "finished"
     ppo = next(row for row in result["groups"] if row["group"].startswith("algo.name=ppo"))
@@ -98,9 +110,6 @@ def test_a_crashed_run_and_a_running_one_are_shown_not_dropped(sweep, tmp_path):
     assert f"- {sweep.resolve() / 'ppo-s6'}: crashed" in table and f"- {sweep.resolve() / 'ppo-s7'}: running" in table
 
 
-def _compare_cli(*args):
-    return subprocess.run([sys.executable, "-m", "deeprl.compare", *map(str, args)], capture_output=True, text=True,
-                          timeout=300)
 
 
 def test_a_directory_without_runs_and_a_tag_no_run_logged_are_refused_in_one_line(sweep, tmp_path):
@@ -157,3 +166,15 @@ def test_a_real_sweep_is_compared_whole(tmp_path):
     assert [(g["group"], g["runs"], g["seeds"]) for g in result["groups"]] == [
         ("algo.name=a2c env.name=cartpole", 2, 2), ("algo.name=ppo env.name=cartpole", 2, 2)]
     assert "4 runs in 2 groups" in compared.stdout
+
+
+def test_latest_is_the_newest_sweep_under_multirun(tmp_path, monkeypatch):
+    from deeprl.compare import latest_sweep
+    from deeprl.config import ConfigError
+
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(ConfigError, match=r"^--latest: expected a sweep under multirun/"):
+        latest_sweep()
+    for day, time in (("2026-12-14", "23-59-00"), ("2026-12-15", "00-10-00"), ("2026-12-15", "00-09-00")):
+        (tmp_path / "multirun" / day / time / "0").mkdir(parents=True)
+    assert latest_sweep() == tmp_path.joinpath("multirun", "2026-12-15", "00-10-00").relative_to(tmp_path)
