@@ -8,8 +8,8 @@ directory given, under ``compare/``):
 
 * ``curves.png`` (and the TensorBoard image ``compare/curves`` in ``--out``/tb): a scalar tag
   (``--tag``, default ``eval/episode_return``) per group on a common frame grid, IQM or mean over
-  the seeds (``--stat``) with a 95% stratified-bootstrap band (rliable), each seed's curve faint
-  behind it;
+  the finished seeds (``--stat``) with a 95% stratified-bootstrap band (rliable), each seed's curve
+  faint behind it; a run that stopped on solving keeps its last value to the end of the grid;
 * ``scores.md``, ``scores.csv``, ``scores.json``: per group the final evaluation's IQM, median,
   mean and optimality gap (below the env's ``solved_return``) with 95% stratified-bootstrap
   intervals (rliable), runs, seeds, failed runs, time-to-solve (median, worst), frames to solve and
@@ -245,12 +245,13 @@ def improvement_probabilities(groups: dict[str, list[RunRecord]], seed: int = 0)
 
 
 def curve_statistics(runs: list[RunRecord], stat: str, points: int = 50, seed: int = 0) -> dict[str, np.ndarray]:
-    """The group's curves on a common frame grid (frames up to the shortest run's last point, so every
-    seed counts at every point): ``frames``, each seed's ``values`` [seeds, points], the ``stat``
-    and its 95% stratified-bootstrap band ``low``/``high`` (rliable)."""
+    """The group's curves on a common frame grid up to the longest run, every seed counted at every
+    point: a run that stopped early (on solving) keeps its last evaluation from there on, as
+    ``np.interp`` holds the end values. Returns ``frames``, each seed's ``values`` [seeds, points],
+    the ``stat`` and its 95% stratified-bootstrap band ``low``/``high`` (rliable)."""
     library, metrics = _rliable()
     curves = [np.array(r.curve, dtype=float) for r in runs if r.curve]
-    end = min(c[-1, 0] for c in curves)
+    end = max(c[-1, 0] for c in curves)
     start = min(c[0, 0] for c in curves)
     frames = np.linspace(start, end, points) if end > start else np.array([end])
     values = np.stack([np.interp(frames, c[:, 0], c[:, 1]) for c in curves])  # [seeds, points]
@@ -276,9 +277,10 @@ def draw_curves(groups: dict[str, list[RunRecord]], tag: str, stat: str):
 
     fig, ax = plt.subplots(figsize=(8, 4.5))
     for i, (label, runs) in enumerate(groups.items()):
-        if not any(r.curve for r in runs):
+        finished = [r for r in runs if r.status == "finished" and r.curve]  # a live run's curve is not its last word
+        if not finished:
             continue
-        c = curve_statistics(runs, stat)
+        c = curve_statistics(finished, stat)
         color = f"C{i % 10}"
         for seed_curve in c["values"]:
             ax.plot(c["frames"], seed_curve, color=color, alpha=0.15, linewidth=0.8)
