@@ -1,6 +1,7 @@
 # deeprl: one run = algo x env x network, plus what every run shares.
 # The algo group's options are the algorithms' Config dataclasses (deeprl/algos/<name>.py), the deep envs'
-# their dataclasses in deeprl/config/envs.py; the course MDPs, networks and loggers are YAML files here.
+# their dataclasses in deeprl/config/envs.py, the loggers' theirs in deeprl/config/loggers.py; the course
+# MDPs and networks are YAML files here.
 # tuned/<algo>-<env>.yaml holds hyperparameters tuned for that pair; it is applied automatically,
 # and anything can still be overridden from the command line (key=value).
 defaults:

@@ -1,8 +1,8 @@
 """``python -m deeprl.compare RUN_OR_SWEEP_DIR ...``: many runs -> one comparison, offline, from
-the run directories deeprl writes (``config.yaml``, ``summary.json``, ``tb/``).
+the run directories deeprl writes (``config.yaml``, ``summary.json``, and ``tb/`` or ``csv/``).
 
 Runs are grouped by their config minus the seed (and minus what does not change what is learnt:
-``resume``, ``progress``, ``threads``, ``checkpoint.*``, ``eval.video*``); each group is labelled by
+``resume``, ``progress``, ``threads``, ``checkpoint.*``, ``eval.video*``, ``logger.*``); each group is labelled by
 the keys whose values differ between groups. Then, written to ``--out`` (default: the first
 directory given, under ``compare/``):
 
@@ -43,8 +43,9 @@ from typing import Any
 import numpy as np
 
 from deeprl.config import ConfigError, flat_keys
+from deeprl.config.loggers import CSV_DIR, TB_DIR
 
-IGNORED_KEYS = ("seed", "resume", "progress", "threads", "checkpoint.", "eval.video", "hydra.")
+IGNORED_KEYS = ("seed", "resume", "progress", "threads", "checkpoint.", "eval.video", "hydra.", "logger.")
 REPS = 2000  # bootstrap replications: the intervals' second digit is stable at this count for 3-20 seeds
 CI = 0.95
 
@@ -133,18 +134,29 @@ def _show(value: Any) -> str:
     return "[" + ",".join(map(str, value)) + "]" if isinstance(value, tuple) else str(value)
 
 
-def read_curves(runs: list[RunRecord], tag: str) -> None:
-    """Each run's ``tag`` from its TensorBoard events, as (frames, value) pairs; one line if no run logged it."""
+def _logged_scalars(run_dir: Path) -> dict[str, list[tuple[int, float]]]:
+    """A run's scalars by tag: from its TensorBoard events (``tb/``) or its CSV files
+    (``csv/scalars/<tag>.csv``, logger=csv). W&B and MLflow keep theirs outside the run directory."""
+    scalars_dir = run_dir / CSV_DIR / "scalars"
+    if scalars_dir.is_dir():
+        return {str(path.relative_to(scalars_dir).with_suffix("")): [
+                    (int(float(step)), float(value)) for step, value in
+                    (row.split(",") for row in path.read_text().splitlines() if row)]
+                for path in sorted(scalars_dir.rglob("*.csv"))}
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
+    accumulator = EventAccumulator(str(run_dir / TB_DIR), size_guidance={"scalars": 0})
+    accumulator.Reload()
+    return {tag: [(e.step, e.value) for e in accumulator.Scalars(tag)] for tag in accumulator.Tags().get("scalars", [])}
+
+
+def read_curves(runs: list[RunRecord], tag: str) -> None:
+    """Each run's ``tag`` as (frames, value) pairs; one line if no run logged it."""
     tags: set[str] = set()
     for run in runs:
-        accumulator = EventAccumulator(str(run.path / "tb"), size_guidance={"scalars": 0})
-        accumulator.Reload()
-        logged = accumulator.Tags().get("scalars", [])
+        logged = _logged_scalars(run.path)
         tags.update(logged)
-        if tag in logged:
-            run.curve = [(e.step, e.value) for e in accumulator.Scalars(tag)]
+        run.curve = logged.get(tag, [])
     if not any(run.curve for run in runs):
         raise ConfigError(f"--tag: no run logged {tag!r}; the runs logged: {', '.join(sorted(tags)) or 'nothing'}")
 

@@ -26,15 +26,15 @@ from torchrl.checkpoint import Checkpoint, GlobalRNGState, RunCheckpointer, Stop
 from torchrl.envs import EnvBase, ExplorationType, set_exploration_type
 
 from deeprl.checkpoints import DIGESTS, FREE_SPACE, NoSpace, add_file_digests, newest_verified, remove_stale_staging
-from deeprl.config import CONFIG_FILE, ConfigError, flat_keys, resolve_device
+from deeprl.config import CONFIG_FILE, ConfigError, resolve_device
 from deeprl.envs import ENVS, env_kwargs, make_env, share_observation_statistics
+from deeprl.loggers import RunLogger, open_logger
 
 SUMMARY_FILE = "summary.json"
-HPARAMS_DIR = "hparams"  # under tb/: TensorBoard's HParams dashboard reads the run's keys and metrics there
+# the final metrics every logger gets (TensorBoard: in its HParams dashboard)
 HPARAMS_METRICS = ("eval_return_mean", "solve_seconds", "solve_frames", "frames", "wall_seconds")
 LOG_FILE = "train.log"
 CHECKPOINT_DIR = "checkpoints"
-TB_DIR = "tb"
 
 
 def seed_everything(seed: int) -> None:
@@ -56,25 +56,6 @@ def atomic_write_text(path: Path, text: str) -> None:
     tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
     tmp.write_text(text)
     os.replace(tmp, path)
-
-
-class _NullWriter:
-    """Stands in for SummaryWriter when logger=none."""
-
-    def add_scalar(self, *args, **kwargs):
-        pass
-
-    def add_text(self, *args, **kwargs):
-        pass
-
-    def add_image(self, *args, **kwargs):
-        pass
-
-    def flush(self):
-        pass
-
-    def close(self):
-        pass
 
 
 class Progress:
@@ -192,14 +173,14 @@ DIVERGENCE_WATCHED = ("loss/", "train/grad_norm")
 class Session:
     """One training session's bookkeeping, shared by the loops and the tabular TD learners: made after
     ``run.checkpointing`` restored ``state``, it reseeds the env on resume (fresh episodes, not a
-    replay of the first ones), opens the TensorBoard writer at the restored frame, and counts the
+    replay of the first ones), opens the run's logger at the restored frame, and counts the
     frames left in whole collector batches (``remaining``) with their progress line."""
 
     def __init__(self, cfg: DictConfig, run: "Run", env: EnvBase, state: dict, evaluator: "Evaluator",
                  frames_per_batch: int | None = None):
         if run.resuming:
             env.set_seed(cfg.seed + state["frames"])
-        run.open_writer(state["frames"])
+        run.open_logger(state["frames"])
         self.run, self.state, self.evaluator = run, state, evaluator
         self.remaining = whole_batches(cfg.total_frames - state["frames"], frames_per_batch or cfg.algo.frames_per_batch)
         self.progress = Progress(cfg.progress, state["frames"] + self.remaining, initial=state["frames"], log=run.log_file)
@@ -260,7 +241,7 @@ class Session:
         self.progress.update(frames, ret=self.last_return, eval=self.evaluator.last, fps=self.fps)
         if signalled:
             self.progress.close()
-            self.run.writer.flush()
+            self.run.logger.flush()
             raise Interrupted(self.run.stop.signal_name, frames, self.run.dir)
         return stop
 
@@ -446,7 +427,7 @@ class Run:
         self.resuming = bool(cfg.get("resume"))
         self.started = time.monotonic()
         self.wall_before = 0.0  # wall-clock of earlier sessions of this run (resume)
-        self.writer: Any = _NullWriter()
+        self.logger = RunLogger()  # logger=none until open_logger
         self.checkpointer: RunCheckpointer | None = None
         self.stop: StopOnSignal | None = None  # set while the deep agents' loops run (deeprl.train)
         atomic_write_text(self.dir / CONFIG_FILE, OmegaConf.to_yaml(cfg, resolve=True))
@@ -474,48 +455,37 @@ class Run:
             with contextlib.suppress(OSError):
                 self.log_file.flush()
 
-    # ---- TensorBoard ------------------------------------------------------------------------
-    def open_writer(self, start_frame: int) -> None:
-        """Open TensorBoard at ``start_frame``; on resume, events a killed run wrote past the
-        checkpoint are purged so the curve continues from the checkpoint."""
-        if self.cfg.logger.name != "tensorboard":
-            return
-        from torch.utils.tensorboard import SummaryWriter
-
-        self.writer = SummaryWriter(str(self.dir / TB_DIR), purge_step=start_frame if self.resuming else None)
+    # ---- the logger (TensorBoard, CSV, W&B, MLflow: deeprl.loggers) -----------------------------
+    def open_logger(self, start_frame: int) -> None:
+        """Open the run's logger at ``start_frame``; on resume, what a killed run logged past the
+        checkpoint is dropped so the curve continues from the checkpoint."""
+        self.logger = open_logger(self.cfg, self.dir, start_frame, self.resuming)
         if not self.resuming:
-            yaml = OmegaConf.to_yaml(self.cfg, resolve=True)
-            self.writer.add_text("config", "```yaml\n" + yaml + "\n```", 0)
+            self.logger.config(self.cfg)
 
     def log(self, scalars: Mapping[str, float | torch.Tensor | None], frames: int) -> dict[str, float]:
         """Log each scalar at ``frames`` (non-finite ones too: a NaN is reported, not dropped); returns
         them as floats (one sync each)."""
-        logged = {}
-        for tag, value in scalars.items():
-            if value is None:
-                continue
-            logged[tag] = value = float(value.item() if isinstance(value, torch.Tensor) else value)
-            self.writer.add_scalar(tag, value, frames)
+        logged = {tag: float(value.item() if isinstance(value, torch.Tensor) else value)
+                  for tag, value in scalars.items() if value is not None}
+        self.logger.scalars(logged, frames)
         return logged
 
     def log_figure(self, name: str, figure, frames: int) -> Path:
-        """Save a matplotlib figure as ``<name>.png`` in the run directory and log it as the
-        TensorBoard image ``figures/<name>``. Returns the PNG's path."""
+        """Save a matplotlib figure as ``<name>.png`` in the run directory and log it as the image
+        ``figures/<name>``. Returns the PNG's path."""
         import matplotlib.pyplot as plt
         from PIL import Image
 
         path = self.dir / f"{name}.png"
         figure.savefig(path, dpi=100)
         plt.close(figure)
-        image = np.asarray(Image.open(path).convert("RGB"))
-        self.writer.add_image(f"figures/{name}", image, frames, dataformats="HWC")
+        self.logger.image(f"figures/{name}", path, np.asarray(Image.open(path).convert("RGB")), frames)
         return path
 
     def log_video(self, name: str, frames: list, step: int, fps: int = 15, max_frames: int = 150) -> Path:
-        """Save RGB frames as an animated GIF under ``videos/`` and log it to TensorBoard as
-        ``name`` (TensorBoard shows a GIF image summary as a video, as ``add_video`` does)."""
+        """Save RGB frames as an animated GIF under ``videos/`` and log it as the video ``name``."""
         from PIL import Image
-        from tensorboard.compat.proto.summary_pb2 import Summary
 
         frames = frames[:: -(-len(frames) // max_frames)]  # long episodes: every k-th frame
         path = self.dir / "videos" / f"{name.replace('/', '_')}-{step}.gif"
@@ -536,10 +506,7 @@ class Run:
                 image.putpalette(palette.flatten().tolist())
                 images.append(image)
         images[0].save(path, save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0)
-        h, w = frames[0].shape[:2]
-        image = Summary.Image(height=h, width=w, colorspace=3, encoded_image_string=path.read_bytes())
-        if hasattr(self.writer, "file_writer"):  # logger=none has no file writer
-            self.writer.file_writer.add_summary(Summary(value=[Summary.Value(tag=name, image=image)]), step)
+        self.logger.video(name, path, *frames[0].shape[:2], step)
         return path
 
     # ---- checkpoints ------------------------------------------------------------------------
@@ -615,7 +582,7 @@ class Run:
         )
 
     def _write_summary(self, frames: int, **fields: Any) -> dict:
-        """``summary.json``: what identifies the run, then ``fields``; closes TensorBoard."""
+        """``summary.json``: what identifies the run, then ``fields``; gives the logger its final metrics and closes it."""
         summary = {
             "algo": self.cfg.algo.name,
             "env": self.cfg.env.name,
@@ -626,29 +593,8 @@ class Run:
             **fields,
         }
         atomic_write_text(self.dir / SUMMARY_FILE, json.dumps(summary, indent=2) + "\n")
-        if not isinstance(self.writer, _NullWriter):
-            self.log_hparams(summary)
-        self.writer.flush()
-        self.writer.close()
-        return summary
-
-    def log_hparams(self, summary: dict) -> None:
-        """TensorBoard's HParams dashboard: the run's keys and its final metrics, in ``tb/hparams/``.
-        The directory is written anew at each finish (a resumed run's too), so a run is one entry."""
-        from torch.utils.tensorboard import SummaryWriter
-        from torch.utils.tensorboard.summary import hparams
-
-        directory = self.dir / TB_DIR / HPARAMS_DIR
-        if directory.is_dir():
-            for stale in directory.iterdir():
-                stale.unlink()
-        keys = {k: v if isinstance(v, (bool, int, float, str)) else str(v)
-                for k, v in flat_keys(OmegaConf.to_container(self.cfg, resolve=True)).items()
-                if not k.startswith(("hydra.", "resume"))}
         metrics = {f"hparams/{name}": float(summary[name]) for name in HPARAMS_METRICS if summary.get(name) is not None}
-        with SummaryWriter(str(directory)) as writer:
-            for event in hparams(keys, metrics):  # experiment, session start, session end
-                writer.file_writer.add_summary(event)
-            for tag, value in metrics.items():
-                writer.add_scalar(tag, value, int(summary["frames"]))
+        self.logger.final(self.cfg, self.dir, metrics, int(frames))
+        self.logger.close()
+        return summary
 

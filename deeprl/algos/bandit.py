@@ -55,7 +55,7 @@ class Bandit(TabularAlgorithm):
         from deeprl.tabular.runs import Tables
 
         algo = self.cfg.algo
-        run.open_writer(0)
+        run.open_logger(0)
         result = bandit_testbed(
             epsilon=algo.epsilon, runs=algo.runs, steps=algo.steps, seed=self.cfg.seed, k=self.cfg.env.k,
             selection=algo.selection, step_size=algo.step_size, initial_value=algo.initial_value,

@@ -82,7 +82,7 @@ class PassiveLearner(TabularAlgorithm):
         from deeprl.tabular.runs import Tables
 
         cfg = self.cfg
-        run.open_writer(0)
+        run.open_logger(0)
         policy, policy_table, U_true = self.fixed_policy()
         # ---- experience: every copy follows the policy for total_frames / num_envs steps ----
         steps = -(-cfg.total_frames // cfg.env.num_envs)

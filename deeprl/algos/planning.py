@@ -63,7 +63,7 @@ class Planner(TabularAlgorithm):
         from deeprl.tabular.runs import finish
 
         start = self.mdp.start.to(self.mdp.P.dtype)
-        run.open_writer(0)
+        run.open_logger(0)
         steps = 0
 
         def on_step(i, U, progress_value, tag):

@@ -1,7 +1,7 @@
 """Compose a run's config with Hydra from ``configs/`` and the registered dataclasses: the run's
 keys (:mod:`deeprl.config.run_keys`), each algorithm's (``deeprl/algos/``) and the deep envs'
-(:mod:`deeprl.config.envs`) go into Hydra's ConfigStore; the YAML groups (course envs, networks,
-loggers, ``tuned/<algo>-<env>``) stay files. Hydra's multi-line errors become one line.
+(:mod:`deeprl.config.envs`) and the loggers' (:mod:`deeprl.config.loggers`) go into Hydra's ConfigStore;
+the YAML groups (course envs, networks, ``tuned/<algo>-<env>``) stay files. Hydra's multi-line errors become one line.
 
 This module and :mod:`deeprl.config.validation` sit above the algorithms (they read the registry);
 the rest of ``deeprl.config`` sits below everything.
@@ -22,6 +22,7 @@ from deeprl.algos import algorithms
 from deeprl.config.envs import ENV_KEYS, PIXEL_ENVS
 from deeprl.config.files import CONFIG_DIR, GROUPS
 from deeprl.config.keys import ConfigError, key_defaults
+from deeprl.config.loggers import LOGGER_KEYS
 from deeprl.config.run_keys import RunKeys
 
 RUN_KEYS_NODE = "deeprl_run_keys"  # configs/config.yaml's first default
@@ -32,18 +33,21 @@ def group_options(group: str) -> list[str]:
     files = {p.stem for p in (CONFIG_DIR / group).glob("*.yaml")}
     if group == "algo":
         return sorted(algorithms())
-    return sorted(files | set(ENV_KEYS)) if group == "env" else sorted(files)
+    return sorted(files | set({"env": ENV_KEYS, "logger": LOGGER_KEYS}.get(group, ())))
 
 
 def register_configs() -> None:
     """Put the dataclass-defined keys into Hydra's ConfigStore: the run's keys, every algorithm as an
-    ``algo`` option (its Config's defaults, ``name`` first) and every deep env as an ``env`` option."""
+    ``algo`` option (its Config's defaults, ``name`` first), every deep env as an ``env`` option and
+    every logger as a ``logger`` option."""
     store = ConfigStore.instance()
     store.store(name=RUN_KEYS_NODE, node=key_defaults(RunKeys))
     for name, cls in algorithms().items():
         store.store(group="algo", name=name, node={"name": name, **key_defaults(cls.Config)})
     for name, cls in ENV_KEYS.items():
         store.store(group="env", name=name, node=key_defaults(cls))
+    for name, cls in LOGGER_KEYS.items():
+        store.store(group="logger", name=name, node=key_defaults(cls))
 
 
 def _check_group_choices(overrides: Iterable[str]) -> None:

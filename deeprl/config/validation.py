@@ -14,6 +14,7 @@ from deeprl.algos import algorithms
 from deeprl.config.devices import resolve_device
 from deeprl.config.envs import COURSE_ENVS, env_rules
 from deeprl.config.keys import CHOICE, MLP_RULES, ConfigError, Rule, key_rules, show_value
+from deeprl.config.loggers import check_logger_installed, logger_rules
 from deeprl.config.run_keys import RunKeys
 
 
@@ -40,7 +41,7 @@ def _flat(cfg: DictConfig, prefix: str = "") -> dict[str, Any]:
 def validate(cfg: DictConfig) -> None:
     """Raise ConfigError on the first bad key, naming the key, the allowed values and the value."""
     algo, env = algorithm(cfg.algo.get("name")), cfg.env.get("name")
-    rules = {**key_rules(RunKeys), "logger.name": CHOICE("tensorboard", "none"), "env.name": Rule("str"),
+    rules = {**key_rules(RunKeys), **logger_rules(cfg.logger.get("name")), "env.name": Rule("str"),
              **env_rules(env), "algo.name": CHOICE(algo.name), **key_rules(algo.Config, "algo.")}
     values = {k: v for k, v in _flat(cfg).items() if not k.startswith(("network.", "hydra."))}
     for key, value in values.items():
@@ -88,6 +89,7 @@ def _cross_checks(cfg: DictConfig) -> None:
     if a.family == "tabular" and e.name not in COURSE_ENVS:
         raise ConfigError(f"env: {a.name} needs a tabular course env ({', '.join(COURSE_ENVS)}), got {e.name!r}")
     a.check(cfg)
+    check_logger_installed(cfg.logger.name)
     # Last, the checks that import torch (and build a course MDP): every other error answers without it.
     if cfg.device == "cuda" or cfg.cudagraphs:
         import torch

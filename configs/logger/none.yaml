@@ -1,1 +1,0 @@
-name: none              # no TensorBoard events (summary.json, config and checkpoints are still written)

@@ -1,1 +1,0 @@
-name: tensorboard       # event files in the run directory: tensorboard --logdir runs
