@@ -173,6 +173,9 @@ def _hydra_app() -> None:
 def main(argv: list[str] | None = None) -> None:
     argv = list(sys.argv[1:] if argv is None else argv)
     flags, overrides = _split_argv(argv)
+    if any(_split(o) == ("hydra/sweeper", "optuna") for o in overrides):
+        fail(ConfigError("hydra/sweeper: Hydra's Optuna sweeper pins optuna<3, which conflicts with deeprl's "
+                         "dependencies; run python -m deeprl.tune with the same keys (it reads configs/sweep/<algo>-<env>.yaml)"))
     overrides = default_network(overrides)  # the same composition Hydra's app sees
     if not ANSWERS_ITSELF & set(flags):  # --help and the like print and exit; everything else is validated
         multirun = bool({"-m", "--multirun"} & set(flags))
