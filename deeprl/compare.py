@@ -143,6 +143,8 @@ def _logged_scalars(run_dir: Path) -> dict[str, list[tuple[int, float]]]:
                     (int(float(step)), float(value)) for step, value in
                     (row.split(",") for row in path.read_text().splitlines() if row)]
                 for path in sorted(scalars_dir.rglob("*.csv"))}
+    if not (run_dir / TB_DIR).is_dir():
+        return {}
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
     accumulator = EventAccumulator(str(run_dir / TB_DIR), size_guidance={"scalars": 0})
@@ -150,15 +152,61 @@ def _logged_scalars(run_dir: Path) -> dict[str, list[tuple[int, float]]]:
     return {tag: [(e.step, e.value) for e in accumulator.Scalars(tag)] for tag in accumulator.Tags().get("scalars", [])}
 
 
-def read_curves(runs: list[RunRecord], tag: str) -> None:
-    """Each run's ``tag`` as (frames, value) pairs; one line if no run logged it."""
+def read_curves(runs: list[RunRecord], tag: str) -> bool:
+    """Each run's ``tag`` as (frames, value) pairs; one line if no run logged it. False (and a
+    warning) when no run has scalars here at all (logger=none, wandb or mlflow): scores only."""
     tags: set[str] = set()
     for run in runs:
         logged = _logged_scalars(run.path)
         tags.update(logged)
         run.curve = logged.get(tag, [])
+    if not tags:
+        print("deeprl.compare: warning: no run kept its scalars in its directory (logger=none, wandb or mlflow): "
+              "final scores only, no curves", file=sys.stderr)
+        return False
     if not any(run.curve for run in runs):
         raise ConfigError(f"--tag: no run logged {tag!r}; the runs logged: {', '.join(sorted(tags)) or 'nothing'}")
+    return True
+
+
+# ---- normalisation (deeprl.references) ----------------------------------------------------
+
+NORMALIZATIONS = ("random,optimal",)
+RETURN_TAGS = ("eval/episode_return", "train/episode_return")  # the curves --normalize rescales
+
+
+def _env_keys(config: dict[str, Any]) -> dict[str, Any]:
+    return {k[len("env."):]: list(v) if isinstance(v, tuple) else v for k, v in config.items() if k.startswith("env.")}
+
+
+def normalize_runs(runs: list[RunRecord], tag: str) -> dict[str, dict]:
+    """Rescale each run's final return (and its curve, for a return tag) to ``(R - random) /
+    (optimal - random)`` with its env's references (:mod:`deeprl.references`); the raw return stays
+    in the summary as ``eval_return_raw``. Returns the references by env name."""
+    from deeprl.references import reference_scores
+
+    found: dict[str, dict] = {}
+    by_keys: dict[str, dict] = {}
+    for run in runs:
+        keys = _env_keys(run.config)
+        cache = json.dumps(keys, sort_keys=True, default=str)
+        if cache not in by_keys:
+            try:
+                by_keys[cache] = reference_scores(keys)
+            except ValueError as err:
+                raise ConfigError(f"--normalize: {err}") from None
+        ref = by_keys[cache]
+        low, span = ref["random"], ref["optimal"] - ref["random"]
+        if abs(span) <= 1e-6 * max(1.0, abs(ref["optimal"])):
+            raise ConfigError(f"--normalize: on {keys['name']} random play and the reference score coincide "
+                              f"({low:.6g}): normalised scores would divide by zero")
+        found.setdefault(str(keys["name"]), ref)
+        if run.summary is not None and run.summary.get("eval_return_mean") is not None:
+            raw = run.summary["eval_return_mean"]
+            run.summary = {**run.summary, "eval_return_raw": raw, "eval_return_mean": (raw - low) / span}
+        if tag in RETURN_TAGS:
+            run.curve = [(step, (value - low) / span) for step, value in run.curve]
+    return found
 
 
 # ---- statistics (rliable) -----------------------------------------------------------------
@@ -195,9 +243,10 @@ def interval_estimates(score_dict: dict, func, reps: int = REPS, seed: int = 0) 
         return library.get_interval_estimates(score_dict, func, reps=reps, confidence_interval_size=CI)
 
 
-def score_table(groups: dict[str, list[RunRecord]], seed: int = 0) -> list[dict]:
-    """Per group: final-evaluation IQM, median, mean and optimality gap with 95% stratified-bootstrap
-    intervals, plus the runs' counts, time-to-solve and wall-clock."""
+def score_table(groups: dict[str, list[RunRecord]], seed: int = 0, normalized: bool = False) -> list[dict]:
+    """Per group: final-evaluation IQM, median, mean and optimality gap (below ``env.solved_return``,
+    or below 1 when ``normalized``) with 95% stratified-bootstrap intervals, plus the runs' counts,
+    time-to-solve and wall-clock."""
     library, metrics = _rliable()
     rows = []
     for label, runs in groups.items():
@@ -207,7 +256,7 @@ def score_table(groups: dict[str, list[RunRecord]], seed: int = 0) -> list[dict]
                "running": sum(r.status == "running" for r in runs), **_solve_stats(done)}
         if done:
             scores = np.array([[r.summary["eval_return_mean"]] for r in done])  # [runs, 1 task]
-            gap_to = runs[0].config.get("env.solved_return")
+            gap_to = 1.0 if normalized else runs[0].config.get("env.solved_return")
             # the median over runs: rliable's aggregate_median is the median of the per-task means,
             # which for one env is the mean
             funcs = {"iqm": metrics.aggregate_iqm, "median": np.median, "mean": metrics.aggregate_mean}
@@ -219,6 +268,38 @@ def score_table(groups: dict[str, list[RunRecord]], seed: int = 0) -> list[dict]
                 row[f"{name}_ci"] = [float(interval[label][0][0]), float(interval[label][1][0])]
         rows.append(row)
     return rows
+
+
+def aggregate_table(groups: dict[str, list[RunRecord]], seed: int = 0) -> dict[str, Any]:
+    """Normalised scores pooled over envs, rliable's way: per method (a group's label without its env:
+    the algorithm and the keys a sweep varied; each env's tuned keys belong to the method), a
+    [runs, envs] matrix over the envs every method ran, its first n seeds on each (n the fewest
+    any of them has), then IQM, median, mean and optimality gap with stratified-bootstrap intervals
+    (resampling runs within each env)."""
+    library, metrics = _rliable()
+    methods: dict[str, dict[str, list[float]]] = {}
+    for label, runs in groups.items():
+        config = runs[0].config
+        method = " ".join(part for part in label.split(" ") if not part.startswith("env."))
+        finals = [r.summary["eval_return_mean"] for r in sorted(runs, key=lambda r: r.seed) if r.status == "finished"]
+        if finals:
+            methods.setdefault(method, {})[str(config.get("env.name"))] = finals
+    if not methods:
+        return {"envs": [], "runs_per_env": 0, "methods": []}
+    envs = sorted(set.intersection(*(set(per_env) for per_env in methods.values())))
+    if not envs:
+        return {"envs": [], "runs_per_env": 0, "methods": []}
+    n = min(len(per_env[e]) for per_env in methods.values() for e in envs)
+    matrices = {m: np.array([per_env[e][:n] for e in envs]).T for m, per_env in methods.items()}  # [n, envs]
+    funcs = {"iqm": metrics.aggregate_iqm, "median": metrics.aggregate_median, "mean": metrics.aggregate_mean,
+             "optimality_gap": metrics.aggregate_optimality_gap}
+    rows = [{"method": name} for name in matrices]
+    for metric, func in funcs.items():
+        point, interval = interval_estimates(matrices, lambda s, f=func: np.array([f(s)]), seed=seed)
+        for row in rows:
+            row[metric] = float(point[row["method"]][0])
+            row[f"{metric}_ci"] = [float(interval[row["method"]][0][0]), float(interval[row["method"]][1][0])]
+    return {"envs": envs, "runs_per_env": n, "methods": rows}
 
 
 def _solve_stats(runs: list[RunRecord]) -> dict[str, Any]:
@@ -306,7 +387,7 @@ def draw_curves(groups: dict[str, list[RunRecord]], tag: str, stat: str):
     return fig
 
 
-def draw_profile(groups: dict[str, list[RunRecord]]):
+def draw_profile(groups: dict[str, list[RunRecord]], score: str = "final evaluation return"):
     """rliable's performance profile: the fraction of each group's runs with a final score above tau."""
     import matplotlib
 
@@ -326,28 +407,42 @@ def draw_profile(groups: dict[str, list[RunRecord]]):
     fig, ax = plt.subplots(figsize=(7, 4))
     plot_utils.plot_performance_profiles(profiles, taus, performance_profile_cis=cis, ax=ax,
                                          colors=dict(zip(finals, plot_utils.sns.color_palette("colorblind"))),
-                                         xlabel=r"final evaluation return $\tau$")
+                                         xlabel=f"{score} $\\tau$")
     ax.legend(list(finals), fontsize=7)
     fig.tight_layout()
     return fig
 
 
-def _interval(row: dict, name: str) -> str:
+def _interval(row: dict, name: str, digits: int = 1) -> str:
     if name not in row:
         return "—"
     low, high = row[f"{name}_ci"]
-    return f"{row[name]:.1f} [{low:.1f}, {high:.1f}]"
+    return f"{row[name]:.{digits}f} [{low:.{digits}f}, {high:.{digits}f}]"
 
 
 def _maybe(value, digits: int = 1) -> str:
     return "—" if value is None else f"{value:.{digits}f}" if isinstance(value, float) else str(value)
 
 
-def markdown(rows: list[dict], probabilities: list[dict], runs: list[RunRecord]) -> str:
-    """The scores table (one per env when the groups' envs differ), the pairs, the runs left out."""
+def markdown(rows: list[dict], probabilities: list[dict], runs: list[RunRecord], normalized: dict | None = None,
+             aggregate: dict | None = None) -> str:
+    """The scores table (one per env when the groups' envs differ and are not normalised), the
+    normalised scores pooled over envs, the references, the pairs, the runs left out."""
     envs = sorted({str(r["env"]) for r in rows})
     lines: list[str] = []
-    for env in envs:
+    if normalized:
+        lines += ["Scores normalised: (return - random) / (reference - random), per env (deeprl.references).", ""]
+        lines += _score_lines(rows) + [""]
+        if aggregate and aggregate["envs"]:
+            lines += [f"Over envs ({', '.join(aggregate['envs'])}; the first {aggregate['runs_per_env']} seeds of each):", "",
+                      "| method | IQM [95% CI] | median | mean | optimality gap |", "|---|---|---|---|---|"]
+            lines += [f"| {m['method']} | {_interval(m, 'iqm', 3)} | {_interval(m, 'median', 3)} | "
+                      f"{_interval(m, 'mean', 3)} | {_interval(m, 'optimality_gap', 3)} |" for m in aggregate["methods"]]
+            lines += [""]
+        lines += ["| env | random | reference | reference from |", "|---|---|---|---|"]
+        lines += [f"| {env} | {ref['random']:.4g} | {ref['optimal']:.4g} | {ref['source']} |"
+                  for env, ref in sorted(normalized.items())] + [""]
+    for env in [] if normalized else envs:
         if len(envs) > 1:
             lines += [f"### env.name={env}", ""]
         lines += _score_lines([r for r in rows if str(r["env"]) == env]) + [""]
@@ -362,37 +457,46 @@ def markdown(rows: list[dict], probabilities: list[dict], runs: list[RunRecord])
 
 
 def _score_lines(rows: list[dict]) -> list[str]:
+    digits = 3 if any(r.get("normalized") for r in rows) else 1
     lines = ["| group | runs | seeds | failed | running | IQM [95% CI] | median | mean | optimality gap | "
              "solved | time to solve s (median, worst) | frames to solve | wall-clock s |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         lines.append(f"| {r['group']} | {r['runs']} | {r['seeds']} | {r['failed']} | {r['running']} | "
-                     f"{_interval(r, 'iqm')} | {_interval(r, 'median')} | {_interval(r, 'mean')} | "
-                     f"{_interval(r, 'optimality_gap')} | {r['solved_runs']}/{r['runs']} | "
+                     f"{_interval(r, 'iqm', digits)} | {_interval(r, 'median', digits)} | {_interval(r, 'mean', digits)} | "
+                     f"{_interval(r, 'optimality_gap', digits)} | {r['solved_runs']}/{r['runs']} | "
                      f"{_maybe(r['solve_seconds_median'])}, {_maybe(r['solve_seconds_worst'])} | "
                      f"{_maybe(r['solve_frames_median'])} | {_maybe(r['wall_seconds_median'])} |")
     return lines
 
 
-def write_outputs(out: Path, groups, runs, tag: str, stat: str) -> dict:
-    """Every figure and table of the comparison in ``out``; returns the JSON written."""
+def write_outputs(out: Path, groups, runs, tag: str, stat: str, normalized: dict | None = None,
+                  curves: bool = True) -> dict:
+    """Every figure and table of the comparison in ``out``; returns the JSON written. ``normalized``:
+    the references by env the scores were normalised with."""
     from torch.utils.tensorboard import SummaryWriter
 
     out.mkdir(parents=True, exist_ok=True)
-    rows, probabilities = score_table(groups), improvement_probabilities(groups)
-    figure = draw_curves(groups, tag, stat)
-    figure.savefig(out / "curves.png", dpi=120)
-    with SummaryWriter(str(out / "tb")) as writer:
-        writer.add_figure("compare/curves", figure)
+    rows, probabilities = score_table(groups, normalized=bool(normalized)), improvement_probabilities(groups)
+    for row in rows:
+        row["normalized"] = bool(normalized)
+    aggregate = aggregate_table(groups) if normalized else None
+    if curves:
+        figure = draw_curves(groups, tag if not normalized or tag not in RETURN_TAGS else f"{tag}, normalised", stat)
+        figure.savefig(out / "curves.png", dpi=120)
+        with SummaryWriter(str(out / "tb")) as writer:
+            writer.add_figure("compare/curves", figure)
     if any(r.get("iqm") is not None for r in rows):
-        draw_profile(groups).savefig(out / "profile.png", dpi=120)
-    (out / "scores.md").write_text(markdown(rows, probabilities, runs))
+        draw_profile(groups, "normalised final score" if normalized else "final evaluation return").savefig(
+            out / "profile.png", dpi=120)
+    (out / "scores.md").write_text(markdown(rows, probabilities, runs, normalized, aggregate))
     fields = [k for k in rows[0] if not k.endswith("_ci")]
     with open(out / "scores.csv", "w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=fields, extrasaction="ignore")
         writer.writeheader()
         writer.writerows(rows)
-    result = {"tag": tag, "stat": stat, "groups": rows, "probability_of_improvement": probabilities,
+    result = {"tag": tag, "stat": stat, "normalized": normalized or None, "over_envs": aggregate,
+              "groups": rows, "probability_of_improvement": probabilities,
               "runs": [{"path": str(r.path), "group": g, "seed": r.seed, "status": r.status}
                        for g, rs in groups.items() for r in rs]}
     (out / "scores.json").write_text(json.dumps(result, indent=2))
@@ -410,8 +514,12 @@ def latest_sweep(root: Path = Path("multirun")) -> Path:
     return sweeps[-1]
 
 
-def compare(dirs: list[Path], tag: str = "eval/episode_return", stat: str = "iqm", out: Path | None = None) -> dict:
-    """Compare the runs below ``dirs``; writes everything to ``out`` and returns the summary."""
+def compare(dirs: list[Path], tag: str = "eval/episode_return", stat: str = "iqm", out: Path | None = None,
+            normalize: str | None = None) -> dict:
+    """Compare the runs below ``dirs``; writes everything to ``out`` and returns the summary.
+    ``normalize="random,optimal"`` rescales returns by each env's references first."""
+    if normalize is not None and normalize not in NORMALIZATIONS:
+        raise ConfigError(f"--normalize: expected {' or '.join(NORMALIZATIONS)}, got {normalize!r}")
     missing = [str(d) for d in dirs if not Path(d).is_dir()]
     if missing:
         raise ConfigError(f"directories: expected run or sweep directories, got {', '.join(missing)} (not found)")
@@ -420,11 +528,12 @@ def compare(dirs: list[Path], tag: str = "eval/episode_return", stat: str = "iqm
         raise ConfigError(f"directories: no deeprl runs (config.yaml and train.log) below {', '.join(map(str, dirs))}")
     groups = group_runs(runs)
     envs = {r.config.get("env.name") for r in runs}
-    if len(envs) > 1:
+    if len(envs) > 1 and normalize is None:
         print(f"deeprl.compare: warning: the groups train on different envs ({', '.join(sorted(map(str, envs)))}) "
               "and their returns are not normalised: one table per env, pairs within an env", file=sys.stderr)
-    read_curves(runs, tag)
-    return write_outputs(Path(out) if out else Path(dirs[0]) / "compare", groups, runs, tag, stat)
+    curves = read_curves(runs, tag)
+    normalized = normalize_runs(runs, tag) if normalize else None
+    return write_outputs(Path(out) if out else Path(dirs[0]) / "compare", groups, runs, tag, stat, normalized, curves)
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -435,18 +544,23 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--tag", default="eval/episode_return", help="the TensorBoard scalar to draw")
     parser.add_argument("--stat", default="iqm", choices=["iqm", "mean"], help="the curves' statistic over seeds")
     parser.add_argument("--out", type=Path, default=None, help="where to write (default: <first dir>/compare)")
+    parser.add_argument("--normalize", default=None, metavar="random,optimal",
+                        help="rescale returns to (R - random) / (reference - random) per env (deeprl.references), "
+                             "so that envs share one scale; adds the scores pooled over envs")
     args = parser.parse_args(argv)
     try:
         dirs = [*args.dirs, *([latest_sweep()] if args.latest else [])]
         if not dirs:
             raise ConfigError("directories: expected at least one run or sweep directory, or --latest")
-        result = compare(dirs, args.tag, args.stat, args.out)
+        result = compare(dirs, args.tag, args.stat, args.out, args.normalize)
     except ConfigError as err:
         print(f"deeprl.compare: error: {err}", file=sys.stderr)
         raise SystemExit(2) from None
     out = args.out or dirs[0] / "compare"
-    print((out / "scores.md").read_text() + f"\nwritten: {out}/ (curves.png, profile.png, scores.md, scores.csv, "
-          f"scores.json, tb/): {len(result['runs'])} runs in {len(result['groups'])} groups")
+    written = [name for name in ("curves.png", "profile.png", "scores.md", "scores.csv", "scores.json", "tb/")
+               if (out / name).exists()]
+    print((out / "scores.md").read_text() + f"\nwritten: {out}/ ({', '.join(written)}): "
+          f"{len(result['runs'])} runs in {len(result['groups'])} groups")
 
 
 if __name__ == "__main__":
