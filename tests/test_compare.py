@@ -136,6 +136,51 @@ def test_groups_on_different_envs_get_a_warning_line_and_a_table_each(sweep, tmp
     assert [(p["x"], p["y"]) for p in pairs] == [("algo.name=dqn env.name=cartpole", "algo.name=ppo env.name=cartpole")]
 
 
+def test_normalized_scores_share_one_scale_and_pool_over_envs(tmp_path):
+    from scipy.stats import trim_mean
+
+    from deeprl.references import reference_scores
+
+    finals = {"cartpole": [500.0, 260.0, 22.0], "gridworld": [0.70, 0.10, -1.5]}
+    for env, values in finals.items():
+        for seed, final in enumerate(values):
+            _fake_run(tmp_path / "runs" / f"{env}-s{seed}", "dqn", seed, final, [f"env={env}"])
+    proc = _compare_cli(tmp_path / "runs", "--normalize", "random,optimal", "--out", tmp_path / "out")
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stderr == ""  # normalised: no different-env warning
+    result = json.loads((tmp_path / "out" / "scores.json").read_text())
+    normalized = []
+    for row in result["groups"]:
+        env = row["env"]
+        ref = reference_scores({k[4:]: v for k, v in _flat_env(env).items()})
+        expected = [(v - ref["random"]) / (ref["optimal"] - ref["random"]) for v in finals[env]]
+        assert row["mean"] == pytest.approx(np.mean(expected)) and row["median"] == pytest.approx(np.median(expected))
+        assert row["optimality_gap"] == pytest.approx(np.mean([max(0.0, 1 - e) for e in expected]))  # below 1
+        assert result["normalized"][env]["optimal"] == pytest.approx(ref["optimal"])
+        normalized += expected
+    pooled = result["over_envs"]
+    assert pooled["envs"] == ["cartpole", "gridworld"] and pooled["runs_per_env"] == 3
+    (method,) = pooled["methods"]
+    assert method["method"] == "algo.name=dqn" and method["iqm"] == pytest.approx(trim_mean(normalized, 0.25))
+    assert "Over envs (cartpole, gridworld; the first 3 seeds of each)" in (tmp_path / "out" / "scores.md").read_text()
+
+
+def _flat_env(env: str) -> dict:
+    from deeprl.config import flat_keys
+
+    return {k: v for k, v in flat_keys(OmegaConf.to_container(resolve_config([f"env={env}"]))).items()
+            if k.startswith("env.")}
+
+
+def test_normalizing_an_env_without_references_is_refused_in_one_line(sweep, tmp_path):
+    proc = _compare_cli(sweep, "--normalize", "random,human")
+    assert proc.returncode == 2 and proc.stderr == "deeprl.compare: error: --normalize: expected random,optimal, got 'random,human'\n"
+    _fake_run(sweep / "sac-mujoco-s0", "sac", 0, 1500.0, ["env=mujoco"])
+    proc = _compare_cli(sweep, "--normalize", "random,optimal")
+    assert proc.returncode == 2
+    assert proc.stderr.startswith("deeprl.compare: error: --normalize: no reference scores for env 'mujoco'")
+
+
 def test_without_rliable_the_command_names_the_extra(sweep, tmp_path, monkeypatch):
     import builtins
 
