@@ -52,21 +52,24 @@ def purge_csv_rows(scalars_dir: Path, purge_from: int) -> None:
         os.replace(tmp, path)
 
 
-def _logger_id(run_dir: Path, backend: str, new_id) -> str:
-    """The id of the run's W&B or MLflow run, kept in ``logger.json`` so that a resume continues it."""
+def saved_logger_id(run_dir: Path, backend: str) -> str | None:
+    """The id of the run's W&B or MLflow run from ``logger.json`` (None before its first session)."""
     path = run_dir / LOGGER_ID_FILE
     saved = json.loads(path.read_text()) if path.is_file() else {}
-    if saved.get("backend") != backend:
-        saved = {"backend": backend, "id": new_id()}
-        path.write_text(json.dumps(saved) + "\n")
-    return saved["id"]
+    return saved.get("id") if saved.get("backend") == backend else None
+
+
+def save_logger_id(run_dir: Path, backend: str, run_id: str) -> None:
+    """Keep the W&B or MLflow run's id in ``logger.json``, so that a resume continues that run."""
+    (run_dir / LOGGER_ID_FILE).write_text(json.dumps({"backend": backend, "id": run_id}) + "\n")
 
 
 def _make_wandb(cfg: DictConfig, run_dir: Path) -> Logger:
     import wandb
     from torchrl.record.loggers import WandbLogger
 
-    run_id = _logger_id(run_dir, "wandb", lambda: uuid.uuid4().hex[:12])
+    run_id = saved_logger_id(run_dir, "wandb") or uuid.uuid4().hex[:12]
+    save_logger_id(run_dir, "wandb", run_id)
     return WandbLogger(
         exp_name=run_dir.name, offline=cfg.mode == "offline", save_dir=str(run_dir), id=run_id,
         project=cfg.project, entity=cfg.entity, mode=cfg.mode, log_env_packages=False,
@@ -93,12 +96,10 @@ def _make_mlflow(cfg: DictConfig, run_dir: Path) -> Logger:
             experiment = mlflow.get_experiment_by_name(self.exp_name)
             self.id = experiment.experiment_id if experiment else mlflow.create_experiment(
                 self.exp_name, artifact_location=self.artifact_location)
-            path = run_dir / LOGGER_ID_FILE
-            saved = json.loads(path.read_text()) if path.is_file() else {}
-            if saved.get("backend") == "mlflow":
-                return mlflow.start_run(run_id=saved["id"])
-            active = mlflow.start_run(experiment_id=self.id, run_name=run_dir.name)
-            path.write_text(json.dumps({"backend": "mlflow", "id": active.info.run_id}) + "\n")
+            saved = saved_logger_id(run_dir, "mlflow")
+            active = (mlflow.start_run(run_id=saved) if saved else
+                      mlflow.start_run(experiment_id=self.id, run_name=run_dir.name))
+            save_logger_id(run_dir, "mlflow", active.info.run_id)
             return active
 
         def shutdown(self, timeout: float | None = None) -> None:

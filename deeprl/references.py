@@ -29,16 +29,17 @@ RANDOM_EPISODES = 1000
 # 1,000 copies' first episodes, seed 0 (its standard error: CartPole 0.4, Pendulum 9, the pixel games
 # 0.02-0.1). CartPole's reference is env.max_episode_steps, whatever the run's.
 _TIME_LIMIT = "the time limit (+1 per step)"
+_PPO = ("deeprl's PPO at its defaults (configs/tuned/ppo-<game>.yaml, 3M frames), seed 0, final evaluation, "
+        "2026-12-15 (benchmarks/results/references-2026-12-15.md)")
 _PENDULUM = ("deeprl's best Pendulum final evaluation: TD3 seed 2, -131.9 "
              "(benchmarks/results/bench-2026-12-15-pendulum.md)")
 MEASURED: dict[str, tuple[float, float, str]] = {
     "cartpole": (22.311, 500.0, _TIME_LIMIT),
     "cartpole_gym": (22.157, 500.0, _TIME_LIMIT),
     "catch": (-0.814, 1.0, "the maximum: every ball caught"),
-    "breakout": (0.371, 34.1, "deeprl's best default final evaluation: PPO seed 1 (README, Pixel games: Breakout)"),
-    "freeway": (0.371, 48.9, "deeprl's best default final evaluation: DQN seed 0 (README, Pixel games: Freeway)"),
-    "space_invaders": (4.039, 135.4, "deeprl's best default final evaluation: PPO seed 0 (README, Pixel games: "
-                                     "Space Invaders)"),
+    "breakout": (0.371, 23.2, _PPO),
+    "freeway": (0.371, 50.9, _PPO),
+    "space_invaders": (4.039, 132.1, _PPO),
     "pendulum": (-1232.504, -131.9, _PENDULUM),
     "pendulum_gym": (-1236.665, -131.9, _PENDULUM + ", on env=pendulum: the same dynamics"),
 }

@@ -434,7 +434,9 @@ class Run:
         self.log_file = open(self.dir / LOG_FILE, "a", encoding="utf-8")
 
     def close(self) -> None:
-        """Close ``train.log`` and let another process have the directory."""
+        """Close the logger (still open after an interruption or an error) and ``train.log``, and let
+        another process have the directory."""
+        self.logger.close()
         with contextlib.suppress(OSError):  # a full disk: what could not be flushed is lost, the lock still goes
             self.log_file.close()
         self.lock.close()  # closing the file releases its flock
