@@ -406,11 +406,15 @@ def draw_profile(groups: dict[str, list[RunRecord]], score: str = "final evaluat
         profiles, cis = library.create_performance_profile(finals, taus, reps=REPS)
     fig, ax = plt.subplots(figsize=(7, 4))
     plot_utils.plot_performance_profiles(profiles, taus, performance_profile_cis=cis, ax=ax,
-                                         colors=dict(zip(finals, plot_utils.sns.color_palette("colorblind"))),
+                                         colors=_colors(finals, plot_utils.sns.color_palette("colorblind")),
                                          xlabel=f"{score} $\\tau$")
     ax.legend(list(finals), fontsize=7)
     fig.tight_layout()
     return fig
+
+
+def _colors(labels, palette) -> dict:
+    return {label: palette[i % len(palette)] for i, label in enumerate(labels)}  # more groups than colours: reused
 
 
 def _interval(row: dict, name: str, digits: int = 1) -> str:
