@@ -126,13 +126,20 @@ def evaluate_policy(env: EnvBase, policy, max_steps: int, first_episode: bool = 
     return returns, obs
 
 
-def seeded_envs(cfg: DictConfig) -> tuple[EnvBase, EnvBase]:
-    """Seed everything from ``cfg.seed``; the training env (``env.num_envs`` copies) and a separate
-    evaluation env (one copy per evaluation episode, seeded away from the training env's seeds)."""
+def training_env(cfg: DictConfig, num_envs: int | None = None, seed: int | None = None) -> EnvBase:
+    """The training env: ``num_envs`` copies (default ``env.num_envs``), copy ``i`` seeded ``seed + i``
+    (default ``cfg.seed``): a collection worker builds its share of the copies with this."""
+    return make_env(cfg.env.name, num_envs or cfg.env.num_envs, resolve_device(cfg.device),
+                    seed=cfg.seed if seed is None else seed, **env_kwargs(cfg.env))
+
+
+def seeded_envs(cfg: DictConfig, make_train_env=None) -> tuple[EnvBase, EnvBase]:
+    """Seed everything from ``cfg.seed``; the training env (``make_train_env(cfg)``, default
+    :func:`training_env`) and a separate evaluation env (one copy per evaluation episode, seeded
+    away from the training env's seeds)."""
     seed_everything(cfg.seed)
-    device = resolve_device(cfg.device)
-    env = make_env(cfg.env.name, cfg.env.num_envs, device, seed=cfg.seed, **env_kwargs(cfg.env))
-    eval_env = make_env(cfg.env.name, cfg.eval.episodes, device, seed=cfg.seed + cfg.eval.seed_offset,
+    env = (make_train_env or training_env)(cfg)
+    eval_env = make_env(cfg.env.name, cfg.eval.episodes, resolve_device(cfg.device), seed=cfg.seed + cfg.eval.seed_offset,
                         **evaluation_env_kwargs(cfg.env))
     share_observation_statistics(env, eval_env)  # a normalising env's running statistics, frozen in eval_env
     return env, eval_env
@@ -162,6 +169,11 @@ class Interrupted(Exception):
         self.signal_name, self.frames = signal_name, frames
 
 
+class WorkerDied(RuntimeError):
+    """A collection worker process is gone (``collector.workers``); the run stops, its last
+    checkpoint as it was."""
+
+
 class Diverged(RuntimeError):
     """A loss or gradient norm became non-finite; the run stopped and ``summary.json`` says so."""
 
@@ -178,8 +190,10 @@ class Session:
 
     def __init__(self, cfg: DictConfig, run: "Run", env: EnvBase, state: dict, evaluator: "Evaluator",
                  frames_per_batch: int | None = None):
+        # a resumed run plays fresh episodes, not a replay of the first ones (collection workers too)
+        self.env_seed = cfg.seed + state["frames"] if run.resuming else cfg.seed
         if run.resuming:
-            env.set_seed(cfg.seed + state["frames"])
+            env.set_seed(self.env_seed)
         run.open_logger(state["frames"])
         self.run, self.state, self.evaluator = run, state, evaluator
         self.remaining = whole_batches(cfg.total_frames - state["frames"], frames_per_batch or cfg.algo.frames_per_batch)
@@ -448,7 +462,7 @@ class Run:
         sys.stdout = _Tee(stdout, self.log_file)
         try:
             yield
-        except (ConfigError, Diverged, Interrupted, NoSpace) as err:  # the CLI prints it to stderr; the log keeps it too
+        except (ConfigError, Diverged, Interrupted, NoSpace, WorkerDied) as err:  # the CLI prints it to stderr; the log keeps it too
             with contextlib.suppress(OSError):  # a full disk: the console still gets it
                 self.log_file.write(f"deeprl: {'' if isinstance(err, Interrupted) else 'error: '}{err}\n")
             raise

@@ -134,7 +134,8 @@ def run_training(cfg: DictConfig, run_dir: str | Path, network=None, command: st
 
 
 def fail(err: Exception, status: int = 2) -> None:
-    """One line on stderr and exit: 2 for bad input, 3 for a run that diverged, 4 for a full disk."""
+    """One line on stderr and exit: 2 for bad input, 3 for a run that diverged, 4 for a full disk, 5 for
+    a collection worker that died."""
     print(f"deeprl: error: {err}", file=sys.stderr, flush=True)
     sys.exit(status)
 
@@ -148,7 +149,7 @@ def _hydra_app() -> None:
     @hydra.main(config_path=str(CONFIG_DIR), config_name="config", version_base="1.3")
     def app(cfg: DictConfig) -> None:
         from deeprl.checkpoints import NoSpace
-        from deeprl.run import Diverged, Interrupted
+        from deeprl.run import Diverged, Interrupted, WorkerDied
 
         hc = HydraConfig.get()
         try:
@@ -163,6 +164,8 @@ def _hydra_app() -> None:
             fail(err, status=3)
         except NoSpace as err:
             fail(err, status=4)
+        except WorkerDied as err:
+            fail(err, status=5)
         except Interrupted as err:
             print(f"deeprl: {err}", file=sys.stderr, flush=True)
             sys.exit(128 + getattr(signal, err.signal_name))  # the shell's convention: 130 SIGINT, 143 SIGTERM

@@ -57,7 +57,16 @@ class Algorithm(ABC):
         """(training env, evaluation env), everything seeded from ``cfg.seed``."""
         from deeprl.run import seeded_envs
 
-        return seeded_envs(cfg)
+        return seeded_envs(cfg, cls.make_train_env)
+
+    @classmethod
+    def make_train_env(cls, cfg: DictConfig, num_envs: int | None = None, seed: int | None = None) -> Any:
+        """The training env alone: ``num_envs`` copies (``env.num_envs``), seeded from ``seed``
+        (``cfg.seed``). A collection worker (``collector.workers``) builds its share with it, in its
+        own process; an algorithm that changes its training env does it here."""
+        from deeprl.run import training_env
+
+        return training_env(cfg, num_envs, seed)
 
     def __init__(self, cfg: DictConfig, env, network=None):
         """Build the modules from the config, the env's specs and the user's ``network`` (or
@@ -206,17 +215,17 @@ class OnPolicyAlgorithm(DeepAlgorithm):
                               f"got {cfg.algo.frames_per_batch}")
 
     @classmethod
-    def make_envs(cls, cfg: DictConfig) -> tuple[Any, Any]:
+    def make_train_env(cls, cfg: DictConfig, num_envs: int | None = None, seed: int | None = None) -> Any:
         """The training env clips ``normal`` samples to the action bounds on their way in (TorchRL's
         ClipTransform on the inverse path): the collected batch keeps the unclipped sample, whose
         log-probability the loss compares. Evaluation's greedy policy clips its own mean."""
-        env, eval_env = super().make_envs(cfg)
+        env = super().make_train_env(cfg, num_envs, seed)
         spec = env.action_spec_unbatched
         if cfg.algo.distribution == "normal" and spec.domain == "continuous" and hasattr(spec.space, "low"):
             from torchrl.envs import ClipTransform
 
             env.append_transform(ClipTransform(in_keys_inv=["action"], low=spec.space.low, high=spec.space.high))
-        return env, eval_env
+        return env
 
     def build_actor_critic(self, env, network=None) -> None:
         """``actor`` and ``critic`` (``deeprl/nets/actor_critic.py``) for ``env``'s actions, and ``action_spec``."""

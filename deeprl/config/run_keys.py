@@ -26,6 +26,14 @@ class CheckpointKeys:
 
 
 @dataclass
+class CollectorKeys:
+    workers: int = key(1, INT(1), "collection processes (TorchRL's multi-process collector), each stepping "
+                                  "env.num_envs / workers copies; 1: collection in the training process")
+    sync: bool = key(True, BOOL, "workers > 1: true waits for every worker's share of a batch; false takes each "
+                                 "worker's batch as it comes (off-policy algorithms), weights pushed after each update")
+
+
+@dataclass
 class RunKeys:
     seed: int = key(0, INT(0), "drives torch, numpy, random, the envs and their action spaces")
     device: str = key("cpu", CHOICE("cpu", "cuda", "auto"), "cpu | cuda | auto (cuda when available)")
@@ -39,3 +47,4 @@ class RunKeys:
     cudagraphs: bool = key(False, BOOL, "wrap the collector's policy in CUDA graphs (device=cuda only)")
     eval: EvalKeys = field(default_factory=EvalKeys)
     checkpoint: CheckpointKeys = field(default_factory=CheckpointKeys)
+    collector: CollectorKeys = field(default_factory=CollectorKeys)

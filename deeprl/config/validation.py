@@ -82,6 +82,24 @@ def _check_course_env(cfg: DictConfig) -> None:
         raise ConfigError(message if message.startswith("env.") else f"env.{message}") from None
 
 
+def _check_workers(cfg: DictConfig, a) -> None:
+    """Collection workers split the training env's copies between them."""
+    workers, copies = cfg.collector.workers, cfg.env.get("num_envs", 1)
+    if workers == 1:
+        return
+    if a.family == "tabular":
+        raise ConfigError(f"collector.workers: the tabular algo {a.name!r} has no collector; expected 1, got {workers}")
+    if workers > copies or copies % workers:
+        raise ConfigError(f"collector.workers: expected a divisor of env.num_envs ({copies}): each worker steps an "
+                          f"equal share of the copies, got {workers}")
+    if cfg.env.get("normalize_observations"):
+        raise ConfigError("collector.workers: env.normalize_observations keeps one set of running statistics, in the "
+                          f"training process; expected 1 worker with it, got {workers}")
+    if not cfg.collector.sync and a.family == "on_policy":
+        raise ConfigError(f"collector.sync: {a.name} learns from batches its current policy collected; expected true "
+                          "(false suits the off-policy algorithms: dqn, sac, td3), got false")
+
+
 def _cross_checks(cfg: DictConfig) -> None:
     a, e = algorithm(cfg.algo.name), cfg.env
     if (cfg.compile or cfg.cudagraphs) and a.family == "tabular":
@@ -89,6 +107,7 @@ def _cross_checks(cfg: DictConfig) -> None:
     if a.family == "tabular" and e.name not in COURSE_ENVS:
         raise ConfigError(f"env: {a.name} needs a tabular course env ({', '.join(COURSE_ENVS)}), got {e.name!r}")
     a.check(cfg)
+    _check_workers(cfg, a)
     check_logger_installed(cfg.logger.name)
     # Last, the checks that import torch (and build a course MDP): every other error answers without it.
     if cfg.device == "cuda" or cfg.cudagraphs:

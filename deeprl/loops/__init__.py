@@ -6,6 +6,7 @@ algorithm's family; a tabular method runs its own ``learn`` on the same bookkeep
 from __future__ import annotations
 
 import importlib
+import re
 from collections.abc import Iterable, Mapping
 
 import torch
@@ -13,6 +14,7 @@ from torchrl.collectors import Collector
 
 from deeprl.config import policy_acceleration, resolve_device
 from deeprl.envs.course import COURSE_MDPS
+from deeprl.run import WorkerDied
 
 FAMILIES = {"off_policy": "deeprl.loops.off_policy", "on_policy": "deeprl.loops.on_policy"}
 
@@ -45,17 +47,82 @@ def mean_scalars(updates: Iterable[Mapping[str, torch.Tensor | None]]) -> dict[s
     return {tag: total / counts[tag] for tag, total in sums.items()}
 
 
-def make_collector(cfg, env, policy, frames: int, **kwargs):
-    """TorchRL's collector over ``env`` for ``frames`` frames (None when none are left)."""
+def make_collector(cfg, env, policy, frames: int, make_train_env=None, seed: int | None = None, **kwargs):
+    """TorchRL's collector over ``env`` for ``frames`` frames (None when none are left). With
+    ``collector.workers`` N > 1, N processes each build their share of the copies with
+    ``make_train_env`` (the algorithm's, a classmethod: it pickles by reference) and step it: copy
+    ``j`` of worker ``i`` is seeded ``seed + i * share + j``, where the one-process env seeds it."""
     if frames <= 0:
         return None
     device = resolve_device(cfg.device)
+    common = dict(frames_per_batch=cfg.algo.frames_per_batch, total_frames=frames, device=device, storing_device=device,
+                  auto_register_policy_transforms=False,  # the policies here need no extra env transforms
+                  **policy_acceleration(cfg), **kwargs)
+    workers = cfg.collector.workers
+    if workers == 1:
+        return Collector(env, policy, **common)
+    from torchrl.weight_update import SharedMemWeightSyncScheme
+
+    seed = cfg.seed if seed is None else seed
+    sync = {"cat_results": 0} if cfg.collector.sync else {}  # one [copies, T] batch, as one process collects it
     return Collector(
-        env, policy, frames_per_batch=cfg.algo.frames_per_batch, total_frames=frames, device=device,
-        storing_device=device,
-        auto_register_policy_transforms=False,  # the policies here need no extra env transforms
-        **policy_acceleration(cfg), **kwargs,
+        [WorkerEnv(make_train_env, cfg, i, seed) for i in range(workers)], policy, num_collectors=workers,
+        sync=cfg.collector.sync,
+        # atomic: each worker copies the weights when told (never half an optimizer step), and a dead worker's
+        # missing acknowledgment times out instead of blocking the learner (the non-atomic scheme waits forever)
+        weight_sync_schemes={"policy": SharedMemWeightSyncScheme(atomic=True)},
+        # one torch thread per worker, so that N workers and the learner do not oversubscribe the cores
+        backend_options={"num_sub_threads": 1, **sync}, **common,
     )
+
+
+def _worker_died(what: str, frames: int) -> WorkerDied:
+    return WorkerDied(f"collection {what} died at {frames} frames; the run stopped and its last checkpoint is as it "
+                      "was (resume=<run directory> continues from it)")
+
+
+def push_weights(collector, frames: int) -> None:
+    """Send the updated policy to the collector's workers, first checking they are all alive: a
+    worker killed mid-run (out of memory, a signal) stops the run with :class:`WorkerDied`."""
+    dead = [f"worker {i} (exit code {p.exitcode})" for i, p in enumerate(getattr(collector, "procs", ()))
+            if p.exitcode is not None]
+    if dead:
+        collector.shutdown()
+        raise _worker_died(", ".join(dead), frames)
+    collector.update_policy_weights_()
+
+
+# TorchRL's message when a worker is found dead while a batch is gathered (torchrl._utils._check_for_faulty_process,
+# which has already stopped the other workers): the only sign of it, so it is matched here
+_WORKER_FAILED = re.compile(r"At least one process failed: (worker \d+ \(exit code -?\d+\))")
+
+
+def collected_batches(collector, state: dict):
+    """The collector's batches (none when ``collector`` is None); a worker that dies while a batch is
+    gathered stops the run with :class:`WorkerDied`, as :func:`push_weights` does between batches."""
+    batches = iter(collector or ())
+    while True:
+        try:
+            data = next(batches)
+        except StopIteration:
+            return
+        except RuntimeError as err:
+            failed = _WORKER_FAILED.search(str(err))
+            if failed is None:
+                raise
+            raise _worker_died(failed.group(1), state["frames"]) from None
+        yield data
+
+
+class WorkerEnv:
+    """Collection worker ``index``'s training env, built in the worker's process."""
+
+    def __init__(self, make_train_env, cfg, index: int, seed: int):
+        self.make_train_env, self.cfg, self.index, self.seed = make_train_env, cfg, index, seed
+
+    def __call__(self):
+        share = self.cfg.env.num_envs // self.cfg.collector.workers
+        return self.make_train_env(self.cfg, num_envs=share, seed=self.seed + self.index * share)
 
 
 def course_scorer(cfg):

@@ -8,7 +8,7 @@ from torchrl.data import LazyTensorStorage, ReplayBuffer
 
 from deeprl.config import resolve_device
 from deeprl.envs import env_checkpoint_components
-from deeprl.loops import compiled_update, course_scorer, make_collector, mean_scalars, new_state
+from deeprl.loops import collected_batches, compiled_update, course_scorer, make_collector, mean_scalars, new_state, push_weights
 from deeprl.run import Evaluator, Run, Session, save_filled_part_only, whole_batches
 
 
@@ -26,14 +26,14 @@ def train(agent, run: Run, env, eval_env) -> dict:
     evaluator = Evaluator(cfg, run, eval_env, agent.eval_policy(), state, device, scorer=course_scorer(cfg))
     session = Session(cfg, run, env, state, evaluator)
     collector = make_collector(  # whole batches: Session rounds the budget up, and the warm-up here
-        cfg, env, agent.policy, session.remaining,
+        cfg, env, agent.policy, session.remaining, type(agent).make_train_env, session.env_seed,
         init_random_frames=whole_batches(algo.warmup_frames - state["frames"], algo.frames_per_batch),
     )
     update = compiled_update(agent, cfg)
 
     # ---- training loop ----------------------------------------------------------------------
     stopped_on_solve = False
-    for data in collector or ():
+    for data in collected_batches(collector, state):
         agent.collected(session.collected(data))
         ready = agent.replayable(data)
         if ready is not None:
@@ -43,7 +43,7 @@ def train(agent, run: Run, env, eval_env) -> dict:
         if state["frames"] >= algo.warmup_frames and len(replay_buffer) >= algo.batch_size:
             scalars = mean_scalars(updates(agent, update, replay_buffer, state["updates"], algo.updates_per_batch))
             state["updates"] += algo.updates_per_batch
-        collector.update_policy_weights_()
+        push_weights(collector, state["frames"])
         session.log_batch({**session.episode_scalars(data, updated=bool(scalars)), **agent.batch_scalars(data), **scalars})
         stopped_on_solve = session.end_batch()
         if stopped_on_solve:

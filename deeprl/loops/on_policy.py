@@ -10,8 +10,8 @@ from tensordict import TensorDict
 
 from deeprl.config import resolve_device
 from deeprl.envs import env_checkpoint_components
-from deeprl.loops import compiled_update, course_scorer, make_collector, mean_scalars, new_state
-from deeprl.run import Evaluator, Run, Session
+from deeprl.loops import collected_batches, compiled_update, course_scorer, make_collector, mean_scalars, new_state, push_weights
+from deeprl.run import Evaluator, Run, Session, WorkerDied
 
 
 def train(agent, run: Run, env, eval_env) -> dict:
@@ -21,16 +21,18 @@ def train(agent, run: Run, env, eval_env) -> dict:
     scorer = course_scorer(cfg)
     evaluator = Evaluator(cfg, run, eval_env, agent.eval_policy(), state, device, scorer=scorer)
     session = Session(cfg, run, env, state, evaluator)
-    collector = make_collector(cfg, env, agent.actor, session.remaining)
+    collector = make_collector(cfg, env, agent.actor, session.remaining, type(agent).make_train_env, session.env_seed)
     update = compiled_update(agent, cfg)
 
     stopped_on_solve = False
-    batches = iter(collector or ())
+    batches = collected_batches(collector, state)
     while True:
         try:
             data = next(batches)
         except StopIteration:
             break
+        except WorkerDied:
+            raise
         except (ValueError, RuntimeError):  # a distribution refusing NaN logits, say
             stop_if_actor_not_finite(session, agent.actor, env.reset(), "while collecting")
             raise
@@ -38,7 +40,7 @@ def train(agent, run: Run, env, eval_env) -> dict:
         agent.set_progress(min(1.0, state["frames"] / cfg.total_frames))
         scalars, steps = epochs_of_updates(agent, update, data, session, device)
         state["updates"] += steps
-        collector.update_policy_weights_()
+        push_weights(collector, state["frames"])
         session.log_batch({
             **scalars,
             **session.episode_scalars(data, updated=bool(scalars)),

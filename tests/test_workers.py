@@ -1,0 +1,85 @@
+"""collector.workers=N: TorchRL's multi-process collectors, each worker stepping its share of the
+copies; a killed worker stops the run in one line and leaves its last checkpoint loadable."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+import torch
+from conftest import REPO, TINY, read_summary, run_cli, scalars
+
+from deeprl.config import ConfigError
+from deeprl.loops import WorkerEnv
+from deeprl.run import training_env
+from deeprl.train import resolve_config
+
+WORKERS = [*TINY, "env=cartpole_gym", "collector.workers=2", "eval.video=false"]
+
+
+@pytest.mark.parametrize("sync", ["true", "false"])
+def test_dqn_trains_with_two_collection_workers(tmp_path, sync):
+    proc = run_cli("deeprl.train", f"hydra.run.dir={tmp_path / 'run'}", *WORKERS, f"collector.sync={sync}")
+    assert proc.returncode == 0, proc.stderr
+    summary = read_summary(tmp_path / "run")
+    assert summary["frames"] == 512 and summary["updates"] > 0
+    assert [s for s, _ in scalars(tmp_path / "run")["eval/episode_return"]][-1] == 512
+
+
+def test_ppo_trains_with_two_synchronous_workers(tmp_path):
+    proc = run_cli("deeprl.train", f"hydra.run.dir={tmp_path / 'run'}", "algo=ppo", "env=cartpole_gym", "env.num_envs=4",
+                   "collector.workers=2", "total_frames=1024", "algo.frames_per_batch=256", "algo.minibatch_size=64",
+                   "eval.episodes=2", "eval.video=false", "progress=lines")
+    assert proc.returncode == 0, proc.stderr
+    assert read_summary(tmp_path / "run")["frames"] == 1024
+
+
+def test_each_worker_steps_the_copies_the_one_process_env_would():
+    cfg = resolve_config(["env=cartpole_gym", "env.num_envs=4", "collector.workers=2"])
+    whole = training_env(cfg).reset()["observation"]
+    from deeprl.algos import algorithms
+
+    shares = [WorkerEnv(algorithms()["dqn"].make_train_env, cfg, i, cfg.seed)().reset()["observation"] for i in range(2)]
+    assert torch.equal(torch.cat(shares), whole)  # copy j of worker i is seeded seed + 2 i + j
+
+
+@pytest.mark.parametrize("overrides, message", [
+    (["collector.workers=0"], "collector.workers: expected an integer >= 1, got 0"),
+    (["env.num_envs=8", "collector.workers=3"], "collector.workers: expected a divisor of env.num_envs (8)"),
+    (["env.num_envs=2", "collector.workers=4"], "collector.workers: expected a divisor of env.num_envs (2)"),
+    (["algo=ppo", "collector.workers=2", "collector.sync=false"], "collector.sync: ppo learns from batches its current"),
+    (["algo=qlearning", "env=gridworld", "collector.workers=2"], "collector.workers: the tabular algo 'qlearning' has no"),
+])
+def test_bad_worker_settings_are_refused_in_one_line(overrides, message):
+    with pytest.raises(ConfigError) as err:
+        resolve_config(overrides)
+    assert str(err.value).startswith(message) and "\n" not in str(err.value)
+
+
+def test_a_killed_worker_stops_the_run_in_one_line_and_the_last_checkpoint_resumes(tmp_path):
+    run_dir = tmp_path / "run"
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONPATH": f"{REPO}:{REPO / 'tests'}"}
+    run = subprocess.Popen(
+        [sys.executable, "-m", "deeprl.train", f"hydra.run.dir={run_dir}", "env=cartpole_gym", "collector.workers=2",
+         "total_frames=1000000", "checkpoint.interval_frames=512", "eval.video=false", "progress=lines"],
+        env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 120
+        while not list((run_dir / "checkpoints").glob("checkpoint-*")) and time.monotonic() < deadline:
+            time.sleep(0.5)
+        assert list((run_dir / "checkpoints").glob("checkpoint-*")), "no checkpoint within 120 s"
+        workers = subprocess.run(["pgrep", "-P", str(run.pid), "-f", "spawn_main"], capture_output=True, text=True)
+        os.kill(int(workers.stdout.split()[0]), signal.SIGKILL)
+        _, stderr = run.communicate(timeout=120)
+    finally:
+        run.kill()
+    assert run.returncode == 5
+    lines = [line for line in stderr.splitlines() if line.startswith("deeprl:")]
+    assert len(lines) == 1 and lines[0].startswith("deeprl: error: collection worker ")
+    assert "Traceback" not in stderr
+    assert not (run_dir / "summary.json").exists()
+    resumed = run_cli("deeprl.train", f"resume={run_dir}", "total_frames=4096")
+    assert resumed.returncode == 0, resumed.stderr
+    assert read_summary(run_dir)["frames"] == 4096
