@@ -38,3 +38,30 @@ def test_dqn_smoke_on_atari_with_the_nature_cnn(tmp_path):
     assert summary["frames"] == 256 and summary["updates"] > 0
     assert (run_dir / "config.yaml").read_text().count("NatureCNN") == 1
     assert any((run_dir / "videos").glob("*.gif"))
+
+
+def test_a_parallel_env_gives_the_serial_pipeline_s_specs_and_repeats_itself():
+    serial = make_env("atari", 2, seed=0, id="ALE/Breakout-v5", life_loss_terminal=True)
+    runs = []
+    for _ in range(2):
+        parallel = make_env("atari", 2, seed=0, id="ALE/Breakout-v5", life_loss_terminal=True, parallel=True)
+        assert parallel.full_observation_spec == serial.full_observation_spec
+        assert parallel.full_done_spec == serial.full_done_spec and parallel.full_action_spec == serial.full_action_spec
+        torch.manual_seed(0)
+        runs.append(parallel.rollout(120, break_when_any_done=False))
+        parallel.close()
+    assert torch.equal(runs[0]["observation"], runs[1]["observation"])  # seeded: the same episodes again
+    assert torch.equal(runs[0]["next", "terminated"], runs[1]["next", "terminated"])
+    assert runs[0]["next", "terminated"].sum() >= 2  # life loss still ends training episodes in the workers
+    # each copy's no-op starts draw from its own process's generator, so the episodes are not the serial env's
+
+
+def test_dqn_smoke_on_atari_with_parallel_copies_and_two_workers(tmp_path):
+    run_dir = tmp_path / "run"
+    proc = run_cli("deeprl.train", "algo=dqn", "env=atari", "env.id=ALE/Pong-v5", "env.num_envs=2", "env.parallel=true",
+                   "collector.workers=2", "env.max_episode_steps=40", "total_frames=256", "algo.frames_per_batch=64",
+                   "algo.warmup_frames=64", "algo.batch_size=16", "algo.updates_per_batch=1", "algo.buffer_size=1000",
+                   "eval.episodes=1", "eval.interval_frames=128", "eval.video=false", f"hydra.run.dir={run_dir}",
+                   "progress=off")
+    assert proc.returncode == 0, proc.stderr
+    assert read_summary(run_dir)["frames"] == 256

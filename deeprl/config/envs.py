@@ -128,6 +128,8 @@ class AtariKeys:
     screen_size: int = key(84, INT(36), "the square observation's side, in pixels")
     sticky: float = key(0.25, UNIT, "ALE v5's repeat_action_probability (Machado et al. 2018)")
     life_loss_terminal: bool = key(True, BOOL, "a lost life ends the training episode (training env only)")
+    parallel: bool = key(False, BOOL, "true: the training copies step in a TorchRL ParallelEnv, one process each; "
+                                      "false: a SerialEnv, one after another in the run's process")
 
 
 @dataclass

@@ -14,6 +14,8 @@ StepCounter (27,000 agent steps = 108,000 frames, the usual 30 minutes).
 
 from __future__ import annotations
 
+import functools
+
 import torch
 import torch.nn.functional as F
 from tensordict import TensorDictBase
@@ -26,6 +28,7 @@ from torchrl.envs import (
     GymEnv,
     NoopResetEnv,
     ObservationTransform,
+    ParallelEnv,
     SerialEnv,
     SignTransform,
     TimeMaxPool,
@@ -83,31 +86,39 @@ def make_atari(
     screen_size: int = 84,
     sticky: float = 0.25,
     life_loss_terminal: bool = False,
+    parallel: bool = False,
 ) -> TransformedEnv:
     try:
-        import ale_py
-        import gymnasium as gym
+        import ale_py  # noqa: F401
     except ImportError:
         raise ValueError("env=atari needs ale-py: pip install -e '.[atari]'") from None
-    gym.register_envs(ale_py)
-
-    def one_game():
-        # frameskip=1: the frame skip (with max-pooling) is the transforms' job
-        game = GymEnv(id, frameskip=1, repeat_action_probability=sticky, device=device)
-        transforms = [NoopResetEnv(noops=noop_max, random=True), TimeMaxPool(in_keys=["pixels"], T=2),
-                      FrameSkipTransform(frame_skip)]
-        if life_loss_terminal:
-            transforms += [EndOfLifeTransform(), TerminateOnLifeLoss()]
-        return TransformedEnv(game, Compose(*transforms))
-
+    one_game = functools.partial(_one_game, id, device, frame_skip, noop_max, sticky, life_loss_terminal)
+    # ParallelEnv: one process per copy, built there from one_game (a partial of a module-level
+    # function, so it pickles); SerialEnv: the copies one after another in this process
+    copies = ParallelEnv(num_envs, one_game, device=device) if parallel else SerialEnv(num_envs, one_game, device=device)
     return TransformedEnv(
-        SerialEnv(num_envs, one_game, device=device),
+        copies,
         Compose(
             GrayResize(screen_size),
             CatFrames(N=frame_stack, dim=-3, in_keys=["pixels"], out_keys=["observation"]),
             SignTransform(in_keys=["reward"], out_keys=["reward"]),
         ),
     )
+
+
+def _one_game(id: str, device: str, frame_skip: int, noop_max: int, sticky: float, life_loss_terminal: bool):
+    """One emulator with the per-game transforms (each copy its own no-ops, max-pool and life count)."""
+    import ale_py
+    import gymnasium as gym
+
+    gym.register_envs(ale_py)
+    # frameskip=1: the frame skip (with max-pooling) is the transforms' job
+    game = GymEnv(id, frameskip=1, repeat_action_probability=sticky, device=device)
+    transforms = [NoopResetEnv(noops=noop_max, random=True), TimeMaxPool(in_keys=["pixels"], T=2),
+                  FrameSkipTransform(frame_skip)]
+    if life_loss_terminal:
+        transforms += [EndOfLifeTransform(), TerminateOnLifeLoss()]
+    return TransformedEnv(game, Compose(*transforms))
 
 
 __all__ = ["GrayResize", "TerminateOnLifeLoss", "make_atari"]
