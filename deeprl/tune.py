@@ -21,6 +21,7 @@ from __future__ import annotations
 import csv
 import math
 import os
+import signal
 import sys
 import warnings
 from dataclasses import dataclass
@@ -228,8 +229,7 @@ def tune(argv: list[str]) -> dict[str, Any]:
         import optuna
     except ImportError:
         raise ConfigError("tune: python -m deeprl.tune needs optuna: pip install 'deeprl[tune]'") from None
-    from deeprl.run import Diverged
-    from deeprl.train import resolve_config, run_training
+    from deeprl.train import resolve_config
 
     settings, overrides = split_arguments(argv)
     base = resolve_config(overrides)  # the run's own keys, checked first
@@ -245,32 +245,57 @@ def tune(argv: list[str]) -> dict[str, Any]:
     study = make_study(settings, name, int(base.seed))
     finished = (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED, optuna.trial.TrialState.FAIL)
 
+    interrupted: list = []
+    objective = trial_objective(settings, overrides, space, out, int(base.seed), study, interrupted)
+
+    def counted() -> int:  # the finished trials, but those a signal stopped
+        return sum(not t.user_attrs.get("interrupted") for t in study.get_trials(deepcopy=False, states=finished))
+
+    def stop_when_done(study, trial) -> None:
+        if counted() >= settings["trials"]:
+            study.stop()
+
+    if counted() < settings["trials"]:
+        study.optimize(objective, callbacks=[_report(settings["objective"]), stop_when_done])
+    if interrupted:
+        raise interrupted[0]
+    return write_results(study, out, settings["objective"])
+
+
+def trial_objective(settings: dict, overrides: list[str], space: dict, out: Path, seed: int, study, interrupted: list):
+    """Optuna's objective: a trial's ``tune.seeds`` runs at its point of the space, their mean score.
+    A signal stops the study after the run checkpointed (the error goes to ``interrupted``); the
+    trial is marked so that it does not count toward ``tune.trials``."""
+    from deeprl.run import Diverged, Interrupted
+    from deeprl.train import resolve_config, run_training
+
     def objective(trial) -> float:
         point = [f"{k}={_override_text(suggest(trial, k, sweep))}" for k, sweep in space.items()]
         scores = []
-        for i in range(settings["seeds"]):
-            seed = int(base.seed) + i
+        for run_seed in range(seed, seed + settings["seeds"]):
             try:
-                cfg = resolve_config([*overrides, *point, f"seed={seed}"])
-                summary = run_training(cfg, out / f"trial-{trial.number:03d}-s{seed}",
-                                       command=" ".join(["python -m deeprl.train", *overrides, *point, f"seed={seed}"]))
+                cfg = resolve_config([*overrides, *point, f"seed={run_seed}"])
+                summary = run_training(cfg, out / f"trial-{trial.number:03d}-s{run_seed}",
+                                       command=" ".join(["python -m deeprl.train", *overrides, *point, f"seed={run_seed}"]))
             except (ConfigError, Diverged) as err:  # keys that do not go together, or a run that diverged
                 print(f"deeprl.tune: trial {trial.number} failed: {err}", flush=True)
                 return float("nan")  # Optuna marks the trial failed (one warning line, no traceback)
+            except Interrupted as err:  # SIGINT/SIGTERM: the run checkpointed; the study stops
+                trial.set_user_attr("interrupted", True)
+                interrupted.append(err)
+                study.stop()
+                return float("nan")
             scores.append(run_score(summary, settings["objective"], settings["unsolved_penalty"], cfg.total_frames))
-            trial.set_user_attr(f"seed{seed}", scores[-1])
+            trial.set_user_attr(f"seed{run_seed}", scores[-1])
         return sum(scores) / len(scores)
 
-    left = settings["trials"] - len(study.get_trials(deepcopy=False, states=finished))
-    if left > 0:
-        study.optimize(objective, callbacks=[optuna.study.MaxTrialsCallback(settings["trials"], states=finished),
-                                             _report(settings["objective"])])
-    return write_results(study, out, settings["objective"])
+    return objective
 
 
 def _report(objective: str):
     def callback(study, trial) -> None:
-        value = "failed" if trial.value is None else f"{objective} {trial.value:.4g}"
+        value = ("interrupted" if trial.user_attrs.get("interrupted") else "failed") if trial.value is None else \
+            f"{objective} {trial.value:.4g}"
         best = study.best_trial.number if any(t.value is not None for t in study.trials) else None
         print(f"deeprl.tune: trial {trial.number} {value} {trial.params} (best: trial {best})", flush=True)
     return callback
@@ -304,10 +329,15 @@ def main(argv: list[str] | None = None) -> None:
     if {"-h", "--help"} & set(argv):
         print(__doc__)
         return
+    from deeprl.run import Interrupted
+
     try:
         best = tune(argv)
     except ConfigError as err:
         fail(err)
+    except Interrupted as err:
+        print(f"deeprl.tune: {err}; the study stopped (with tune.storage, the same command goes on)", file=sys.stderr)
+        sys.exit(128 + getattr(signal, err.signal_name))
     params = " ".join(f"{k}={v}" for k, v in best["params"].items())
     print(f"deeprl.tune: best trial {best['trial']}: {best['value']:.6g} with {params}\n"
           f"  {best['dir']}/best.yaml holds these keys (copy it to configs/tuned/<algo>-<env>.yaml to make them "

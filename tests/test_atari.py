@@ -56,10 +56,10 @@ def test_a_parallel_env_gives_the_serial_pipeline_s_specs_and_repeats_itself():
     # each copy's no-op starts draw from its own process's generator, so the episodes are not the serial env's
 
 
-def test_dqn_smoke_on_atari_with_parallel_copies_and_two_workers(tmp_path):
+def test_dqn_smoke_on_atari_with_parallel_copies(tmp_path):
     run_dir = tmp_path / "run"
     proc = run_cli("deeprl.train", "algo=dqn", "env=atari", "env.id=ALE/Pong-v5", "env.num_envs=2", "env.parallel=true",
-                   "collector.workers=2", "env.max_episode_steps=40", "total_frames=256", "algo.frames_per_batch=64",
+                   "env.max_episode_steps=40", "total_frames=256", "algo.frames_per_batch=64",
                    "algo.warmup_frames=64", "algo.batch_size=16", "algo.updates_per_batch=1", "algo.buffer_size=1000",
                    "eval.episodes=1", "eval.interval_frames=128", "eval.video=false", f"hydra.run.dir={run_dir}",
                    "progress=off")

@@ -2,8 +2,10 @@
 
 import csv
 import os
+import signal
 import subprocess
 import sys
+import time
 
 import pytest
 from conftest import REPO, read_summary, run_cli
@@ -61,6 +63,29 @@ def test_a_stored_study_goes_on_where_it_stopped_with_new_points(tmp_path):
     assert trials[0]["algo.lr"] != trials[1]["algo.lr"]  # the second process did not redraw the first point
     done = run_cli("deeprl.tune", *args, "tune.trials=2")  # nothing left to do
     assert done.returncode == 0 and len(_trials(out)) == 2
+
+
+def test_an_interrupted_study_stops_in_one_line_and_goes_on_without_counting_the_interrupted_trial(tmp_path):
+    storage, out = f"sqlite:///{tmp_path / 'study.db'}", tmp_path / "study"
+    args = [*PPO_TINY, f"tune.space={SWEEP_DIR / 'ppo-cartpole.yaml'}", f"tune.storage={storage}", f"tune.dir={out}",
+            "tune.trials=1", "checkpoint.interval_frames=512"]
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONPATH": f"{REPO}:{REPO / 'tests'}"}
+    study = subprocess.Popen([sys.executable, "-m", "deeprl.tune", *args, "total_frames=10000000"], env=env,
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 120
+        while not list(out.glob("trial-000-s0/checkpoints/checkpoint-*")) and time.monotonic() < deadline:
+            time.sleep(0.5)
+        study.send_signal(signal.SIGINT)
+        _, stderr = study.communicate(timeout=120)
+    finally:
+        study.kill()
+    assert study.returncode == 130
+    assert [line for line in stderr.splitlines() if line.startswith("deeprl")] == [
+        line for line in stderr.splitlines() if line.startswith("deeprl.tune: interrupted at ")]
+    again = run_cli("deeprl.tune", *args)
+    assert again.returncode == 0, again.stderr
+    assert [t["state"] for t in _trials(out)] == ["FAIL", "COMPLETE"]  # the interrupted trial did not count
 
 
 @pytest.mark.parametrize("argument, message", [

@@ -92,6 +92,9 @@ def _check_workers(cfg: DictConfig, a) -> None:
     if workers > copies or copies % workers:
         raise ConfigError(f"collector.workers: expected a divisor of env.num_envs ({copies}): each worker steps an "
                           f"equal share of the copies, got {workers}")
+    if cfg.env.get("parallel"):  # measured: the run finishes, then a worker's ParallelEnv never lets it exit
+        raise ConfigError("collector.workers: the workers already step their copies in processes of their own; "
+                          f"expected 1 worker with env.parallel=true, got {workers}")
     if cfg.env.get("normalize_observations"):
         raise ConfigError("collector.workers: env.normalize_observations keeps one set of running statistics, in the "
                           f"training process; expected 1 worker with it, got {workers}")
