@@ -11,9 +11,12 @@ bad key or value fails with one line and exit status 2, before any run directory
 from __future__ import annotations
 
 import contextlib
+import functools
 import io
+import os
 import signal
 import sys
+import tempfile
 import time
 from pathlib import Path
 from typing import Iterable
@@ -148,29 +151,83 @@ def _hydra_app() -> None:
 
     @hydra.main(config_path=str(CONFIG_DIR), config_name="config", version_base="1.3")
     def app(cfg: DictConfig) -> None:
+        from hydra.types import RunMode
+
         from deeprl.checkpoints import NoSpace
         from deeprl.run import Diverged, Interrupted, WorkerDied
 
         hc = HydraConfig.get()
+        # in a sweep, a run that fails fails alone: its line is printed and counted, the sweep goes on
+        stop = fail if hc.mode != RunMode.MULTIRUN else functools.partial(_record_failure, hc.runtime.output_dir)
         try:
             if cfg.resume:
                 cfg = resume_config(cfg.resume, list(hc.overrides.task), cfg)
             run_training(cfg, hc.runtime.output_dir, command=" ".join(["python -m deeprl.train", *hc.overrides.task]))
+            _record(hc.runtime.output_dir, 0)
         except ConfigError as err:
             with contextlib.suppress(OSError):  # Hydra made the directory; a refused run leaves nothing in it
                 Path(hc.runtime.output_dir).rmdir()
-            fail(err)
+            stop(err)
         except Diverged as err:
-            fail(err, status=3)
+            stop(err, status=3)
         except NoSpace as err:
-            fail(err, status=4)
+            stop(err, status=4)
         except WorkerDied as err:
-            fail(err, status=5)
-        except Interrupted as err:
+            stop(err, status=5)
+        except Interrupted as err:  # a signal stops the whole sweep
             print(f"deeprl: {err}", file=sys.stderr, flush=True)
             sys.exit(128 + getattr(signal, err.signal_name))  # the shell's convention: 130 SIGINT, 143 SIGTERM
 
     app()
+
+
+# hydra/launcher=<name> -> (the Hydra plugin's module, the deeprl extra that installs it)
+LAUNCHERS = {"joblib": ("hydra_plugins.hydra_joblib_launcher", "joblib"),
+             "submitit_local": ("hydra_plugins.hydra_submitit_launcher", "submitit"),
+             "submitit_slurm": ("hydra_plugins.hydra_submitit_launcher", "submitit")}
+
+
+def _check_launcher(overrides: list[str]) -> None:
+    """A Hydra launcher whose plugin is not installed: one line naming the extra (Hydra's own error is many)."""
+    import importlib.util
+
+    for item in overrides:
+        key, value = _split(item)
+        if key == "hydra/launcher" and value in LAUNCHERS:
+            module, extra = LAUNCHERS[value]
+            if importlib.util.find_spec(module) is None:
+                fail(ConfigError(f"hydra/launcher: {value} needs Hydra's plugin: pip install 'deeprl[{extra}]'"))
+
+
+# Hydra's launchers hand each job's result back to Hydra, but hydra.main returns nothing to its caller, so a
+# sweep's runs (in this process or in a launcher's workers) append their exit statuses to this file instead
+SWEEP_STATUS = "DEEPRL_SWEEP_STATUS"
+
+
+def _record(run_dir: str, status: int) -> None:
+    path = os.environ.get(SWEEP_STATUS)
+    if path:
+        with open(path, "a", encoding="utf-8") as handle:  # one short line per write: appends do not interleave
+            handle.write(f"{status} {run_dir}\n")
+
+
+def _record_failure(run_dir: str, err: Exception, status: int = 2) -> None:
+    print(f"deeprl: error: {err}", file=sys.stderr, flush=True)
+    _record(run_dir, status)
+
+
+def _sweep(flags: list[str], overrides: list[str]) -> None:
+    """Run a sweep; exit with the number of its runs that failed (0: all finished), after one line
+    naming them."""
+    with tempfile.TemporaryDirectory() as tmp:
+        os.environ[SWEEP_STATUS] = str(Path(tmp) / "status")
+        sys.argv = [sys.argv[0], *flags, *overrides]
+        _hydra_app()
+        lines = Path(os.environ.pop(SWEEP_STATUS)).read_text().splitlines() if (Path(tmp) / "status").exists() else []
+    failed = [line.split(" ", 1)[1] for line in lines if not line.startswith("0 ")]
+    if failed:
+        print(f"deeprl: {len(failed)} of {len(lines)} runs of the sweep failed: {', '.join(failed)}", file=sys.stderr)
+        sys.exit(min(len(failed), 125))
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -179,6 +236,7 @@ def main(argv: list[str] | None = None) -> None:
     if any(_split(o) == ("hydra/sweeper", "optuna") for o in overrides):
         fail(ConfigError("hydra/sweeper: Hydra's Optuna sweeper pins optuna<3, which conflicts with deeprl's "
                          "dependencies; run python -m deeprl.tune with the same keys (it reads configs/sweep/<algo>-<env>.yaml)"))
+    _check_launcher(overrides)
     overrides = default_network(overrides)  # the same composition Hydra's app sees
     if not ANSWERS_ITSELF & set(flags):  # --help and the like print and exit; everything else is validated
         multirun = bool({"-m", "--multirun"} & set(flags))
@@ -187,7 +245,9 @@ def main(argv: list[str] | None = None) -> None:
                 cfg = resolve_config(point)
         except ConfigError as err:
             fail(err)
-        if not multirun and cfg.resume and not any(_split(o)[0] == "hydra.run.dir" for o in overrides):
+        if multirun:
+            return _sweep(flags, overrides)
+        if cfg.resume and not any(_split(o)[0] == "hydra.run.dir" for o in overrides):
             overrides.append(f"hydra.run.dir={cfg.resume}")  # continue in the same directory
     sys.argv = [sys.argv[0], *flags, *overrides]
     _hydra_app()

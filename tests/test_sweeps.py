@@ -1,0 +1,50 @@
+"""Sweeps (python -m deeprl.train -m ...): a failed run fails alone and the exit status counts the
+failures, with Hydra's basic launcher and with its joblib launcher (2 jobs on 2 cores); Slurm's
+launcher config composes."""
+
+import importlib.util
+
+import pytest
+from conftest import TINY, read_summary, run_cli
+
+from deeprl.train import main
+
+# lr 1e30 makes DQN's TD loss non-finite within TINY's budget: that run diverges (exit 3 alone)
+DIVERGING = "algo.lr=1e30,1e-3"
+
+
+def _sweep(tmp_path, *extra):
+    return run_cli("deeprl.train", "-m", DIVERGING, *TINY, "logger=none", "eval.video=false",
+                   f"hydra.sweep.dir={tmp_path / 'sweep'}", *extra)
+
+
+def _check_one_failed(proc, sweep):
+    assert proc.returncode == 1, proc.stderr  # one failed run
+    assert read_summary(sweep / "0")["diverged"] is True
+    assert read_summary(sweep / "1")["diverged"] is False and read_summary(sweep / "1")["frames"] == 512
+    assert proc.stderr.strip().splitlines()[-1] == f"deeprl: 1 of 2 runs of the sweep failed: {sweep / '0'}"
+
+
+def test_a_failed_run_fails_alone_and_the_exit_status_counts_it(tmp_path):
+    _check_one_failed(_sweep(tmp_path), tmp_path / "sweep")
+
+
+def test_the_joblib_launcher_runs_two_jobs_at_once_and_counts_failures_the_same(tmp_path):
+    pytest.importorskip("hydra_plugins.hydra_joblib_launcher")
+    _check_one_failed(_sweep(tmp_path, "hydra/launcher=joblib", "hydra.launcher.n_jobs=2"), tmp_path / "sweep")
+
+
+def test_the_slurm_launcher_config_composes():
+    pytest.importorskip("hydra_plugins.hydra_submitit_launcher")
+    proc = run_cli("deeprl.train", "hydra/launcher=submitit_slurm", "hydra.launcher.partition=gpu",
+                   "hydra.launcher.timeout_min=60", "--cfg", "hydra")
+    assert proc.returncode == 0, proc.stderr
+    assert "SlurmLauncher" in proc.stdout and "partition: gpu" in proc.stdout and "timeout_min: 60" in proc.stdout
+
+
+def test_a_launcher_whose_plugin_is_missing_is_one_line_naming_the_extra(monkeypatch, capsys):
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name: None)
+    with pytest.raises(SystemExit) as exit_:
+        main(["-m", "hydra/launcher=joblib", "seed=0,1"])
+    assert exit_.value.code == 2
+    assert capsys.readouterr().err == "deeprl: error: hydra/launcher: joblib needs Hydra's plugin: pip install 'deeprl[joblib]'\n"
