@@ -7,7 +7,7 @@ reference, so that envs on different scales share one axis.
   optimum of that return: V*(start) of the undiscounted MDP over a horizon of max_episode_steps
   (finite-horizon value iteration, :func:`horizon_value`); ``random`` is the same for the uniform
   random policy. (The discounted V*(start) the planners report is not on that scale: 0.30 on the
-  gridworld, whose optimal episodes return 0.76.)
+  gridworld, whose optimal episodes return 0.71.)
 * CartPole: ``optimal`` is ``env.max_episode_steps`` (+1 per step); ``random`` measured.
 * The pixel games and Pendulum: ``random`` is measured; ``optimal`` is a reference score measured
   by deeprl (Catch's is its maximum, 1), not an optimum: a normalised score above 1 beats it.
@@ -20,7 +20,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from deeprl.config.envs import COURSE_ENVS, ENV_KEYS
+from deeprl.config.envs import COURSE_ENVS, ENV_KEYS, env_defaults
 from deeprl.config.keys import key_defaults
 
 RANDOM_EPISODES = 1000
@@ -96,8 +96,8 @@ def reference_scores(env_keys: dict[str, Any]) -> dict[str, Any]:
     if differing:
         raise ValueError(f"the references of {env} were measured at its default keys; this run has {', '.join(differing)}")
     random, optimal, source = MEASURED[env]
-    if env.startswith("cartpole"):
-        optimal, source = float(env_keys["max_episode_steps"]), "the time limit (+1 per step)"
+    if env.startswith("cartpole"):  # the time limit: the run's, whatever the measured default
+        optimal = float(env_keys["max_episode_steps"])
     return {"random": random, "optimal": optimal, "source": source}
 
 
@@ -121,17 +121,8 @@ def main() -> None:
         random, reference, source = MEASURED[env]
         print(f"| {env} | {measure_random(env):.4f} (shipped {random}) | {reference} | {source} |", flush=True)
     for env in COURSE_ENVS:
-        keys = {"name": env, **_course_keys(env)}
-        if "max_episode_steps" not in keys:
-            continue
-        random, optimal = course_references(keys)
+        random, optimal = course_references({"name": env, **env_defaults(env)})
         print(f"| {env} | {random:.4f} (exact) | {optimal:.4f} | finite-horizon value iteration |", flush=True)
-
-
-def _course_keys(env: str) -> dict[str, Any]:
-    from deeprl.config import env_defaults
-
-    return env_defaults(env)
 
 
 if __name__ == "__main__":

@@ -220,10 +220,14 @@ def _sweep(flags: list[str], overrides: list[str]) -> None:
     """Run a sweep; exit with the number of its runs that failed (0: all finished), after one line
     naming them."""
     with tempfile.TemporaryDirectory() as tmp:
-        os.environ[SWEEP_STATUS] = str(Path(tmp) / "status")
+        status = Path(tmp) / "status"
+        os.environ[SWEEP_STATUS] = str(status)
         sys.argv = [sys.argv[0], *flags, *overrides]
-        _hydra_app()
-        lines = Path(os.environ.pop(SWEEP_STATUS)).read_text().splitlines() if (Path(tmp) / "status").exists() else []
+        try:
+            _hydra_app()
+        finally:
+            del os.environ[SWEEP_STATUS]
+        lines = status.read_text().splitlines() if status.exists() else []
     failed = [line.split(" ", 1)[1] for line in lines if not line.startswith("0 ")]
     if failed:
         print(f"deeprl: {len(failed)} of {len(lines)} runs of the sweep failed: {', '.join(failed)}", file=sys.stderr)

@@ -34,11 +34,9 @@ from deeprl.config import CONFIG_DIR, ConfigError
 from deeprl.config.keys import CHOICE, FLOAT, INT, Rule, key, key_rules, show_value
 
 SWEEP_DIR = CONFIG_DIR / "sweep"
-OBJECTIVES = {  # objective -> (what a run scores, the study's direction)
-    "eval_return": ("the final evaluation's mean return", "maximize"),
-    "solve_seconds": ("wall-clock seconds to the first solving evaluation", "minimize"),
-    "solve_frames": ("frames to the first solving evaluation", "minimize"),
-}
+# objective -> the study's direction: the final evaluation's mean return, or the wall-clock seconds or
+# frames to the first solving evaluation
+OBJECTIVES = {"eval_return": "maximize", "solve_seconds": "minimize", "solve_frames": "minimize"}
 
 
 @dataclass
@@ -216,7 +214,7 @@ def make_study(tune: dict[str, Any], name: str, seed: int):
             tune["storage"], heartbeat_interval=60, grace_period=180,
             heartbeat_stale_trial_callback=optuna.storages.RetryHeartbeatStaleTrialCallback(max_retry=1))
     study = optuna.create_study(study_name=name, storage=storage, load_if_exists=True,
-                                direction=OBJECTIVES[tune["objective"]][1])
+                                direction=OBJECTIVES[tune["objective"]])
     if storage is not None:  # a stored study is resumed or shared: each process samples its own points
         seed = hash((seed, len(study.get_trials(deepcopy=False)), os.getpid())) % 2**32
     study.sampler = (optuna.samplers.TPESampler if tune["sampler"] == "tpe" else optuna.samplers.RandomSampler)(seed=seed)

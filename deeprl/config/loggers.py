@@ -62,7 +62,7 @@ class NoLoggerKeys:
 
 
 LOGGER_KEYS = {cls().name: cls for cls in (TensorBoardKeys, CSVKeys, WandbKeys, MLflowKeys, NoLoggerKeys)}
-LOGGER_EXTRAS = {"wandb": "wandb", "mlflow": "mlflow"}  # logger -> (the module it imports, the extra that installs it)
+LOGGER_EXTRAS = {"wandb": "wandb", "mlflow": "mlflow"}  # logger -> the package it imports, also the extra's name
 
 
 def logger_rules(name: str) -> dict[str, Rule]:
