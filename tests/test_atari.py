@@ -1,14 +1,34 @@
 """Real Atari through ale-py (the atari extra): the DQN preprocessing and a smoke run."""
 
+import importlib.util
+
 import pytest
 import torch
 
 ale_py = pytest.importorskip("ale_py")
 
 from conftest import read_summary, run_cli  # noqa: E402
+from torchrl.data import OneHot  # noqa: E402
 from torchrl.envs.utils import check_env_specs  # noqa: E402
 
 from deeprl.envs import make_env  # noqa: E402
+
+BACKENDS = ["ale_py", pytest.param("envpool", marks=pytest.mark.skipif(
+    importlib.util.find_spec("envpool") is None, reason="the envpool extra is not installed"))]
+FIRE = 1  # Breakout's and Space Invaders' minimal action sets: NOOP, FIRE, ...
+
+
+def press(env, button: int):
+    """A scripted policy: every copy presses ``button`` and lets go, by turns (a held FIRE may not
+    serve Breakout's next ball); one-hot actions for ale-py, indices for EnvPool."""
+    spec = env.action_spec
+
+    def policy(tensordict):
+        action = torch.where(tensordict["step_count"].squeeze(-1) % 2 == 0, button, 0)
+        action = torch.nn.functional.one_hot(action, spec.shape[-1]) if isinstance(spec, OneHot) else action
+        return tensordict.set("action", action)
+
+    return policy
 
 
 def test_preprocessing_gives_stacked_84x84_frames_clipped_rewards_and_life_loss_terminals():
@@ -65,3 +85,67 @@ def test_dqn_smoke_on_atari_with_parallel_copies(tmp_path):
                    "progress=off")
     assert proc.returncode == 0, proc.stderr
     assert read_summary(run_dir)["frames"] == 256
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_a_lost_life_ends_the_training_episode_and_the_game_goes_on_until_its_time_limit(backend):
+    limit = 60  # agent steps per game; a Breakout life with the paddle still lasts ~20
+    torch.manual_seed(0)  # NoopResetEnv's no-ops
+    env = make_env("atari", 2, seed=0, id="ALE/Breakout-v5", backend=backend, life_loss_terminal=True,
+                   max_episode_steps=limit)
+    rollout = env.rollout(300, press(env, FIRE), break_when_any_done=False)
+    for copy in rollout.unbind(0):
+        ends = copy["next", "done"].squeeze(-1)
+        lengths = copy["next", "step_count"][ends].flatten().tolist()
+        truncated = copy["next", "truncated"][ends].flatten().tolist()
+        assert copy["next", "terminated"][ends].flatten().tolist() == [not t for t in truncated]
+        games, lives = [], []
+        for length, time_up in zip(lengths, truncated):
+            lives.append(length)
+            if time_up:
+                games.append(lives)
+                lives = []
+        # the limit counts the whole game, every life in it: a new game per life would never reach it
+        assert len(games) >= 2 and max(len(lives) for lives in games) >= 2
+        for lives in games:  # EnvPool: exactly; ale-py: the no-ops after each lost life count towards ALE's frame limit too
+            assert limit - 9 * len(lives) <= sum(lives) <= limit, lives
+    eval_env = make_env("atari", 1, seed=0, id="ALE/Breakout-v5", backend=backend, life_loss_terminal=False)
+    episode = eval_env.rollout(300, press(eval_env, FIRE), break_when_any_done=False)
+    ends = episode["next", "done"].squeeze(-1)
+    assert 0 < ends.sum() <= 2 and episode["next", "step_count"][ends].min() > 90  # five lives, one episode
+
+
+def test_envpool_gives_the_ale_py_pipeline_s_observations_rewards_and_flags():
+    pytest.importorskip("envpool")
+    envs = {backend: make_env("atari", 2, seed=0, id="ALE/Breakout-v5", backend=backend) for backend in ("ale_py", "envpool")}
+    ale, pool = envs["ale_py"], envs["envpool"]
+    check_env_specs(pool)
+    assert pool.observation_spec["observation"] == ale.observation_spec["observation"]  # [2, 4, 84, 84] uint8 in 0..255
+    assert pool.full_reward_spec["reward"].shape == ale.full_reward_spec["reward"].shape == (2, 1)
+    for flag in ("done", "terminated", "truncated"):
+        assert pool.full_done_spec[flag] == ale.full_done_spec[flag]
+    assert pool.action_spec.space.n == ale.action_spec.shape[-1] == 4
+    # the same first screen: a stack of one frame, grayscale and area-averaged alike (mean |difference| of 255)
+    first = {backend: env.reset()["observation"][0].float() for backend, env in envs.items()}
+    assert all(torch.equal(stack[0], stack[3]) for stack in first.values())
+    assert (first["ale_py"] - first["envpool"]).abs().mean() < 3
+    for backend in envs:  # Space Invaders pays 5 to 30 points an alien: clipped to +1
+        env = make_env("atari", 2, seed=0, id="ALE/SpaceInvaders-v5", backend=backend)
+        rollout = env.rollout(300, press(env, FIRE), break_when_any_done=False)
+        assert set(rollout["next", "reward"].unique().tolist()) == {0.0, 1.0} and rollout["next", "reward"].sum() >= 5
+        alive = ~rollout["next", "done"][0, :-1].squeeze(-1)  # a stack is the last one shifted, plus the new frame
+        assert torch.equal(rollout["observation"][0, 1:][alive][:, :3], rollout["observation"][0, :-1][alive][:, 1:])
+
+
+def test_dqn_smoke_on_envpool_atari(tmp_path):
+    pytest.importorskip("envpool")
+    run_dir = tmp_path / "run"
+    proc = run_cli("deeprl.train", "algo=dqn", "env=atari", "env.backend=envpool", "env.id=ALE/Pong-v5",
+                   "env.num_envs=2", "env.max_episode_steps=40", "total_frames=256", "algo.frames_per_batch=64",
+                   "algo.warmup_frames=64", "algo.batch_size=16", "algo.updates_per_batch=1", "algo.buffer_size=1000",
+                   "eval.episodes=1", "eval.interval_frames=128", "eval.video=true", f"hydra.run.dir={run_dir}",
+                   "progress=off")
+    assert proc.returncode == 0, proc.stderr
+    summary = read_summary(run_dir)
+    assert summary["frames"] == 256 and summary["updates"] > 0
+    assert any((run_dir / "videos").glob("*.gif"))

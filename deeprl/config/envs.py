@@ -12,7 +12,7 @@ from typing import Any
 from omegaconf import OmegaConf
 
 from deeprl.config.files import CONFIG_DIR
-from deeprl.config.keys import BOOL, FLOAT, INT, MAYBE_FLOAT, UNIT, Rule, key, key_defaults, key_rules
+from deeprl.config.keys import BOOL, CHOICE, FLOAT, INT, MAYBE_FLOAT, UNIT, Rule, key, key_defaults, key_rules
 
 # Env families by name (tests/test_course_envs.py checks them against deeprl.envs' GAMES and COURSE_MDPS).
 PIXEL_ENVS = ("catch", "breakout", "freeway", "space_invaders")
@@ -113,21 +113,24 @@ class SpaceInvadersKeys(PixelGameKeys):
 
 @dataclass
 class AtariKeys:
-    """Atari 2600 through ale-py (pip install -e ".[atari]"; deeprl/envs/atari.py) with the standard DQN
-    preprocessing: no-op starts, frame skip 4 with max-pooling, grayscale 84x84, 4 stacked frames,
-    rewards clipped to their sign, a lost life ends the training episode (not the evaluation one)."""
+    """Atari 2600 through ale-py (pip install -e ".[atari]"; deeprl/envs/atari.py) or EnvPool (".[envpool]";
+    deeprl/envs/envpool.py) with the standard DQN preprocessing: no-op starts, frame skip 4 with
+    max-pooling, grayscale 84x84, 4 stacked frames, rewards clipped to their sign, a lost life ends
+    the training episode and the game goes on (not in evaluation)."""
 
     name: str = key("atari", Rule("str"), "the env")
     id: str = key("ALE/Pong-v5", Rule("str"), "any ALE id: ALE/Breakout-v5, ALE/SpaceInvaders-v5, ...")
     num_envs: int = key(8, INT(1), "parallel emulators")
-    max_episode_steps: int = key(27_000, INT(1), "agent steps (108,000 frames, 30 minutes of play)")
+    backend: str = key("ale_py", CHOICE("ale_py", "envpool"),
+                       "ale_py: Gymnasium's ALE envs with TorchRL transforms; envpool: EnvPool's C++ thread pool")
+    max_episode_steps: int = key(27_000, INT(1), "agent steps per game (108,000 frames, 30 minutes of play): truncation")
     solved_return: float | None = key(None, MAYBE_FLOAT, "the mean greedy return that counts as solved (null: none)")
     frame_skip: int = key(4, INT(1), "emulator frames per agent step (max-pooled over the last two)")
     noop_max: int = key(30, INT(0), "random no-op actions at the start of an episode, at most")
     frame_stack: int = key(4, INT(1), "stacked frames per observation")
     screen_size: int = key(84, INT(36), "the square observation's side, in pixels")
     sticky: float = key(0.25, UNIT, "ALE v5's repeat_action_probability (Machado et al. 2018)")
-    life_loss_terminal: bool = key(True, BOOL, "a lost life ends the training episode (training env only)")
+    life_loss_terminal: bool = key(True, BOOL, "a lost life ends the training episode, the game goes on (training env only)")
     parallel: bool = key(False, BOOL, "true: the training copies step in a TorchRL ParallelEnv, one process each; "
                                       "false: a SerialEnv, one after another in the run's process")
 

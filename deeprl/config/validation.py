@@ -110,6 +110,9 @@ def _cross_checks(cfg: DictConfig) -> None:
     if a.family == "tabular" and e.name not in COURSE_ENVS:
         raise ConfigError(f"env: {a.name} needs a tabular course env ({', '.join(COURSE_ENVS)}), got {e.name!r}")
     a.check(cfg)
+    if e.get("backend") == "envpool" and e.get("parallel"):
+        raise ConfigError("env.parallel: EnvPool steps its copies in threads of its own; expected false with "
+                          "env.backend=envpool, got true")
     _check_workers(cfg, a)
     check_logger_installed(cfg.logger.name)
     # Last, the checks that import torch (and build a course MDP): every other error answers without it.

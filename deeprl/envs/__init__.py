@@ -130,10 +130,15 @@ def _mujoco(num_envs: int, device: str, max_episode_steps: int, **params):
     return make_mujoco(num_envs, device, max_episode_steps=max_episode_steps, **params), None
 
 
-def _atari(num_envs: int, device: str, max_episode_steps: int, **params):
-    from deeprl.envs.atari import make_atari  # ale-py is optional (the atari extra)
+def _atari(num_envs: int, device: str, backend: str, parallel: bool, **params):
+    # ale-py and EnvPool are optional (the atari and envpool extras); each counts the time limit per game
+    if backend == "envpool":
+        from deeprl.envs.envpool import make_envpool_atari
 
-    return make_atari(num_envs, device, **params), max_episode_steps
+        return make_envpool_atari(num_envs, device, **params), None
+    from deeprl.envs.atari import make_atari
+
+    return make_atari(num_envs, device, parallel=parallel, **params), None
 
 
 ENVS: dict[str, EnvInfo] = {
@@ -154,7 +159,7 @@ ENVS: dict[str, EnvInfo] = {
     "pendulum_gym": EnvInfo("pendulum_gym", _pendulum_gym, "Gymnasium Pendulum-v1 in a SyncVectorEnv", pendulum_frame),
     "mujoco": EnvInfo("mujoco", _mujoco, "A Gymnasium MuJoCo task (env.id: HalfCheetah-v5, ...) in a SyncVectorEnv",
                       make_frame=mujoco_frame_function),
-    "atari": EnvInfo("atari", _atari, "Atari 2600 through ale-py with the DQN preprocessing (84x84x4)", atari_frame),
+    "atari": EnvInfo("atari", _atari, "Atari 2600 through ale-py or EnvPool with the DQN preprocessing (84x84x4)", atari_frame),
 }
 register_gym_envs()
 register_pixel_gym_envs()

@@ -1,21 +1,23 @@
 """Real Atari 2600 games through ale-py (the optional ``atari`` extra: ``pip install -e ".[atari]"``;
 ale-py ships the ROMs), with the standard DQN preprocessing built from TorchRL transforms.
 
-Per game (each copy is its own ``GymEnv`` inside a ``SerialEnv``, so per-game transforms see one
-game): ``NoopResetEnv`` (up to 30 random no-ops after a reset), ``TimeMaxPool`` over the last two
-raw frames placed before ``FrameSkipTransform`` (each agent step repeats the action for 4 frames
-and sees the pixel-wise max of the last two, which removes Atari's sprite flicker), and, for the
-training env only, the end of a life as the end of an episode (``EndOfLifeTransform``, then
-:class:`TerminateOnLifeLoss`). On the batch: :class:`GrayResize` (luminance, area-averaged to
-84x84, uint8), ``CatFrames`` (the last 4 frames along channels, under ``observation``) and
-``SignTransform`` on the reward (clipping to -1, 0, +1). The time limit is ``make_env``'s
-StepCounter (27,000 agent steps = 108,000 frames, the usual 30 minutes).
+Per game (each copy is its own ``GymWrapper`` inside a ``SerialEnv``, so per-game transforms see
+one game): for the training env only, :class:`EpisodicLife` (a lost life ends the episode, the
+game goes on), ``NoopResetEnv`` (up to 30 random no-ops after a reset), ``TimeMaxPool`` over the
+last two raw frames placed before ``FrameSkipTransform`` (each agent step repeats the action for 4
+frames and sees the pixel-wise max of the last two, which removes Atari's sprite flicker). On the
+batch: :class:`GrayResize` (luminance, area-averaged to 84x84, uint8), ``CatFrames`` (the last 4
+frames along channels, under ``observation``) and ``SignTransform`` on the reward (clipping to -1,
+0, +1). The time limit is ALE's frame limit, per game: 27,000 agent steps = 108,000 frames, the
+usual 30 minutes. ``env.backend=envpool`` gives the same preprocessing in EnvPool
+(:mod:`deeprl.envs.envpool`).
 """
 
 from __future__ import annotations
 
 import functools
 
+import gymnasium as gym
 import torch
 import torch.nn.functional as F
 from tensordict import TensorDictBase
@@ -23,16 +25,14 @@ from torchrl.data import Bounded, Composite
 from torchrl.envs import (
     CatFrames,
     Compose,
-    EndOfLifeTransform,
     FrameSkipTransform,
-    GymEnv,
+    GymWrapper,
     NoopResetEnv,
     ObservationTransform,
     ParallelEnv,
     SerialEnv,
     SignTransform,
     TimeMaxPool,
-    Transform,
     TransformedEnv,
 )
 
@@ -64,22 +64,47 @@ class GrayResize(ObservationTransform):
         return observation_spec
 
 
-class TerminateOnLifeLoss(Transform):
-    """Ends the episode (``terminated``) when a life is lost, for the training env: the value
-    target stops there. ``EndOfLifeTransform``'s ``end-of-life`` is (life lost) or done, and done
-    includes the time limit, so a truncation stays a truncation here."""
+class EpisodicLife(gym.Wrapper):
+    """For the training env: a lost life ends the episode (``terminated``, so the value target stops
+    there) and the next reset goes on with the same game; only a game over or ALE's time limit
+    starts a new one. This is the DQN papers' protocol and EnvPool's ``episodic_life``.
 
-    def _step(self, tensordict: TensorDictBase, next_tensordict: TensorDictBase) -> TensorDictBase:
-        life_lost = next_tensordict["end-of-life"] & ~next_tensordict["truncated"]
-        next_tensordict["terminated"] = next_tensordict["terminated"] | life_lost
-        next_tensordict["done"] = next_tensordict["done"] | life_lost
-        return next_tensordict
+    Written here because Gymnasium's ``AtariPreprocessing(terminal_on_life_loss=True)`` starts a
+    new game at every reset, so training would only ever see the first life, and TorchRL's
+    ``EndOfLifeTransform`` marks the life loss without ending the episode (its ``end-of-life`` also
+    counts a truncation as an end, which the losses would then treat as a termination).
+
+    It sits under the frame skip, so a life lost on any of an agent step's frames ends that step.
+    """
+
+    def __init__(self, env: gym.Env):
+        super().__init__(env)
+        self.lives_at_start = 0
+        self.game_over = True
+
+    def step(self, action):
+        observation, reward, terminated, truncated, info = self.env.step(action)
+        self.game_over = self.game_over or terminated or truncated
+        life_lost = self.env.unwrapped.ale.lives() < self.lives_at_start
+        return observation, reward, terminated or life_lost, truncated, info
+
+    def reset(self, **kwargs):
+        if self.game_over:
+            observation, info = self.env.reset(**kwargs)
+        else:  # the same game: one no-op moves past the frame the life was lost on
+            observation, _, terminated, truncated, info = self.env.step(0)
+            if terminated or truncated:
+                observation, info = self.env.reset(**kwargs)
+        self.game_over = False
+        self.lives_at_start = self.env.unwrapped.ale.lives()
+        return observation, info
 
 
 def make_atari(
     num_envs: int,
     device: str,
     id: str = "ALE/Pong-v5",
+    max_episode_steps: int = 27_000,
     frame_skip: int = 4,
     noop_max: int = 30,
     frame_stack: int = 4,
@@ -92,7 +117,8 @@ def make_atari(
         import ale_py  # noqa: F401
     except ImportError:
         raise ValueError("env=atari needs ale-py: pip install -e '.[atari]'") from None
-    one_game = functools.partial(_one_game, id, device, frame_skip, noop_max, sticky, life_loss_terminal)
+    one_game = functools.partial(_one_game, id, device, max_episode_steps, frame_skip, noop_max, sticky,
+                                 life_loss_terminal)
     # ParallelEnv: one process per copy, built there from one_game (a partial of a module-level
     # function, so it pickles); SerialEnv: the copies one after another in this process
     copies = ParallelEnv(num_envs, one_game, device=device) if parallel else SerialEnv(num_envs, one_game, device=device)
@@ -106,19 +132,20 @@ def make_atari(
     )
 
 
-def _one_game(id: str, device: str, frame_skip: int, noop_max: int, sticky: float, life_loss_terminal: bool):
+def _one_game(id: str, device: str, max_episode_steps: int, frame_skip: int, noop_max: int, sticky: float,
+              life_loss_terminal: bool):
     """One emulator with the per-game transforms (each copy its own no-ops, max-pool and life count)."""
     import ale_py
-    import gymnasium as gym
 
     gym.register_envs(ale_py)
-    # frameskip=1: the frame skip (with max-pooling) is the transforms' job
-    game = GymEnv(id, frameskip=1, repeat_action_probability=sticky, device=device)
+    # frameskip=1: the frame skip (with max-pooling) is the transforms' job. ALE's frame limit is
+    # the time limit (a truncation): it counts a whole game, across the lives EpisodicLife makes episodes of.
+    game = gym.make(id, frameskip=1, repeat_action_probability=sticky,
+                    max_num_frames_per_episode=max_episode_steps * frame_skip)
+    game = GymWrapper(EpisodicLife(game) if life_loss_terminal else game, device=device)
     transforms = [NoopResetEnv(noops=noop_max, random=True), TimeMaxPool(in_keys=["pixels"], T=2),
                   FrameSkipTransform(frame_skip)]
-    if life_loss_terminal:
-        transforms += [EndOfLifeTransform(), TerminateOnLifeLoss()]
     return TransformedEnv(game, Compose(*transforms))
 
 
-__all__ = ["GrayResize", "TerminateOnLifeLoss", "make_atari"]
+__all__ = ["EpisodicLife", "GrayResize", "make_atari"]
