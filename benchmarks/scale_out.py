@@ -5,8 +5,8 @@
 
 ``atari``: random play on ALE/Breakout-v5 through deeprl's Atari pipeline (frame skip 4, so one
 agent step is 4 emulator frames), agent steps per second, the copies in a SerialEnv (the run's
-process) and in a ParallelEnv (one process per copy), in one run; the first reset and a warm-up
-rollout are not timed.
+process), in a ParallelEnv (one process per copy) and in EnvPool (its C++ threads), in one run;
+the first reset and a warm-up rollout are not timed.
 ``workers``: DQN on CartPole (Gymnasium's, ``env=cartpole_gym``, with configs/tuned/dqn-cartpole.yaml's
 keys) with ``collector.workers`` 1 and 2: training frames/s and seconds to solve, one run at a time.
 """
@@ -23,17 +23,18 @@ import torch
 def atari(copies: list[int], steps: int) -> list[dict]:
     from deeprl.envs import make_env
 
+    pipelines = {"SerialEnv": {}, "ParallelEnv": {"parallel": True}, "EnvPool": {"backend": "envpool"}}
     rows = []
     for n in copies:
-        for parallel in (False, True):
-            env = make_env("atari", n, "cpu", seed=0, id="ALE/Breakout-v5", parallel=parallel)
+        for name, keys in pipelines.items():
+            env = make_env("atari", n, "cpu", seed=0, id="ALE/Breakout-v5", **keys)
             torch.manual_seed(0)
             env.rollout(20, break_when_any_done=False)  # warm-up: process start, first resets
             start = time.perf_counter()
             env.rollout(steps, break_when_any_done=False)
             seconds = time.perf_counter() - start
             env.close()
-            rows.append({"copies": n, "env": "ParallelEnv" if parallel else "SerialEnv",
+            rows.append({"copies": n, "env": name,
                          "agent_steps_per_s": round(n * steps / seconds, 1)})
             print(rows[-1], flush=True)
     return rows
