@@ -51,7 +51,8 @@ def test_each_worker_steps_the_copies_the_one_process_env_would():
     (["env.num_envs=2", "collector.workers=4"], "collector.workers: expected a divisor of env.num_envs (2)"),
     (["algo=ppo", "collector.workers=2", "collector.sync=false"], "collector.sync: ppo learns from batches its current"),
     (["algo=qlearning", "env=gridworld", "collector.workers=2"], "collector.workers: the tabular algo 'qlearning' has no"),
-    (["env=atari", "env.parallel=true", "collector.workers=2"], "collector.workers: the workers already step their copies"),
+    (["env=atari", "env.parallel=true", "collector.workers=2"], "env.parallel: collection workers already step their copies"),
+    (["env=atari", "env.backend=envpool", "env.parallel=true"], "env.parallel: EnvPool steps its copies in threads"),
 ])
 def test_bad_worker_settings_are_refused_in_one_line(overrides, message):
     with pytest.raises(ConfigError) as err:

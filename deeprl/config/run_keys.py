@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from deeprl.config.keys import BOOL, CHOICE, INT, Rule, key
+from deeprl.config.keys import BOOL, CHOICE, FLOAT, INT, Rule, key
 
 
 @dataclass
@@ -27,10 +27,21 @@ class CheckpointKeys:
 
 @dataclass
 class CollectorKeys:
-    workers: int = key(1, INT(1), "collection processes (TorchRL's multi-process collector), each stepping "
-                                  "env.num_envs / workers copies; 1: collection in the training process")
+    backend: str = key("local", CHOICE("local", "ray"),
+                       "local: workers are processes on this machine; ray: Ray actors, here or on a cluster (ray.*)")
+    workers: int = key(1, INT(1), "collection workers (TorchRL's multi-process or Ray collector), each stepping "
+                                  "env.num_envs / workers copies; 1 with backend=local: collection in the training process")
     sync: bool = key(True, BOOL, "workers > 1: true waits for every worker's share of a batch; false takes each "
                                  "worker's batch as it comes (off-policy algorithms), weights pushed after each update")
+
+
+@dataclass
+class RayKeys:
+    address: str | None = key(None, Rule("str_or_null"), "null: a Ray instance on this machine for the run; auto: the "
+                                                          "cluster started here (ray start --head); <host>:<port>: its head")
+    num_cpus: float = key(1.0, FLOAT(0.0, low_open=True), "CPUs each collection worker reserves (its torch threads too)")
+    num_gpus: float = key(0.0, FLOAT(0.0), "GPUs each collection worker reserves (the learner stays in this process)")
+    connect_timeout: float = key(10.0, FLOAT(0.0, low_open=True), "seconds to reach ray.address before the run stops")
 
 
 @dataclass
@@ -48,3 +59,4 @@ class RunKeys:
     eval: EvalKeys = field(default_factory=EvalKeys)
     checkpoint: CheckpointKeys = field(default_factory=CheckpointKeys)
     collector: CollectorKeys = field(default_factory=CollectorKeys)
+    ray: RayKeys = field(default_factory=RayKeys)

@@ -6,6 +6,7 @@ and the course MDPs' range checks, which come last."""
 
 from __future__ import annotations
 
+import importlib.util
 from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
@@ -82,19 +83,30 @@ def _check_course_env(cfg: DictConfig) -> None:
         raise ConfigError(message if message.startswith("env.") else f"env.{message}") from None
 
 
+def _check_ray(cfg: DictConfig) -> None:
+    if importlib.util.find_spec("ray") is None:
+        raise ConfigError("collector.backend: ray needs Ray, which is not installed: pip install -e '.[ray]'")
+    address = cfg.ray.address
+    host, _, port = (address or "").rpartition(":")
+    if address not in (None, "auto") and not (host and port.isdigit()):
+        raise ConfigError(f"ray.address: expected null (a Ray instance here), auto or <host>:<port>, got {address!r}")
+
+
 def _check_workers(cfg: DictConfig, a) -> None:
     """Collection workers split the training env's copies between them."""
     workers, copies = cfg.collector.workers, cfg.env.get("num_envs", 1)
-    if workers == 1:
+    if workers == 1 and cfg.collector.backend == "local":
         return
+    if cfg.collector.backend == "ray":
+        _check_ray(cfg)
     if a.family == "tabular":
         raise ConfigError(f"collector.workers: the tabular algo {a.name!r} has no collector; expected 1, got {workers}")
     if workers > copies or copies % workers:
         raise ConfigError(f"collector.workers: expected a divisor of env.num_envs ({copies}): each worker steps an "
                           f"equal share of the copies, got {workers}")
     if cfg.env.get("parallel"):  # measured: the run finishes, then a worker's ParallelEnv never lets it exit
-        raise ConfigError("collector.workers: the workers already step their copies in processes of their own; "
-                          f"expected 1 worker with env.parallel=true, got {workers}")
+        raise ConfigError("env.parallel: collection workers already step their copies in processes of their own; "
+                          f"expected false with collector.workers={workers} collector.backend={cfg.collector.backend}, got true")
     if cfg.env.get("normalize_observations"):
         raise ConfigError("collector.workers: env.normalize_observations keeps one set of running statistics, in the "
                           f"training process; expected 1 worker with it, got {workers}")

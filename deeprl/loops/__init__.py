@@ -49,7 +49,8 @@ def mean_scalars(updates: Iterable[Mapping[str, torch.Tensor | None]]) -> dict[s
 
 def make_collector(cfg, env, policy, frames: int, make_train_env=None, seed: int | None = None, **kwargs):
     """TorchRL's collector over ``env`` for ``frames`` frames (None when none are left). With
-    ``collector.workers`` N > 1, N processes each build their share of the copies with
+    ``collector.workers`` N > 1 (or ``collector.backend=ray``), N processes or Ray actors
+    (:mod:`deeprl.loops.ray_workers`) each build their share of the copies with
     ``make_train_env`` (the algorithm's, a classmethod: it pickles by reference) and step it: copy
     ``j`` of worker ``i`` is seeded ``seed + i * share + j``, where the one-process env seeds it."""
     if frames <= 0:
@@ -59,14 +60,19 @@ def make_collector(cfg, env, policy, frames: int, make_train_env=None, seed: int
                   auto_register_policy_transforms=False,  # the policies here need no extra env transforms
                   **policy_acceleration(cfg), **kwargs)
     workers = cfg.collector.workers
-    if workers == 1:
+    if workers == 1 and cfg.collector.backend == "local":
         return Collector(env, policy, **common)
+    seed = cfg.seed if seed is None else seed
+    worker_envs = [WorkerEnv(make_train_env, cfg, i, seed) for i in range(workers)]
+    if cfg.collector.backend == "ray":
+        from deeprl.loops.ray_workers import ray_collector
+
+        return ray_collector(cfg, worker_envs, policy, common)
     from torchrl.weight_update import SharedMemWeightSyncScheme
 
-    seed = cfg.seed if seed is None else seed
     sync = {"cat_results": 0} if cfg.collector.sync else {}  # one [copies, T] batch, as one process collects it
     return Collector(
-        [WorkerEnv(make_train_env, cfg, i, seed) for i in range(workers)], policy, num_collectors=workers,
+        worker_envs, policy, num_collectors=workers,
         sync=cfg.collector.sync,
         # atomic: each worker copies the weights when told (never half an optimizer step), and a dead worker's
         # missing acknowledgment times out instead of blocking the learner (the non-atomic scheme waits forever)
@@ -100,7 +106,7 @@ _WORKER_FAILED = re.compile(r"At least one process failed: (worker \d+ \(exit co
 def collected_batches(collector, state: dict):
     """The collector's batches (none when ``collector`` is None); a worker that dies while a batch is
     gathered stops the run with :class:`WorkerDied`, as :func:`push_weights` does between batches."""
-    batches = iter(collector or ())
+    batches = iter(collector if collector is not None else ())  # not `or`: RayCollector has no __len__ to test
     while True:
         try:
             data = next(batches)

@@ -1,0 +1,97 @@
+"""``collector.backend=ray``: the collection workers are Ray actors (TorchRL's ``RayCollector``,
+through ``Collector(backend="ray")``), on this machine or on a cluster's nodes; the learner, its
+replay buffer, its checkpoints and its logs stay in this process.
+
+    ray get-auth-token --generate                  # once, on the head; copy ~/.ray/auth_token to every node
+    ray start --head --port=6379                   # on the head
+    ray start --address=<head>:6379                # on each worker node
+    python -m deeprl.train algo=dqn collector.backend=ray collector.workers=8 ray.address=auto   # on the head
+"""
+
+from __future__ import annotations
+
+import functools
+import logging
+import socket
+import subprocess
+import sys
+
+from torchrl.collectors import Collector
+
+from deeprl.config import ConfigError, policy_acceleration
+
+
+def connect_ray(ray_cfg) -> None:
+    """Join the cluster at ``ray.address`` (or start a Ray instance on this machine when it is null);
+    a head that does not answer within ``ray.connect_timeout`` seconds, or refuses this client, stops
+    the run in one line. Ray stays up for the rest of the process (another run in it reuses it) and
+    the instance started here stops when the process exits."""
+    import ray
+
+    if ray.is_initialized():
+        return
+    address = ray_cfg.address
+    if address is not None:
+        check_head_answers(address, ray_cfg.connect_timeout)
+    try:
+        ray.init(address=address, include_dashboard=False, log_to_driver=False, logging_level=logging.WARNING)
+    except (ConnectionError, RuntimeError, ray.exceptions.RayError) as err:
+        raise ConfigError(f"ray.address: could not join the Ray cluster at {address}: {first_line(err)}") from None
+
+
+def check_head_answers(address: str, timeout: float) -> None:
+    """Raise a one-line :class:`ConfigError` unless a Ray client joins ``address`` within ``timeout``
+    seconds. ``ray.init`` takes no timeout (it retries a silent head for ~20 s, printing a line a
+    second), so a child process tries first, under one."""
+    if address != "auto":  # a closed port or an unknown host answers at once
+        host, _, port = address.rpartition(":")
+        try:
+            socket.create_connection((host, int(port)), timeout=timeout).close()
+        except OSError as err:
+            raise ConfigError(f"ray.address: nothing answers at {address} within {timeout:g} s "
+                              f"({err.strerror or type(err).__name__}); is the head started (ray start --head)?") from None
+    probe = (f"import logging, ray; ray.init(address={address!r}, include_dashboard=False, log_to_driver=False, "
+             "logging_level=logging.ERROR); ray.shutdown()")
+    try:
+        tried = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        raise ConfigError(f"ray.address: no Ray head answers at {address} within {timeout:g} s "
+                          "(ray.connect_timeout); is the head started (ray start --head)?") from None
+    if tried.returncode != 0:
+        errors = [line for line in tried.stderr.splitlines() if "Error" in line] or tried.stderr.splitlines() or ["?"]
+        raise ConfigError(f"ray.address: could not join the Ray cluster at {address}: {errors[-1].strip()}")
+
+
+def first_line(err: BaseException) -> str:
+    return str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+
+
+def learner_batch(batch, device, sync: bool):
+    """A batch from the actors, on the learner's device. A synchronous batch is the workers' batches
+    stacked, ``[workers, copies, T]``: as ``[workers * copies, T]`` it is what one process (or the
+    local workers) collects."""
+    return (batch.reshape(-1, batch.shape[-1]) if sync else batch).to(device)
+
+
+def ray_collector(cfg, worker_envs: list, policy, collector_keys: dict):
+    """TorchRL's Ray collector: one actor per entry of ``worker_envs``, each reserving ``ray.num_cpus``
+    CPUs and ``ray.num_gpus`` GPUs. ``collector_keys`` are the local collector's own arguments; those
+    of each actor's inner collector travel in ``collector_kwargs``."""
+    connect_ray(cfg.ray)
+    inner = {"auto_register_policy_transforms": False, **policy_acceleration(cfg)}
+    keys = {k: v for k, v in collector_keys.items() if k not in (*inner, "device", "storing_device")}
+    collector = Collector(
+        worker_envs, policy, backend="ray", num_collectors=len(worker_envs), sync=cfg.collector.sync,
+        backend_options={
+            "collector_kwargs": [dict(inner) for _ in worker_envs],
+            # Ray gives an actor OMP_NUM_THREADS = its CPUs, so the workers' torch threads fit their reservation
+            "remote_configs": {"num_cpus": cfg.ray.num_cpus, "num_gpus": cfg.ray.num_gpus},
+            "postproc": functools.partial(learner_batch, device=collector_keys["device"], sync=cfg.collector.sync),
+        },
+        **keys,
+    )
+    collector.update_policy_weights_(policy)  # the actors' weights are the learner's from here on (TorchRL asks for it)
+    return collector
+
+
+__all__ = ["connect_ray", "learner_batch", "ray_collector"]
