@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import importlib
 import re
+import sys
 from collections.abc import Iterable, Mapping
 
 import torch
@@ -95,12 +96,33 @@ def push_weights(collector, frames: int) -> None:
     if dead:
         collector.shutdown()
         raise _worker_died(", ".join(dead), frames)
-    collector.update_policy_weights_()
+    try:
+        collector.update_policy_weights_()
+    except Exception as err:
+        worker = dead_worker(err)
+        if worker is None:
+            raise
+        raise _worker_died(worker, frames) from None
 
 
 # TorchRL's message when a worker is found dead while a batch is gathered (torchrl._utils._check_for_faulty_process,
-# which has already stopped the other workers): the only sign of it, so it is matched here
+# which has already stopped the other workers), and Gloo's when a Ray worker's weight channel closes under
+# TorchRL's Ray weight scheme: the only signs of either, so they are matched here
 _WORKER_FAILED = re.compile(r"At least one process failed: (worker \d+ \(exit code -?\d+\))")
+_PEER_CLOSED = re.compile(r"Connection closed by peer")
+
+
+def dead_worker(err: BaseException) -> str | None:
+    """The worker a collector's error says is dead, or None when the error is of another kind."""
+    failed = _WORKER_FAILED.search(str(err))
+    if failed is not None:
+        return failed.group(1)
+    ray = sys.modules.get("ray")  # imported by collector.backend=ray only
+    if ray is not None and isinstance(err, ray.exceptions.RayActorError):
+        return f"Ray worker ({type(err).__name__})"
+    if isinstance(err, RuntimeError) and _PEER_CLOSED.search(str(err)):
+        return "Ray worker (its weight channel closed)"
+    return None
 
 
 def collected_batches(collector, state: dict):
@@ -112,11 +134,11 @@ def collected_batches(collector, state: dict):
             data = next(batches)
         except StopIteration:
             return
-        except RuntimeError as err:
-            failed = _WORKER_FAILED.search(str(err))
-            if failed is None:
+        except Exception as err:
+            worker = dead_worker(err)
+            if worker is None:
                 raise
-            raise _worker_died(failed.group(1), state["frames"]) from None
+            raise _worker_died(worker, state["frames"]) from None
         yield data
 
 
