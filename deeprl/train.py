@@ -183,6 +183,7 @@ def _hydra_app() -> None:
 
 # hydra/launcher=<name> -> (the Hydra plugin's module, the deeprl extra that installs it)
 LAUNCHERS = {"joblib": ("hydra_plugins.hydra_joblib_launcher", "joblib"),
+             "ray": ("hydra_plugins.hydra_ray_launcher", "ray-launcher"),
              "submitit_local": ("hydra_plugins.hydra_submitit_launcher", "submitit"),
              "submitit_slurm": ("hydra_plugins.hydra_submitit_launcher", "submitit")}
 
@@ -206,7 +207,7 @@ SWEEP_STATUS = "DEEPRL_SWEEP_STATUS"
 
 def _record(run_dir: str, status: int) -> None:
     path = os.environ.get(SWEEP_STATUS)
-    if path:
+    if path and os.path.isdir(os.path.dirname(path)):  # not on another machine (hydra/launcher=ray on a cluster)
         with open(path, "a", encoding="utf-8") as handle:  # one short line per write: appends do not interleave
             handle.write(f"{status} {run_dir}\n")
 

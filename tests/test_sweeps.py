@@ -1,6 +1,6 @@
 """Sweeps (python -m deeprl.train -m ...): a failed run fails alone and the exit status counts the
-failures, with Hydra's basic launcher and with its joblib launcher (2 jobs on 2 cores); Slurm's
-launcher config composes."""
+failures, with Hydra's basic launcher, its joblib launcher (2 jobs on 2 cores) and its Ray launcher
+(a local Ray instance of 2 CPUs); Slurm's launcher config composes."""
 
 import importlib.util
 
@@ -32,6 +32,17 @@ def test_a_failed_run_fails_alone_and_the_exit_status_counts_it(tmp_path):
 def test_the_joblib_launcher_runs_two_jobs_at_once_and_counts_failures_the_same(tmp_path):
     pytest.importorskip("hydra_plugins.hydra_joblib_launcher")
     _check_one_failed(_sweep(tmp_path, "hydra/launcher=joblib", "hydra.launcher.n_jobs=2"), tmp_path / "sweep")
+
+
+def test_the_ray_launcher_runs_the_jobs_as_ray_tasks_and_counts_failures_the_same(tmp_path):
+    pytest.importorskip("hydra_plugins.hydra_ray_launcher")
+    # the launcher starts a Ray instance limited to this machine's 2 CPUs, and stops it when the sweep ends
+    proc = _sweep(tmp_path, "hydra/launcher=ray", "+hydra.launcher.ray.init.num_cpus=2",
+                  "+hydra.launcher.ray.init.include_dashboard=false")
+    _check_one_failed(proc, tmp_path / "sweep")
+    # Ray streams its tasks' output to the sweep asynchronously (it may come after the sweep's last line), so
+    # the launcher is read from the sweep's record, not from that output
+    assert "hydra_ray_launcher.ray_launcher.RayLauncher" in (tmp_path / "sweep" / "multirun.yaml").read_text()
 
 
 def test_the_slurm_launcher_config_composes():
