@@ -1,14 +1,15 @@
 """Past one core: what the multi-process paths buy on this machine (README, "Past one core").
 
     python benchmarks/scale_out.py atari [--copies 2 4 8] [--steps 400]
-    python benchmarks/scale_out.py workers [--seeds 0 1 2] [--workers 1 2]
+    python benchmarks/scale_out.py workers [--seeds 0 1 2] [--workers 1 2] [--backends local ray]
 
 ``atari``: random play on ALE/Breakout-v5 through deeprl's Atari pipeline (frame skip 4, so one
 agent step is 4 emulator frames), agent steps per second, the copies in a SerialEnv (the run's
 process), in a ParallelEnv (one process per copy) and in EnvPool (its C++ threads), in one run;
 the first reset and a warm-up rollout are not timed.
 ``workers``: DQN on CartPole (Gymnasium's, ``env=cartpole_gym``, with configs/tuned/dqn-cartpole.yaml's
-keys) with ``collector.workers`` 1 and 2: training frames/s and seconds to solve, one run at a time.
+keys) with ``collector.workers`` 1 and 2, as local processes or Ray actors (``collector.backend=ray`` on
+a Ray instance this script starts, 2 CPUs): training frames/s and seconds to solve, one run at a time.
 """
 
 from __future__ import annotations
@@ -51,16 +52,22 @@ def tuned_cartpole_keys() -> list[str]:
     return [f"{k}={v}".replace(" ", "") for k, v in flat_keys(tuned).items()]
 
 
-def workers(seeds: list[int], counts: list[int]) -> list[dict]:
+def workers(seeds: list[int], counts: list[int], backends: list[str]) -> list[dict]:
     import deeprl
 
+    if "ray" in backends:  # one instance for every Ray run, started before the clock of any (deeprl reuses it)
+        import ray
+
+        ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    points = [(b, n) for b in backends for n in counts]
     rows = []
     for seed in seeds:
-        for n in counts:
+        for backend, n in points:
             summary = deeprl.learn("dqn", "cartpole_gym", overrides=[
-                *tuned_cartpole_keys(), f"seed={seed}", f"collector.workers={n}", "eval.video=false", "progress=off", "logger=none",
-                "checkpoint.interval_frames=1000000"], run_dir=f"runs/scale-out/dqn-w{n}-s{seed}-{int(time.time())}")
-            rows.append({"seed": seed, "workers": n, "solve_seconds": summary.get("solve_seconds"),
+                *tuned_cartpole_keys(), f"seed={seed}", f"collector.workers={n}", f"collector.backend={backend}",
+                "eval.video=false", "progress=off", "logger=none", "checkpoint.interval_frames=1000000"],
+                run_dir=f"runs/scale-out/dqn-{backend}-w{n}-s{seed}-{int(time.time())}")
+            rows.append({"seed": seed, "backend": backend, "workers": n, "solve_seconds": summary.get("solve_seconds"),
                          "solve_frames": summary.get("solve_frames"), "frames": summary["frames"],
                          "wall_seconds": summary["wall_seconds"],
                          "frames_per_s": round(summary["frames"] / summary["wall_seconds"], 1)})
@@ -75,8 +82,9 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=400)
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--workers", type=int, nargs="+", default=[1, 2])
+    parser.add_argument("--backends", nargs="+", choices=["local", "ray"], default=["local"])
     args = parser.parse_args()
-    rows = atari(args.copies, args.steps) if args.what == "atari" else workers(args.seeds, args.workers)
+    rows = atari(args.copies, args.steps) if args.what == "atari" else workers(args.seeds, args.workers, args.backends)
     print(json.dumps(rows))
 
 
