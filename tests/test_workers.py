@@ -28,6 +28,16 @@ def test_dqn_trains_with_two_collection_workers(tmp_path, sync):
     assert [s for s, _ in scalars(tmp_path / "run")["eval/episode_return"]][-1] == 512
 
 
+def test_a_run_with_synchronous_workers_repeats_itself_under_one_seed(tmp_path):
+    # each worker seeds its own generators (exploration, warm-up actions); a fresh process draws them from the OS
+    curves = []
+    for name in ("first", "second"):
+        proc = run_cli("deeprl.train", f"hydra.run.dir={tmp_path / name}", *WORKERS)
+        assert proc.returncode == 0, proc.stderr
+        curves.append({tag: points for tag, points in scalars(tmp_path / name).items() if tag != "train/fps"})
+    assert curves[0] == curves[1] and len(curves[0]["loss/td"]) > 2
+
+
 def test_ppo_trains_with_two_synchronous_workers(tmp_path):
     proc = run_cli("deeprl.train", f"hydra.run.dir={tmp_path / 'run'}", "algo=ppo", "env=cartpole_gym", "env.num_envs=4",
                    "collector.workers=2", "total_frames=1024", "algo.frames_per_batch=256", "algo.minibatch_size=64",

@@ -15,7 +15,7 @@ from torchrl.collectors import Collector
 
 from deeprl.config import policy_acceleration, resolve_device
 from deeprl.envs.course import COURSE_MDPS
-from deeprl.run import WorkerDied
+from deeprl.run import WorkerDied, seed_everything
 
 FAMILIES = {"off_policy": "deeprl.loops.off_policy", "on_policy": "deeprl.loops.on_policy"}
 
@@ -142,13 +142,21 @@ def collected_batches(collector, state: dict):
         yield data
 
 
+# A collection worker's own generators draw its exploration and its warm-up's random actions: seeded
+# seed + WORKER_SEED_OFFSET + index, apart from the training process's (seed) and the eval env's (seed + 1,000,000)
+WORKER_SEED_OFFSET = 2_000_000
+
+
 class WorkerEnv:
-    """Collection worker ``index``'s training env, built in the worker's process."""
+    """Collection worker ``index``'s training env, built in the worker's process, which it seeds:
+    TorchRL seeds a worker's env, not its Python, NumPy and torch generators, and a fresh process
+    draws those from the OS."""
 
     def __init__(self, make_train_env, cfg, index: int, seed: int):
         self.make_train_env, self.cfg, self.index, self.seed = make_train_env, cfg, index, seed
 
     def __call__(self):
+        seed_everything(self.seed + WORKER_SEED_OFFSET + self.index)
         share = self.cfg.env.num_envs // self.cfg.collector.workers
         return self.make_train_env(self.cfg, num_envs=share, seed=self.seed + self.index * share)
 
