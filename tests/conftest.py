@@ -59,3 +59,39 @@ def scalars(run_dir: Path) -> dict[str, list[tuple[int, float]]]:
 @pytest.fixture
 def tiny():
     return list(TINY)
+
+
+def kill_a_worker_at_the_first_checkpoint(run_dir: Path, worker_pids, *args: str) -> str:
+    """Start a long CartPole training run in ``run_dir`` (``args`` choose its workers), SIGKILL the
+    first of ``worker_pids(run)`` once a checkpoint exists, and check the run stopped the way a dead
+    worker stops it: exit status 5, one ``deeprl:`` line, no traceback, no summary. Returns that line."""
+    import signal
+    import time
+
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONPATH": f"{REPO}:{REPO / 'tests'}"}
+    run = subprocess.Popen(
+        [sys.executable, "-m", "deeprl.train", f"hydra.run.dir={run_dir}", "env=cartpole_gym", *args,
+         "total_frames=1000000", "checkpoint.interval_frames=512", "eval.video=false", "progress=lines"],
+        env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 120
+        while not list((run_dir / "checkpoints").glob("checkpoint-*")) and time.monotonic() < deadline:
+            time.sleep(0.5)
+        assert list((run_dir / "checkpoints").glob("checkpoint-*")), "no checkpoint within 120 s"
+        os.kill(worker_pids(run)[0], signal.SIGKILL)
+        _, stderr = run.communicate(timeout=120)
+    finally:
+        run.kill()
+    assert run.returncode == 5, stderr
+    lines = [line for line in stderr.splitlines() if line.startswith("deeprl:")]
+    assert len(lines) == 1 and "Traceback" not in stderr, stderr
+    assert not (run_dir / "summary.json").exists()
+    return lines[0]
+
+
+def resume_past_the_last_checkpoint(run_dir: Path, frames: int = 512) -> None:
+    """Resume ``run_dir`` for ``frames`` frames past its last checkpoint, and check it gets there."""
+    last = max(int(path.name.split("-")[1]) for path in (run_dir / "checkpoints").glob("checkpoint-*"))
+    resumed = run_cli("deeprl.train", f"resume={run_dir}", f"total_frames={last + frames}")
+    assert resumed.returncode == 0, resumed.stderr
+    assert read_summary(run_dir)["frames"] == last + frames

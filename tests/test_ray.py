@@ -4,7 +4,6 @@
 import os
 import re
 import secrets
-import signal
 import socket
 import subprocess
 import sys
@@ -12,7 +11,7 @@ import time
 
 import pytest
 import torch
-from conftest import REPO, TINY, read_summary, run_cli, scalars
+from conftest import TINY, kill_a_worker_at_the_first_checkpoint, read_summary, resume_past_the_last_checkpoint, run_cli, scalars
 
 ray = pytest.importorskip("ray")
 
@@ -129,29 +128,11 @@ def test_without_ray_installed_the_backend_names_the_extra(monkeypatch):
 
 
 def test_a_killed_ray_worker_stops_the_run_in_one_line_and_the_last_checkpoint_resumes(tmp_path, head):
-    run_dir = tmp_path / "run"
-    env = {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONPATH": f"{REPO}:{REPO / 'tests'}"}
-    run = subprocess.Popen(
-        [sys.executable, "-m", "deeprl.train", f"hydra.run.dir={run_dir}", "env=cartpole_gym", "collector.backend=ray",
-         "collector.workers=2", f"ray.address={head}", "total_frames=1000000", "checkpoint.interval_frames=512",
-         "eval.video=false", "progress=lines"],
-        env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        deadline = time.monotonic() + 120
-        while not list((run_dir / "checkpoints").glob("checkpoint-*")) and time.monotonic() < deadline:
-            time.sleep(0.5)
-        assert list((run_dir / "checkpoints").glob("checkpoint-*")), "no checkpoint within 120 s"
-        actors = subprocess.run(["pgrep", "-f", "ray::Collector"], capture_output=True, text=True)
-        os.kill(int(actors.stdout.split()[0]), signal.SIGKILL)
-        _, stderr = run.communicate(timeout=120)
-    finally:
-        run.kill()
-    assert run.returncode == 5
-    lines = [line for line in stderr.splitlines() if line.startswith("deeprl:")]
-    assert len(lines) == 1 and lines[0].startswith("deeprl: error: collection Ray worker ("), stderr
-    assert "Traceback" not in stderr
-    assert not (run_dir / "summary.json").exists()
-    last = max(int(path.name.split("-")[1]) for path in (run_dir / "checkpoints").glob("checkpoint-*"))
-    resumed = run_cli("deeprl.train", f"resume={run_dir}", f"total_frames={last + 512}")
-    assert resumed.returncode == 0, resumed.stderr
-    assert read_summary(run_dir)["frames"] == last + 512
+    def actors(run):  # Ray's worker processes are the raylet's children, not the run's
+        found = subprocess.run(["pgrep", "-f", "ray::Collector"], capture_output=True, text=True)
+        return [int(pid) for pid in found.stdout.split()]
+
+    line = kill_a_worker_at_the_first_checkpoint(tmp_path / "run", actors, "collector.backend=ray", "collector.workers=2",
+                                                 f"ray.address={head}")
+    assert line.startswith("deeprl: error: collection Ray worker ("), line
+    resume_past_the_last_checkpoint(tmp_path / "run")

@@ -1,15 +1,11 @@
 """collector.workers=N: TorchRL's multi-process collectors, each worker stepping its share of the
 copies; a killed worker stops the run in one line and leaves its last checkpoint loadable."""
 
-import os
-import signal
 import subprocess
-import sys
-import time
 
 import pytest
 import torch
-from conftest import REPO, TINY, read_summary, run_cli, scalars
+from conftest import TINY, kill_a_worker_at_the_first_checkpoint, read_summary, resume_past_the_last_checkpoint, run_cli, scalars
 
 from deeprl.config import ConfigError
 from deeprl.loops import WorkerEnv
@@ -71,27 +67,10 @@ def test_bad_worker_settings_are_refused_in_one_line(overrides, message):
 
 
 def test_a_killed_worker_stops_the_run_in_one_line_and_the_last_checkpoint_resumes(tmp_path):
-    run_dir = tmp_path / "run"
-    env = {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONPATH": f"{REPO}:{REPO / 'tests'}"}
-    run = subprocess.Popen(
-        [sys.executable, "-m", "deeprl.train", f"hydra.run.dir={run_dir}", "env=cartpole_gym", "collector.workers=2",
-         "total_frames=1000000", "checkpoint.interval_frames=512", "eval.video=false", "progress=lines"],
-        env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        deadline = time.monotonic() + 120
-        while not list((run_dir / "checkpoints").glob("checkpoint-*")) and time.monotonic() < deadline:
-            time.sleep(0.5)
-        assert list((run_dir / "checkpoints").glob("checkpoint-*")), "no checkpoint within 120 s"
-        workers = subprocess.run(["pgrep", "-P", str(run.pid), "-f", "spawn_main"], capture_output=True, text=True)
-        os.kill(int(workers.stdout.split()[0]), signal.SIGKILL)
-        _, stderr = run.communicate(timeout=120)
-    finally:
-        run.kill()
-    assert run.returncode == 5
-    lines = [line for line in stderr.splitlines() if line.startswith("deeprl:")]
-    assert len(lines) == 1 and lines[0].startswith("deeprl: error: collection worker ")
-    assert "Traceback" not in stderr
-    assert not (run_dir / "summary.json").exists()
-    resumed = run_cli("deeprl.train", f"resume={run_dir}", "total_frames=4096")
-    assert resumed.returncode == 0, resumed.stderr
-    assert read_summary(run_dir)["frames"] == 4096
+    def workers(run):
+        found = subprocess.run(["pgrep", "-P", str(run.pid), "-f", "spawn_main"], capture_output=True, text=True)
+        return [int(pid) for pid in found.stdout.split()]
+
+    line = kill_a_worker_at_the_first_checkpoint(tmp_path / "run", workers, "collector.workers=2")
+    assert line.startswith("deeprl: error: collection worker ")
+    resume_past_the_last_checkpoint(tmp_path / "run")
