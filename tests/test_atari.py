@@ -1,6 +1,7 @@
 """Real Atari through ale-py (the atari extra): the DQN preprocessing and a smoke run."""
 
 import importlib.util
+import sys
 
 import pytest
 import torch
@@ -11,6 +12,7 @@ from conftest import read_summary, run_cli  # noqa: E402
 from torchrl.data import OneHot  # noqa: E402
 from torchrl.envs.utils import check_env_specs  # noqa: E402
 
+from deeprl.config import ConfigError  # noqa: E402
 from deeprl.envs import make_env  # noqa: E402
 
 BACKENDS = ["ale_py", pytest.param("envpool", marks=pytest.mark.skipif(
@@ -149,3 +151,10 @@ def test_dqn_smoke_on_envpool_atari(tmp_path):
     summary = read_summary(run_dir)
     assert summary["frames"] == 256 and summary["updates"] > 0
     assert any((run_dir / "videos").glob("*.gif"))
+
+
+def test_without_envpool_installed_the_backend_names_the_extra(monkeypatch):
+    monkeypatch.setitem(sys.modules, "envpool", None)  # import envpool now raises ImportError
+    with pytest.raises(ConfigError, match=r"^env.backend: envpool needs EnvPool, which is not installed: pip install "
+                                          r"-e '\.\[envpool\]'$"):
+        make_env("atari", 1, id="ALE/Breakout-v5", backend="envpool")

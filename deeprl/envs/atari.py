@@ -36,6 +36,8 @@ from torchrl.envs import (
     TransformedEnv,
 )
 
+from deeprl.config import ConfigError
+
 LUMA = (0.299, 0.587, 0.114)
 
 
@@ -116,7 +118,7 @@ def make_atari(
     try:
         import ale_py  # noqa: F401
     except ImportError:
-        raise ValueError("env=atari needs ale-py: pip install -e '.[atari]'") from None
+        raise ConfigError("env: atari needs ale-py, which is not installed: pip install -e '.[atari]'") from None
     one_game = functools.partial(_one_game, id, device, max_episode_steps, frame_skip, noop_max, sticky,
                                  life_loss_terminal)
     # ParallelEnv: one process per copy, built there from one_game (a partial of a module-level

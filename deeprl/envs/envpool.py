@@ -21,9 +21,7 @@ from torchrl.data import Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase, MultiThreadedEnv
 from torchrl.envs.libs.gym import set_gym_backend
 
-# make_atari's keys -> EnvPool's options
-OPTION_NAMES = {"frame_skip": "frame_skip", "noop_max": "noop_max", "frame_stack": "stack_num",
-                "sticky": "repeat_action_probability"}
+from deeprl.config import ConfigError
 
 
 class EnvPoolAtari(MultiThreadedEnv):
@@ -110,10 +108,9 @@ def make_envpool_atari(num_envs: int, device: str, id: str, frame_skip: int, noo
     try:
         import envpool  # noqa: F401
     except ImportError:
-        raise ValueError("env.backend=envpool needs EnvPool: pip install -e '.[envpool]'") from None
-    params = {"frame_skip": frame_skip, "noop_max": noop_max, "frame_stack": frame_stack, "sticky": sticky}
-    options = {OPTION_NAMES[k]: v for k, v in params.items()}
-    options.update(
+        raise ConfigError("env.backend: envpool needs EnvPool, which is not installed: pip install -e '.[envpool]'") from None
+    options = dict(
+        frame_skip=frame_skip, noop_max=noop_max, stack_num=frame_stack, repeat_action_probability=sticky,
         episodic_life=False,  # whole games: EnvPoolAtari ends the training episodes at a lost life
         img_height=screen_size, img_width=screen_size, gray_scale=True, use_inter_area_resize=True,
         reward_clip=True, max_episode_steps=max_episode_steps,
