@@ -18,7 +18,7 @@ import sys
 
 from torchrl.collectors import Collector
 
-from deeprl.config import ConfigError, policy_acceleration
+from deeprl.config import ConfigError
 
 
 def connect_ray(ray_cfg) -> None:
@@ -73,13 +73,17 @@ def learner_batch(batch, device, sync: bool):
     return (batch.reshape(-1, batch.shape[-1]) if sync else batch).to(device)
 
 
+# make_collector's arguments that RayCollector does not take: each actor's own collector gets them
+INNER_COLLECTOR_KEYS = ("auto_register_policy_transforms", "compile_policy", "cudagraph_policy")
+
+
 def ray_collector(cfg, worker_envs: list, policy, collector_keys: dict):
     """TorchRL's Ray collector: one actor per entry of ``worker_envs``, each reserving ``ray.num_cpus``
     CPUs and ``ray.num_gpus`` GPUs. ``collector_keys`` are the local collector's own arguments; those
     of each actor's inner collector travel in ``collector_kwargs``."""
     connect_ray(cfg.ray)
-    inner = {"auto_register_policy_transforms": False, **policy_acceleration(cfg)}
-    keys = {k: v for k, v in collector_keys.items() if k not in (*inner, "device", "storing_device")}
+    inner = {k: collector_keys[k] for k in INNER_COLLECTOR_KEYS}
+    keys = {k: v for k, v in collector_keys.items() if k not in (*INNER_COLLECTOR_KEYS, "device", "storing_device")}
     collector = Collector(
         worker_envs, policy, backend="ray", num_collectors=len(worker_envs), sync=cfg.collector.sync,
         backend_options={
