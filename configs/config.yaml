@@ -15,8 +15,8 @@ defaults:
   - override hydra/job_logging: none  # deeprl writes the run's train.log itself (deeprl/run.py)
 
 hydra:
-  run:
-    dir: runs/${hydra:runtime.choices.algo}-${hydra:runtime.choices.env}/${now:%Y-%m-%d}_${now:%H-%M-%S}-s${seed}
+  # hydra.run.dir: deeprl.train sets it (deeprl.train.default_run_dir: runs/<algo>-<env>/<date>_<time>-s<seed>,
+  # the Python API's layout too) unless the command line does, so it knows which directories a refused run made
   job:
     chdir: false
   output_subdir: null   # no .hydra/: deeprl writes the resolved config.yaml and train.log itself, and a refused

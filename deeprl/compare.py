@@ -12,15 +12,18 @@ directory given, under ``compare/``):
   faint behind it; a run that stopped on solving keeps its last value to the end of the grid;
 * ``scores.md``, ``scores.csv``, ``scores.json``: per group the final evaluation's IQM, median,
   mean and optimality gap (below the env's ``solved_return``) with 95% stratified-bootstrap
-  intervals (rliable), runs, seeds, failed runs, time-to-solve (median, worst), frames to solve and
-  wall-clock; and the probability that each group improves on each other group (rliable);
+  intervals (rliable), runs, seeds, failed runs, the runs solved (as their ``summary.json`` says:
+  the final evaluation) and solved during training (a periodic evaluation), time-to-solve (median,
+  worst: the first periodic evaluation that solved), frames to solve and wall-clock; and the
+  probability that each group improves on each other group (rliable);
 * ``profile.png``: rliable's performance profile of the final scores.
 
 Groups on different envs (returns on different scales) get a warning line, one table per env, and
 improvement probabilities only between groups of the same env.
 
-Runs that are still going (their ``run.lock`` is held) or that stopped without a ``summary.json``
-(crashed, killed) are listed as such and left out of the statistics, never dropped silently.
+Runs that are still going (their ``run.lock`` is held), that crashed (``summary.json`` says
+``"crashed": true``) or that stopped without a ``summary.json`` (killed) are listed as such and left
+out of the statistics, never dropped silently.
 
 ``rliable`` is the ``compare`` extra (``pip install -e ".[compare]"``). rliable pins ``arch<8``,
 and arch 7 does not import beside pandas 3, so the extra pins ``pandas<3``.
@@ -95,7 +98,7 @@ def find_runs(dirs: list[Path]) -> list[RunRecord]:
             summary_file = run_dir / "summary.json"
             summary = json.loads(summary_file.read_text()) if summary_file.is_file() else None
             if summary is not None:
-                status = "diverged" if summary.get("diverged") else "finished"
+                status = "crashed" if summary.get("crashed") else "diverged" if summary.get("diverged") else "finished"
             else:
                 status = "running" if _is_running(run_dir) else "crashed"
             runs.append(RunRecord(run_dir, config, summary, status))
@@ -107,20 +110,28 @@ def _group_key(config: dict[str, Any]) -> tuple:
 
 
 def group_runs(runs: list[RunRecord]) -> dict[str, list[RunRecord]]:
-    """Runs grouped by config minus the seed, in a stable order, each group labelled by its algo and
-    env and by the keys whose values differ between groups of the same algo and env (what a sweep
-    varied; not an algorithm's own defaults)."""
+    """Runs grouped by config minus the seed, in a stable order, each group labelled by its algo
+    (``ppo``), its env when the groups span several (``ppo gridworld``), and the keys whose values
+    differ between groups of the same algo and env as ``key=value`` (what a sweep varied; not an
+    algorithm's own defaults): ``ppo algo.lr=0.01``."""
     groups: dict[tuple, list[RunRecord]] = {}
     for run in runs:
         groups.setdefault(_group_key(run.config), []).append(run)
     configs = {key: dict(key) for key in groups}
+    several_envs = len({c.get("env.name") for c in configs.values()}) > 1
     labelled: dict[str, list[RunRecord]] = {}
     for key, config in configs.items():
         peers = [c for c in configs.values() if _same_task(c, config)]
         varied = [k for k in sorted(config) if k not in NAMES and len({_show(c.get(k)) for c in peers}) > 1]
-        label = " ".join(f"{k}={_show(config.get(k))}" for k in (*NAMES, *varied))
+        names = [_show(config.get(k)) for k in (NAMES if several_envs else NAMES[:1])]
+        label = " ".join([*names, *(f"{k}={_show(config.get(k))}" for k in varied)])
         labelled[label] = sorted(groups[key], key=lambda r: (r.seed, str(r.path)))
     return dict(sorted(labelled.items()))
+
+
+def method_label(label: str, env: Any) -> str:
+    """A group's label without its env: the method, compared across envs."""
+    return " ".join(part for part in label.split(" ") if part != _show(env))
 
 
 NAMES = ("algo.name", "env.name")
@@ -280,7 +291,7 @@ def aggregate_table(groups: dict[str, list[RunRecord]], seed: int = 0) -> dict[s
     methods: dict[str, dict[str, list[float]]] = {}
     for label, runs in groups.items():
         config = runs[0].config
-        method = " ".join(part for part in label.split(" ") if not part.startswith("env."))
+        method = method_label(label, config.get("env.name"))
         finals = [r.summary["eval_return_mean"] for r in sorted(runs, key=lambda r: r.seed) if r.status == "finished"]
         if finals:
             methods.setdefault(method, {})[str(config.get("env.name"))] = finals
@@ -303,12 +314,17 @@ def aggregate_table(groups: dict[str, list[RunRecord]], seed: int = 0) -> dict[s
 
 
 def _solve_stats(runs: list[RunRecord]) -> dict[str, Any]:
-    """Time-to-solve (median and worst over the runs, None unless every run solved), frames to solve, wall-clock."""
+    """The runs solved, as their ``summary.json`` says (``solved``: the final evaluation on fresh
+    episodes reached ``env.solved_return``; on a course MDP, a greedy policy optimal everywhere);
+    the runs with a periodic evaluation that solved during training; and from those evaluations the
+    time-to-solve (median and worst over the runs, None unless every run solved during training),
+    frames to solve; wall-clock."""
     seconds = [r.summary.get("solve_seconds") for r in runs]
     frames = [r.summary.get("solve_frames") for r in runs]
     all_solved = bool(runs) and None not in seconds
     return {
-        "solved_runs": sum(s is not None for s in seconds),
+        "solved_runs": sum(r.summary.get("solved") is True for r in runs),
+        "solved_in_training_runs": sum(s is not None for s in seconds),
         "solve_seconds_median": statistics.median(seconds) if all_solved else None,
         "solve_seconds_worst": max(seconds) if all_solved else None,
         "solve_frames_median": statistics.median(frames) if all_solved else None,
@@ -375,10 +391,15 @@ def draw_curves(groups: dict[str, list[RunRecord]], tag: str, stat: str):
             continue
         c = curve_statistics(finished, stat)
         color = f"C{i % 10}"
+        name = f"{label} ({len(c['values'])} seeds)"
+        if len(c["frames"]) == 1:  # one evaluation: a line of one point draws nothing, so a marker and its interval
+            ax.errorbar(c["frames"], c["stat"], yerr=[c["stat"] - c["low"], c["high"] - c["stat"]], fmt="o",
+                        color=color, capsize=3, label=name)
+            continue
         for seed_curve in c["values"]:
             ax.plot(c["frames"], seed_curve, color=color, alpha=0.15, linewidth=0.8)
         ax.fill_between(c["frames"], c["low"], c["high"], color=color, alpha=0.25)
-        ax.plot(c["frames"], c["stat"], color=color, label=f"{label} ({len(c['values'])} seeds)")
+        ax.plot(c["frames"], c["stat"], color=color, label=name)
     ax.set_xlabel("frames")
     ax.set_ylabel(f"{tag} ({stat.upper() if stat == 'iqm' else stat}, 95% CI)")
     ax.legend(fontsize=7)
@@ -448,7 +469,7 @@ def markdown(rows: list[dict], probabilities: list[dict], runs: list[RunRecord],
                   for env, ref in sorted(normalized.items())] + [""]
     for env in [] if normalized else envs:
         if len(envs) > 1:
-            lines += [f"### env.name={env}", ""]
+            lines += [f"### {env}", ""]
         lines += _score_lines([r for r in rows if str(r["env"]) == env]) + [""]
     if probabilities:
         lines += ["| X | Y | P(X > Y) [95% CI] |", "|---|---|---|"]
@@ -463,12 +484,14 @@ def markdown(rows: list[dict], probabilities: list[dict], runs: list[RunRecord],
 def _score_lines(rows: list[dict]) -> list[str]:
     digits = 3 if any(r.get("normalized") for r in rows) else 1
     lines = ["| group | runs | seeds | failed | running | IQM [95% CI] | median | mean | optimality gap | "
-             "solved | time to solve s (median, worst) | frames to solve | wall-clock s |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "solved (final evaluation) | solved in training | time to solve s (median, worst) | frames to solve | "
+             "wall-clock s |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         lines.append(f"| {r['group']} | {r['runs']} | {r['seeds']} | {r['failed']} | {r['running']} | "
                      f"{_interval(r, 'iqm', digits)} | {_interval(r, 'median', digits)} | {_interval(r, 'mean', digits)} | "
                      f"{_interval(r, 'optimality_gap', digits)} | {r['solved_runs']}/{r['runs']} | "
+                     f"{r['solved_in_training_runs']}/{r['runs']} | "
                      f"{_maybe(r['solve_seconds_median'])}, {_maybe(r['solve_seconds_worst'])} | "
                      f"{_maybe(r['solve_frames_median'])} | {_maybe(r['wall_seconds_median'])} |")
     return lines

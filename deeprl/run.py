@@ -15,6 +15,7 @@ import os
 import random
 import sys
 import time
+import traceback
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -161,6 +162,12 @@ def evaluation_env_kwargs(env_cfg) -> dict:
 def whole_batches(frames: int, frames_per_batch: int) -> int:
     """``frames`` rounded up to whole collector batches (0 if negative)."""
     return -(-max(frames, 0) // frames_per_batch) * frames_per_batch
+
+
+def crash_line(err: BaseException) -> str:
+    """An exception as one line: its type and the first line of its message."""
+    message = next((line.strip() for line in str(err).splitlines() if line.strip()), "")
+    return f"{type(err).__name__}: {message}" if message else type(err).__name__
 
 
 class Interrupted(Exception):
@@ -445,6 +452,7 @@ class Run:
         self.wall_before = 0.0  # wall-clock of earlier sessions of this run (resume)
         self.logger = RunLogger()  # logger=none until open_logger
         self.checkpointer: RunCheckpointer | None = None
+        self.state: dict | None = None  # the counters checkpointing() registered (frames, updates, ...)
         self.stop: StopOnSignal | None = None  # set while the deep agents' loops run (deeprl.train)
         atomic_write_text(self.dir / CONFIG_FILE, OmegaConf.to_yaml(cfg, resolve=True))
         self.log_file = open(self.dir / LOG_FILE, "a", encoding="utf-8")
@@ -467,6 +475,13 @@ class Run:
         except (ConfigError, Diverged, Interrupted, NoSpace, WorkerDied) as err:  # the CLI prints it to stderr; the log keeps it too
             with contextlib.suppress(OSError):  # a full disk: the console still gets it
                 self.log_file.write(f"deeprl: {'' if isinstance(err, Interrupted) else 'error: '}{err}\n")
+            raise
+        except Exception as err:  # a crash: its traceback in train.log, its end in summary.json; the CLI says one line
+            with contextlib.suppress(OSError):
+                self.log_file.write("deeprl: the run crashed:\n" + "".join(traceback.format_exception(err)))
+                self.log_file.flush()
+            with contextlib.suppress(Exception):  # the crash is what the caller hears of, not a failure to record it
+                self.finish_crashed(err)
             raise
         finally:
             sys.stdout = stdout
@@ -534,6 +549,7 @@ class Run:
         ``run_state`` is a JSON dict of counters (frames, updates, ...) restored in place.
         Returns ``run_state``.
         """
+        self.state = run_state
         cfg = self.cfg.checkpoint
         if not cfg.replay_buffer:
             components.pop("replay_buffer", None)
@@ -579,6 +595,15 @@ class Run:
             state["frames"], eval_return_mean=None, eval_return_std=None, eval_episodes=0, eval_returns=[],
             solved=False, diverged=True, diverged_at_frames=int(state["frames"]), diverged_quantity=quantity,
             diverged_value=str(value), updates=state.get("updates"),
+        )
+
+    def finish_crashed(self, err: BaseException) -> dict:
+        """``summary.json`` for a run that an exception ended: no final evaluation; ``error`` is its first line."""
+        frames = int(self.state["frames"]) if self.state else 0
+        return self._write_summary(
+            frames, eval_return_mean=None, eval_return_std=None, eval_episodes=0, eval_returns=[], solved=False,
+            diverged=False, crashed=True, crashed_at_frames=frames, error=crash_line(err),
+            updates=self.state.get("updates") if self.state else None,
         )
 
     def finish(self, frames: int, eval_returns: torch.Tensor, solved: bool | None = None, **extra: Any) -> dict:

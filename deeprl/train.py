@@ -136,9 +136,9 @@ def run_training(cfg: DictConfig, run_dir: str | Path, network=None, command: st
     return summary
 
 
-def fail(err: Exception, status: int = 2) -> None:
-    """One line on stderr and exit: 2 for bad input, 3 for a run that diverged, 4 for a full disk, 5 for
-    a collection worker that died."""
+def fail(err: Exception | str, status: int = 2) -> None:
+    """One line on stderr and exit: 1 for a run that crashed (its traceback in train.log), 2 for bad
+    input, 3 for a run that diverged, 4 for a full disk, 5 for a collection worker that died."""
     print(f"deeprl: error: {err}", file=sys.stderr, flush=True)
     sys.exit(status)
 
@@ -157,16 +157,16 @@ def _hydra_app() -> None:
         from deeprl.run import Diverged, Interrupted, WorkerDied
 
         hc = HydraConfig.get()
+        run_dir = Path(hc.runtime.output_dir)
         # in a sweep, a run that fails fails alone: its line is printed and counted, the sweep goes on
-        stop = fail if hc.mode != RunMode.MULTIRUN else functools.partial(_record_failure, hc.runtime.output_dir)
+        stop = fail if hc.mode != RunMode.MULTIRUN else functools.partial(_record_failure, str(run_dir))
         try:
             if cfg.resume:
                 cfg = resume_config(cfg.resume, list(hc.overrides.task), cfg)
-            run_training(cfg, hc.runtime.output_dir, command=" ".join(["python -m deeprl.train", *hc.overrides.task]))
-            _record(hc.runtime.output_dir, 0)
+            run_training(cfg, run_dir, command=" ".join(["python -m deeprl.train", *hc.overrides.task]))
+            _record(str(run_dir), 0)
         except ConfigError as err:
-            with contextlib.suppress(OSError):  # Hydra made the directory; a refused run leaves nothing in it
-                Path(hc.runtime.output_dir).rmdir()
+            _remove_made_dirs(run_dir)  # Hydra made the directory; a refused run leaves nothing behind
             stop(err)
         except Diverged as err:
             stop(err, status=3)
@@ -177,6 +177,15 @@ def _hydra_app() -> None:
         except Interrupted as err:  # a signal stops the whole sweep
             print(f"deeprl: {err}", file=sys.stderr, flush=True)
             sys.exit(128 + getattr(signal, err.signal_name))  # the shell's convention: 130 SIGINT, 143 SIGTERM
+        except Exception as err:
+            from deeprl.run import LOG_FILE, crash_line
+
+            log = run_dir / LOG_FILE
+            if not log.is_file():  # before the run directory was taken (building the envs): Python's traceback
+                _remove_made_dirs(run_dir)
+                raise
+            # the run's Run wrote the traceback into train.log and the crash into summary.json
+            stop(f"the run crashed ({crash_line(err)}); the traceback is in {log}", status=1)
 
     app()
 
@@ -212,7 +221,7 @@ def _record(run_dir: str, status: int) -> None:
             handle.write(f"{status} {run_dir}\n")
 
 
-def _record_failure(run_dir: str, err: Exception, status: int = 2) -> None:
+def _record_failure(run_dir: str, err: Exception | str, status: int = 2) -> None:
     print(f"deeprl: error: {err}", file=sys.stderr, flush=True)
     _record(run_dir, status)
 
@@ -252,10 +261,37 @@ def main(argv: list[str] | None = None) -> None:
             fail(err)
         if multirun:
             return _sweep(flags, overrides)
-        if cfg.resume and not any(_split(o)[0] == "hydra.run.dir" for o in overrides):
-            overrides.append(f"hydra.run.dir={cfg.resume}")  # continue in the same directory
+        asked = [value for key, value in map(_split, overrides) if key == "hydra.run.dir"]
+        run_dir = asked[-1] if asked else str(cfg.resume or default_run_dir(cfg))  # resume: the same directory
+        if not asked:
+            overrides.append(f"hydra.run.dir={run_dir}")
+        if "${" not in run_dir:  # an interpolation is Hydra's to resolve
+            _MADE_DIRS[:] = _missing_dirs(Path(run_dir))
     sys.argv = [sys.argv[0], *flags, *overrides]
     _hydra_app()
+
+
+# The run directory and those of its parents that did not exist before this command (deepest first):
+# Hydra makes them all before the app starts, and a refused run removes them again.
+_MADE_DIRS: list[Path] = []
+
+
+def _missing_dirs(path: Path) -> list[Path]:
+    missing = []
+    for candidate in [path, *path.parents]:
+        if candidate.exists():
+            break
+        missing.append(candidate.absolute())
+    return missing
+
+
+def _remove_made_dirs(run_dir: Path) -> None:
+    """Remove the run directory, and the parents this command made for it, while they are empty."""
+    for path in _MADE_DIRS or [run_dir.absolute()]:
+        try:
+            path.rmdir()
+        except OSError:  # not empty (or not ours): what is above it stays too
+            break
 
 
 # Hydra's flags that take a value (`--cfg job`), and those that answer without running anything.

@@ -158,3 +158,17 @@ def test_without_envpool_installed_the_backend_names_the_extra(monkeypatch):
     with pytest.raises(ConfigError, match=r"^env.backend: envpool needs EnvPool, which is not installed: pip install "
                                           r"-e '\.\[envpool\]'$"):
         make_env("atari", 1, id="ALE/Breakout-v5", backend="envpool")
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_the_default_evaluation_of_twenty_episodes_plays_on_both_backends(tmp_path, backend):
+    # 20 evaluation copies whose games end at different steps (each its own no-op start): the rollout
+    # stops stepping the finished ones, and TorchRL fills their places from the previous step
+    run_dir = tmp_path / "run"
+    proc = run_cli("deeprl.train", "algo=dqn", "env=atari", "env.id=ALE/Breakout-v5", f"env.backend={backend}",
+                   "env.num_envs=2", "env.max_episode_steps=40", "total_frames=128", "algo.frames_per_batch=64",
+                   "algo.warmup_frames=64", "algo.batch_size=16", "algo.updates_per_batch=1", "algo.buffer_size=1000",
+                   "eval.interval_frames=128", "eval.video=false", f"hydra.run.dir={run_dir}", "progress=off")
+    assert proc.returncode == 0, proc.stderr
+    summary = read_summary(run_dir)
+    assert summary["eval_episodes"] == 20 and len(summary["eval_returns"]) == 20

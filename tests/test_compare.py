@@ -35,7 +35,7 @@ def _fake_run(run_dir, algo, seed, final, overrides=(), finished=True, curve=((1
     if finished:
         solved = final >= 475
         (run_dir / "summary.json").write_text(json.dumps({
-            "eval_return_mean": final, "wall_seconds": 10.0 + seed, "diverged": False,
+            "eval_return_mean": final, "wall_seconds": 10.0 + seed, "diverged": False, "solved": solved,
             "solve_seconds": 5.0 + seed if solved else None, "solve_frames": 2048 if solved else None}))
 
 
@@ -62,32 +62,31 @@ def sweep(tmp_path):
 def test_runs_are_grouped_by_config_minus_seed_and_labelled_by_what_differs(sweep, tmp_path):
     _fake_run(sweep / "ppo-lr-s0", "ppo", 0, 500.0, ["algo.lr=0.01"])
     groups = group_runs(find_runs([sweep]))
-    assert list(groups) == ["algo.name=dqn env.name=cartpole", "algo.name=ppo env.name=cartpole algo.lr=0.005",
-                            "algo.name=ppo env.name=cartpole algo.lr=0.01"]
-    assert [r.seed for r in groups["algo.name=ppo env.name=cartpole algo.lr=0.005"]] == [0, 1, 2, 3, 4, 5]
+    assert list(groups) == ["dqn", "ppo algo.lr=0.005", "ppo algo.lr=0.01"]  # the env shows when groups span several
+    assert [r.seed for r in groups["ppo algo.lr=0.005"]] == [0, 1, 2, 3, 4, 5]
 
 
 def test_the_final_scores_are_rliables_iqm_median_mean_and_gap_with_bootstrap_intervals(sweep, tmp_path):
     from rliable import library, metrics
 
     result = _compared(sweep, tmp_path / "out")
-    rows = {row["group"].split()[0]: row for row in result["groups"]}
+    rows = {row["group"]: row for row in result["groups"]}
     ppo = np.array(FINALS["ppo"])
     # IQM of 6 runs: the middle half, runs 2.5 to 4.5 of the sorted 6 (scipy's trim_mean at 25%)
     middle = np.sort(ppo)[1:5]  # 420, 480, 490, 500: trim_mean cuts int(0.25 * 6) = 1 from each end
-    assert rows["algo.name=ppo"]["iqm"] == pytest.approx(middle.mean())
-    assert rows["algo.name=ppo"]["median"] == pytest.approx(np.median(ppo))
-    assert rows["algo.name=ppo"]["mean"] == pytest.approx(ppo.mean())
-    assert rows["algo.name=ppo"]["optimality_gap"] == pytest.approx(np.maximum(475 - ppo, 0).mean())
+    assert rows["ppo"]["iqm"] == pytest.approx(middle.mean())
+    assert rows["ppo"]["median"] == pytest.approx(np.median(ppo))
+    assert rows["ppo"]["mean"] == pytest.approx(ppo.mean())
+    assert rows["ppo"]["optimality_gap"] == pytest.approx(np.maximum(475 - ppo, 0).mean())
     np.random.seed(0)  # rliable's StratifiedBootstrap resamples with NumPy's global RNG
     _, interval = library.get_interval_estimates({"x": ppo[:, None]}, lambda s: np.array([metrics.aggregate_iqm(s)]),
                                                  reps=2000)
-    assert rows["algo.name=ppo"]["iqm_ci"] == pytest.approx([interval["x"][0][0], interval["x"][1][0]])
-    low, high = rows["algo.name=dqn"]["mean_ci"]
+    assert rows["ppo"]["iqm_ci"] == pytest.approx([interval["x"][0][0], interval["x"][1][0]])
+    low, high = rows["dqn"]["mean_ci"]
     assert low < np.mean(FINALS["dqn"]) < high
-    assert rows["algo.name=ppo"]["solved_runs"] == 4 and rows["algo.name=ppo"]["solve_seconds_median"] is None
+    assert rows["ppo"]["solved_runs"] == 4 and rows["ppo"]["solve_seconds_median"] is None
     (pair,) = result["probability_of_improvement"]
-    assert (pair["x"], pair["y"]) == ("algo.name=dqn env.name=cartpole", "algo.name=ppo env.name=cartpole")
+    assert (pair["x"], pair["y"]) == ("dqn", "ppo")
     wins = sum((a > b) + 0.5 * (a == b) for a in FINALS["dqn"] for b in FINALS["ppo"]) / 36
     assert pair["probability"] == pytest.approx(wins)
     for name in ("curves.png", "profile.png", "scores.md", "scores.csv", "scores.json"):
@@ -101,15 +100,42 @@ def test_a_crashed_run_and_a_running_one_are_shown_not_dropped(sweep, tmp_path):
     with open(sweep / "ppo-s7" / "run.lock", "a+") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)  # as a live deeprl.train holds it
         result = _compared(sweep, tmp_path / "out")
-    statuses = {r["seed"]: r["status"] for r in result["runs"] if r["group"].startswith("algo.name=ppo")}
+    statuses = {r["seed"]: r["status"] for r in result["runs"] if r["group"] == "ppo"}
     assert statuses[6] == "crashed" and statuses[7] == "running" and statuses[0] == "finished"
-    ppo = next(row for row in result["groups"] if row["group"].startswith("algo.name=ppo"))
+    ppo = next(row for row in result["groups"] if row["group"] == "ppo")
     assert (ppo["runs"], ppo["failed"], ppo["running"]) == (8, 1, 1)
     assert ppo["mean"] == pytest.approx(np.mean(FINALS["ppo"]))  # the finished six only
     table = (tmp_path / "out" / "scores.md").read_text()
     assert f"- {sweep.resolve() / 'ppo-s6'}: crashed" in table and f"- {sweep.resolve() / 'ppo-s7'}: running" in table
 
 
+
+
+def test_solved_counts_what_summary_json_says_and_time_to_solve_the_evaluations_during_training(sweep, tmp_path):
+    run_dir = sweep / "ppo-s0"  # solved at its final evaluation only: no periodic evaluation reached 475
+    summary = json.loads((run_dir / "summary.json").read_text())
+    (run_dir / "summary.json").write_text(json.dumps({**summary, "solved": True, "solve_seconds": None, "solve_frames": None}))
+    crashed = sweep / "ppo-s5"  # a crash's summary.json: not finished, counted as failed
+    (crashed / "summary.json").write_text(json.dumps({"eval_return_mean": None, "wall_seconds": 3.0, "diverged": False,
+                                                      "crashed": True, "solved": False}))
+    result = _compared(sweep, tmp_path / "out")
+    ppo = next(row for row in result["groups"] if row["group"] == "ppo")
+    assert (ppo["runs"], ppo["failed"], ppo["solved_runs"], ppo["solved_in_training_runs"]) == (6, 1, 4, 3)
+    assert ppo["solve_seconds_median"] is None  # not every run solved during training
+    assert {r["seed"]: r["status"] for r in result["runs"] if r["group"] == "ppo"}[5] == "crashed"
+    assert "| 4/6 | 3/6 |" in (tmp_path / "out" / "scores.md").read_text()
+
+
+def test_a_group_with_one_evaluation_is_drawn_as_a_marker(sweep):
+    from deeprl.compare import draw_curves, read_curves
+
+    _fake_run(sweep / "a2c-s0", "a2c", 0, 300.0, curve=())  # one evaluation: its final one
+    runs = find_runs([sweep])
+    read_curves(runs, "eval/episode_return")
+    axes = draw_curves(group_runs(runs), "eval/episode_return", "mean").axes[0]
+    (marker,) = [line for line in axes.get_lines() if line.get_marker() == "o"]
+    assert list(marker.get_xdata()) == [3000] and list(marker.get_ydata()) == [300.0]
+    assert "a2c (1 seeds)" in [text.get_text() for text in axes.get_legend().get_texts()]
 
 
 def test_a_directory_without_runs_and_a_tag_no_run_logged_are_refused_in_one_line(sweep, tmp_path):
@@ -131,9 +157,9 @@ def test_groups_on_different_envs_get_a_warning_line_and_a_table_each(sweep, tmp
     assert proc.stderr == ("deeprl.compare: warning: the groups train on different envs (cartpole, gridworld) and "
                            "their returns are not normalised: one table per env, pairs within an env\n")
     table = (tmp_path / "out" / "scores.md").read_text()
-    assert "### env.name=cartpole" in table and "### env.name=gridworld" in table
+    assert "### cartpole" in table and "### gridworld" in table
     pairs = json.loads((tmp_path / "out" / "scores.json").read_text())["probability_of_improvement"]
-    assert [(p["x"], p["y"]) for p in pairs] == [("algo.name=dqn env.name=cartpole", "algo.name=ppo env.name=cartpole")]
+    assert [(p["x"], p["y"]) for p in pairs] == [("dqn cartpole", "ppo cartpole")]  # several envs: each label names its env
 
 
 def test_normalized_scores_share_one_scale_and_pool_over_envs(tmp_path):
@@ -161,7 +187,7 @@ def test_normalized_scores_share_one_scale_and_pool_over_envs(tmp_path):
     pooled = result["over_envs"]
     assert pooled["envs"] == ["cartpole", "gridworld"] and pooled["runs_per_env"] == 3
     (method,) = pooled["methods"]
-    assert method["method"] == "algo.name=dqn" and method["iqm"] == pytest.approx(trim_mean(normalized, 0.25))
+    assert method["method"] == "dqn" and method["iqm"] == pytest.approx(trim_mean(normalized, 0.25))
     assert "Over envs (cartpole, gridworld; the first 3 seeds of each)" in (tmp_path / "out" / "scores.md").read_text()
 
 
@@ -209,7 +235,7 @@ def test_a_real_sweep_is_compared_whole(tmp_path):
     assert compared.returncode == 0, compared.stderr
     result = json.loads((sweep_dir / "compare" / "scores.json").read_text())
     assert [(g["group"], g["runs"], g["seeds"]) for g in result["groups"]] == [
-        ("algo.name=a2c env.name=cartpole", 2, 2), ("algo.name=ppo env.name=cartpole", 2, 2)]
+        ("a2c", 2, 2), ("ppo", 2, 2)]
     assert "4 runs in 2 groups" in compared.stdout
 
 

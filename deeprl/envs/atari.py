@@ -5,10 +5,13 @@ Per game (each copy is its own ``GymWrapper`` inside a ``SerialEnv``, so per-gam
 one game): for the training env only, :class:`EpisodicLife` (a lost life ends the episode, the
 game goes on), ``NoopResetEnv`` (up to 30 random no-ops after a reset), ``TimeMaxPool`` over the
 last two raw frames placed before ``FrameSkipTransform`` (each agent step repeats the action for 4
-frames and sees the pixel-wise max of the last two, which removes Atari's sprite flicker). On the
-batch: :class:`GrayResize` (luminance, area-averaged to 84x84, uint8), ``CatFrames`` (the last 4
-frames along channels, under ``observation``) and ``SignTransform`` on the reward (clipping to -1,
-0, +1). The time limit is ALE's frame limit, per game: 27,000 agent steps = 108,000 frames, the
+frames and sees the pixel-wise max of the last two, which removes Atari's sprite flicker), then
+:class:`GrayResize` (luminance, area-averaged to 84x84, uint8). On the batch: ``CatFrames`` (the
+last 4 frames along channels, under ``observation``) and ``SignTransform`` on the reward (clipping
+to -1, 0, +1). The frames are made small inside each copy, so the batched env holds 84x84 frames
+under ``pixels`` whatever it does: a rollout that stops stepping its finished copies (TorchRL's
+partial steps, as an evaluation of many episodes does) fills their places from the previous
+step's ``pixels``, which must have the copies' shape. The time limit is ALE's frame limit, per game: 27,000 agent steps = 108,000 frames, the
 usual 30 minutes. ``env.backend=envpool`` gives the same preprocessing in EnvPool
 (:mod:`deeprl.envs.envpool`).
 """
@@ -119,7 +122,7 @@ def make_atari(
         import ale_py  # noqa: F401
     except ImportError:
         raise ConfigError("env: atari needs ale-py, which is not installed: pip install -e '.[atari]'") from None
-    one_game = functools.partial(_one_game, id, device, max_episode_steps, frame_skip, noop_max, sticky,
+    one_game = functools.partial(_one_game, id, device, max_episode_steps, frame_skip, noop_max, screen_size, sticky,
                                  life_loss_terminal)
     # ParallelEnv: one process per copy, built there from one_game (a partial of a module-level
     # function, so it pickles); SerialEnv: the copies one after another in this process
@@ -127,15 +130,14 @@ def make_atari(
     return TransformedEnv(
         copies,
         Compose(
-            GrayResize(screen_size),
             CatFrames(N=frame_stack, dim=-3, in_keys=["pixels"], out_keys=["observation"]),
             SignTransform(in_keys=["reward"], out_keys=["reward"]),
         ),
     )
 
 
-def _one_game(id: str, device: str, max_episode_steps: int, frame_skip: int, noop_max: int, sticky: float,
-              life_loss_terminal: bool):
+def _one_game(id: str, device: str, max_episode_steps: int, frame_skip: int, noop_max: int, screen_size: int,
+              sticky: float, life_loss_terminal: bool):
     """One emulator with the per-game transforms (each copy its own no-ops, max-pool and life count)."""
     import ale_py
 
@@ -146,7 +148,7 @@ def _one_game(id: str, device: str, max_episode_steps: int, frame_skip: int, noo
                     max_num_frames_per_episode=max_episode_steps * frame_skip)
     game = GymWrapper(EpisodicLife(game) if life_loss_terminal else game, device=device)
     transforms = [NoopResetEnv(noops=noop_max, random=True), TimeMaxPool(in_keys=["pixels"], T=2),
-                  FrameSkipTransform(frame_skip)]
+                  FrameSkipTransform(frame_skip), GrayResize(screen_size)]
     return TransformedEnv(game, Compose(*transforms))
 
 
