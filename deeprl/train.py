@@ -205,7 +205,11 @@ def _check_launcher(overrides: list[str]) -> None:
         key, value = _split(item)
         if key == "hydra/launcher" and value in LAUNCHERS:
             module, extra = LAUNCHERS[value]
-            if importlib.util.find_spec(module) is None:
+            try:
+                found = importlib.util.find_spec(module) is not None
+            except ModuleNotFoundError:  # find_spec imports the parent first: no hydra_plugins at all without the extras
+                found = False
+            if not found:
                 fail(ConfigError(f"hydra/launcher: {value} needs Hydra's plugin: pip install 'deeprl[{extra}]'"))
 
 

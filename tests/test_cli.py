@@ -169,8 +169,19 @@ def test_api_run_dir_is_absolute_like_the_clis(tmp_path, monkeypatch):
     assert summary["run_dir"] == str(tmp_path / "relative" / "run")
 
 
-def test_a_config_error_and_import_deeprl_answer_without_torch(tmp_path):
-    """Validation runs before torch and torchrl are imported (~3.5 s of a 4 s answer otherwise)."""
+@pytest.mark.parametrize("args, line", [
+    (["algo.lr=-1"], "algo.lr: expected a number > 0, got -1"),
+    # the checks that once built an env (6-20 s): a course MDP's ranges, and the actions an algorithm takes
+    (["algo=value_iteration", "env=gridworld", "env.noise=2"], "env.noise: expected a probability in [0, 1], got 2"),
+    (["algo=qlearning", "env=gridworld", "env.start=[9,9]"],
+     "env.start: expected a cell (x, y) of the 4x3 grid off the walls, or 'any', got [9, 9]"),
+    (["algo=dqn", "env=pendulum"], "env: dqn needs discrete actions; pendulum's are continuous: use a2c, ppo, reinforce, sac, td3"),
+    (["algo=ppo", "env=pendulum", "algo.distribution=categorical"],
+     "algo.distribution: 'categorical' needs discrete actions; pendulum's are continuous: use auto, tanh_normal or normal"),
+])
+def test_a_config_error_and_import_deeprl_answer_without_torch_and_write_nothing(tmp_path, args, line):
+    """Validation runs before torch and torchrl are imported (~6 s of the answer otherwise), and a refused
+    command leaves no directory behind (Hydra's run directory and its runs/<algo>-<env>/ parent)."""
     import subprocess
     import sys
 
@@ -179,12 +190,26 @@ def test_a_config_error_and_import_deeprl_answer_without_torch(tmp_path):
         "import deeprl\n"
         "assert 'torch' not in sys.modules, 'import deeprl imported torch'\n"
         "from deeprl.train import main\n"
-        "try:\n    main(['algo.lr=-1'])\n"
+        f"try:\n    main({args!r})\n"
         "except SystemExit as stop:\n    print(stop.code, sorted(m for m in ('torch', 'torchrl') if m in sys.modules))\n"
     )
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path, timeout=60)
     assert proc.stdout.strip() == "2 []", proc.stdout + proc.stderr
-    assert proc.stderr.strip() == "deeprl: error: algo.lr: expected a number > 0, got -1"
+    assert proc.stderr.strip() == f"deeprl: error: {line}"
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_network_refused_at_build_time_leaves_no_directory_behind(tmp_path):
+    proc = run_cli("deeprl.train", "+network.hiden_sizes=[8]", cwd=tmp_path)  # checked as the network is built
+    assert proc.returncode == 2
+    assert proc.stderr.startswith("deeprl: error: network.hiden_sizes: deeprl.nets.MLP takes no 'hiden_sizes'"), proc.stderr
+    assert list(tmp_path.iterdir()) == []  # neither runs/dqn-cartpole/<stamp>/ nor its parents
+    nested = tmp_path / "a" / "b" / "run"
+    assert run_cli("deeprl.train", "+network.hiden_sizes=[8]", f"hydra.run.dir={nested}").returncode == 2
+    assert list(tmp_path.iterdir()) == []
+    (tmp_path / "kept").mkdir()  # a directory that was there before stays
+    assert run_cli("deeprl.train", "+network.hiden_sizes=[8]", f"hydra.run.dir={tmp_path / 'kept' / 'run'}").returncode == 2
+    assert [p.name for p in tmp_path.iterdir()] == ["kept"] and not any((tmp_path / "kept").iterdir())
 
 
 def test_resume_of_a_solved_run_trains_on_and_keeps_its_first_solve(tmp_path):

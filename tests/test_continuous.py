@@ -163,10 +163,9 @@ def test_a_continuous_algorithm_trains_through_the_cli(algo, tags, tmp_path):
 
 
 @pytest.mark.parametrize("args, line", [
-    (["algo=dqn", "env=pendulum"], "env: dqn needs discrete actions; this env's are continuous (BoundedContinuous of shape [1]): "
-                                   "use sac, td3, ppo, a2c or reinforce"),
-    (["algo=sac", "env=cartpole"], "env: sac needs continuous, bounded actions; this env's are OneHot (discrete: use dqn, ppo, "
-                                   "a2c or reinforce)"),
+    (["algo=dqn", "env=pendulum"], "env: dqn needs discrete actions; pendulum's are continuous: use a2c, ppo, reinforce, sac, td3"),
+    (["algo=sac", "env=cartpole"], "env: sac needs continuous actions; cartpole's are discrete: use a2c, dqn, ppo, reinforce"),
+    (["algo=td3", "env=breakout"], "env: td3 needs continuous actions; breakout's are discrete: use a2c, dqn, ppo, reinforce"),
     (["algo=td3", "env=pendulum", "env.max_torque=-1"], "env.max_torque: expected a number > 0, got -1"),
 ])
 def test_actions_an_algorithm_cannot_take_are_refused_in_one_line(args, line, tmp_path):
@@ -295,11 +294,10 @@ def test_the_greedy_action_of_a_gaussian_policy_lies_inside_the_bounds(distribut
 
 @pytest.mark.parametrize("args, line", [
     (["algo=ppo", "env=pendulum", "algo.distribution=categorical"],
-     "algo.distribution: 'categorical' needs discrete actions; this env's are continuous (BoundedContinuous of shape "
-     "[1]): use auto, tanh_normal or normal"),
+     "algo.distribution: 'categorical' needs discrete actions; pendulum's are continuous: use auto, tanh_normal or normal"),
     (["algo=a2c", "env=cartpole", "algo.distribution=tanh_normal"],
-     "algo.distribution: 'tanh_normal' needs continuous actions; this env's are discrete (OneHot): use auto, "
-     "categorical or one_hot_categorical"),
+     "algo.distribution: 'tanh_normal' needs continuous actions; cartpole's are discrete: use auto, categorical or "
+     "one_hot_categorical"),
     (["algo=ppo", "env=pendulum", "algo.log_std=learned"],
      "algo.log_std: expected one of state_independent, state_dependent, got 'learned' (str)"),
 ])

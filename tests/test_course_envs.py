@@ -180,3 +180,21 @@ def test_the_config_knows_every_env_family_without_importing_the_envs():
     from deeprl.envs.minatar.games import GAMES
 
     assert sorted(CONFIG_COURSE_ENVS) == COURSE_ENVS and sorted(PIXEL_ENVS) == sorted(GAMES)
+
+
+def test_the_config_knows_every_env_s_kind_of_actions():
+    """Validation refuses an algorithm an env's actions do not fit from ``action_kind``, without building
+    the env: here each env is built once and its action spec says the same."""
+    import importlib.util
+
+    from deeprl.config.envs import action_kind
+    from deeprl.envs import ENVS, make_env
+
+    for name in ENVS:
+        if (name == "atari" and importlib.util.find_spec("ale_py") is None) or (
+                name == "mujoco" and importlib.util.find_spec("mujoco") is None):
+            continue  # an extra this install lacks
+        env = make_env(name, 1, seed=0)
+        assert env.action_spec_unbatched.domain == action_kind(name), name
+        env.close()
+    assert action_kind("no_such_env") is None  # an env deeprl does not ship: the algorithm's build decides

@@ -3,6 +3,7 @@ failures, with Hydra's basic launcher, its joblib launcher (2 jobs on 2 cores) a
 (a local Ray instance of 2 CPUs); Slurm's launcher config composes."""
 
 import importlib.util
+import sys
 
 import pytest
 from conftest import TINY, read_summary, run_cli
@@ -53,8 +54,22 @@ def test_the_slurm_launcher_config_composes():
     assert "SlurmLauncher" in proc.stdout and "partition: gpu" in proc.stdout and "timeout_min: 60" in proc.stdout
 
 
-def test_a_launcher_whose_plugin_is_missing_is_one_line_naming_the_extra(monkeypatch, capsys):
+def _no_hydra_plugins_package(monkeypatch):
+    """As in an install without any launcher extra: no ``hydra_plugins`` package at all, so
+    ``find_spec("hydra_plugins.<plugin>")`` raises ModuleNotFoundError importing the parent."""
+    for name in [m for m in sys.modules if m == "hydra_plugins" or m.startswith("hydra_plugins.")]:
+        monkeypatch.delitem(sys.modules, name)
+    monkeypatch.setitem(sys.modules, "hydra_plugins", None)  # an import of it now raises ModuleNotFoundError
+
+
+def _only_this_plugin_missing(monkeypatch):
+    """As with another launcher's extra installed: the package is there, this plugin is not."""
     monkeypatch.setattr(importlib.util, "find_spec", lambda name: None)
+
+
+@pytest.mark.parametrize("missing", [_no_hydra_plugins_package, _only_this_plugin_missing])
+def test_a_launcher_whose_plugin_is_missing_is_one_line_naming_the_extra(monkeypatch, capsys, missing):
+    missing(monkeypatch)
     with pytest.raises(SystemExit) as exit_:
         main(["-m", "hydra/launcher=joblib", "seed=0,1"])
     assert exit_.value.code == 2

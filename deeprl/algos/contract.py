@@ -28,6 +28,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, ClassVar, Mapping
 
 from deeprl.config import BOOL, CHOICE, FLOAT, INT, UNIT, ConfigError, key
+from deeprl.config.envs import action_kind
 
 if TYPE_CHECKING:
     import torch
@@ -39,14 +40,17 @@ class Algorithm(ABC):
     """The contract every algorithm keeps.
 
     Class attributes: ``name`` (``algo=<name>``), ``Config`` (the dataclass of its ``algo.*``
-    keys), ``family`` (which loop trains it), and ``pixel_network`` (the network group used on
-    the pixel games when the command line names none; ``None`` keeps the MLP).
+    keys), ``family`` (which loop trains it), ``pixel_network`` (the network group used on the
+    pixel games when the command line names none; ``None`` keeps the MLP) and ``actions`` (the
+    action spaces it learns on, ``"discrete"`` and/or ``"continuous"``: an env with others is
+    refused before anything is built).
     """
 
     name: ClassVar[str]
     Config: ClassVar[type]
     family: ClassVar[str]
     pixel_network: ClassVar[str | None] = None
+    actions: ClassVar[tuple[str, ...]] = ("discrete", "continuous")  # the action spaces it learns on
 
     @classmethod
     def check(cls, cfg: DictConfig) -> None:
@@ -213,6 +217,12 @@ class OnPolicyAlgorithm(DeepAlgorithm):
         if cfg.algo.frames_per_batch % cfg.env.num_envs:
             raise ConfigError(f"algo.frames_per_batch: expected a multiple of env.num_envs ({cfg.env.num_envs}), "
                               f"got {cfg.algo.frames_per_batch}")
+        distribution, kind = cfg.algo.distribution, action_kind(cfg.env.name)
+        fits = {"discrete": ("categorical", "one_hot_categorical"), "continuous": ("tanh_normal", "normal")}
+        if kind is not None and distribution != "auto" and distribution not in fits[kind]:
+            needs = "continuous" if kind == "discrete" else "discrete"
+            raise ConfigError(f"algo.distribution: {distribution!r} needs {needs} actions; {cfg.env.name}'s are {kind}: "
+                              f"use auto, {' or '.join(fits[kind])}")
 
     @classmethod
     def make_train_env(cls, cfg: DictConfig, num_envs: int | None = None, seed: int | None = None) -> Any:

@@ -108,6 +108,7 @@ def make_n_step(algo: DictConfig):
 class DQN(OffPolicyAlgorithm):
     name = "dqn"
     Config = DQNConfig
+    actions = ("discrete",)  # one Q-value per action
     pixel_network = "minatar_cnn"
 
     @classmethod

@@ -42,6 +42,7 @@ class SACConfig(OffPolicyConfig):
 class SAC(OffPolicyAlgorithm):
     name = "sac"
     Config = SACConfig
+    actions = ("continuous",)  # a Gaussian actor and Q(s, a) critics
 
     def __init__(self, cfg: DictConfig, env, network=None):
         from torchrl.objectives import SACLoss, SoftUpdate

@@ -42,6 +42,7 @@ class TD3Config(OffPolicyConfig):
 class TD3(OffPolicyAlgorithm):
     name = "td3"
     Config = TD3Config
+    actions = ("continuous",)  # a deterministic actor and Q(s, a) critics
 
     def __init__(self, cfg: DictConfig, env, network=None):
         from tensordict.nn import TensorDictSequential

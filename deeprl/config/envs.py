@@ -1,7 +1,7 @@
 """The envs' keys. The deep-RL envs' keys are dataclasses here (Hydra composes ``env=<name>`` from
 them, ``make_env`` reads their defaults); a course MDP's keys are its ``configs/env/<name>.yaml``,
-typed by their values there, their ranges checked by the MDP's builder (validation builds the MDP
-once). Here, not beside the env code, because ``deeprl.envs`` imports torch and TorchRL, and a
+typed by their values there, their ranges checked by the MDP's builder with the checks in
+:mod:`deeprl.config.course`, which validation runs too. Here, not beside the env code, because ``deeprl.envs`` imports torch and TorchRL, and a
 config is validated without them."""
 
 from __future__ import annotations
@@ -182,3 +182,16 @@ def env_rules(name: str) -> dict[str, Rule]:
     for k, value in env_defaults(name).items():
         rules.setdefault(f"env.{k}", kinds.get(type(value), Rule("any")))
     return rules
+
+
+# The envs whose actions are continuous (a torque; MuJoCo's joints); every other env deeprl ships has
+# discrete actions. Validation refuses an algorithm whose actions an env does not have from this,
+# before anything is built (tests/test_course_envs.py checks it against every env's action spec).
+CONTINUOUS_ENVS = ("pendulum", "pendulum_gym", "mujoco")
+
+
+def action_kind(name: str) -> str | None:
+    """``"discrete"`` or ``"continuous"``: the actions of env ``name`` (None for an env deeprl does not ship)."""
+    if name in CONTINUOUS_ENVS:
+        return "continuous"
+    return "discrete" if name in ENV_KEYS or name in COURSE_ENVS else None

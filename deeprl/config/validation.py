@@ -1,8 +1,10 @@
 """Validate a composed config before anything is built: every key's type and range (each key's
 :func:`~deeprl.config.keys.key` rule), then the rules between keys (the algorithm's ``check``).
 A failure raises :class:`ConfigError`, which the CLI prints as one line ``deeprl: error: <key>:
-expected ..., got ...`` and exits with status 2. No torch import, except for the device checks
-and the course MDPs' range checks, which come last."""
+expected ..., got ...`` and exits with status 2. Nothing is built and torch is not imported,
+except for the device checks, which come last: an env's kind of actions is known from its name
+(:func:`~deeprl.config.envs.action_kind`), a course MDP's ranges from its builder's own checks
+(:mod:`deeprl.config.course`)."""
 
 from __future__ import annotations
 
@@ -12,8 +14,9 @@ from typing import Any
 from omegaconf import DictConfig, OmegaConf
 
 from deeprl.algos import algorithms
+from deeprl.config.course import check_course_env
 from deeprl.config.devices import resolve_device
-from deeprl.config.envs import COURSE_ENVS, env_rules
+from deeprl.config.envs import COURSE_ENVS, action_kind, env_rules
 from deeprl.config.keys import CHOICE, MLP_RULES, ConfigError, Rule, key_rules, show_value
 from deeprl.config.loggers import check_logger_installed, logger_rules
 from deeprl.config.run_keys import RunKeys
@@ -72,15 +75,22 @@ def _check_default_network(cfg: DictConfig) -> None:
 
 
 def _check_course_env(cfg: DictConfig) -> None:
-    """Build the course MDP once, so its builder's range checks become one-line config errors."""
-    from deeprl.envs import env_kwargs, make_mdp
+    """The course MDP's builder's range checks (the same functions, without building it), as one-line config errors."""
+    params = {k: OmegaConf.to_object(v) if OmegaConf.is_config(v) else v for k, v in cfg.env.items()}
+    try:
+        check_course_env(cfg.env.name, params)
+    except ValueError as err:
+        raise ConfigError(f"env.{err}") from None
 
-    params = {k: v for k, v in env_kwargs(cfg.env).items() if k != "max_episode_steps"}
-    try:  # make_mdp turns the YAML's lists into the builders' tuples
-        make_mdp(cfg.env.name, **params)
-    except (ValueError, KeyError) as err:
-        message = str(err.args[0]) if err.args else type(err).__name__  # a KeyError's str() is quoted
-        raise ConfigError(message if message.startswith("env.") else f"env.{message}") from None
+
+def _check_actions(cfg: DictConfig, a) -> None:
+    """An algorithm whose actions the env does not have, from the env's name (nothing built)."""
+    kind = action_kind(cfg.env.name)
+    if kind is None or kind in a.actions or a.family == "tabular":  # tabular: the course envs only (checked before)
+        return
+    fits = [name for name, other in algorithms().items() if kind in other.actions and other.family != "tabular"]
+    raise ConfigError(f"env: {a.name} needs {' or '.join(a.actions)} actions; {cfg.env.name}'s are {kind}: "
+                      f"use {', '.join(fits)}")
 
 
 def _check_ray(cfg: DictConfig) -> None:
@@ -121,13 +131,16 @@ def _cross_checks(cfg: DictConfig) -> None:
         raise ConfigError(f"compile: the tabular algo {a.name!r} has no network to compile")
     if a.family == "tabular" and e.name not in COURSE_ENVS:
         raise ConfigError(f"env: {a.name} needs a tabular course env ({', '.join(COURSE_ENVS)}), got {e.name!r}")
+    _check_actions(cfg, a)
     a.check(cfg)
     if e.get("backend") == "envpool" and e.get("parallel"):
         raise ConfigError("env.parallel: EnvPool steps its copies in threads of its own; expected false with "
                           "env.backend=envpool, got true")
     _check_workers(cfg, a)
     check_logger_installed(cfg.logger.name)
-    # Last, the checks that import torch (and build a course MDP): every other error answers without it.
+    if e.name in COURSE_ENVS:
+        _check_course_env(cfg)
+    # Last, the checks that import torch: every other error answers without it.
     if cfg.device == "cuda" or cfg.cudagraphs:
         import torch
 
@@ -135,7 +148,5 @@ def _cross_checks(cfg: DictConfig) -> None:
             raise ConfigError("device: expected cpu or auto on this machine (torch.cuda.is_available() is False), got 'cuda'")
         if cfg.cudagraphs and resolve_device(cfg.device).type != "cuda":
             raise ConfigError(f"cudagraphs: CUDA graphs need device=cuda, got device={cfg.device}")
-    if e.name in COURSE_ENVS:
-        _check_course_env(cfg)
 
 

@@ -24,6 +24,7 @@ from typing import Callable
 
 import torch
 
+from deeprl.config.course import check_at_least, check_frozenlake, check_gridworld, check_probability, check_recycling, grid_cells
 from deeprl.envs.mdp import TabularMDP, tabular_mdp
 
 # Directions in (dx, dy), with (1, 1) the bottom-left cell and y growing upwards.
@@ -48,10 +49,9 @@ def gridworld_4x3(
     terminal's reward is its utility. States are named by (column, row) with (1,1) bottom-left.
     ``start="any"`` starts episodes uniformly in the non-terminal cells ("exploring starts").
     """
-    if not 0.0 <= noise <= 1.0:
-        raise ValueError(f"noise: expected a probability in [0, 1], got {noise}")
+    check_gridworld(noise, start, width, height, walls)
     terminals = {(4, 3): 1.0, (4, 2): -1.0} if terminals is None else terminals
-    cells = [(x, y) for y in range(1, height + 1) for x in range(1, width + 1) if (x, y) not in walls]
+    cells = grid_cells(width, height, walls)
     index = {cell: i for i, cell in enumerate(cells)}
     actions = tuple(MOVES)
     S, A = len(cells), len(actions)
@@ -74,10 +74,8 @@ def gridworld_4x3(
     start_dist = torch.zeros(S, dtype=torch.float64)
     if start == "any":
         start_dist[~terminal] = 1.0 / int((~terminal).sum())
-    elif tuple(start) in index:
-        start_dist[index[tuple(start)]] = 1.0
     else:
-        raise ValueError(f"start: expected a cell (x, y) of the {width}x{height} grid off the walls, or 'any', got {start}")
+        start_dist[index[tuple(start)]] = 1.0
     mdp = tabular_mdp(cells, actions, P, R, terminal, start_dist, reward_convention="state", name="gridworld_4x3")
     return mdp
 
@@ -99,8 +97,7 @@ def grid_layout(mdp: TabularMDP, values: torch.Tensor, fmt: str = "{:6.2f}", wal
 def chain(length: int = 3, goal_reward: float = 10.0, step_reward: float = 0.0) -> TabularMDP:
     """A -> B -> C: ``length`` states in a row, actions left/right, ``goal_reward`` on reaching the
     last one (terminal). Moving left from the first state stays put. Transition rewards."""
-    if length < 2:
-        raise ValueError(f"length: expected an integer >= 2, got {length}")
+    check_at_least("length", length, 2)
     states = tuple(chr(ord("A") + i) if length <= 26 else f"s{i}" for i in range(length))
     actions = ("left", "right")
     P = torch.zeros(length, 2, length, dtype=torch.float64)
@@ -130,8 +127,7 @@ def five_state(
     ``exit_a`` / ``exit_d``. East from C slips north to A with ``slip_to_a`` (the episodes show
     C -> D three times and C -> A once). The deck's policy: B east, C east, E north, A/D exit.
     """
-    if not 0.0 <= slip_to_a <= 1.0:
-        raise ValueError(f"slip_to_a: expected a probability in [0, 1], got {slip_to_a}")
+    check_probability("slip_to_a", slip_to_a)
     states = ("A", "B", "C", "D", "E", "x")
     actions = ("north", "south", "east", "west", "exit")
     where = {"A": (1, 2), "B": (0, 1), "C": (1, 1), "D": (2, 1), "E": (1, 0)}
@@ -175,9 +171,7 @@ def recycling_robot(
     A(high) has no recharge in the deck: here recharging a full battery is a no-op worth 0, which
     waiting always beats. A continuing task: no terminal state, so use gamma < 1 and a time limit.
     """
-    for label, p in (("alpha", alpha), ("beta", beta)):
-        if not 0.0 <= p <= 1.0:
-            raise ValueError(f"{label}: expected a probability in [0, 1], got {p}")
+    check_recycling(alpha, beta)
     HIGH, LOW = 0, 1
     SEARCH, WAIT, RECHARGE = 0, 1, 2
     P = torch.zeros(2, 3, 2, dtype=torch.float64)
@@ -197,8 +191,7 @@ def bandit(k: int = 10, means_seed: int = 0, reward_std: float = 1.0, mean_std: 
     """A k-armed bandit as a one-state MDP: pulling arm a ends the episode with a reward
     ~ N(q*(a), reward_std^2); the true values q*(a) ~ N(0, mean_std^2) are drawn from ``means_seed``.
     (The testbed over many bandits at once is :func:`deeprl.tabular.bandit_testbed`.)"""
-    if k < 1:
-        raise ValueError(f"k: expected an integer >= 1, got {k}")
+    check_at_least("k", k, 1)
     q_star = mean_std * torch.randn(k, generator=torch.Generator().manual_seed(means_seed), dtype=torch.float64)
     P = torch.zeros(2, k, 2, dtype=torch.float64)
     P[:, :, 1] = 1.0
@@ -249,8 +242,7 @@ def from_gymnasium(env_id: str, name: str | None = None, **make_kwargs) -> Tabul
 
 
 def frozenlake(map_name: str = "4x4", is_slippery: bool = True) -> TabularMDP:
-    if map_name not in ("4x4", "8x8"):  # Gymnasium's maps; its own error is a bare KeyError
-        raise ValueError(f"map_name: expected one of 4x4, 8x8, got {map_name!r}")
+    check_frozenlake(map_name)
     return from_gymnasium("FrozenLake-v1", "frozenlake", map_name=map_name, is_slippery=is_slippery)
 
 
