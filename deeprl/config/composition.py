@@ -18,7 +18,7 @@ from hydra.core.config_store import ConfigStore
 from hydra.core.global_hydra import GlobalHydra
 from omegaconf import DictConfig, OmegaConf
 
-from deeprl.algos import algorithms
+from deeprl.algos import algorithms, installed
 from deeprl.config.envs import ENV_KEYS, PIXEL_ENVS
 from deeprl.config.files import CONFIG_DIR, GROUPS
 from deeprl.config.keys import ConfigError, key_defaults
@@ -55,6 +55,9 @@ def _check_group_choices(overrides: Iterable[str]) -> None:
         key, sep, value = item.lstrip("+~").partition("=")
         if sep and key in GROUPS:
             allowed = group_options(key)
+            broken = installed()[1] if key == "algo" else {}
+            if value in broken and value not in allowed:  # a package declares it, and it does not load
+                raise ConfigError(f"algo: {broken[value]}")
             if value not in allowed:
                 raise ConfigError(f"{key}: unknown {key} {value!r}; allowed: {', '.join(allowed)}")
 

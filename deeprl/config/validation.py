@@ -13,7 +13,7 @@ from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 
-from deeprl.algos import algorithms
+from deeprl.algos import algorithms, installed
 from deeprl.config.course import check_course_env
 from deeprl.config.devices import resolve_device
 from deeprl.config.envs import COURSE_ENVS, action_kind, env_rules
@@ -25,6 +25,8 @@ from deeprl.config.run_keys import RunKeys
 def algorithm(name: Any):
     """The algorithm class of ``algo.name``, or a ConfigError naming the known ones."""
     found = algorithms()
+    if name not in found and name in installed()[1]:  # a package declares it, and it does not load
+        raise ConfigError(f"algo.name: {installed()[1][name]}")
     if name not in found:
         raise ConfigError(f"algo.name: expected one of {', '.join(found)}, got {show_value(name)}")
     return found[name]
