@@ -109,7 +109,7 @@ def run_training(cfg: DictConfig, run_dir: str | Path, network=None, command: st
     run = Run(cfg, run_dir)
     with contextlib.closing(run), run.printing_to_log():
         print(
-            f"deeprl: {cfg.algo.name} on {cfg.env.name}, seed {cfg.seed}, {cfg.total_frames} frames, "
+            f"deeprl: {cfg.algo.name} on {cfg.env.name}, seed {cfg.seed}, {algo.budget(cfg)}, "
             f"device {cfg.device}, threads {cfg.threads}{' (auto)' if asked == 'auto' else ''}",
             flush=True,
         )

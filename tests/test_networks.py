@@ -75,7 +75,23 @@ def test_wrong_output_shape_from_the_cli_is_one_line(tmp_path):
 )
 def test_bad_network_config_is_one_line(tmp_path, override, message):
     proc = run_cli("deeprl.train", f"hydra.run.dir={tmp_path / 'run'}", *TINY, override)
-    assert proc.returncode == 2 and message in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
+    assert proc.returncode == 2 and proc.stderr.startswith(f"deeprl: error: {message}"), proc.stderr
+    assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr, proc.stderr  # Hydra's own log lines: none
+
+
+def test_an_example_network_named_from_outside_the_repository_is_one_line_saying_where_it_imports_from(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}  # neither the repository nor tests/ importable
+    proc = subprocess.run([sys.executable, "-m", "deeprl.train", "network._target_=examples.custom_network.DuelingQNet"],
+                          cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2
+    assert proc.stderr == ("deeprl: error: network._target_: cannot import 'examples.custom_network.DuelingQNet' "
+                           "(ModuleNotFoundError: No module named 'examples'); the module must be importable from here "
+                           "(the current directory or PYTHONPATH: examples/ imports from the repository root)\n")
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_mlp_shapes():

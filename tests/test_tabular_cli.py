@@ -19,6 +19,10 @@ def test_value_iteration_prints_the_grid_and_draws_it(tmp_path):
     run_dir = tmp_path / "vi"
     proc = run_cli("deeprl.train", "algo=value_iteration", "env=gridworld", "env.living_reward=0.0", f"hydra.run.dir={run_dir}")
     assert proc.returncode == 0, proc.stderr
+    # the header says what it does: it plans, it collects no frames (as its last line says)
+    assert proc.stdout.startswith("deeprl: value_iteration on gridworld, seed 0, planning with the model (no frames: "
+                                  "total_frames is not used), device cpu")
+    assert "over 20 episodes (0 frames, " in proc.stdout
     # the deck's converged values, laid out as the grid (top row first)
     assert "  0.64   0.74   0.85   1.00\n  0.57   ####   0.57  -1.00\n  0.49   0.43   0.48   0.28" in proc.stdout
     summary = read_summary(run_dir)
@@ -65,10 +69,17 @@ def test_passive_methods_estimate_the_policy_values(tmp_path, algo):
     assert "eval/utility_rmse" in scalars(run_dir)
 
 
-def test_bandit_testbed_run(tmp_path):
+@pytest.mark.parametrize("selection, shown", [("epsilon_greedy", "epsilon_greedy (epsilon=0.1)"), ("ucb", "ucb (c=2.0)"),
+                                              ("softmax", "softmax (temperature=1.0)"), ("greedy", "greedy")])
+def test_bandit_testbed_run(tmp_path, selection, shown):
     run_dir = tmp_path / "bandit"
-    proc = run_cli("deeprl.train", "algo=bandit", "env=bandit10", "algo.runs=200", "algo.steps=300", f"hydra.run.dir={run_dir}")
+    proc = run_cli("deeprl.train", "algo=bandit", "env=bandit10", "algo.runs=200", "algo.steps=300",
+                   f"algo.selection={selection}", f"hydra.run.dir={run_dir}")
     assert proc.returncode == 0, proc.stderr
+    # the header's budget is what it plays, and each selection shows its own parameter
+    assert proc.stdout.startswith("deeprl: bandit on bandit10, seed 0, 200 runs x 300 pulls (60000 frames), device cpu")
+    assert f"\n{shown} over 200 runs x 300 steps: average reward" in proc.stdout
+    assert "(60000 frames, " in proc.stdout.splitlines()[-1]
     summary = read_summary(run_dir)
     assert summary["eval_episodes"] == 200 and 0.0 < summary["optimal_action_last"] <= 1.0
     tags = scalars(run_dir)

@@ -39,6 +39,10 @@ class Bandit(TabularAlgorithm):
     Config = BanditConfig
 
     @classmethod
+    def budget(cls, cfg: DictConfig) -> str:
+        return f"{cfg.algo.runs} runs x {cfg.algo.steps} pulls ({cfg.algo.runs * cfg.algo.steps} frames)"
+
+    @classmethod
     def check(cls, cfg: DictConfig) -> None:
         if cfg.env.name != "bandit10":
             raise ConfigError(f"env: the bandit testbed runs on env=bandit10, got {cfg.env.name!r}")
@@ -74,7 +78,9 @@ class Bandit(TabularAlgorithm):
         tail = max(1, algo.steps // 10)
         per_run = result["rewards"][:, -tail:].mean(-1)
         optimal = float(result["optimal_action"][-tail:].mean())
-        print(f"{algo.selection} (epsilon={algo.epsilon}) over {algo.runs} runs x {algo.steps} steps: "
+        shown = {"epsilon_greedy": f" (epsilon={algo.epsilon})", "softmax": f" (temperature={algo.temperature})",
+                 "ucb": f" (c={algo.ucb_c})"}.get(algo.selection, "")  # the selection's own parameter
+        print(f"{algo.selection}{shown} over {algo.runs} runs x {algo.steps} steps: "
               f"average reward {per_run.mean():.3f}, optimal action {100 * optimal:.1f}% (last {tail} steps)")
         return run.finish(algo.runs * algo.steps, per_run, solved=None, avg_reward_last=float(per_run.mean()),
                           optimal_action_last=optimal)

@@ -57,6 +57,11 @@ class Algorithm(ABC):
         """Rules between keys (one key's range is its field's); raise ConfigError. Imports nothing heavy."""
 
     @classmethod
+    def budget(cls, cfg: DictConfig) -> str:
+        """What the run's header says it will play (``total_frames`` unless the algorithm plays otherwise)."""
+        return f"{cfg.total_frames} frames"
+
+    @classmethod
     def make_envs(cls, cfg: DictConfig) -> tuple[Any, Any]:
         """(training env, evaluation env), everything seeded from ``cfg.seed``."""
         from deeprl.run import seeded_envs

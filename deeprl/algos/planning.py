@@ -36,6 +36,10 @@ class Planner(TabularAlgorithm):
     """The result is the checkpoint: U and pi, loadable by ``deeprl.evaluate``."""
 
     @classmethod
+    def budget(cls, cfg: DictConfig) -> str:
+        return "planning with the model (no frames: total_frames is not used)"
+
+    @classmethod
     def make_envs(cls, cfg: DictConfig):
         from deeprl.tabular.runs import course_envs
 

@@ -25,7 +25,8 @@ def grid_cells(width: int, height: int, walls) -> list[tuple[int, int]]:
 
 def check_gridworld(noise: float, start: Any, width: int = 4, height: int = 3, walls=((2, 2),)) -> None:
     check_probability("noise", noise)
-    if start != "any" and not (isinstance(start, (list, tuple)) and tuple(start) in grid_cells(width, height, walls)):
+    cell = tuple(start) if hasattr(start, "__iter__") and not isinstance(start, str) else None  # a list, tuple or ListConfig
+    if start != "any" and cell not in grid_cells(width, height, walls):
         raise ValueError(f"start: expected a cell (x, y) of the {width}x{height} grid off the walls, or 'any', got {start}")
 
 

@@ -14,6 +14,7 @@ or any callable), or from the CLI a Hydra ``network._target_=pkg.module.Class``.
 from __future__ import annotations
 
 import inspect
+import logging
 import math
 from typing import Any, Callable, Sequence
 
@@ -194,10 +195,17 @@ def _factory(spec) -> tuple[Callable, dict]:
     target = kwargs.pop("_target_", None)
     if not target:
         raise ConfigError("network._target_: expected a class or function path, got nothing")
+    hydra_log = logging.getLogger("hydra.utils")  # get_object logs its failure (three lines) before raising it
+    quiet, hydra_log.disabled = hydra_log.disabled, True
     try:
         factory = get_object(target)
     except Exception as err:  # Hydra wraps import errors in its own types
-        raise ConfigError(f"network._target_: cannot import {target!r} ({_root_cause(err)})") from None
+        cause = _root_cause(err)
+        where = ("; the module must be importable from here (the current directory or PYTHONPATH: examples/ "
+                 "imports from the repository root)") if cause.startswith("ModuleNotFoundError") else ""
+        raise ConfigError(f"network._target_: cannot import {target!r} ({cause}){where}") from None
+    finally:
+        hydra_log.disabled = quiet
     if not callable(factory):
         raise ConfigError(f"network._target_: {target!r} is not a class or function")
     kwargs, dropped = _accepted(factory, kwargs)
