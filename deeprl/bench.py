@@ -297,7 +297,8 @@ def markdown(throughput_rows: list[dict], solve_rows: list[dict], summary: list[
     return "\n".join(lines) + "\n"
 
 
-def _arguments(argv: list[str]) -> argparse.Namespace:
+def parse_arguments(argv: list[str]) -> argparse.Namespace:
+    """The command line's arguments (argparse's usage line and exit status 2 on bad ones)."""
     parser = argparse.ArgumentParser(prog="python -m deeprl.bench", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--sections", nargs="+", default=["throughput", "solve"], choices=["throughput", "solve"])
@@ -350,7 +351,7 @@ def main(argv: list[str] | None = None) -> None:
         algo, task, seed, interval, result, threads = argv[1:7]
         sb3_child(algo, task, int(seed), int(interval), result, int(threads))
         return
-    args = _arguments(argv)
+    args = parse_arguments(argv)
     # deeprl's eval interval per algo (SB3 evaluates at the same one); a bad override fails here, in
     # one line, before any run
     from deeprl.config import ConfigError

@@ -263,6 +263,9 @@ def main(argv: list[str] | None = None) -> None:
                 cfg = resolve_config(point)
         except ConfigError as err:
             fail(err)
+        if multirun and {"--cfg", "-c"} & set(flags):  # Hydra takes one of -m and --cfg: every value was validated
+            flags = [f for f in flags if f not in ("-m", "--multirun")]  # above; show the sweep's first run's config
+            overrides, multirun = sweep_points(overrides)[0], False
         if multirun:
             return _sweep(flags, overrides)
         asked = [value for key, value in map(_split, overrides) if key == "hydra.run.dir"]
