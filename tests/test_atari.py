@@ -172,3 +172,12 @@ def test_the_default_evaluation_of_twenty_episodes_plays_on_both_backends(tmp_pa
     assert proc.returncode == 0, proc.stderr
     summary = read_summary(run_dir)
     assert summary["eval_episodes"] == 20 and len(summary["eval_returns"]) == 20
+
+
+@pytest.mark.parametrize("backend", ["ale_py", "envpool"])
+def test_an_unknown_game_is_one_line_before_anything_is_built(tmp_path, backend):
+    proc = run_cli("deeprl.train", "algo=dqn", "env=atari", "env.id=ALE/NoSuch-v5", f"env.backend={backend}", cwd=tmp_path)
+    assert proc.returncode == 2
+    assert proc.stderr == ("deeprl: error: env.id: expected an ALE id such as ALE/Pong-v5, got 'ALE/NoSuch-v5' "
+                           "(NameNotFound: Environment `NoSuch` doesn't exist in namespace ALE.)\n")
+    assert list(tmp_path.iterdir()) == []

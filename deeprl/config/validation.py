@@ -85,6 +85,23 @@ def _check_course_env(cfg: DictConfig) -> None:
         raise ConfigError(f"env.{err}") from None
 
 
+def _check_atari_id(cfg: DictConfig) -> None:
+    """``env.id`` against ALE's ids (Gymnasium's registry with ale-py's games: no torch, a quarter of a
+    second), which both backends play; without ale-py the ale_py backend's builder names the extra."""
+    if importlib.util.find_spec("ale_py") is None:
+        return
+    import ale_py
+    import gymnasium as gym
+
+    gym.register_envs(ale_py)
+    try:
+        gym.spec(cfg.env.id)
+    except gym.error.Error as err:
+        first = next((line for line in str(err).splitlines() if line.strip()), "")
+        raise ConfigError(f"env.id: expected an ALE id such as ALE/Pong-v5, got {cfg.env.id!r} "
+                          f"({type(err).__name__}: {first})") from None
+
+
 def _check_actions(cfg: DictConfig, a) -> None:
     """An algorithm whose actions the env does not have, from the env's name (nothing built)."""
     kind = action_kind(cfg.env.name)
@@ -142,6 +159,8 @@ def _cross_checks(cfg: DictConfig) -> None:
     check_logger_installed(cfg.logger.name)
     if e.name in COURSE_ENVS:
         _check_course_env(cfg)
+    if e.name == "atari":
+        _check_atari_id(cfg)
     # Last, the checks that import torch: every other error answers without it.
     if cfg.device == "cuda" or cfg.cudagraphs:
         import torch
