@@ -228,7 +228,7 @@ def sb3_child(algo: str, task: str, seed: int, eval_interval: int, result: str, 
 def _solved_return(task: str) -> float | None:
     from deeprl.train import resolve_config
 
-    solved = resolve_config([f"env={task}"]).env.solved_return
+    solved = resolve_config([f"algo={TASKS[task]['algos'][0]}", f"env={task}"]).env.solved_return
     return None if solved is None else float(solved)
 
 

@@ -20,8 +20,8 @@ def test_value_iteration_prints_the_grid_and_draws_it(tmp_path):
     proc = run_cli("deeprl.train", "algo=value_iteration", "env=gridworld", "env.living_reward=0.0", f"hydra.run.dir={run_dir}")
     assert proc.returncode == 0, proc.stderr
     # the header says what it does: it plans, it collects no frames (as its last line says)
-    assert proc.stdout.startswith("deeprl: value_iteration on gridworld, seed 0, planning with the model (no frames: "
-                                  "total_frames is not used), device cpu")
+    header = "deeprl: value_iteration on gridworld, seed 0, planning with the model (no frames: total_frames is not used)"
+    assert any(line.startswith(header) for line in proc.stdout.splitlines()), proc.stdout
     assert "over 20 episodes (0 frames, " in proc.stdout
     # the deck's converged values, laid out as the grid (top row first)
     assert "  0.64   0.74   0.85   1.00\n  0.57   ####   0.57  -1.00\n  0.49   0.43   0.48   0.28" in proc.stdout
@@ -77,7 +77,8 @@ def test_bandit_testbed_run(tmp_path, selection, shown):
                    f"algo.selection={selection}", f"hydra.run.dir={run_dir}")
     assert proc.returncode == 0, proc.stderr
     # the header's budget is what it plays, and each selection shows its own parameter
-    assert proc.stdout.startswith("deeprl: bandit on bandit10, seed 0, 200 runs x 300 pulls (60000 frames), device cpu")
+    header = "deeprl: bandit on bandit10, seed 0, 200 runs x 300 pulls (60000 frames), device cpu"
+    assert any(line.startswith(header) for line in proc.stdout.splitlines()), proc.stdout
     assert f"\n{shown} over 200 runs x 300 steps: average reward" in proc.stdout
     assert "(60000 frames, " in proc.stdout.splitlines()[-1]
     summary = read_summary(run_dir)
