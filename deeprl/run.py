@@ -28,14 +28,12 @@ from torchrl.envs import EnvBase, ExplorationType, set_exploration_type
 
 from deeprl.checkpoints import DIGESTS, FREE_SPACE, NoSpace, add_file_digests, newest_verified, remove_stale_staging
 from deeprl.config import CONFIG_FILE, ConfigError, resolve_device
+from deeprl.config.files import CHECKPOINT_DIR, LOCK_FILE, LOG_FILE, SUMMARY_FILE, check_run_dir, in_use
 from deeprl.envs import ENVS, env_kwargs, make_env, share_observation_statistics
 from deeprl.loggers import RunLogger, open_logger
 
-SUMMARY_FILE = "summary.json"
 # the final metrics every logger gets (TensorBoard: in its HParams dashboard)
 HPARAMS_METRICS = ("eval_return_mean", "solve_seconds", "solve_frames", "frames", "wall_seconds")
-LOG_FILE = "train.log"
-CHECKPOINT_DIR = "checkpoints"
 
 
 def seed_everything(seed: int) -> None:
@@ -409,9 +407,6 @@ def save_filled_part_only(storage) -> None:
     storage.register_load_hook(_LoadIntoCapacity(storage.max_size))
 
 
-LOCK_FILE = "run.lock"
-
-
 def lock_run_dir(run_dir: Path):
     """Hold ``run_dir/run.lock`` for this process, or raise ConfigError naming the process that holds
     it. An flock: the kernel drops it when its process dies, even by SIGKILL, so a killed run's
@@ -425,8 +420,7 @@ def lock_run_dir(run_dir: Path):
         handle.seek(0)
         holder = handle.read().strip() or "another process"
         handle.close()
-        raise ConfigError(f"run directory: {run_dir} is in use by {holder}; give this run another "
-                          "hydra.run.dir (or resume= once that one has stopped)") from None
+        raise in_use(run_dir, holder) from None
     handle.seek(0)
     handle.truncate()
     handle.write(f"process {os.getpid()}\n")
@@ -444,6 +438,7 @@ class Run:
 
     def __init__(self, cfg: DictConfig, run_dir: str | Path):
         self.cfg = cfg
+        check_run_dir(run_dir, cfg.get("resume"))  # before anything is written: a run's directory is its own
         self.dir = Path(run_dir).absolute()  # summary.json's run_dir, the same from the CLI and the API
         self.dir.mkdir(parents=True, exist_ok=True)
         self.lock = lock_run_dir(self.dir)  # before anything is written

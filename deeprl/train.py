@@ -25,6 +25,7 @@ from omegaconf import DictConfig, OmegaConf, open_dict
 
 from deeprl.config import CONFIG_DIR, GROUPS, ConfigError, apply_threads, load_run_config
 from deeprl.config.composition import compose, default_network, one_line, register_configs
+from deeprl.config.files import check_run_dir
 from deeprl.config.validation import algorithm, validate
 
 
@@ -272,7 +273,11 @@ def main(argv: list[str] | None = None) -> None:
         run_dir = asked[-1] if asked else str(cfg.resume or default_run_dir(cfg))  # resume: the same directory
         if not asked:
             overrides.append(f"hydra.run.dir={run_dir}")
-        if "${" not in run_dir:  # an interpolation is Hydra's to resolve
+        if "${" not in run_dir:  # an interpolation is Hydra's to resolve (Run checks what it resolved to)
+            try:
+                check_run_dir(run_dir, cfg.resume)
+            except ConfigError as err:
+                fail(err)
             _MADE_DIRS[:] = _missing_dirs(Path(run_dir))
     sys.argv = [sys.argv[0], *flags, *overrides]
     _hydra_app()

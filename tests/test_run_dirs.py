@@ -1,0 +1,59 @@
+"""A directory that holds a run is only ever continued by ``resume=`` of it: a fresh run there, a
+resume into another directory and an empty ``hydra.run.dir`` are refused in one line, and the run
+that was there is left exactly as it was (a fresh run used to overwrite its config and summary,
+duplicate its TensorBoard steps and prune only its own checkpoints)."""
+
+import hashlib
+
+import pytest
+from conftest import TINY, run_cli
+
+from deeprl.config import ConfigError
+
+
+def _contents(run_dir):
+    return {str(p.relative_to(run_dir)): hashlib.sha256(p.read_bytes()).hexdigest()
+            for p in sorted(run_dir.rglob("*")) if p.is_file()}
+
+
+@pytest.fixture(scope="module")
+def finished(tmp_path_factory):
+    run_dir = tmp_path_factory.mktemp("runs") / "finished"
+    proc = run_cli("deeprl.train", f"hydra.run.dir={run_dir}", *TINY, "eval.video=false")
+    assert proc.returncode == 0, proc.stderr
+    return run_dir
+
+
+def test_a_fresh_run_in_a_finished_run_s_directory_is_refused_and_leaves_it_as_it_was(finished):
+    before = _contents(finished)
+    proc = run_cli("deeprl.train", f"hydra.run.dir={finished}", *TINY, "seed=1")
+    assert proc.returncode == 2
+    assert proc.stderr == (f"deeprl: error: run directory: {finished} holds a run already (config.yaml); continue it "
+                           f"with resume={finished}, or give this run another hydra.run.dir\n")
+    assert _contents(finished) == before
+
+
+def test_a_resume_into_another_directory_is_refused(finished, tmp_path):
+    before = _contents(finished)
+    other = tmp_path / "other"
+    proc = run_cli("deeprl.train", f"resume={finished}", f"hydra.run.dir={other}", "total_frames=1024")
+    assert proc.returncode == 2
+    assert proc.stderr == (f"deeprl: error: hydra.run.dir: a resumed run goes on in its own directory ({finished}), "
+                           f"got {other}\n")
+    assert not other.exists() and _contents(finished) == before
+
+
+def test_an_empty_run_directory_is_refused_and_nothing_is_written(tmp_path):
+    proc = run_cli("deeprl.train", "hydra.run.dir=", *TINY, cwd=tmp_path)
+    assert proc.returncode == 2
+    assert proc.stderr == "deeprl: error: hydra.run.dir: expected a run directory, got '' (the working directory is not one)\n"
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_the_python_api_refuses_a_finished_run_s_directory_too(finished):
+    import deeprl
+
+    before = _contents(finished)
+    with pytest.raises(ConfigError, match=r"^run directory: .* holds a run already \(config.yaml\); continue it with resume="):
+        deeprl.learn("dqn", overrides=[*TINY, "logger=none"], run_dir=finished)
+    assert _contents(finished) == before
