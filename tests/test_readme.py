@@ -115,3 +115,15 @@ def test_a_compare_command_reaches_its_directories(command, tmp_path):
     proc = run_cli("deeprl.compare", *shlex.split(command)[3:], cwd=tmp_path)
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1, proc.stderr  # nothing to compare here: one line
     assert proc.stderr.startswith(("deeprl.compare: error: directories: ", "deeprl.compare: error: --latest: ")), proc.stderr
+
+
+def test_the_config_group_table_names_every_env_and_algorithm():
+    from deeprl.algos import algorithms
+    from deeprl.config.envs import COURSE_ENVS, ENV_KEYS
+
+    table = README[README.index("| group | options | module |"):]
+    table = table[:table.index("\n\n")]
+    envs = table[table.index("| `env` |"):table.index("| `network` |")]
+    assert [name for name in [*ENV_KEYS, *COURSE_ENVS] if f"`{name}`" not in envs] == []
+    algos = table[table.index("| `algo` |"):table.index("| `env` |")]
+    assert [name for name in algorithms() if f"`{name}`" not in algos] == []
