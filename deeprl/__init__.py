@@ -8,7 +8,14 @@ the modules of those names shadow attributes, hence ``learn`` and ``evaluate_run
     returns = deeprl.evaluate_run(summary["run_dir"], episodes=20)
 """
 
+import logging
+
 from deeprl.config import ConfigError
+
+# TorchRL's env libraries import PyOpenGL when MUJOCO_GL is set (deeprl sets it for MuJoCo's videos),
+# and PyOpenGL says at INFO level that its optional C accelerator is missing: under Hydra's logging
+# that is a "[HYDRA] No OpenGL_accelerate module loaded" line at the top of every run's output.
+logging.getLogger("OpenGL.acceleratesupport").setLevel(logging.WARNING)
 
 __version__ = "0.1.0"
 __all__ = ["learn", "evaluate_run", "make_env", "make_mdp", "ConfigError", "__version__"]
