@@ -34,7 +34,6 @@ from __future__ import annotations
 import argparse
 import contextlib
 import csv
-import fcntl
 import json
 import logging
 import statistics
@@ -46,6 +45,7 @@ from typing import Any
 import numpy as np
 
 from deeprl.config import ConfigError, flat_keys
+from deeprl.config.files import run_dir_holder
 from deeprl.config.loggers import CSV_DIR, TB_DIR
 
 IGNORED_KEYS = ("seed", "resume", "progress", "threads", "checkpoint.", "eval.video", "hydra.", "logger.")
@@ -68,20 +68,6 @@ class RunRecord:
         return int(self.config.get("seed", 0))
 
 
-def _is_running(run_dir: Path) -> bool:
-    """Whether a deeprl process holds the run's ``run.lock`` (deeprl.run.lock_run_dir's flock)."""
-    lock = run_dir / "run.lock"
-    if not lock.exists():
-        return False
-    with open(lock, "a+", encoding="utf-8") as handle:
-        try:
-            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            return True
-        fcntl.flock(handle, fcntl.LOCK_UN)
-    return False
-
-
 def find_runs(dirs: list[Path]) -> list[RunRecord]:
     """Every deeprl run directory at or below ``dirs`` (one holding ``config.yaml`` and ``train.log``)."""
     from omegaconf import OmegaConf
@@ -100,7 +86,7 @@ def find_runs(dirs: list[Path]) -> list[RunRecord]:
             if summary is not None:
                 status = "crashed" if summary.get("crashed") else "diverged" if summary.get("diverged") else "finished"
             else:
-                status = "running" if _is_running(run_dir) else "crashed"
+                status = "running" if run_dir_holder(run_dir) is not None else "crashed"
             runs.append(RunRecord(run_dir, config, summary, status))
     return runs
 

@@ -27,7 +27,7 @@ from torchrl.checkpoint import Checkpoint, GlobalRNGState, RunCheckpointer, Stop
 from torchrl.envs import EnvBase, ExplorationType, set_exploration_type
 
 from deeprl.checkpoints import DIGESTS, FREE_SPACE, NoSpace, add_file_digests, newest_verified, remove_stale_staging
-from deeprl.config import CONFIG_FILE, ConfigError, resolve_device
+from deeprl.config import CONFIG_FILE, ConfigError, error_line, resolve_device
 from deeprl.config.files import CHECKPOINT_DIR, LOCK_FILE, LOG_FILE, SUMMARY_FILE, check_run_dir, in_use
 from deeprl.envs import ENVS, env_kwargs, make_env, share_observation_statistics
 from deeprl.loggers import RunLogger, open_logger
@@ -160,12 +160,6 @@ def evaluation_env_kwargs(env_cfg) -> dict:
 def whole_batches(frames: int, frames_per_batch: int) -> int:
     """``frames`` rounded up to whole collector batches (0 if negative)."""
     return -(-max(frames, 0) // frames_per_batch) * frames_per_batch
-
-
-def crash_line(err: BaseException) -> str:
-    """An exception as one line: its type and the first line of its message."""
-    message = next((line.strip() for line in str(err).splitlines() if line.strip()), "")
-    return f"{type(err).__name__}: {message}" if message else type(err).__name__
 
 
 class Interrupted(Exception):
@@ -597,7 +591,7 @@ class Run:
         frames = int(self.state["frames"]) if self.state else 0
         return self._write_summary(
             frames, eval_return_mean=None, eval_return_std=None, eval_episodes=0, eval_returns=[], solved=False,
-            diverged=False, crashed=True, crashed_at_frames=frames, error=crash_line(err),
+            diverged=False, crashed=True, crashed_at_frames=frames, error=error_line(err),
             updates=self.state.get("updates") if self.state else None,
         )
 

@@ -23,9 +23,9 @@ from typing import Iterable
 
 from omegaconf import DictConfig, OmegaConf, open_dict
 
-from deeprl.config import CONFIG_DIR, GROUPS, ConfigError, apply_threads, load_run_config
+from deeprl.config import CONFIG_DIR, GROUPS, ConfigError, apply_threads, error_line, load_run_config
 from deeprl.config.composition import compose, default_network, one_line, register_configs
-from deeprl.config.files import check_run_dir
+from deeprl.config.files import LOG_FILE, check_run_dir
 from deeprl.config.validation import algorithm, validate
 
 
@@ -179,14 +179,12 @@ def _hydra_app() -> None:
             print(f"deeprl: {err}", file=sys.stderr, flush=True)
             sys.exit(128 + getattr(signal, err.signal_name))  # the shell's convention: 130 SIGINT, 143 SIGTERM
         except Exception as err:
-            from deeprl.run import LOG_FILE, crash_line
-
             log = run_dir / LOG_FILE
             if not log.is_file():  # before the run directory was taken (building the envs): Python's traceback
                 _remove_made_dirs(run_dir)
                 raise
             # the run's Run wrote the traceback into train.log and the crash into summary.json
-            stop(f"the run crashed ({crash_line(err)}); the traceback is in {log}", status=1)
+            stop(f"the run crashed ({error_line(err)}); the traceback is in {log}", status=1)
 
     app()
 

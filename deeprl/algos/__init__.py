@@ -12,6 +12,7 @@ import pkgutil
 from importlib.metadata import entry_points
 
 from deeprl.algos.contract import Algorithm
+from deeprl.config import error_line
 
 ENTRY_POINTS = "deeprl.algorithms"  # the entry-point group an installed package declares its algorithms in
 _REGISTERED: dict[str, type[Algorithm]] = {}
@@ -46,8 +47,7 @@ def installed() -> tuple[dict[str, type[Algorithm]], dict[str, str]]:
         try:
             cls = entry.load()
         except Exception as err:  # the package's own import fails: say which and why, in one line
-            message = next((line for line in str(err).splitlines() if line.strip()), "")
-            broken[entry.name] = f"{where} does not load ({type(err).__name__}: {message})"
+            broken[entry.name] = f"{where} does not load ({error_line(err)})"
             continue
         if not _concrete(cls) or cls.name != entry.name:
             broken[entry.name] = f"{where} is not an Algorithm subclass named {entry.name!r} (got {cls!r})"

@@ -17,6 +17,7 @@ from deeprl.config.keys import (
     UNIT,
     ConfigError,
     Rule,
+    error_line,
     key,
     key_defaults,
     key_docs,
@@ -25,6 +26,6 @@ from deeprl.config.keys import (
 )
 
 __all__ = ["BOOL", "CHOICE", "CONFIG_DIR", "CONFIG_FILE", "COURSE_ENVS", "ENV_SHARED_KEYS", "FLOAT", "GROUPS", "INT", "flat_keys",
-           "MAYBE_FLOAT", "MLP_RULES", "PIXEL_ENVS", "UNIT", "ConfigError", "Rule", "apply_threads", "env_defaults",
+           "MAYBE_FLOAT", "MLP_RULES", "PIXEL_ENVS", "UNIT", "ConfigError", "Rule", "apply_threads", "env_defaults", "error_line",
            "key", "key_defaults", "key_docs", "key_rules", "load_run_config", "policy_acceleration", "resolve_device",
            "resolve_threads", "show_value"]

@@ -126,6 +126,12 @@ def key_defaults(config: type) -> dict[str, Any]:
     return out
 
 
+def error_line(err: BaseException) -> str:
+    """An exception as one line: its type and the first non-empty line of its message."""
+    message = next((line.strip() for line in str(err).splitlines() if line.strip()), "")
+    return f"{type(err).__name__}: {message}" if message else type(err).__name__
+
+
 def show_value(value: Any) -> str:
     return f"{value!r} ({type(value).__name__})" if isinstance(value, str) else repr(value)
 

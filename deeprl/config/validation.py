@@ -17,7 +17,7 @@ from deeprl.algos import algorithms, installed
 from deeprl.config.course import check_course_env
 from deeprl.config.devices import resolve_device
 from deeprl.config.envs import COURSE_ENVS, action_kind, env_rules
-from deeprl.config.keys import CHOICE, MLP_RULES, ConfigError, Rule, key_rules, show_value
+from deeprl.config.keys import CHOICE, MLP_RULES, ConfigError, Rule, error_line, key_rules, show_value
 from deeprl.config.loggers import check_logger_installed, logger_rules
 from deeprl.config.run_keys import RunKeys
 
@@ -97,9 +97,7 @@ def _check_atari_id(cfg: DictConfig) -> None:
     try:
         gym.spec(cfg.env.id)
     except gym.error.Error as err:
-        first = next((line for line in str(err).splitlines() if line.strip()), "")
-        raise ConfigError(f"env.id: expected an ALE id such as ALE/Pong-v5, got {cfg.env.id!r} "
-                          f"({type(err).__name__}: {first})") from None
+        raise ConfigError(f"env.id: expected an ALE id such as ALE/Pong-v5, got {cfg.env.id!r} ({error_line(err)})") from None
 
 
 def _check_actions(cfg: DictConfig, a) -> None:

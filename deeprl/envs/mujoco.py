@@ -28,7 +28,7 @@ import torch
 from tensordict import TensorDict
 from torchrl.envs import DoubleToFloat, EnvBase, RewardScaling, RewardSum, StepCounter, TransformedEnv, VecNormV2
 
-from deeprl.config import ConfigError
+from deeprl.config import ConfigError, error_line
 
 
 def make_mujoco(num_envs: int, device: str, id: str, max_episode_steps: int, normalize_observations: bool,
@@ -48,7 +48,7 @@ def make_mujoco(num_envs: int, device: str, id: str, max_episode_steps: int, nor
         base = gym_vector(id, num_envs, device, max_episode_steps=max_episode_steps)
     except Exception as err:  # gymnasium.error.NameNotFound, ... : Gymnasium's message names the id
         raise ConfigError(f"env.id: expected a Gymnasium MuJoCo id such as HalfCheetah-v5, got {id!r} "
-                          f"({type(err).__name__}: {str(err).splitlines()[0]})") from None
+                          f"({error_line(err)})") from None
     env = base if isinstance(base, TransformedEnv) else TransformedEnv(base)  # GymWrapper may give either
     env.append_transform(DoubleToFloat())
     env.append_transform(RewardSum())
