@@ -13,13 +13,22 @@ A full disk is the other thing TorchRL's save can't report: tensors are written 
 maps, and a page that finds no free block kills the process with SIGBUS. :data:`FREE_SPACE` is
 the component saved first; it estimates what the others will write and raises :class:`NoSpace`
 before any tensor is written (TorchRL's save then removes its staging directory).
+
+A checkpoint directory may come from someone else, so what loads is only what the digests list,
+and nothing in it runs code: its tensors are raw memory-mapped files, its metadata JSON, and the
+one pickle TorchRL writes (a replay buffer's ``prefetch.pkl``, plain dicts and tuples) must
+unpickle without importing anything (:func:`pickle_imports`). TorchRL's replay-buffer load
+unpickles with ``allow_pickle=True`` and tensordict's default only warns, so the refusal is here,
+before either reads a file.
 """
 
 from __future__ import annotations
 
 import errno
 import hashlib
+import io
 import json
+import pickle
 import shutil
 from pathlib import Path
 from typing import Any, Mapping
@@ -28,6 +37,7 @@ import torch
 from torchrl.checkpoint import Checkpoint, CheckpointAdapter, CheckpointError
 
 from deeprl.config import ConfigError
+from deeprl.config.files import CHECKPOINT_DIR
 
 DIGESTS = "zz_file_digests"  # sorts after every other component name, so it is saved last
 FREE_SPACE = "00_free_space"  # sorts before every other component name, so it is checked first
@@ -35,8 +45,11 @@ DIGEST_FILE = "files.json"
 MANIFEST = "manifest.json"  # torchrl.checkpoint's, at a checkpoint's root
 PREFIX = "checkpoint"  # TorchRL's rotation names: checkpoint-<step>
 REJECTED = "rejected-"  # a checkpoint that failed verification on resume is renamed out of the rotation
-# A checkpoint from a build before the digests: it can't be verified, only loaded with a note saying so.
-NO_DIGESTS = "no file digests (written before deeprl recorded them)"
+# A checkpoint without its digests entry: from a build before them, or one whose entry was removed. It
+# can't be verified; it loads only when the user says so (``--load-unverified``), with a note.
+NO_DIGESTS = "no file digests (written before deeprl recorded them, or its entry was removed from the manifest)"
+UNVERIFIED_FLAG = "--load-unverified"
+PICKLES = (".pkl", ".pickle")  # tensordict's non-tensor leaves (other.pickle), TorchRL's prefetch.pkl
 
 
 def _sha256(path: Path) -> str:
@@ -74,17 +87,25 @@ def add_file_digests(checkpoint: Checkpoint) -> Checkpoint:
 
 
 class NoSpace(OSError):
-    """A checkpoint did not fit on the filesystem of ``directory`` (a run's ``checkpoints/``);
-    nothing of it was published, the ones before it are intact."""
+    """The filesystem of run directory ``run_dir`` is full. A checkpoint that did not fit
+    (``what`` "checkpoint") published nothing of itself; whatever else found the disk full (the
+    logger's events, a figure) stops the run the same way: the checkpoints before it are intact and
+    the run resumes once there is room. ``started`` False: the run had not begun, nothing is kept."""
 
-    def __init__(self, directory: Path, needed: int | None = None, free: int | None = None):
+    def __init__(self, run_dir: Path, needed: int | None = None, free: int | None = None, what: str = "checkpoint",
+                 started: bool = True):
+        where = run_dir / CHECKPOINT_DIR if what == "checkpoint" else run_dir
         sizes = "" if needed is None else f" (a checkpoint needs about {needed / 1e6:.1f} MB, {free / 1e6:.1f} MB are free)"
-        super().__init__(errno.ENOSPC, f"checkpoint: no space left on {directory}{sizes}; the checkpoints before "
-                                       f"it are intact; free some space, then resume with: "
-                                       f"python -m deeprl.train resume={directory.parent}")
+        then = (f"the checkpoints before it are intact; free some space, then resume with: "
+                f"python -m deeprl.train resume={run_dir}") if started else "nothing was kept; free some space, then run again"
+        super().__init__(errno.ENOSPC, f"{what}: no space left on {where}{sizes}; {then}")
 
     def __str__(self) -> str:
         return self.strerror
+
+
+def is_disk_full(err: BaseException) -> bool:
+    return isinstance(err, OSError) and err.errno in (errno.ENOSPC, errno.EDQUOT)
 
 
 BLOCK = 4096  # each tensor is a file of its own: it takes whole filesystem blocks
@@ -127,15 +148,37 @@ class FreeSpaceCheck(CheckpointAdapter):
         needed = checkpoint_bytes(component.components)
         free = shutil.disk_usage(stage).free
         if free < needed:
-            raise NoSpace(stage.parent, needed, free)
+            raise NoSpace(stage.parent.parent, needed, free)
 
     def load(self, component: Any, path: Path, **kwargs: Any) -> None:
         return None
 
 
-def verification_failure(path: Path) -> str | None:
+class _NoImports(pickle.Unpickler):
+    """An unpickler that builds only what pickle builds by itself (dicts, lists, tuples, numbers,
+    strings, bytes): every class or function a pickle names goes through ``find_class``, refused here,
+    so nothing is imported or called (the "restricting globals" recipe of Python's pickle docs)."""
+
+    def find_class(self, module: str, name: str):
+        raise pickle.UnpicklingError(f"{module}.{name}")
+
+
+def pickle_imports(path: Path) -> str | None:
+    """What ``path``'s pickle would import (``posix.system``), or None when it needs nothing."""
+    try:
+        _NoImports(io.BytesIO(path.read_bytes())).load()
+    except pickle.UnpicklingError as err:
+        return str(err)
+    except Exception as err:  # truncated or not a pickle: nothing of it is safe to hand to pickle.load
+        return f"an unreadable pickle ({type(err).__name__})"
+    return None
+
+
+def verification_failure(path: Path, load_unverified: bool = False) -> str | None:
     """Why checkpoint ``path`` must not be loaded, or None when every file it lists is there with
-    the size and SHA-256 recorded when it was written."""
+    the size and SHA-256 recorded when it was written, it holds no file the digests do not list,
+    and no pickle in it would import anything. A checkpoint without digests loads only with
+    ``load_unverified`` (and then only the pickle check applies)."""
     if path.is_dir() and not (path / MANIFEST).is_file():
         return f"no {MANIFEST}"
     try:
@@ -143,13 +186,13 @@ def verification_failure(path: Path) -> str | None:
     except (CheckpointError, OSError, ValueError) as err:
         return f"unreadable manifest ({type(err).__name__})"
     record = manifest["components"].get(DIGESTS)
+    components = path / "components"
     if record is None:
-        return NO_DIGESTS
+        return _code_in(components, sorted(components.rglob("*"))) if load_unverified else NO_DIGESTS
     try:
         digests = json.loads((path / record["path"] / DIGEST_FILE).read_text())
     except (OSError, ValueError) as err:
         return f"unreadable file digests ({type(err).__name__})"
-    components = path / "components"
     listed = {f"{Path(r['path']).name}/{f}" for name, r in manifest["components"].items() if name != DIGESTS for f in r["files"]}
     missing = sorted(listed - set(digests))
     if missing:
@@ -163,20 +206,38 @@ def verification_failure(path: Path) -> str | None:
             return f"{name} has {size} bytes, {want['size']} were written"
         if _sha256(file) != want["sha256"]:
             return f"{name} does not match the SHA-256 recorded when it was written"
+    digests_dir = (path / record["path"]).relative_to(components).as_posix()
+    for file in sorted(components.rglob("*")):
+        name = file.relative_to(components).as_posix()
+        if (file.is_file() or file.is_symlink()) and name not in digests and not name.startswith(digests_dir + "/"):
+            return f"{name} is not in the file digests (added after the checkpoint was written)"
+    return _code_in(components, [components / name for name in digests])
+
+
+def _code_in(components: Path, files: list[Path]) -> str | None:
+    """Why one of ``files`` would run code on load: a pickle that imports, or a symbolic link."""
+    for file in files:
+        name = file.relative_to(components).as_posix()
+        if file.is_symlink():
+            return f"{name} is a symbolic link (a checkpoint holds its own files)"
+        if file.suffix in PICKLES and file.is_file():
+            imports = pickle_imports(file)
+            if imports is not None:
+                return f"{name} is a pickle that imports {imports} (a checkpoint loads tensors and JSON, no code)"
     return None
 
 
-def newest_verified(directory: Path, key: str, reject: bool = False) -> Path:
+def newest_verified(directory: Path, key: str, reject: bool = False, load_unverified: bool = False) -> Path:
     """The newest checkpoint under ``directory`` that verifies. Each newer one that does not is named
     in one line (and with ``reject``, renamed ``rejected-checkpoint-...`` so that the rotation leaves
-    it alone); when none verifies, a ConfigError for ``key`` (resume, run_dir) naming each one."""
+    it alone); when none verifies, a ConfigError for ``key`` (resume, run_dir) naming each one.
+    ``load_unverified`` (the user's ``--load-unverified``) lets one without digests load, with a note."""
     candidates = sorted(directory.glob(f"{PREFIX}-*"), key=lambda p: p.name, reverse=True)
     failed = []
     for path in candidates:
-        failure = verification_failure(path)
-        if failure == NO_DIGESTS:
-            print(f"deeprl: note: {path.name} has {NO_DIGESTS}; loading it unverified", flush=True)
-            failure = None
+        failure = verification_failure(path, load_unverified)
+        if failure is None and load_unverified and verification_failure(path) == NO_DIGESTS:
+            print(f"deeprl: note: {path.name} has {NO_DIGESTS}; loading it unverified ({UNVERIFIED_FLAG})", flush=True)
         if failure is None:
             for bad, why in failed:  # renamed only once a fallback is found: a refused resume changes nothing
                 note = f"; renamed {REJECTED}{bad.name}" if reject else ""
@@ -188,20 +249,26 @@ def newest_verified(directory: Path, key: str, reject: bool = False) -> Path:
     reasons = [f"{path.name}: {why}" for path, why in failed]
     if not candidates:
         raise ConfigError(f"{key}: no checkpoint under {directory} yet (the run stopped before its first save)")
-    raise ConfigError(f"{key}: no checkpoint under {directory} verifies ({'; '.join(reasons)})")
+    hint = (f"; load one without digests only if you trust it: {UNVERIFIED_FLAG}"
+            if any(why == NO_DIGESTS for _, why in failed) else "")
+    raise ConfigError(f"{key}: no checkpoint under {directory} verifies ({'; '.join(reasons)}){hint}")
+
+
+# What TorchRL's save and pruning leave next to the rotation while they work: a checkpoint staged in
+# ``.<name>.stage-<uuid>`` (and archived in ``.<name>.archive-<uuid>``) is renamed into place when
+# complete; a pruned one is renamed ``.<name>.delete-<uuid>`` and then removed.
+IN_PROGRESS = (".stage-", ".archive-", ".delete-")
 
 
 def remove_stale_staging(directory: Path) -> list[Path]:
-    """Remove what killed saves left: TorchRL stages each checkpoint in ``.<name>.stage-<uuid>`` (and
-    archives in ``.<name>.archive-<uuid>``) next to the rotation and renames it into place, so one
-    still there was never published. Call only while holding the run directory (``run.lock``)."""
-    import shutil
-
-    stale = sorted(p for p in directory.glob(f".{PREFIX}-*") if ".stage-" in p.name or ".archive-" in p.name)
+    """Remove what killed saves and prunings left (:data:`IN_PROGRESS`): one still there was never
+    published, or was already out of the rotation. Call only while holding the run directory
+    (``run.lock``)."""
+    stale = sorted(p for p in directory.glob(f".{PREFIX}-*") if any(mark in p.name for mark in IN_PROGRESS))
     for path in stale:
-        shutil.rmtree(path) if path.is_dir() else path.unlink()
+        shutil.rmtree(path) if path.is_dir() and not path.is_symlink() else path.unlink()
     return stale
 
 
-__all__ = ["DIGESTS", "FREE_SPACE", "FileDigests", "FreeSpaceCheck", "NoSpace", "checkpoint_bytes", "add_file_digests",
-           "newest_verified", "remove_stale_staging", "verification_failure"]
+__all__ = ["DIGESTS", "FREE_SPACE", "UNVERIFIED_FLAG", "FileDigests", "FreeSpaceCheck", "NoSpace", "checkpoint_bytes",
+           "add_file_digests", "is_disk_full", "newest_verified", "pickle_imports", "remove_stale_staging", "verification_failure"]

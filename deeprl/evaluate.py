@@ -15,10 +15,13 @@ if TYPE_CHECKING:
     import torch
 
 
-def evaluate_run(run_dir: str | Path, episodes: int = 20, network=None, seed: int | None = None) -> torch.Tensor:
+def evaluate_run(run_dir: str | Path, episodes: int = 20, network=None, seed: int | None = None, *,
+                 trust_run_code: bool = False, load_unverified: bool = False) -> torch.Tensor:
     """Greedy returns of ``episodes`` episodes of the latest checkpoint in ``run_dir``.
 
     ``network`` is needed only for runs trained with a Python-API network (as given to ``learn``).
+    A run directory may come from anyone: its config runs only the networks deeprl ships unless
+    ``trust_run_code``, and a checkpoint without file digests loads only with ``load_unverified``.
     """
     # torch and torchrl here, not at the top: --help and a bad argument answer without them
     import torch
@@ -30,13 +33,13 @@ def evaluate_run(run_dir: str | Path, episodes: int = 20, network=None, seed: in
 
     if not isinstance(episodes, int) or isinstance(episodes, bool) or episodes < 1:
         raise ValueError(f"episodes: expected an integer >= 1, got {episodes!r}")
-    cfg = load_run_config(run_dir, key="run_dir")
+    cfg = load_run_config(run_dir, key="run_dir", trust_run_code=trust_run_code, networks_given=network is not None)
     if cfg.network.get("_python_api_") and network is None:
         raise ConfigError(
             f"network: this run used a Python-API network ({cfg.network._target_}); "
             "evaluate it with deeprl.evaluate_run(run_dir, network=...)"
         )
-    path = newest_verified(Path(run_dir) / CHECKPOINT_DIR, "run_dir")
+    path = newest_verified(Path(run_dir) / CHECKPOINT_DIR, "run_dir", load_unverified=load_unverified)
     seed = cfg.seed + cfg.eval.seed_offset if seed is None else seed
     apply_threads(cfg.get("threads", "auto"))  # runs from before the threads key have none
     seed_everything(seed)

@@ -21,9 +21,9 @@ from omegaconf import DictConfig, OmegaConf
 from torchrl.record.loggers import CSVLogger, Logger, TensorboardLogger
 
 from deeprl.config import flat_keys
+from deeprl.config.files import LOGGER_ID_FILE
 from deeprl.config.loggers import CSV_DIR, TB_DIR
 
-LOGGER_ID_FILE = "logger.json"  # the W&B or MLflow run a resumed run continues
 HPARAMS_DIR = "hparams"  # under tb/: TensorBoard's HParams dashboard reads the run's keys and metrics there
 
 

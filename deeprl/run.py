@@ -13,6 +13,7 @@ import json
 import math
 import os
 import random
+import signal
 import sys
 import time
 import traceback
@@ -26,11 +27,14 @@ from tensordict import TensorDictBase
 from torchrl.checkpoint import Checkpoint, GlobalRNGState, RunCheckpointer, StopOnSignal
 from torchrl.envs import EnvBase, ExplorationType, set_exploration_type
 
-from deeprl.checkpoints import DIGESTS, FREE_SPACE, NoSpace, add_file_digests, newest_verified, remove_stale_staging
+from deeprl.checkpoints import (DIGESTS, FREE_SPACE, NoSpace, add_file_digests, is_disk_full, newest_verified,
+                                remove_stale_staging)
 from deeprl.config import CONFIG_FILE, ConfigError, error_line, resolve_device
-from deeprl.config.files import CHECKPOINT_DIR, LOCK_FILE, LOG_FILE, SUMMARY_FILE, check_run_dir, in_use
+from deeprl.config.files import (CHECKPOINT_DIR, LOCK_FILE, LOG_FILE, SUMMARY_FILE, VIDEO_DIR, Trust, check_no_links,
+                                 check_run_dir, clear_stopped_run, in_use, stopped_before_first_checkpoint)
 from deeprl.envs import ENVS, env_kwargs, make_env, share_observation_statistics
 from deeprl.loggers import RunLogger, open_logger
+from deeprl.signals import Signalled
 
 # the final metrics every logger gets (TensorBoard: in its HParams dashboard)
 HPARAMS_METRICS = ("eval_return_mean", "solve_seconds", "solve_frames", "frames", "wall_seconds")
@@ -51,10 +55,15 @@ def make_adam(params, lr: float, eps: float = 1e-8) -> torch.optim.Adam:
 
 
 def atomic_write_text(path: Path, text: str) -> None:
-    """Write via a temporary file and rename, so a killed run never leaves half a file."""
+    """Write via a temporary file and rename, so a killed run never leaves half a file (nor, on a full
+    disk, the temporary one)."""
     tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+    try:
+        tmp.write_text(text)
+        os.replace(tmp, path)
+    except OSError:
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 class Progress:
@@ -168,6 +177,17 @@ class Interrupted(Exception):
     def __init__(self, signal_name: str, frames: int, run_dir: Path):
         super().__init__(f"interrupted at {frames} frames; resume with: python -m deeprl.train resume={run_dir}")
         self.signal_name, self.frames = signal_name, frames
+
+
+class StopAtBatchEnd(StopOnSignal):
+    """TorchRL's StopOnSignal (the first SIGINT or SIGTERM asks the loop to stop at its batch's end,
+    with a checkpoint), whose second signal raises :class:`deeprl.signals.Signalled` instead of a
+    ``KeyboardInterrupt``, so that the CLI says it in one line."""
+
+    def __call__(self, signal_number: int, frame: Any) -> None:
+        if self.requested:
+            raise Signalled(signal.Signals(signal_number).name, twice=True)
+        super().__call__(signal_number, frame)
 
 
 class WorkerDied(RuntimeError):
@@ -407,6 +427,7 @@ def lock_run_dir(run_dir: Path):
     successor (``resume=``) takes the directory over without a stale lock to remove."""
     import fcntl  # POSIX; deeprl's runs are on Linux and macOS
 
+    existed = (run_dir / LOCK_FILE).exists()
     handle = open(run_dir / LOCK_FILE, "a+", encoding="utf-8")
     try:
         fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -415,11 +436,27 @@ def lock_run_dir(run_dir: Path):
         holder = handle.read().strip() or "another process"
         handle.close()
         raise in_use(run_dir, holder) from None
-    handle.seek(0)
-    handle.truncate()
-    handle.write(f"process {os.getpid()}\n")
-    handle.flush()
+    try:
+        handle.seek(0)
+        handle.truncate()
+        handle.write(f"process {os.getpid()}\n")
+        handle.flush()
+    except OSError:  # a full disk: no lock file of ours is left behind
+        with contextlib.suppress(OSError):
+            handle.close()
+        if not existed:
+            (run_dir / LOCK_FILE).unlink(missing_ok=True)
+        raise
     return handle
+
+
+def _writer(err: OSError, run_dir: Path) -> str:
+    """What wrote when ``err`` found the disk full: a file of the run directory, else the logger
+    (TensorBoard's event writer reports from its own thread, with no file name)."""
+    if err.filename:
+        path = Path(err.filename)
+        return str(path.relative_to(run_dir)) if path.is_relative_to(run_dir) else str(path)
+    return "logger"
 
 
 class Run:
@@ -430,29 +467,50 @@ class Run:
     events), ``checkpoints/`` (rotated, atomic TorchRL checkpoints) and ``summary.json``.
     """
 
-    def __init__(self, cfg: DictConfig, run_dir: str | Path):
-        self.cfg = cfg
+    def __init__(self, cfg: DictConfig, run_dir: str | Path, trust: Trust = Trust()):
+        self.cfg, self.trust = cfg, trust  # trust: what the user's flags let a resumed directory do
         check_run_dir(run_dir, cfg.get("resume"))  # before anything is written: a run's directory is its own
         self.dir = Path(run_dir).absolute()  # summary.json's run_dir, the same from the CLI and the API
-        self.dir.mkdir(parents=True, exist_ok=True)
-        self.lock = lock_run_dir(self.dir)  # before anything is written
         self.resuming = bool(cfg.get("resume"))
+        self.dir.mkdir(parents=True, exist_ok=True)
+        check_no_links(self.dir, "run directory")  # deeprl writes and prunes in it: never through a link
+        self.lock = None
+        try:
+            self.lock = lock_run_dir(self.dir)  # before anything is written
+            if not self.resuming and stopped_before_first_checkpoint(self.dir):
+                cleared = clear_stopped_run(self.dir)
+                print(f"deeprl: note: {self.dir} held a run that stopped before its first checkpoint; removed its "
+                      f"{', '.join(cleared)} and started over", flush=True)
+            atomic_write_text(self.dir / CONFIG_FILE, OmegaConf.to_yaml(cfg, resolve=True))
+            self.log_file = open(self.dir / LOG_FILE, "a", encoding="utf-8")
+        except OSError as err:
+            if not is_disk_full(err):
+                raise
+            if self.lock is not None:  # a fresh run leaves nothing of itself; a resumed one its directory as it was
+                self.lock.close()
+                if not self.resuming:
+                    (self.dir / LOCK_FILE).unlink(missing_ok=True)
+            raise NoSpace(self.dir, what="run directory", started=self.resuming) from None
         self.started = time.monotonic()
         self.wall_before = 0.0  # wall-clock of earlier sessions of this run (resume)
         self.logger = RunLogger()  # logger=none until open_logger
         self.checkpointer: RunCheckpointer | None = None
         self.state: dict | None = None  # the counters checkpointing() registered (frames, updates, ...)
         self.stop: StopOnSignal | None = None  # set while the deep agents' loops run (deeprl.train)
-        atomic_write_text(self.dir / CONFIG_FILE, OmegaConf.to_yaml(cfg, resolve=True))
-        self.log_file = open(self.dir / LOG_FILE, "a", encoding="utf-8")
 
     def close(self) -> None:
         """Close the logger (still open after an interruption or an error) and ``train.log``, and let
         another process have the directory."""
-        self.logger.close()
-        with contextlib.suppress(OSError):  # a full disk: what could not be flushed is lost, the lock still goes
-            self.log_file.close()
-        self.lock.close()  # closing the file releases its flock
+        try:
+            self.logger.close()
+        except OSError as err:  # the logger's last events did not fit: the run stops as at a checkpoint that did not
+            if not is_disk_full(err):
+                raise
+            raise NoSpace(self.dir, what=f"logger {self.cfg.logger.name}") from None
+        finally:
+            with contextlib.suppress(OSError):  # a full disk: what could not be flushed is lost, the lock still goes
+                self.log_file.close()
+            self.lock.close()  # closing the file releases its flock
 
     @contextlib.contextmanager
     def printing_to_log(self):
@@ -465,17 +523,34 @@ class Run:
             with contextlib.suppress(OSError):  # a full disk: the console still gets it
                 self.log_file.write(f"deeprl: {'' if isinstance(err, Interrupted) else 'error: '}{err}\n")
             raise
-        except Exception as err:  # a crash: its traceback in train.log, its end in summary.json; the CLI says one line
+        except OSError as err:
+            if not is_disk_full(err):  # a crash, below
+                self._crashed(err)
+                raise
+            # another writer filled the disk: whatever write found it full (the logger's events, a figure, the
+            # summary) stops the run as a checkpoint that does not fit does, its checkpoints as they were
+            full = NoSpace(self.dir, what=_writer(err, self.dir))
             with contextlib.suppress(OSError):
-                self.log_file.write("deeprl: the run crashed:\n" + "".join(traceback.format_exception(err)))
-                self.log_file.flush()
-            with contextlib.suppress(Exception):  # the crash is what the caller hears of, not a failure to record it
-                self.finish_crashed(err)
+                self.log_file.write(f"deeprl: error: {full}\n")
+            raise full from None
+        except Exception as err:  # a crash: its traceback in train.log, its end in summary.json; the CLI says one line
+            self._crashed(err)
+            raise
+        except Signalled as err:  # no batch to finish (before the loop, a tabular run, a second signal)
+            with contextlib.suppress(OSError):
+                self.log_file.write(f"deeprl: interrupted ({err}) at once\n")
             raise
         finally:
             sys.stdout = stdout
             with contextlib.suppress(OSError):
                 self.log_file.flush()
+
+    def _crashed(self, err: Exception) -> None:
+        with contextlib.suppress(OSError):
+            self.log_file.write("deeprl: the run crashed:\n" + "".join(traceback.format_exception(err)))
+            self.log_file.flush()
+        with contextlib.suppress(Exception):  # the crash is what the caller hears of, not a failure to record it
+            self.finish_crashed(err)
 
     # ---- the logger (TensorBoard, CSV, W&B, MLflow: deeprl.loggers) -----------------------------
     def open_logger(self, start_frame: int) -> None:
@@ -510,7 +585,7 @@ class Run:
         from PIL import Image
 
         frames = frames[:: -(-len(frames) // max_frames)]  # long episodes: every k-th frame
-        path = self.dir / "videos" / f"{name.replace('/', '_')}-{step}.gif"
+        path = self.dir / VIDEO_DIR / f"{name.replace('/', '_')}-{step}.gif"
         path.parent.mkdir(parents=True, exist_ok=True)
         # Our frames have few colours: index them into one shared palette (no per-frame quantising).
         video = np.stack(frames).astype(np.int32)
@@ -545,14 +620,16 @@ class Run:
         checkpoint = add_file_digests(Checkpoint(run_state=run_state, rng=GlobalRNGState(), **components))
         ckpt_dir = self.dir / CHECKPOINT_DIR
         for stale in remove_stale_staging(ckpt_dir) if ckpt_dir.is_dir() else ():
-            print(f"deeprl: removed {stale.name}, left by a save that was killed", flush=True)
+            killed = "a pruning" if ".delete-" in stale.name else "a save"
+            print(f"deeprl: removed {stale.name}, left by {killed} that was killed", flush=True)
         self.checkpointer = RunCheckpointer(
             checkpoint,
             directory=ckpt_dir,
             interval=cfg.interval_frames,
             keep_last=cfg.keep_last,
             optional=("replay_buffer", DIGESTS, FREE_SPACE),  # a checkpoint from before them still resumes
-            resume_path=newest_verified(ckpt_dir, "resume", reject=True) if self.resuming else None,
+            resume_path=newest_verified(ckpt_dir, "resume", reject=True, load_unverified=self.trust.unverified)
+            if self.resuming else None,
         )
         if self.resuming:
             self.checkpointer.restore()
@@ -572,7 +649,7 @@ class Run:
         except OSError as err:  # a file write that found the disk full: the same, the rotation is as it was
             if err.errno != errno.ENOSPC:
                 raise
-            raise NoSpace(self.dir / CHECKPOINT_DIR) from None
+            raise NoSpace(self.dir) from None
 
     # ---- summary ----------------------------------------------------------------------------
     def wall_seconds(self) -> float:

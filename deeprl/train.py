@@ -13,6 +13,7 @@ from __future__ import annotations
 import contextlib
 import functools
 import io
+import logging
 import os
 import signal
 import sys
@@ -22,11 +23,13 @@ from pathlib import Path
 from typing import Iterable
 
 from omegaconf import DictConfig, OmegaConf, open_dict
+from omegaconf.errors import OmegaConfBaseException
 
 from deeprl.config import CONFIG_DIR, GROUPS, ConfigError, apply_threads, error_line, load_run_config
-from deeprl.config.composition import compose, default_network, one_line, register_configs
-from deeprl.config.files import LOG_FILE, check_run_dir
+from deeprl.config.composition import check_overrides, compose, default_network, one_line, register_configs
+from deeprl.config.files import CHECKPOINT_DIR, CONFIG_FILE, LOG_FILE, Trust, check_run_dir
 from deeprl.config.validation import algorithm, validate
+from deeprl.signals import Signalled, raising_on_signals
 
 
 def _split(item: str) -> tuple[str, str]:
@@ -34,14 +37,16 @@ def _split(item: str) -> tuple[str, str]:
     return key.lstrip("+~"), value
 
 
-def resume_config(run_dir: str, overrides: Iterable[str], composed: DictConfig) -> DictConfig:
+def resume_config(run_dir: str, overrides: Iterable[str], composed: DictConfig, trust: Trust = Trust(),
+                  networks_given: bool = False) -> DictConfig:
     """The saved config of ``run_dir`` with this command's value overrides applied on top.
 
     Group choices (algo=, env=, ...) cannot change on resume; value overrides (e.g. a larger
     ``total_frames``) can. ``composed`` is this command's freshly composed config, which holds
-    the override values already parsed to their types.
+    the override values already parsed to their types. The saved config runs only the code deeprl
+    ships unless ``trust.run_code`` (:func:`deeprl.config.files.check_run_code`).
     """
-    cfg = load_run_config(run_dir)
+    cfg = load_run_config(run_dir, trust_run_code=trust.run_code, networks_given=networks_given)
     with open_dict(cfg):
         cfg.setdefault("threads", "auto")  # a run from before the threads key
     for item in overrides:
@@ -73,10 +78,16 @@ def _plain(value):
     return OmegaConf.to_object(value) if OmegaConf.is_config(value) else value
 
 
-def resolve_config(overrides: list[str]) -> DictConfig:
+def resolve_config(overrides: list[str], trust: Trust = Trust(), networks_given: bool = False) -> DictConfig:
     """Compose, apply resume, validate. Raises ConfigError with a one-line message."""
     composed = compose([o for o in overrides if not _split(o)[0].startswith("hydra.")])
-    cfg = resume_config(composed.resume, overrides, composed) if composed.resume else composed
+    if "resume" in dict(map(_split, overrides)) and not composed.resume:  # resume= (empty) is no run to continue
+        raise ConfigError("resume: expected a run directory, got ''")
+    cfg = resume_config(composed.resume, overrides, composed, trust, networks_given) if composed.resume else composed
+    try:
+        OmegaConf.to_container(cfg, resolve=True)  # an interpolation that fails (${oc.env:UNSET}) fails here, once
+    except OmegaConfBaseException as err:
+        raise ConfigError(f"{err.full_key}: cannot resolve its value ({one_line(err)})") from None
     validate(cfg)
     return cfg
 
@@ -86,8 +97,10 @@ def default_run_dir(cfg: DictConfig) -> Path:
     return Path("runs") / f"{cfg.algo.name}-{cfg.env.name}" / f"{stamp}-s{cfg.seed}"
 
 
-def run_training(cfg: DictConfig, run_dir: str | Path, network=None, command: str | None = None) -> dict:
-    """Train ``cfg.algo`` in ``run_dir``; returns the summary dict (also in summary.json).
+def run_training(cfg: DictConfig, run_dir: str | Path, network=None, command: str | None = None,
+                 trust: Trust = Trust()) -> dict:
+    """Train ``cfg.algo`` in ``run_dir``; returns the summary dict (also in summary.json). ``trust``
+    is what the user's flags let a resumed run's directory do (a checkpoint without digests).
 
     The envs and the algorithm's modules are built before the run directory is touched: a network
     that does not fit the env is refused in one line and leaves nothing behind."""
@@ -107,7 +120,7 @@ def run_training(cfg: DictConfig, run_dir: str | Path, network=None, command: st
     except BaseException:
         print(notes.getvalue(), end="", flush=True)
         raise
-    run = Run(cfg, run_dir)
+    run = Run(cfg, run_dir, trust)
     with contextlib.closing(run), run.printing_to_log():
         print(
             f"deeprl: {cfg.algo.name} on {cfg.env.name}, seed {cfg.seed}, {algo.budget(cfg)}, "
@@ -122,10 +135,10 @@ def run_training(cfg: DictConfig, run_dir: str | Path, network=None, command: st
         if algo.family == "tabular":  # seconds long; most have no batch boundary to stop at
             summary = agent.learn(run, env, eval_env)
         else:
-            from torchrl.checkpoint import StopOnSignal
+            from deeprl.run import StopAtBatchEnd
 
             # The first SIGINT/SIGTERM asks the loop to finish its batch and checkpoint; a second one interrupts.
-            with StopOnSignal() as run.stop:
+            with StopAtBatchEnd() as run.stop:
                 summary = train(agent, run, env, eval_env)
         print(f"run directory: {run.dir}")
         print(
@@ -144,49 +157,76 @@ def fail(err: Exception | str, status: int = 2) -> None:
     sys.exit(status)
 
 
-def _hydra_app() -> None:
+def _hydra_app(trust: Trust = Trust()) -> None:
     import hydra
-    from hydra.core.hydra_config import HydraConfig
 
     register_configs()  # the dataclass-defined groups' options, before Hydra composes
 
     @hydra.main(config_path=str(CONFIG_DIR), config_name="config", version_base="1.3")
     def app(cfg: DictConfig) -> None:
-        from hydra.types import RunMode
+        from hydra.core.hydra_config import HydraConfig
 
-        from deeprl.checkpoints import NoSpace
-        from deeprl.run import Diverged, Interrupted, WorkerDied
-
-        hc = HydraConfig.get()
-        run_dir = Path(hc.runtime.output_dir)
-        # in a sweep, a run that fails fails alone: its line is printed and counted, the sweep goes on
-        stop = fail if hc.mode != RunMode.MULTIRUN else functools.partial(_record_failure, str(run_dir))
+        run_dir = Path(HydraConfig.get().runtime.output_dir)
         try:
-            if cfg.resume:
-                cfg = resume_config(cfg.resume, list(hc.overrides.task), cfg)
-            run_training(cfg, run_dir, command=" ".join(["python -m deeprl.train", *hc.overrides.task]))
-            _record(str(run_dir), 0)
-        except ConfigError as err:
-            _remove_made_dirs(run_dir)  # Hydra made the directory; a refused run leaves nothing behind
-            stop(err)
-        except Diverged as err:
-            stop(err, status=3)
-        except NoSpace as err:
-            stop(err, status=4)
-        except WorkerDied as err:
-            stop(err, status=5)
-        except Interrupted as err:  # a signal stops the whole sweep
-            print(f"deeprl: {err}", file=sys.stderr, flush=True)
-            sys.exit(128 + getattr(signal, err.signal_name))  # the shell's convention: 130 SIGINT, 143 SIGTERM
-        except Exception as err:
-            log = run_dir / LOG_FILE
-            if not log.is_file():  # before the run directory was taken (building the envs): Python's traceback
-                _remove_made_dirs(run_dir)
-                raise
-            # the run's Run wrote the traceback into train.log and the crash into summary.json
-            stop(f"the run crashed ({error_line(err)}); the traceback is in {log}", status=1)
+            _run_job(cfg, run_dir, trust)
+        except Signalled as err:  # no batch to finish: before the loop (torch's imports too), a tabular run, twice
+            _remove_made_dirs(run_dir)  # what Hydra made, while still empty
+            print(f"deeprl: {interrupted_at_once(err, run_dir)}", file=sys.stderr, flush=True)
+            # torch stopped mid-import never quiets its loggers: its exit hook's INFO lines would reach Hydra's log
+            logging.getLogger("torch").setLevel(logging.WARNING)
+            sys.exit(err.status)
 
     app()
+
+
+def _run_job(cfg: DictConfig, run_dir: Path, trust: Trust) -> None:
+    """One run of Hydra's app (a sweep runs several): train, and end any way but success in one line."""
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
+
+    from deeprl.checkpoints import NoSpace
+    from deeprl.run import Diverged, Interrupted, WorkerDied
+
+    hc = HydraConfig.get()
+    # in a sweep, a run that fails fails alone: its line is printed and counted, the sweep goes on
+    stop = fail if hc.mode != RunMode.MULTIRUN else functools.partial(_record_failure, str(run_dir))
+    try:
+        if cfg.resume:
+            cfg = resume_config(cfg.resume, list(hc.overrides.task), cfg, trust)
+        run_training(cfg, run_dir, command=" ".join(["python -m deeprl.train", *hc.overrides.task]), trust=trust)
+        _record(str(run_dir), 0)
+    except ConfigError as err:
+        _remove_made_dirs(run_dir)  # Hydra made the directory; a refused run leaves nothing behind
+        stop(err)
+    except Diverged as err:
+        stop(err, status=3)
+    except NoSpace as err:
+        _remove_made_dirs(run_dir)  # a run that could not start on a full disk: what Hydra made, while empty
+        stop(err, status=4)
+    except WorkerDied as err:
+        stop(err, status=5)
+    except Interrupted as err:  # a signal stops the whole sweep
+        print(f"deeprl: {err}", file=sys.stderr, flush=True)
+        sys.exit(128 + getattr(signal, err.signal_name))  # the shell's convention: 130 SIGINT, 143 SIGTERM
+    except Exception as err:
+        log = run_dir / LOG_FILE
+        if not log.is_file():  # before the run directory was taken (building the envs): Python's traceback
+            _remove_made_dirs(run_dir)
+            raise
+        # the run's Run wrote the traceback into train.log and the crash into summary.json
+        stop(f"the run crashed ({error_line(err)}); the traceback is in {log}", status=1)
+
+
+def interrupted_at_once(err: Signalled, run_dir: Path) -> str:
+    """What a signal that stopped the run at once (no batch to finish) left in ``run_dir``."""
+    how = f"interrupted ({err})"
+    if any((run_dir / CHECKPOINT_DIR).glob("checkpoint-*")):
+        when = "before this batch's checkpoint" if err.twice else "before training went on"
+        return f"{how} {when}; resume from its last checkpoint with: python -m deeprl.train resume={run_dir}"
+    if (run_dir / CONFIG_FILE).is_file():
+        return (f"{how} before the run's first checkpoint: nothing to resume; the same command starts it over "
+                f"in {run_dir}")
+    return f"{how} before the run began; nothing was written"
 
 
 # hydra/launcher=<name> -> (the Hydra plugin's module, the deeprl extra that installs it)
@@ -229,7 +269,7 @@ def _record_failure(run_dir: str, err: Exception | str, status: int = 2) -> None
     _record(run_dir, status)
 
 
-def _sweep(flags: list[str], overrides: list[str]) -> None:
+def _sweep(flags: list[str], overrides: list[str], trust: Trust) -> None:
     """Run a sweep; exit with the number of its runs that failed (0: all finished), after one line
     naming them."""
     with tempfile.TemporaryDirectory() as tmp:
@@ -237,7 +277,7 @@ def _sweep(flags: list[str], overrides: list[str]) -> None:
         os.environ[SWEEP_STATUS] = str(status)
         sys.argv = [sys.argv[0], *flags, *overrides]
         try:
-            _hydra_app()
+            _hydra_app(trust)
         finally:
             del os.environ[SWEEP_STATUS]
         lines = status.read_text().splitlines() if status.exists() else []
@@ -248,25 +288,40 @@ def _sweep(flags: list[str], overrides: list[str]) -> None:
 
 
 def main(argv: list[str] | None = None) -> None:
+    with raising_on_signals():  # before torch is imported: a signal from here on is one line
+        try:
+            _main(argv)
+        except Signalled as err:  # before Hydra's app made the run directory
+            print(f"deeprl: interrupted ({err}) before the run began; nothing was written", file=sys.stderr, flush=True)
+            sys.exit(err.status)
+
+
+def _main(argv: list[str] | None) -> None:
     argv = list(sys.argv[1:] if argv is None else argv)
+    trust, argv = Trust.from_argv(argv)
     flags, overrides = _split_argv(argv)
+    _check_flags(flags)
     if any(_split(o) == ("hydra/sweeper", "optuna") for o in overrides):
         fail(ConfigError("hydra/sweeper: Hydra's Optuna sweeper pins optuna<3, which conflicts with deeprl's "
                          "dependencies; run python -m deeprl.tune with the same keys (it reads configs/sweep/<algo>-<env>.yaml)"))
     _check_launcher(overrides)
+    try:
+        check_overrides(overrides, once=True)  # the hydra.* ones too, which compose() does not see
+    except ConfigError as err:
+        fail(err)
     overrides = default_network(overrides)  # the same composition Hydra's app sees
     if not ANSWERS_ITSELF & set(flags):  # --help and the like print and exit; everything else is validated
         multirun = bool({"-m", "--multirun"} & set(flags))
         try:
             for point in sweep_points(overrides) if multirun else [overrides]:
-                cfg = resolve_config(point)
+                cfg = resolve_config(point, trust)
         except ConfigError as err:
             fail(err)
         if multirun and {"--cfg", "-c"} & set(flags):  # Hydra takes one of -m and --cfg: every value was validated
             flags = [f for f in flags if f not in ("-m", "--multirun")]  # above; show the sweep's first run's config
             overrides, multirun = sweep_points(overrides)[0], False
         if multirun:
-            return _sweep(flags, overrides)
+            return _sweep(flags, overrides, trust)
         asked = [value for key, value in map(_split, overrides) if key == "hydra.run.dir"]
         run_dir = asked[-1] if asked else str(cfg.resume or default_run_dir(cfg))  # resume: the same directory
         if not asked:
@@ -278,7 +333,7 @@ def main(argv: list[str] | None = None) -> None:
                 fail(err)
             _MADE_DIRS[:] = _missing_dirs(Path(run_dir))
     sys.argv = [sys.argv[0], *flags, *overrides]
-    _hydra_app()
+    _hydra_app(trust)
 
 
 # The run directory and those of its parents that did not exist before this command (deepest first):
@@ -308,6 +363,27 @@ def _remove_made_dirs(run_dir: Path) -> None:
 VALUE_FLAGS = {"--cfg", "-c", "--package", "-p", "--config-path", "-cp", "--config-name", "-cn", "--config-dir", "-cd",
                "--experimental-rerun"}
 ANSWERS_ITSELF = {"--help", "-h", "--hydra-help", "--version", "--info", "-i", "--shell-completion", "-sc"}
+
+
+RUN_FLAGS = {"-m", "--multirun", "-r", "--run", "--resolve"}
+CFG_VALUES = ("job", "hydra", "all")
+
+
+def _check_flags(flags: list[str]) -> None:
+    """Hydra's flags that deeprl refuses, or that Hydra would answer with its usage block: one line each."""
+    known = VALUE_FLAGS | ANSWERS_ITSELF | RUN_FLAGS
+    args = iter(flags)
+    for flag in args:
+        value = next(args, "") if flag in VALUE_FLAGS else None
+        if flag == "--experimental-rerun":
+            fail(ConfigError("--experimental-rerun: refused: Hydra unpickles the file it is given, which can run any "
+                             "code; continue a run with resume=<run dir>, or repeat the command its train.log records"))
+        if flag in ("--cfg", "-c") and value not in CFG_VALUES:
+            fail(ConfigError(f"{flag}: expected one of {', '.join(CFG_VALUES)}, got {value!r}"))
+        if flag not in known:
+            shown = sorted(f for f in known | set(Trust.FLAGS) if f.startswith("--") and f != "--experimental-rerun")
+            fail(ConfigError(f"{flag}: not a flag of python -m deeprl.train (expected key=value overrides or one of "
+                             f"{', '.join(shown)})"))
 
 
 def _split_argv(argv: list[str]) -> tuple[list[str], list[str]]:

@@ -99,8 +99,29 @@ def default_network(overrides: list[str]) -> list[str]:
     return overrides
 
 
+def check_overrides(overrides: list[str], once: bool = False) -> None:
+    """Each override parses (Hydra's grammar error names no key) and, with ``once`` (a command line,
+    where a key typed twice is a slip: Hydra would silently keep the last value), names its key once.
+    A program's override list (``deeprl.learn``) is built by concatenation: there the last one wins."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    parser, seen = OverridesParser.create(), {}
+    for item in overrides:
+        key, _, value = item.partition("=")
+        try:
+            parser.parse_override(item)
+        except Exception:  # Hydra's OverrideParseException: "no viable alternative at input ..."
+            raise ConfigError(f"{key.lstrip('+~') or item}: cannot parse {value!r} as a value (lists are written [1,2], "
+                              "strings with special characters quoted)") from None
+        name = key.lstrip("+~")
+        if once and name in seen:
+            raise ConfigError(f"{name}: given twice ({seen[name]!r}, then {value!r}); give it once")
+        seen[name] = value
+
+
 def compose(overrides: list[str]) -> DictConfig:
     """Compose ``configs/config.yaml`` with command-line style ``overrides`` (no ``hydra.*`` keys)."""
+    check_overrides(overrides)
     _check_group_choices(overrides)
     overrides = default_network(list(overrides))
     register_configs()

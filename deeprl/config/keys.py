@@ -35,9 +35,9 @@ class Rule:
                 "float_or_null": "a number or null", "int_or_auto": "auto or an integer", "any": "a value"}[self.kind]
         if self.low is not None and self.high is not None:
             left = "(" if self.low_open else "["
-            return f"{what} in {left}{self.low:g}, {self.high:g}]"
+            return f"{what} in {left}{_bound(self.low)}, {_bound(self.high)}]"
         if self.low is not None:
-            return f"{what} {'>' if self.low_open else '>='} {self.low:g}"
+            return f"{what} {'>' if self.low_open else '>='} {_bound(self.low)}"
         return what
 
     def ok(self, value: Any) -> bool:
@@ -69,6 +69,11 @@ def _is_int(value: Any) -> bool:
 def _is_finite_number(value: Any) -> bool:
     # nan passes every comparison and inf every lower bound: neither is a setting
     return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _bound(value: float) -> str:
+    """A range's end as written: whole numbers in full (2147483647, not 2.14748e+09)."""
+    return str(int(value)) if float(value).is_integer() else f"{value:g}"
 
 
 def INT(low=None, high=None, low_open=False):

@@ -12,7 +12,8 @@ from deeprl.config.keys import BOOL, CHOICE, FLOAT, INT, Rule, key
 class EvalKeys:
     episodes: int = key(20, INT(1), "greedy episodes on a separate env instance")
     interval_frames: int = key(10_000, INT(1), "frames between periodic evaluations")
-    seed_offset: int = key(1_000_000, INT(0), "eval env seed = seed + seed_offset, away from the training env's seeds")
+    # at most 2**30, so that seed + seed_offset + the copy's index stays below NumPy's 2**32
+    seed_offset: int = key(1_000_000, INT(0, 2**30), "eval env seed = seed + seed_offset, away from the training env's seeds")
     stop_on_solve: bool = key(False, BOOL, "stop training once a periodic evaluation reaches env.solved_return")
     video: bool = key(True, BOOL, "eval/video (and videos/*.gif): one evaluation episode, for pixel envs and CartPole")
     video_every: int = key(5, INT(0), "... at the end of a run and every this many evaluations (0: only at the end)")
@@ -46,7 +47,8 @@ class RayKeys:
 
 @dataclass
 class RunKeys:
-    seed: int = key(0, INT(0), "drives torch, numpy, random, the envs and their action spaces")
+    # below 2**31: NumPy takes seeds below 2**32, and each env copy and evaluation episode adds to it
+    seed: int = key(0, INT(0, 2**31 - 1), "drives torch, numpy, random, the envs and their action spaces")
     device: str = key("cpu", CHOICE("cpu", "cuda", "auto"), "cpu | cuda | auto (cuda when available)")
     threads: int | str = key("auto", Rule("int_or_auto", 1),
                              "torch's intra-op threads: auto (1 per run; README \"Threads\") or a number")

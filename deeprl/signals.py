@@ -1,0 +1,48 @@
+"""SIGINT and SIGTERM outside the training loop's batches: one line and the shell's exit status.
+
+Inside a deep agent's loop, TorchRL's ``StopOnSignal`` turns the first signal into a request that
+the loop answers at its batch's end, with a checkpoint (``deeprl.run.Session.end_batch``). Before
+the loop (imports, building the envs, restoring a checkpoint: half of a short run's wall-clock),
+in a tabular run, and on a second signal, there is no batch to finish: the signal raises
+:class:`Signalled` at once, and ``deeprl.train`` says which in one line. Python's defaults would be
+a silent death for SIGTERM and a ``KeyboardInterrupt`` traceback for SIGINT. This module imports
+nothing heavy, so ``deeprl.train`` installs the handlers before torch is imported.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import signal
+
+SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+class Signalled(BaseException):
+    """SIGINT or SIGTERM where no batch could finish first. A BaseException, as KeyboardInterrupt
+    is: ``except Exception`` (a crash being recorded) lets it through."""
+
+    def __init__(self, signal_name: str, twice: bool = False):
+        super().__init__(f"{signal_name}{' twice' if twice else ''}")
+        self.signal_name, self.twice = signal_name, twice
+
+    @property
+    def status(self) -> int:
+        return 128 + getattr(signal, self.signal_name)  # the shell's convention: 130 SIGINT, 143 SIGTERM
+
+
+def _raise(number: int, frame) -> None:
+    raise Signalled(signal.Signals(number).name)
+
+
+@contextlib.contextmanager
+def raising_on_signals():
+    """While inside, SIGINT and SIGTERM raise :class:`Signalled`; the previous handlers after."""
+    previous = {number: signal.signal(number, _raise) for number in SIGNALS}
+    try:
+        yield
+    finally:
+        for number, handler in previous.items():
+            signal.signal(number, handler)
+
+
+__all__ = ["SIGNALS", "Signalled", "raising_on_signals"]
