@@ -197,6 +197,19 @@ def verification_failure(path: Path, load_unverified: bool = False) -> str | Non
     missing = sorted(listed - set(digests))
     if missing:
         return f"{missing[0]} is in the manifest but has no digest"
+    mismatch = _mismatch(components, digests)
+    if mismatch:
+        return mismatch
+    digests_dir = (path / record["path"]).relative_to(components).as_posix()
+    for file in sorted(components.rglob("*")):
+        name = file.relative_to(components).as_posix()
+        if (file.is_file() or file.is_symlink()) and name not in digests and not name.startswith(digests_dir + "/"):
+            return f"{name} is not in the file digests (added after the checkpoint was written)"
+    return _code_in(components, [components / name for name in digests])
+
+
+def _mismatch(components: Path, digests: dict) -> str | None:
+    """The first file whose size or SHA-256 is not the one recorded when it was written."""
     for name, want in digests.items():
         file = components / name
         if not file.is_file():
@@ -206,12 +219,7 @@ def verification_failure(path: Path, load_unverified: bool = False) -> str | Non
             return f"{name} has {size} bytes, {want['size']} were written"
         if _sha256(file) != want["sha256"]:
             return f"{name} does not match the SHA-256 recorded when it was written"
-    digests_dir = (path / record["path"]).relative_to(components).as_posix()
-    for file in sorted(components.rglob("*")):
-        name = file.relative_to(components).as_posix()
-        if (file.is_file() or file.is_symlink()) and name not in digests and not name.startswith(digests_dir + "/"):
-            return f"{name} is not in the file digests (added after the checkpoint was written)"
-    return _code_in(components, [components / name for name in digests])
+    return None
 
 
 def _code_in(components: Path, files: list[Path]) -> str | None:

@@ -27,11 +27,21 @@ from tensordict import TensorDictBase
 from torchrl.checkpoint import Checkpoint, GlobalRNGState, RunCheckpointer, StopOnSignal
 from torchrl.envs import EnvBase, ExplorationType, set_exploration_type
 
-from deeprl.checkpoints import (DIGESTS, FREE_SPACE, NoSpace, add_file_digests, is_disk_full, newest_verified,
-                                remove_stale_staging)
+from deeprl.checkpoints import DIGESTS, FREE_SPACE, NoSpace, add_file_digests, is_disk_full, newest_verified, remove_stale_staging
 from deeprl.config import CONFIG_FILE, ConfigError, error_line, resolve_device
-from deeprl.config.files import (CHECKPOINT_DIR, LOCK_FILE, LOG_FILE, SUMMARY_FILE, VIDEO_DIR, Trust, check_no_links,
-                                 check_run_dir, clear_stopped_run, in_use, stopped_before_first_checkpoint)
+from deeprl.config.files import (
+    CHECKPOINT_DIR,
+    LOCK_FILE,
+    LOG_FILE,
+    SUMMARY_FILE,
+    VIDEO_DIR,
+    Trust,
+    check_no_links,
+    check_run_dir,
+    clear_stopped_run,
+    in_use,
+    stopped_before_first_checkpoint,
+)
 from deeprl.envs import ENVS, env_kwargs, make_env, share_observation_statistics
 from deeprl.loggers import RunLogger, open_logger
 from deeprl.signals import Signalled

@@ -296,11 +296,8 @@ def main(argv: list[str] | None = None) -> None:
             sys.exit(err.status)
 
 
-def _main(argv: list[str] | None) -> None:
-    argv = list(sys.argv[1:] if argv is None else argv)
-    trust, argv = Trust.from_argv(argv)
-    flags, overrides = _split_argv(argv)
-    _check_flags(flags)
+def _check_command_line(overrides: list[str]) -> None:
+    """What the command line gets wrong before any config is composed: one line each."""
     if any(_split(o) == ("hydra/sweeper", "optuna") for o in overrides):
         fail(ConfigError("hydra/sweeper: Hydra's Optuna sweeper pins optuna<3, which conflicts with deeprl's "
                          "dependencies; run python -m deeprl.tune with the same keys (it reads configs/sweep/<algo>-<env>.yaml)"))
@@ -309,6 +306,14 @@ def _main(argv: list[str] | None) -> None:
         check_overrides(overrides, once=True)  # the hydra.* ones too, which compose() does not see
     except ConfigError as err:
         fail(err)
+
+
+def _main(argv: list[str] | None) -> None:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    trust, argv = Trust.from_argv(argv)
+    flags, overrides = _split_argv(argv)
+    _check_flags(flags)
+    _check_command_line(overrides)
     overrides = default_network(overrides)  # the same composition Hydra's app sees
     if not ANSWERS_ITSELF & set(flags):  # --help and the like print and exit; everything else is validated
         multirun = bool({"-m", "--multirun"} & set(flags))

@@ -37,7 +37,7 @@ TINY = [
 ]
 
 
-def tiny(*overrides: str, base: list[str] = TINY) -> list[str]:
+def tiny_with(*overrides: str, base: list[str] = TINY) -> list[str]:
     """``base`` with ``overrides`` in place of its values of the same keys (the CLI refuses a key given twice)."""
     keys = {o.split("=", 1)[0] for o in overrides}
     return [o for o in base if o.split("=", 1)[0] not in keys] + list(overrides)

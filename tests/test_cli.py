@@ -4,7 +4,7 @@ import re
 
 import pytest
 import yaml
-from conftest import TINY, read_summary, run_cli, scalars, tiny
+from conftest import TINY, read_summary, run_cli, scalars, tiny_with
 
 from deeprl.config import ConfigError
 from deeprl.train import resolve_config
@@ -214,7 +214,7 @@ def test_a_network_refused_at_build_time_leaves_no_directory_behind(tmp_path):
 
 def test_resume_of_a_solved_run_trains_on_and_keeps_its_first_solve(tmp_path):
     run_dir = tmp_path / "run"
-    solve_early = tiny("eval.stop_on_solve=true", "env.solved_return=1")  # any greedy policy solves
+    solve_early = tiny_with("eval.stop_on_solve=true", "env.solved_return=1")  # any greedy policy solves
     proc = run_cli("deeprl.train", f"hydra.run.dir={run_dir}", *solve_early)
     assert proc.returncode == 0, proc.stderr
     assert "deeprl: solved at 256 frames" in proc.stdout

@@ -7,14 +7,14 @@ import subprocess
 import sys
 import time
 
-from conftest import REPO, TINY, read_summary, run_cli, tiny
+from conftest import REPO, TINY, read_summary, run_cli, tiny_with
 
 
 def test_a_second_run_on_a_busy_directory_refuses_and_a_killed_runs_successor_takes_over(tmp_path):
     run_dir = tmp_path / "run"
     env = {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONPATH": f"{REPO}:{REPO / 'tests'}"}
     first = subprocess.Popen([sys.executable, "-m", "deeprl.train", f"hydra.run.dir={run_dir}",
-                              *tiny("total_frames=1000000")], cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                              *tiny_with("total_frames=1000000")], cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         deadline = time.monotonic() + 120
         while not list((run_dir / "checkpoints").glob("checkpoint-*")) and time.monotonic() < deadline:

@@ -10,7 +10,7 @@ import sys
 import time
 
 import pytest
-from conftest import REPO, TINY, read_summary, run_cli, scalars, tiny
+from conftest import REPO, read_summary, run_cli, scalars, tiny_with
 
 
 @pytest.mark.parametrize("sig, status", [(signal.SIGTERM, 143), (signal.SIGINT, 130)], ids=["SIGTERM", "SIGINT"])
@@ -18,7 +18,7 @@ def test_a_signal_saves_a_checkpoint_and_exits_with_its_status(tmp_path, sig, st
     run_dir = tmp_path / "run"
     env = {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONPATH": f"{REPO}:{REPO / 'tests'}"}
     proc = subprocess.Popen(
-        [sys.executable, "-m", "deeprl.train", f"hydra.run.dir={run_dir}", *tiny("total_frames=1000000")],
+        [sys.executable, "-m", "deeprl.train", f"hydra.run.dir={run_dir}", *tiny_with("total_frames=1000000")],
         cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )
     deadline = time.monotonic() + 120
