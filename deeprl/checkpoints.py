@@ -37,7 +37,7 @@ import torch
 from torchrl.checkpoint import Checkpoint, CheckpointAdapter, CheckpointError
 
 from deeprl.config import ConfigError
-from deeprl.config.files import CHECKPOINT_DIR
+from deeprl.config.files import CHECKPOINT_DIR, UNVERIFIED_FLAG
 
 DIGESTS = "zz_file_digests"  # sorts after every other component name, so it is saved last
 FREE_SPACE = "00_free_space"  # sorts before every other component name, so it is checked first
@@ -48,7 +48,6 @@ REJECTED = "rejected-"  # a checkpoint that failed verification on resume is ren
 # A checkpoint without its digests entry: from a build before them, or one whose entry was removed. It
 # can't be verified; it loads only when the user says so (``--load-unverified``), with a note.
 NO_DIGESTS = "no file digests (written before deeprl recorded them, or its entry was removed from the manifest)"
-UNVERIFIED_FLAG = "--load-unverified"
 PICKLES = (".pkl", ".pickle")  # tensordict's non-tensor leaves (other.pickle), TorchRL's prefetch.pkl
 
 
@@ -278,5 +277,5 @@ def remove_stale_staging(directory: Path) -> list[Path]:
     return stale
 
 
-__all__ = ["DIGESTS", "FREE_SPACE", "UNVERIFIED_FLAG", "FileDigests", "FreeSpaceCheck", "NoSpace", "checkpoint_bytes",
+__all__ = ["DIGESTS", "FREE_SPACE", "FileDigests", "FreeSpaceCheck", "NoSpace", "checkpoint_bytes",
            "add_file_digests", "is_disk_full", "newest_verified", "pickle_imports", "remove_stale_staging", "verification_failure"]

@@ -36,6 +36,7 @@ import contextlib
 import csv
 import json
 import logging
+import os
 import statistics
 import sys
 from dataclasses import dataclass, field
@@ -44,8 +45,10 @@ from typing import Any
 
 import numpy as np
 
-from deeprl.config import ConfigError, flat_keys
-from deeprl.config.files import run_dir_holder
+from deeprl.config import ConfigError, flat_keys, load_run_config
+from deeprl.config.arguments import OneLineParser
+from deeprl.config.files import SUMMARY_FILE, check_no_links, run_dir_holder
+from deeprl.config.keys import error_line
 from deeprl.config.loggers import CSV_DIR, TB_DIR
 
 IGNORED_KEYS = ("seed", "resume", "progress", "threads", "checkpoint.", "eval.video", "hydra.", "logger.")
@@ -79,16 +82,31 @@ def find_runs(dirs: list[Path]) -> list[RunRecord]:
             if run_dir in seen or not (run_dir / "train.log").is_file():
                 continue
             seen.add(run_dir)
+            # compare reads a run directory's files and runs none of its code: its config is only labels
+            loaded = load_run_config(run_dir, key="directories", trust_run_code=True)
             config = {k: tuple(v) if isinstance(v, list) else v  # hashable: groups are keyed by config
-                      for k, v in flat_keys(OmegaConf.to_container(OmegaConf.load(config_file), resolve=False)).items()}
-            summary_file = run_dir / "summary.json"
-            summary = json.loads(summary_file.read_text()) if summary_file.is_file() else None
+                      for k, v in flat_keys(OmegaConf.to_container(loaded, resolve=False)).items()}
+            summary = _read_summary(run_dir / SUMMARY_FILE)
             if summary is not None:
                 status = "crashed" if summary.get("crashed") else "diverged" if summary.get("diverged") else "finished"
             else:
                 status = "running" if run_dir_holder(run_dir) is not None else "crashed"
             runs.append(RunRecord(run_dir, config, summary, status))
     return runs
+
+
+def _read_summary(path: Path) -> dict | None:
+    """A run's ``summary.json``, None before it ends; one that is not a JSON object is refused."""
+    if not path.is_file():
+        return None
+    try:
+        summary = json.loads(path.read_text())
+    except (OSError, ValueError) as err:
+        raise ConfigError(f"directories: {path} is not a run's summary ({error_line(err)})") from None
+    if not isinstance(summary, dict):
+        raise ConfigError(f"directories: {path} is not a run's summary (expected a JSON object, "
+                          f"got {type(summary).__name__})")
+    return summary
 
 
 def _group_key(config: dict[str, Any]) -> tuple:
@@ -489,7 +507,11 @@ def write_outputs(out: Path, groups, runs, tag: str, stat: str, normalized: dict
     the references by env the scores were normalised with."""
     from torch.utils.tensorboard import SummaryWriter
 
+    if out.is_symlink():
+        raise ConfigError(f"--out: {out} is a symbolic link (to {os.readlink(out)}); deeprl.compare writes only into "
+                          "a directory of its own, never through a link: remove it or give --out")
     out.mkdir(parents=True, exist_ok=True)
+    check_no_links(out, "--out")  # its files are rewritten: none may lead elsewhere
     rows, probabilities = score_table(groups, normalized=bool(normalized)), improvement_probabilities(groups)
     for row in rows:
         row["normalized"] = bool(normalized)
@@ -550,8 +572,8 @@ def compare(dirs: list[Path], tag: str = "eval/episode_return", stat: str = "iqm
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(prog="python -m deeprl.compare", description=__doc__.split("\n\n")[0],
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = OneLineParser(prog="python -m deeprl.compare", description=__doc__.split("\n\n")[0],
+                           formatter_class=argparse.RawDescriptionHelpFormatter, label="deeprl.compare")
     parser.add_argument("dirs", nargs="*", type=Path, help="run or sweep directories (every run below them)")
     parser.add_argument("--latest", action="store_true", help="the newest sweep under multirun/")
     parser.add_argument("--tag", default="eval/episode_return", help="the TensorBoard scalar to draw")

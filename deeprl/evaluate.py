@@ -3,12 +3,13 @@ checkpoint greedily and print the mean return."""
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from deeprl.config import ConfigError, apply_threads, load_run_config, resolve_device
+from deeprl.config.arguments import OneLineParser, integer
+from deeprl.config.files import TRUST_FLAG, UNVERIFIED_FLAG
 from deeprl.config.validation import algorithm
 
 if TYPE_CHECKING:
@@ -54,18 +55,23 @@ def evaluate_run(run_dir: str | Path, episodes: int = 20, network=None, seed: in
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="python -m deeprl.evaluate",
         description="Replay a run's latest checkpoint greedily and print the mean return.",  # __doc__ is RST
     )
     parser.add_argument("run_dir", help="a run directory written by deeprl.train")
-    parser.add_argument("--episodes", type=int, default=20, help="greedy episodes (default 20)")
-    parser.add_argument("--seed", type=int, default=None, help="env seed (default: the run's eval seed)")
+    parser.add_argument("--episodes", type=integer(1), default=20, help="greedy episodes (default 20)")
+    parser.add_argument("--seed", type=integer(0, 2**31 - 1), default=None,
+                        help="env seed (default: the run's eval seed)")
+    parser.add_argument(TRUST_FLAG, action="store_true",
+                        help="build the networks the run's config names even when deeprl does not ship them "
+                             "(their code runs: only for a run directory you trust)")
+    parser.add_argument(UNVERIFIED_FLAG, action="store_true",
+                        help="load a checkpoint without file digests (written before deeprl recorded them)")
     args = parser.parse_args(argv)
     try:
-        if args.episodes < 1:  # one line, not argparse's usage block
-            raise ConfigError(f"--episodes: expected an integer >= 1, got {args.episodes}")
-        returns = evaluate_run(args.run_dir, args.episodes, seed=args.seed).double()
+        returns = evaluate_run(args.run_dir, args.episodes, seed=args.seed, trust_run_code=args.trust_run_code,
+                               load_unverified=args.load_unverified).double()
     except ConfigError as err:
         print(f"deeprl: error: {err}", file=sys.stderr)
         sys.exit(2)

@@ -31,7 +31,8 @@ from typing import Any
 from omegaconf import OmegaConf
 
 from deeprl.config import CONFIG_DIR, ConfigError
-from deeprl.config.keys import CHOICE, FLOAT, INT, Rule, key, key_rules, show_value
+from deeprl.config.files import check_no_links
+from deeprl.config.keys import CHOICE, FLOAT, INT, Rule, error_line, key, key_rules, show_value
 
 SWEEP_DIR = CONFIG_DIR / "sweep"
 # objective -> the study's direction: the final evaluation's mean return, or the wall-clock seconds or
@@ -101,7 +102,11 @@ def load_space(path: Path) -> dict[str, Any]:
         known = sorted(p.stem for p in SWEEP_DIR.glob("*.yaml"))
         raise ConfigError(f"tune.space: expected a search-space file, got {str(path)!r} (configs/sweep/ has: "
                           f"{', '.join(known) or 'none'})")
-    params = OmegaConf.to_container(OmegaConf.load(path)).get("params")
+    try:
+        loaded = OmegaConf.to_container(OmegaConf.load(path))
+    except Exception as err:  # YAML's and OmegaConf's errors are many lines
+        raise ConfigError(f"tune.space: {path} is not a search-space file ({error_line(err)})") from None
+    params = loaded.get("params") if isinstance(loaded, dict) else None
     if not isinstance(params, dict) or not params:
         raise ConfigError(f"tune.space: {path} has no 'params:' mapping of key: sweep")
     parser, space = OverridesParser.create(), {}
@@ -236,6 +241,8 @@ def tune(argv: list[str]) -> dict[str, Any]:
     space = load_space(space_path)
     check_space(space, overrides, space_path)
     out = Path(settings["dir"] or Path("runs") / "tune" / name)
+    if out.is_dir():  # the trials' run directories and the results are written, and rewritten, in it
+        check_no_links(out, "tune.dir")
     optuna.logging.set_verbosity(optuna.logging.WARNING)  # deeprl prints each trial's result itself
     # heartbeats and their retry callback are marked experimental since Optuna 2.8; they are what makes
     # a shared study survive a killed process, so they are used, without a warning on every start
@@ -302,6 +309,7 @@ def _report(objective: str):
 def write_results(study, out: Path, objective: str) -> dict[str, Any]:
     """``best.yaml`` (the best trial's keys, nested as a configs/tuned/ file) and ``trials.csv``."""
     out.mkdir(parents=True, exist_ok=True)
+    check_no_links(out, "tune.dir")  # again: a study can run for hours
     trials = study.get_trials(deepcopy=False)
     names = sorted({k for t in trials for k in t.params})
     with open(out / "trials.csv", "w", newline="") as handle:

@@ -117,6 +117,7 @@ def check_no_links(root: Path, key: str) -> None:
 # ``_target_`` is imported and called, Gymnasium imports the module of an ``env.id`` like
 # ``pkg:Env-v0``), so a loaded config runs only what deeprl ships unless the user trusts it.
 TRUST_FLAG = "--trust-run-code"
+UNVERIFIED_FLAG = "--load-unverified"  # a checkpoint without file digests (deeprl.checkpoints) loads only with it
 
 
 @dataclass(frozen=True)
@@ -128,7 +129,7 @@ class Trust:
     run_code: bool = False
     unverified: bool = False
 
-    FLAGS = {TRUST_FLAG: "run_code", "--load-unverified": "unverified"}
+    FLAGS = {TRUST_FLAG: "run_code", UNVERIFIED_FLAG: "unverified"}
 
     @classmethod
     def from_argv(cls, argv: list[str]) -> tuple["Trust", list[str]]:
