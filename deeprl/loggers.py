@@ -225,7 +225,7 @@ def write_hparams(directory: Path, keys: dict[str, Any], metrics: dict[str, floa
     from torch.utils.tensorboard import SummaryWriter
     from torch.utils.tensorboard.summary import hparams
 
-    check_no_links(directory.parent, "run directory")  # the run checked at its start; what it rewrites, again here
+    check_no_links(directory.parent.parent, "run directory")  # (tb/hparams/) checked at the start too; a run can be long
     if directory.is_dir():
         for stale in directory.iterdir():
             stale.unlink()

@@ -27,6 +27,7 @@ from omegaconf.errors import OmegaConfBaseException
 
 from deeprl.config import CONFIG_DIR, GROUPS, ConfigError, apply_threads, error_line, load_run_config
 from deeprl.config.composition import check_overrides, compose, default_network, one_line, register_configs
+from deeprl.config.devices import keep_local_ray_local
 from deeprl.config.files import CHECKPOINT_DIR, CONFIG_FILE, LOG_FILE, Trust, check_run_dir
 from deeprl.config.validation import algorithm, validate
 from deeprl.signals import Signalled, raising_on_signals
@@ -108,6 +109,7 @@ def run_training(cfg: DictConfig, run_dir: str | Path, network=None, command: st
     asked = cfg.threads
     with open_dict(cfg):
         cfg.threads = apply_threads(asked)  # before any torch work; config.yaml records the number used
+    keep_local_ray_local(cfg)  # before torchrl imports Ray
     from deeprl.loops import train
     from deeprl.run import Run
 

@@ -1,8 +1,10 @@
-"""Where a run computes: the torch device, the intra-op thread count, and the collector's policy
-acceleration (``compile``, ``cudagraphs``)."""
+"""Where a run computes: the torch device, the intra-op thread count, the collector's policy
+acceleration (``compile``, ``cudagraphs``), and which interface a Ray instance started for the run
+listens on."""
 
 from __future__ import annotations
 
+import os
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
@@ -40,3 +42,17 @@ def apply_threads(threads: int | str) -> int:
     n = resolve_threads(threads)
     torch.set_num_threads(n)
     return n
+
+
+# Ray reads this once, when it is imported: "0" makes the node's address the loopback one, so that an
+# instance started here (ray.address null) listens on 127.0.0.1 only. Ray 2.61's servers bind to the
+# node's address; its default on Linux is the primary interface, for clusters, and then every
+# server (GCS, raylet, workers) is reachable from the network.
+LOCAL_ONLY = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
+
+
+def keep_local_ray_local(cfg) -> None:
+    """Before torchrl (which imports Ray) is imported: a run that starts its own Ray instance keeps
+    it on 127.0.0.1 (:data:`LOCAL_ONLY`), unless the environment says otherwise."""
+    if cfg.collector.backend == "ray" and cfg.ray.address is None:
+        os.environ.setdefault(LOCAL_ONLY, "0")

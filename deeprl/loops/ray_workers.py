@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import functools
 import logging
+import os
 import socket
 import subprocess
 import sys
@@ -19,6 +20,7 @@ import sys
 from torchrl.collectors import Collector
 
 from deeprl.config import ConfigError
+from deeprl.config.devices import LOCAL_ONLY
 
 
 def connect_ray(ray_cfg) -> None:
@@ -33,6 +35,9 @@ def connect_ray(ray_cfg) -> None:
     address = ray_cfg.address
     if address is not None:
         check_head_answers(address, ray_cfg.connect_timeout)
+    elif os.environ.get(LOCAL_ONLY) != "0":
+        print(f"deeprl: note: the Ray instance started here listens on every interface ({LOCAL_ONLY} is not 0 "
+              "when Ray is imported); set it to 0 before importing torchrl to keep it on 127.0.0.1", flush=True)
     try:
         ray.init(address=address, include_dashboard=False, log_to_driver=False, logging_level=logging.WARNING)
     except (ConnectionError, RuntimeError, ray.exceptions.RayError) as err:
