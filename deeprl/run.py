@@ -15,6 +15,7 @@ import os
 import random
 import signal
 import sys
+import threading
 import time
 import traceback
 from pathlib import Path
@@ -460,13 +461,13 @@ def lock_run_dir(run_dir: Path):
     return handle
 
 
-def _writer(err: OSError, run_dir: Path) -> str:
-    """What wrote when ``err`` found the disk full: a file of the run directory, else the logger
-    (TensorBoard's event writer reports from its own thread, with no file name)."""
+def _writer(err: OSError, run_dir: Path, logger: str) -> str:
+    """What wrote when ``err`` found the disk full: a file of the run directory, else the run's
+    ``logger`` (TensorBoard's event writer reports from its own thread, with no file name)."""
     if err.filename:
         path = Path(err.filename)
         return str(path.relative_to(run_dir)) if path.is_relative_to(run_dir) else str(path)
-    return "logger"
+    return f"logger {logger}"
 
 
 class Run:
@@ -525,8 +526,16 @@ class Run:
     @contextlib.contextmanager
     def printing_to_log(self):
         """While inside, everything printed to stdout is also appended to ``train.log``."""
-        stdout = sys.stdout
+        stdout, thread_hook = sys.stdout, threading.excepthook
         sys.stdout = _Tee(stdout, self.log_file)
+
+        def quiet_when_disk_full(args) -> None:
+            # TensorBoard's event writer thread dies of a full disk with Python's traceback on stderr, and its
+            # SummaryWriter raises the same error in this thread at its next write: that one is the run's line
+            if not is_disk_full(args.exc_value):
+                thread_hook(args)
+
+        threading.excepthook = quiet_when_disk_full
         try:
             yield
         except (ConfigError, Diverged, Interrupted, NoSpace, WorkerDied) as err:  # the CLI prints it to stderr; the log keeps it too
@@ -539,7 +548,7 @@ class Run:
                 raise
             # another writer filled the disk: whatever write found it full (the logger's events, a figure, the
             # summary) stops the run as a checkpoint that does not fit does, its checkpoints as they were
-            full = NoSpace(self.dir, what=_writer(err, self.dir))
+            full = NoSpace(self.dir, what=_writer(err, self.dir, self.cfg.logger.name))
             with contextlib.suppress(OSError):
                 self.log_file.write(f"deeprl: error: {full}\n")
             raise full from None
@@ -551,7 +560,7 @@ class Run:
                 self.log_file.write(f"deeprl: interrupted ({err}) at once\n")
             raise
         finally:
-            sys.stdout = stdout
+            sys.stdout, threading.excepthook = stdout, thread_hook
             with contextlib.suppress(OSError):
                 self.log_file.flush()
 

@@ -1,4 +1,4 @@
-"""Networks that go wrong on purpose, for the divergence tests (importable as ``nan_networks``)."""
+"""Networks that go wrong on purpose (NaN, a crash, a signal, a full disk), for the tests (importable as ``nan_networks``)."""
 
 import torch
 from torch import nn
@@ -33,3 +33,66 @@ class RaisesAfter(nn.Module):
         if self.seen > self.calls:
             raise RuntimeError("a bug in the network\nits second line")
         return self.layer(obs.float())
+
+
+class SignalsAfter(nn.Module):
+    """A linear network that sends its own process ``signal`` ``times`` times on its ``calls + 1``-th
+    training-mode forward pass (``calls=-1``: when it is built, before the run takes its directory):
+    a SIGINT or SIGTERM that arrives at a chosen point of a run."""
+
+    def __init__(self, obs_shape, num_outputs, calls: int = 40, signal: str = "SIGTERM", times: int = 1):
+        import os
+        import signal as signals
+
+        super().__init__()
+        self.layer = nn.Linear(obs_shape[0], num_outputs)
+        self.calls, self.seen, self.times = calls, 0, times
+        self.send = lambda: os.kill(os.getpid(), getattr(signals, signal))
+        if calls < 0:
+            self.send()
+
+    def forward(self, obs):
+        self.seen += torch.is_grad_enabled()
+        if self.seen == self.calls + 1:
+            for _ in range(self.times):
+                self.send()
+        return self.layer(obs.float())
+
+
+class FillsDiskAfter(nn.Module):
+    """A linear network that, on its first training-mode forward pass after a checkpoint exists in
+    ``run_dir``, fills the filesystem of ``path`` with a file of zeros there: another program taking
+    the disk during a run."""
+
+    def __init__(self, obs_shape, num_outputs, run_dir: str = "", path: str = ""):
+        super().__init__()
+        self.layer = nn.Linear(obs_shape[0], num_outputs)
+        self.run_dir, self.path, self.filled = run_dir, path, False
+
+    def forward(self, obs):
+        from pathlib import Path
+
+        if torch.is_grad_enabled() and not self.filled and any(Path(self.run_dir, "checkpoints").glob("checkpoint-*")):
+            fill(self.path)
+            self.filled = True
+        return self.layer(obs.float())
+
+
+def fill(path) -> None:
+    """Write zeros to ``path`` until its filesystem has no room left."""
+    import errno
+
+    with open(path, "ab", buffering=0) as handle:
+        block = b"\0" * 65536
+        try:
+            while True:
+                handle.write(block)
+        except OSError as err:
+            if err.errno != errno.ENOSPC:
+                raise
+        for size in (4096, 512, 1):  # the last pages too
+            try:
+                while True:
+                    handle.write(b"\0" * size)
+            except OSError:
+                pass
