@@ -91,16 +91,71 @@ def test_staging_directories_left_by_killed_saves_are_removed_at_the_next_start(
     assert not stale.exists() and (run_dir / "checkpoints" / "checkpoint-000000000768").is_dir()
 
 
-def test_a_checkpoint_from_before_the_digests_loads_with_a_note(trained, tmp_path):
-    import json
+def test_a_pruning_left_by_a_kill_is_removed_at_the_next_start(trained, tmp_path):
+    run_dir = _copy(trained, tmp_path)
+    tombstone = run_dir / "checkpoints" / ".checkpoint-000000000128.delete-0123abcd"  # a whole checkpoint, renamed
+    shutil.copytree(run_dir / "checkpoints" / OLDER, tombstone)
+    proc = run_cli("deeprl.train", f"resume={run_dir}", "total_frames=768")
+    assert proc.returncode == 0, proc.stderr
+    assert "deeprl: removed .checkpoint-000000000128.delete-0123abcd, left by a pruning that was killed" in proc.stdout
+    assert not tombstone.exists()
+
+
+def test_a_file_the_digests_do_not_list_is_refused(trained, tmp_path):
+    import torch
 
     run_dir = _copy(trained, tmp_path)
-    newest = run_dir / "checkpoints" / NEWEST
-    manifest = json.loads((newest / "manifest.json").read_text())
+    older_dir = _copy(trained, tmp_path / "older")
+    shutil.rmtree(older_dir / "checkpoints" / NEWEST)
+    older = deeprl.evaluate_run(older_dir, episodes=3)
+    q_network = next((run_dir / "checkpoints" / NEWEST / "components").glob("*-q_network"))
+    # TorchRL loads a state.pt in place of the tensors beside it (the weights an evaluation went from 305 to 8.5 with)
+    torch.save({"planted": torch.zeros(1)}, q_network / "state.pt")
+    proc = run_cli("deeprl.evaluate", str(run_dir), "--episodes", "3")
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.splitlines()[0] == (f"deeprl: skipped {NEWEST}: {q_network.name}/state.pt is not in the file "
+                                           "digests (added after the checkpoint was written)")
+    assert proc.stdout.splitlines()[1].endswith(f"mean return {older.double().mean():.2f} ± "
+                                                f"{older.double().std(unbiased=False):.2f} over 3 greedy episodes "
+                                                f"(min {older.min():.2f}, max {older.max():.2f})")
+
+
+def _drop_digests(checkpoint):
+    import json
+
+    manifest = json.loads((checkpoint / "manifest.json").read_text())
     record = manifest["components"].pop("zz_file_digests")
-    shutil.rmtree(newest / record["path"])
-    (newest / "manifest.json").write_text(json.dumps(manifest))
+    shutil.rmtree(checkpoint / record["path"])
+    (checkpoint / "manifest.json").write_text(json.dumps(manifest))
+
+
+def test_a_checkpoint_without_digests_is_damage_unless_the_user_loads_it_unverified(trained, tmp_path):
+    run_dir = _copy(trained, tmp_path)
+    _drop_digests(run_dir / "checkpoints" / NEWEST)
+    _flip(next((run_dir / "checkpoints" / NEWEST / "components").glob("*q_network/state/*.memmap")))  # unseen damage
     proc = run_cli("deeprl.evaluate", str(run_dir), "--episodes", "2")
     assert proc.returncode == 0, proc.stderr
-    assert proc.stdout.startswith(f"deeprl: note: {NEWEST} has no file digests (written before deeprl recorded them); "
-                                  "loading it unverified\n")
+    assert proc.stdout.splitlines()[0] == (f"deeprl: skipped {NEWEST}: no file digests (written before deeprl recorded "
+                                           "them, or its entry was removed from the manifest)")
+    resumed = run_cli("deeprl.train", f"resume={run_dir}", "total_frames=768")
+    assert resumed.returncode == 0 and f"resumed {run_dir} at 256 frames" in resumed.stdout, resumed.stderr
+
+
+def test_a_checkpoint_from_before_the_digests_loads_with_the_flag_and_a_note(trained, tmp_path):
+    run_dir = _copy(trained, tmp_path)
+    for checkpoint in (run_dir / "checkpoints").glob("checkpoint-*"):
+        _drop_digests(checkpoint)
+    proc = run_cli("deeprl.evaluate", str(run_dir), "--episodes", "2")
+    assert proc.returncode == 2
+    assert proc.stderr == (f"deeprl: error: run_dir: no checkpoint under {run_dir / 'checkpoints'} verifies ({NEWEST}: "
+                           "no file digests (written before deeprl recorded them, or its entry was removed from the "
+                           f"manifest); {OLDER}: no file digests (written before deeprl recorded them, or its entry was "
+                           "removed from the manifest)); load one without digests only if you trust it: "
+                           "--load-unverified\n")
+    proc = run_cli("deeprl.evaluate", str(run_dir), "--episodes", "2", "--load-unverified")
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.startswith(f"deeprl: note: {NEWEST} has no file digests (written before deeprl recorded them, "
+                                  "or its entry was removed from the manifest); loading it unverified "
+                                  "(--load-unverified)\n")
+    resumed = run_cli("deeprl.train", f"resume={run_dir}", "total_frames=768", "--load-unverified")
+    assert resumed.returncode == 0 and f"resumed {run_dir} at 512 frames" in resumed.stdout, resumed.stderr

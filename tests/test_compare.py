@@ -249,3 +249,15 @@ def test_latest_is_the_newest_sweep_under_multirun(tmp_path, monkeypatch):
     for day, time in (("2026-12-14", "23-59-00"), ("2026-12-15", "00-10-00"), ("2026-12-15", "00-09-00")):
         (tmp_path / "multirun" / day / time / "0").mkdir(parents=True)
     assert latest_sweep() == tmp_path.joinpath("multirun", "2026-12-15", "00-10-00").relative_to(tmp_path)
+
+
+def test_a_symlinked_compare_directory_is_refused_and_nothing_is_written_through_it(sweep, tmp_path):
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    (sweep / "compare").symlink_to(elsewhere)
+    proc = _compare_cli(sweep)
+    assert proc.returncode == 2
+    assert proc.stderr == (f"deeprl.compare: error: --out: {sweep / 'compare'} is a symbolic link (to {elsewhere}); "
+                           "deeprl.compare writes only into a directory of its own, never through a link: remove it "
+                           "or give --out\n")
+    assert list(elsewhere.iterdir()) == []

@@ -57,3 +57,48 @@ def test_the_python_api_refuses_a_finished_run_s_directory_too(finished):
     with pytest.raises(ConfigError, match=r"^run directory: .* holds a run already \(config.yaml\); continue it with resume="):
         deeprl.learn("dqn", overrides=[*TINY, "logger=none"], run_dir=finished)
     assert _contents(finished) == before
+
+
+def _copy(run_dir, tmp_path):
+    import shutil
+
+    copy = tmp_path / "run"
+    shutil.copytree(run_dir, copy, ignore=shutil.ignore_patterns("run.lock"))
+    return copy
+
+
+def test_a_resume_refuses_a_symlink_in_the_run_directory_and_deletes_nothing_through_it(finished, tmp_path):
+    run_dir = _copy(finished, tmp_path)
+    elsewhere = tmp_path / "elsewhere"  # the user's files, outside the run directory
+    elsewhere.mkdir()
+    (elsewhere / "notes.txt").write_text("mine")
+    hparams = run_dir / "tb" / "hparams"
+    import shutil
+
+    shutil.rmtree(hparams)
+    hparams.symlink_to(elsewhere)  # write_hparams empties tb/hparams on resume: it emptied the link's target
+    proc = run_cli("deeprl.train", f"resume={run_dir}", "total_frames=768")
+    assert proc.returncode == 2
+    assert proc.stderr == (f"deeprl: error: run directory: {hparams} is a symbolic link (to {elsewhere}); deeprl writes "
+                           f"and deletes only inside {run_dir}, never through a link: remove it\n")
+    assert (elsewhere / "notes.txt").read_text() == "mine"
+
+
+def test_the_run_directory_itself_may_be_a_link(finished, tmp_path):
+    target = _copy(finished, tmp_path)
+    link = tmp_path / "link"
+    link.symlink_to(target)  # a run directory on another disk
+    proc = run_cli("deeprl.train", f"resume={link}", "total_frames=768")
+    assert proc.returncode == 0, proc.stderr
+
+
+def test_tune_refuses_a_symlink_in_its_directory(tmp_path):
+    tune_dir = tmp_path / "study"
+    tune_dir.mkdir()
+    (tune_dir / "trials.csv").symlink_to(tmp_path / "elsewhere.csv")  # rewritten at the end of every study
+    proc = run_cli("deeprl.tune", "algo=dqn", f"tune.dir={tune_dir}", "tune.trials=1")
+    assert proc.returncode == 2
+    assert proc.stderr == (f"deeprl: error: tune.dir: {tune_dir / 'trials.csv'} is a symbolic link (to "
+                           f"{tmp_path / 'elsewhere.csv'}); deeprl writes and deletes only inside {tune_dir}, never "
+                           "through a link: remove it\n")
+    assert not (tmp_path / "elsewhere.csv").exists() and not any((tune_dir).glob("trial-*"))
