@@ -45,7 +45,7 @@ from deeprl.config.files import (
 )
 from deeprl.envs import ENVS, env_kwargs, make_env, share_observation_statistics
 from deeprl.loggers import RunLogger, open_logger
-from deeprl.signals import Signalled
+from deeprl.signals import Signalled, signalled_in
 
 # the final metrics every logger gets (TensorBoard: in its HParams dashboard)
 HPARAMS_METRICS = ("eval_return_mean", "solve_seconds", "solve_frames", "frames", "wall_seconds")
@@ -553,16 +553,23 @@ class Run:
                 self.log_file.write(f"deeprl: error: {full}\n")
             raise full from None
         except Exception as err:  # a crash: its traceback in train.log, its end in summary.json; the CLI says one line
+            signalled = signalled_in(err)
+            if signalled is not None:  # a signal that a library's clean-up turned into another error
+                self._interrupted_at_once(signalled)
+                raise signalled from None
             self._crashed(err)
             raise
         except Signalled as err:  # no batch to finish (before the loop, a tabular run, a second signal)
-            with contextlib.suppress(OSError):
-                self.log_file.write(f"deeprl: interrupted ({err}) at once\n")
+            self._interrupted_at_once(err)
             raise
         finally:
             sys.stdout, threading.excepthook = stdout, thread_hook
             with contextlib.suppress(OSError):
                 self.log_file.flush()
+
+    def _interrupted_at_once(self, err: Signalled) -> None:
+        with contextlib.suppress(OSError):
+            self.log_file.write(f"deeprl: interrupted ({err}) at once\n")
 
     def _crashed(self, err: Exception) -> None:
         with contextlib.suppress(OSError):

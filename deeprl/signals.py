@@ -30,6 +30,18 @@ class Signalled(BaseException):
         return 128 + getattr(signal, self.signal_name)  # the shell's convention: 130 SIGINT, 143 SIGTERM
 
 
+def signalled_in(err: BaseException) -> Signalled | None:
+    """The :class:`Signalled` that ``err`` was raised while handling, if any: a signal raised inside
+    a library's context manager can end in another error there (TorchRL's parameter swap, say)."""
+    seen = set()
+    while err is not None and id(err) not in seen:
+        if isinstance(err, Signalled):
+            return err
+        seen.add(id(err))
+        err = err.__cause__ or err.__context__
+    return None
+
+
 def _raise(number: int, frame) -> None:
     raise Signalled(signal.Signals(number).name)
 
@@ -45,4 +57,4 @@ def raising_on_signals():
             signal.signal(number, handler)
 
 
-__all__ = ["SIGNALS", "Signalled", "raising_on_signals"]
+__all__ = ["SIGNALS", "Signalled", "raising_on_signals", "signalled_in"]

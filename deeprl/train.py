@@ -30,7 +30,7 @@ from deeprl.config.composition import check_overrides, compose, default_network,
 from deeprl.config.devices import keep_local_ray_local
 from deeprl.config.files import CHECKPOINT_DIR, CONFIG_FILE, LOG_FILE, Trust, check_run_dir
 from deeprl.config.validation import algorithm, validate
-from deeprl.signals import Signalled, raising_on_signals
+from deeprl.signals import Signalled, raising_on_signals, signalled_in
 
 
 def _split(item: str) -> tuple[str, str]:
@@ -211,6 +211,8 @@ def _run_job(cfg: DictConfig, run_dir: Path, trust: Trust) -> None:
         print(f"deeprl: {err}", file=sys.stderr, flush=True)
         sys.exit(128 + getattr(signal, err.signal_name))  # the shell's convention: 130 SIGINT, 143 SIGTERM
     except Exception as err:
+        if signalled_in(err) is not None:  # a signal that a library's clean-up turned into another error
+            raise signalled_in(err) from None
         log = run_dir / LOG_FILE
         if not log.is_file():  # before the run directory was taken (building the envs): Python's traceback
             _remove_made_dirs(run_dir)

@@ -37,23 +37,34 @@ class RaisesAfter(nn.Module):
 
 class SignalsAfter(nn.Module):
     """A linear network that sends its own process ``signal`` ``times`` times on its ``calls + 1``-th
-    training-mode forward pass (``calls=-1``: when it is built, before the run takes its directory):
-    a SIGINT or SIGTERM that arrives at a chosen point of a run."""
+    training-mode forward pass (``calls=-1``: when it is built, before the run takes its directory;
+    with ``run_dir``: on the first one after a checkpoint exists there, once: a ``signalled`` file
+    beside the run directory says it was sent, so that its resume trains on): a SIGINT or SIGTERM
+    that arrives at a chosen point of a run."""
 
-    def __init__(self, obs_shape, num_outputs, calls: int = 40, signal: str = "SIGTERM", times: int = 1):
+    def __init__(self, obs_shape, num_outputs, calls: int = 40, signal: str = "SIGTERM", times: int = 1,
+                 run_dir: str = ""):
         import os
         import signal as signals
 
         super().__init__()
         self.layer = nn.Linear(obs_shape[0], num_outputs)
-        self.calls, self.seen, self.times = calls, 0, times
+        self.calls, self.seen, self.times, self.run_dir, self.sent = calls, 0, times, run_dir, False
         self.send = lambda: os.kill(os.getpid(), getattr(signals, signal))
         if calls < 0:
             self.send()
 
     def forward(self, obs):
+        from pathlib import Path
+
         self.seen += torch.is_grad_enabled()
-        if self.seen == self.calls + 1:
+        once = Path(self.run_dir).parent / "signalled"
+        due = (any(Path(self.run_dir, "checkpoints").glob("checkpoint-*")) and not once.exists() if self.run_dir
+               else self.seen == self.calls + 1)
+        if torch.is_grad_enabled() and due and not self.sent:
+            self.sent = True
+            if self.run_dir:
+                once.touch()
             for _ in range(self.times):
                 self.send()
         return self.layer(obs.float())

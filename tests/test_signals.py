@@ -38,3 +38,51 @@ def test_a_signal_saves_a_checkpoint_and_exits_with_its_status(tmp_path, sig, st
     assert read_summary(run_dir)["frames"] == frames + 256
     steps = [s for s, _ in scalars(run_dir)["loss/td"]]
     assert steps == sorted(set(steps)) and steps[-1] == frames + 256
+
+
+SIGNALS = [(signal.SIGTERM, 143), (signal.SIGINT, 130)]
+
+
+def _signalled_run(run_dir, *network: str) -> subprocess.CompletedProcess:
+    return run_cli("deeprl.train", f"hydra.run.dir={run_dir}", *tiny_with("total_frames=2048"),
+                   "network._target_=nan_networks.SignalsAfter", *network)
+
+
+@pytest.mark.parametrize("sig, status", SIGNALS, ids=["SIGTERM", "SIGINT"])
+def test_a_signal_before_the_run_takes_its_directory_is_one_line_and_leaves_nothing(tmp_path, sig, status):
+    run_dir = tmp_path / "runs" / "run"
+    proc = _signalled_run(run_dir, "+network.calls=-1", f"+network.signal={sig.name}")  # while the networks are built
+    assert proc.returncode == status
+    assert proc.stderr == f"deeprl: interrupted ({sig.name}) before the run began; nothing was written\n"
+    assert not (tmp_path / "runs").exists()  # Hydra made both; both are gone
+
+
+def test_a_second_signal_before_the_first_checkpoint_is_one_line_and_the_same_command_starts_over(tmp_path):
+    run_dir = tmp_path / "run"
+    proc = _signalled_run(run_dir, "+network.calls=0", "+network.times=2")  # the first update: no checkpoint yet
+    assert proc.returncode == 143
+    assert proc.stderr == (f"deeprl: interrupted (SIGTERM twice) before the run's first checkpoint: nothing to resume; "
+                           f"the same command starts it over in {run_dir}\n")
+    assert (run_dir / "train.log").read_text().endswith("deeprl: interrupted (SIGTERM twice) at once\n")
+    logged = scalars(run_dir)
+    stopped_at = max(s for points in logged.values() for s, _ in points)  # the warm-up batches' episodes
+
+    again = run_cli("deeprl.train", f"hydra.run.dir={run_dir}", *tiny_with("total_frames=512"))
+    assert again.returncode == 0, again.stderr
+    assert again.stdout.splitlines()[0] == (f"deeprl: note: {run_dir} held a run that stopped before its first "
+                                            "checkpoint; removed its config.yaml, tb, train.log and started over")
+    assert len(list((run_dir / "tb").glob("events.out.tfevents.*"))) == 1  # the stopped run's events are gone
+    steps = [s for s, _ in scalars(run_dir)["train/episode_return"]]
+    assert steps == sorted(set(steps)) and steps[0] <= stopped_at  # one curve, from the start
+    assert read_summary(run_dir)["frames"] == 512
+
+
+def test_a_second_signal_after_a_checkpoint_is_one_line_and_the_run_resumes(tmp_path):
+    run_dir = tmp_path / "run"
+    proc = _signalled_run(run_dir, f"+network.run_dir={run_dir}", "+network.times=2", "+network.signal=SIGINT")
+    assert proc.returncode == 130
+    assert proc.stderr == (f"deeprl: interrupted (SIGINT twice) before this batch's checkpoint; resume from its last "
+                           f"checkpoint with: python -m deeprl.train resume={run_dir}\n")
+    resumed = run_cli("deeprl.train", f"resume={run_dir}", "total_frames=768", "--trust-run-code")  # its test network
+    assert resumed.returncode == 0, resumed.stderr
+    assert f"resumed {run_dir} at 256 frames" in resumed.stdout
