@@ -109,7 +109,7 @@ def run_training(cfg: DictConfig, run_dir: str | Path, network=None, command: st
     asked = cfg.threads
     with open_dict(cfg):
         cfg.threads = apply_threads(asked)  # before any torch work; config.yaml records the number used
-    keep_local_ray_local(cfg)  # before torchrl imports Ray
+    keep_local_ray_local(cfg)  # before torchrl imports Ray (the Python API's path)
     from deeprl.loops import train
     from deeprl.run import Run
 
@@ -324,6 +324,7 @@ def _main(argv: list[str] | None) -> None:
         try:
             for point in sweep_points(overrides) if multirun else [overrides]:
                 cfg = resolve_config(point, trust)
+                keep_local_ray_local(cfg)  # before Hydra's app imports torchrl, which imports Ray
         except ConfigError as err:
             fail(err)
         if multirun and {"--cfg", "-c"} & set(flags):  # Hydra takes one of -m and --cfg: every value was validated

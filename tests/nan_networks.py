@@ -107,3 +107,50 @@ def fill(path) -> None:
                     handle.write(b"\0" * size)
             except OSError:
                 pass
+
+
+def listening_sockets() -> dict[str, int]:
+    """This machine's listening TCP sockets: ``address:port`` as /proc/net/tcp{,6} write them (hex),
+    each with the process that holds it (0: not one of this user's)."""
+    import os
+
+    found = {}
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        with open(table) as handle:
+            for line in handle.readlines()[1:]:
+                fields = line.split()
+                if fields[3] == "0A":  # LISTEN
+                    found[fields[1]] = int(fields[9])  # its inode
+    owners = {}
+    for pid in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            for fd in os.listdir(f"/proc/{pid}/fd"):
+                target = os.readlink(f"/proc/{pid}/fd/{fd}")
+                if target.startswith("socket:["):
+                    owners[int(target[8:-1])] = int(pid)
+        except OSError:  # gone, or not ours to read
+            continue
+    return {address: owners.get(inode, 0) for address, inode in found.items()}
+
+
+LOOPBACK = ("0100007F", "0000000000000000FFFF00000100007F", "00000000000000000000000001000000")
+
+
+class ListensAt(nn.Module):
+    """A linear network that writes :func:`listening_sockets` to ``path`` on its first training-mode
+    forward pass: what a run's Ray instance listens on while the run trains."""
+
+    def __init__(self, obs_shape, num_outputs, path: str = ""):
+        super().__init__()
+        self.layer = nn.Linear(obs_shape[0], num_outputs)
+        self.path, self.written = path, False
+
+    def forward(self, obs):
+        if torch.is_grad_enabled() and not self.written:
+            import json
+            import os
+
+            with open(self.path, "w") as handle:
+                json.dump({"run": os.getpid(), "listening": listening_sockets()}, handle)
+            self.written = True
+        return self.layer(obs.float())

@@ -75,7 +75,7 @@ def test_default_run_directory_layout(tmp_path):
         ("total_frames=500", "total_frames: expected > algo.warmup_frames (1000)"),
         ("algo.double_dqn=maybe", "algo.double_dqn: expected true or false, got 'maybe' (str)"),
         ("algo.target_update=sometimes", "algo.target_update: expected one of soft, hard, got 'sometimes'"),
-        ("seed=1.5", "seed: expected an integer >= 0, got 1.5"),
+        ("seed=1.5", "seed: expected an integer in [0, 2147483647], got 1.5"),
         ("nonsense=3", "nonsense: unknown config key"),
         ("+algo.nonsense=3", "algo.nonsense: unknown config key; known keys here: algo.batch_size"),
         ("algo.frames_per_batch=100", "algo.frames_per_batch: expected a multiple of env.num_envs (16), got 100"),

@@ -6,7 +6,7 @@ import subprocess
 import sys
 
 import pytest
-from conftest import TINY, run_cli
+from conftest import TINY, run_cli, tiny_with
 
 import deeprl
 from deeprl import checkpoints
@@ -61,3 +61,34 @@ def test_a_checkpoint_that_does_not_fit_raises_before_writing(tmp_path, monkeypa
     with pytest.raises(NoSpace, match=r"no space left on .*checkpoints \(a checkpoint needs about 0\.\d MB, 0\.0 MB are free\)"):
         deeprl.learn("dqn", overrides=[*TINY, "logger=none", "eval.video=false"], run_dir=run_dir)
     assert [c.name for c in (run_dir / "checkpoints").iterdir()] == ["checkpoint-000000000256"]
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="tmpfs is Linux's")
+def test_a_disk_another_program_fills_stops_the_run_in_one_line_with_its_checkpoints(small_filesystem):
+    run_dir = small_filesystem / "run"
+    # once the first checkpoint is written, the network fills the filesystem: TensorBoard's event writer is
+    # the first to find it full (it wrote a 90-line traceback from its thread and the run exited 1)
+    proc = run_cli("deeprl.train", f"hydra.run.dir={run_dir}", *tiny_with("total_frames=4096"), "eval.video=false",
+                   "network._target_=nan_networks.FillsDiskAfter", f"+network.run_dir={run_dir}",
+                   f"+network.path={small_filesystem / 'filler'}")
+    assert proc.returncode == 4, proc.stderr
+    assert proc.stderr == (f"deeprl: error: logger tensorboard: no space left on {run_dir}; the checkpoints before it "
+                           f"are intact; free some space, then resume with: python -m deeprl.train resume={run_dir}\n")
+    saved = sorted((run_dir / "checkpoints").glob("checkpoint-*"))
+    assert saved and all(verification_failure(c) is None for c in saved)
+    (small_filesystem / "filler").unlink()
+    evaluated = run_cli("deeprl.evaluate", str(run_dir), "--episodes", "2", "--trust-run-code")  # its test network
+    assert evaluated.returncode == 0, evaluated.stderr
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="tmpfs is Linux's")
+def test_a_disk_full_before_the_run_starts_is_one_line_and_leaves_nothing(small_filesystem):
+    from nan_networks import fill
+
+    fill(small_filesystem / "filler")
+    run_dir = small_filesystem / "runs" / "run"
+    proc = run_cli("deeprl.train", f"hydra.run.dir={run_dir}", *TINY)
+    assert proc.returncode == 4
+    assert proc.stderr == (f"deeprl: error: run directory: no space left on {run_dir}; nothing was kept; free some "
+                           "space, then run again\n")
+    assert [p.name for p in small_filesystem.iterdir()] == ["filler"]  # no run.lock, no empty directories

@@ -136,3 +136,22 @@ def test_a_killed_ray_worker_stops_the_run_in_one_line_and_the_last_checkpoint_r
                                                  f"ray.address={head}")
     assert line.startswith("deeprl: error: collection Ray worker ("), line
     resume_past_the_last_checkpoint(tmp_path / "run")
+
+
+def test_a_ray_instance_the_run_starts_listens_on_loopback_only(tmp_path):
+    import json
+
+    from nan_networks import LOOPBACK, listening_sockets
+
+    before = set(listening_sockets())
+    seen = tmp_path / "listening.json"
+    proc = run_cli("deeprl.train", f"hydra.run.dir={tmp_path / 'run'}", *RAY, "network._target_=nan_networks.ListensAt",
+                   f"+network.path={seen}")  # no ray.address: a Ray instance on this machine, for this run
+    assert proc.returncode == 0, proc.stderr
+    recorded = json.loads(seen.read_text())
+    # Ray's servers (GCS, raylet, its workers); the run's own process also holds TorchRL's weight-sync
+    # TCPStore, which torch binds to every interface whatever Ray does (docs: "Scaling out")
+    ray_opened = {s: pid for s, pid in recorded["listening"].items() if s not in before and pid != recorded["run"]}
+    assert ray_opened, "the run's Ray instance opened no listening socket"
+    exposed = sorted(s for s in ray_opened if s.rpartition(":")[0] not in LOOPBACK)
+    assert not exposed, f"Ray listens beyond loopback: {exposed}"  # its default: the primary interface, or all
