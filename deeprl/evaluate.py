@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 
 from deeprl.config import ConfigError, apply_threads, load_run_config, resolve_device
 from deeprl.config.arguments import OneLineParser, integer
-from deeprl.config.files import TRUST_FLAG, UNVERIFIED_FLAG
+from deeprl.config.files import TRUST_FLAG, UNVERIFIED_FLAG, check_run_code
 from deeprl.config.validation import algorithm
 
 if TYPE_CHECKING:
@@ -34,12 +34,14 @@ def evaluate_run(run_dir: str | Path, episodes: int = 20, network=None, seed: in
 
     if not isinstance(episodes, int) or isinstance(episodes, bool) or episodes < 1:
         raise ValueError(f"episodes: expected an integer >= 1, got {episodes!r}")
-    cfg = load_run_config(run_dir, key="run_dir", trust_run_code=trust_run_code, networks_given=network is not None)
+    cfg = load_run_config(run_dir, key="run_dir", trust_run_code=True)  # read only: checked below
     if cfg.network.get("_python_api_") and network is None:
         raise ConfigError(
             f"network: this run used a Python-API network ({cfg.network._target_}); "
             "evaluate it with deeprl.evaluate_run(run_dir, network=...)"
         )
+    if not trust_run_code:
+        check_run_code(cfg, run_dir, "run_dir", networks_given=network is not None)
     path = newest_verified(Path(run_dir) / CHECKPOINT_DIR, "run_dir", load_unverified=load_unverified)
     seed = cfg.seed + cfg.eval.seed_offset if seed is None else seed
     apply_threads(cfg.get("threads", "auto"))  # runs from before the threads key have none

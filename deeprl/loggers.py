@@ -21,7 +21,7 @@ from omegaconf import DictConfig, OmegaConf
 from torchrl.record.loggers import CSVLogger, Logger, TensorboardLogger
 
 from deeprl.config import flat_keys
-from deeprl.config.files import LOGGER_ID_FILE, check_no_links
+from deeprl.config.files import LOGGER_ID_FILE, WANDB_DIR, check_no_links
 from deeprl.config.loggers import CSV_DIR, TB_DIR
 
 HPARAMS_DIR = "hparams"  # under tb/: TensorBoard's HParams dashboard reads the run's keys and metrics there
@@ -225,7 +225,7 @@ def write_hparams(directory: Path, keys: dict[str, Any], metrics: dict[str, floa
     from torch.utils.tensorboard import SummaryWriter
     from torch.utils.tensorboard.summary import hparams
 
-    check_no_links(directory.parent.parent, "run directory")  # (tb/hparams/) checked at the start too; a run can be long
+    check_no_links(directory.parent.parent, "run directory", others=(WANDB_DIR,))  # checked at the start too; a run can be long
     if directory.is_dir():
         for stale in directory.iterdir():
             stale.unlink()

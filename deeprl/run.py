@@ -36,6 +36,7 @@ from deeprl.config.files import (
     LOG_FILE,
     SUMMARY_FILE,
     VIDEO_DIR,
+    WANDB_DIR,
     Trust,
     check_no_links,
     check_run_dir,
@@ -484,7 +485,7 @@ class Run:
         self.dir = Path(run_dir).absolute()  # summary.json's run_dir, the same from the CLI and the API
         self.resuming = bool(cfg.get("resume"))
         self.dir.mkdir(parents=True, exist_ok=True)
-        check_no_links(self.dir, "run directory")  # deeprl writes and prunes in it: never through a link
+        check_no_links(self.dir, "run directory", others=(WANDB_DIR,))  # deeprl writes and prunes in it: never through a link
         self.lock = None
         try:
             self.lock = lock_run_dir(self.dir)  # before anything is written

@@ -306,10 +306,6 @@ def _check_command_line(overrides: list[str]) -> None:
         fail(ConfigError("hydra/sweeper: Hydra's Optuna sweeper pins optuna<3, which conflicts with deeprl's "
                          "dependencies; run python -m deeprl.tune with the same keys (it reads configs/sweep/<algo>-<env>.yaml)"))
     _check_launcher(overrides)
-    try:
-        check_overrides(overrides, once=True)  # the hydra.* ones too, which compose() does not see
-    except ConfigError as err:
-        fail(err)
 
 
 def _main(argv: list[str] | None) -> None:
@@ -322,6 +318,7 @@ def _main(argv: list[str] | None) -> None:
     if not ANSWERS_ITSELF & set(flags):  # --help and the like print and exit; everything else is validated
         multirun = bool({"-m", "--multirun"} & set(flags))
         try:
+            check_overrides(overrides, once=True)  # the hydra.* ones too, which compose() does not see
             for point in sweep_points(overrides) if multirun else [overrides]:
                 cfg = resolve_config(point, trust)
                 keep_local_ray_local(cfg)  # before Hydra's app imports torchrl, which imports Ray

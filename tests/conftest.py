@@ -62,6 +62,26 @@ def scalars(run_dir: Path) -> dict[str, list[tuple[int, float]]]:
     return {tag: [(e.step, e.value) for e in acc.Scalars(tag)] for tag in acc.Tags()["scalars"]}
 
 
+@pytest.fixture(scope="session")
+def checkpointed_dqn(tmp_path_factory) -> Path:
+    """A finished TINY DQN run on CartPole, no logger or videos, with checkpoints at 256 and 512
+    frames: copy it (:func:`copy_run`) before changing it."""
+    import deeprl
+
+    run_dir = tmp_path_factory.mktemp("checkpointed") / "run"
+    deeprl.learn("dqn", overrides=[*TINY, "logger=none", "eval.video=false"], run_dir=run_dir)
+    return run_dir
+
+
+def copy_run(run_dir: Path, where: Path) -> Path:
+    """A copy of ``run_dir`` at ``where/run`` (its lock file left behind)."""
+    import shutil
+
+    copy = where / "run"
+    shutil.copytree(run_dir, copy, ignore=shutil.ignore_patterns("run.lock"))
+    return copy
+
+
 @pytest.fixture
 def tiny():
     return list(TINY)

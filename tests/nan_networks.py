@@ -133,6 +133,25 @@ def listening_sockets() -> dict[str, int]:
     return {address: owners.get(inode, 0) for address, inode in found.items()}
 
 
+def descendants(pid: int) -> set[int]:
+    """``pid`` and every process below it (its children, theirs, ...), from /proc/<pid>/stat."""
+    import os
+
+    parents = {}
+    for entry in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            with open(f"/proc/{entry}/stat") as handle:
+                parents[int(entry)] = int(handle.read().rpartition(")")[2].split()[1])  # after the command name
+        except OSError:
+            continue
+    family, grown = {pid}, True
+    while grown:
+        below = {child for child, parent in parents.items() if parent in family} - family
+        family |= below
+        grown = bool(below)
+    return family
+
+
 LOOPBACK = ("0100007F", "0000000000000000FFFF00000100007F", "00000000000000000000000001000000")
 
 
@@ -151,6 +170,7 @@ class ListensAt(nn.Module):
             import os
 
             with open(self.path, "w") as handle:
-                json.dump({"run": os.getpid(), "listening": listening_sockets()}, handle)
+                json.dump({"run": os.getpid(), "family": sorted(descendants(os.getpid())),
+                           "listening": listening_sockets()}, handle)
             self.written = True
         return self.layer(obs.float())

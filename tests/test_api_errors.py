@@ -39,7 +39,7 @@ def test_the_config_names_the_map_key_and_the_allowed_maps():
 
 @pytest.mark.parametrize("args, message", [
     (["/nonexistent"], "deeprl: error: run_dir: expected a run directory holding config.yaml, got '/nonexistent'"),
-    (["/nonexistent", "--episodes", "0"], "deeprl: error: --episodes: expected an integer >= 1, got 0"),
+    (["/nonexistent", "--episodes", "0"], "deeprl: error: --episodes: expected an integer >= 1, got '0'"),
 ])
 def test_evaluate_cli_errors_are_one_line_naming_the_argument(args, message):
     proc = run_cli("deeprl.evaluate", *args)

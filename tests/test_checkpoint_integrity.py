@@ -5,24 +5,19 @@ verifies, naming what they skipped and why, and refuse in one line when none doe
 import shutil
 
 import pytest
-from conftest import TINY, read_summary, run_cli
+from conftest import copy_run, read_summary, run_cli
 
 import deeprl
 
 NEWEST, OLDER = "checkpoint-000000000512", "checkpoint-000000000256"
 
 
-@pytest.fixture(scope="module")
-def trained(tmp_path_factory):
-    run_dir = tmp_path_factory.mktemp("integrity") / "run"
-    deeprl.learn("dqn", overrides=[*TINY, "logger=none", "eval.video=false"], run_dir=run_dir)
-    return run_dir
+@pytest.fixture
+def trained(checkpointed_dqn):
+    return checkpointed_dqn
 
 
-def _copy(trained, tmp_path):
-    run_dir = tmp_path / "run"
-    shutil.copytree(trained, run_dir, ignore=shutil.ignore_patterns("run.lock"))
-    return run_dir
+_copy = copy_run
 
 
 DAMAGE = {

@@ -8,7 +8,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch
-from conftest import TINY, read_summary, run_cli, scalars
+from conftest import TINY, read_summary, run_cli, scalars, tiny_with
 from torch import nn
 
 from deeprl.envs import make_env
@@ -16,7 +16,8 @@ from deeprl.envs.pendulum import PendulumEnv
 from deeprl.train import resolve_config
 
 # A budget that runs every part of an off-policy continuous run (warm-up, updates, eval, checkpoint).
-TINY_CONTINUOUS = ["env=pendulum", *[o for o in TINY if not o.startswith("algo.eps_anneal")], "algo.updates_per_batch=4"]
+TINY_CONTINUOUS = ["env=pendulum",
+                   *tiny_with("algo.updates_per_batch=4", base=[o for o in TINY if not o.startswith("algo.eps_anneal")])]
 
 
 def test_pendulum_steps_as_gymnasiums_from_the_same_states_and_actions():

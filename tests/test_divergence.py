@@ -5,7 +5,7 @@ TensorBoard rather than dropped."""
 import math
 
 import pytest
-from conftest import TINY, read_summary, run_cli, scalars
+from conftest import TINY, read_summary, run_cli, scalars, tiny_with
 
 
 def _checkpoint_frames(run_dir):
@@ -21,8 +21,9 @@ def test_a_non_finite_loss_or_policy_stops_the_run(tmp_path, algo, calls, quanti
     run_dir = tmp_path / "run"
     extra = TINY if algo == "dqn" else ["total_frames=4096", "algo.frames_per_batch=256", "algo.minibatch_size=64",
                                         "eval.episodes=2", "progress=off"]
-    proc = run_cli("deeprl.train", f"algo={algo}", f"hydra.run.dir={run_dir}", *extra, "total_frames=4096",
-                   "checkpoint.interval_frames=256", "network._target_=nan_networks.NaNAfter", f"+network.calls={calls}")
+    proc = run_cli("deeprl.train", f"algo={algo}", f"hydra.run.dir={run_dir}",
+                   *tiny_with("total_frames=4096", "checkpoint.interval_frames=256", base=extra),
+                   "network._target_=nan_networks.NaNAfter", f"+network.calls={calls}")
     assert proc.returncode == 3, proc.stderr
     summary = read_summary(run_dir)
     frames = summary["diverged_at_frames"]

@@ -28,8 +28,8 @@ def test_custom_network_from_the_cli_trains(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert "takes no activation, hidden_sizes; ignored" in proc.stdout  # the default MLP's keys
     assert read_summary(run_dir)["frames"] == 512
-    # and the run can be evaluated from its directory alone
-    proc = run_cli("deeprl.evaluate", str(run_dir), "--episodes", "2")
+    # and the run can be evaluated from its directory alone, trusting the network it names
+    proc = run_cli("deeprl.evaluate", str(run_dir), "--episodes", "2", "--trust-run-code")
     assert proc.returncode == 0, proc.stderr
 
 

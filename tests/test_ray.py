@@ -151,7 +151,8 @@ def test_a_ray_instance_the_run_starts_listens_on_loopback_only(tmp_path):
     recorded = json.loads(seen.read_text())
     # Ray's servers (GCS, raylet, its workers); the run's own process also holds TorchRL's weight-sync
     # TCPStore, which torch binds to every interface whatever Ray does (docs: "Scaling out")
-    ray_opened = {s: pid for s, pid in recorded["listening"].items() if s not in before and pid != recorded["run"]}
+    ray_opened = {s: pid for s, pid in recorded["listening"].items()  # the processes the run started: Ray's
+                  if s not in before and pid in recorded["family"] and pid != recorded["run"]}
     assert ray_opened, "the run's Ray instance opened no listening socket"
     exposed = sorted(s for s in ray_opened if s.rpartition(":")[0] not in LOOPBACK)
     assert not exposed, f"Ray listens beyond loopback: {exposed}"  # its default: the primary interface, or all

@@ -6,7 +6,7 @@ duplicate its TensorBoard steps and prune only its own checkpoints)."""
 import hashlib
 
 import pytest
-from conftest import TINY, run_cli
+from conftest import TINY, copy_run, run_cli
 
 from deeprl.config import ConfigError
 
@@ -59,16 +59,8 @@ def test_the_python_api_refuses_a_finished_run_s_directory_too(finished):
     assert _contents(finished) == before
 
 
-def _copy(run_dir, tmp_path):
-    import shutil
-
-    copy = tmp_path / "run"
-    shutil.copytree(run_dir, copy, ignore=shutil.ignore_patterns("run.lock"))
-    return copy
-
-
 def test_a_resume_refuses_a_symlink_in_the_run_directory_and_deletes_nothing_through_it(finished, tmp_path):
-    run_dir = _copy(finished, tmp_path)
+    run_dir = copy_run(finished, tmp_path)
     elsewhere = tmp_path / "elsewhere"  # the user's files, outside the run directory
     elsewhere.mkdir()
     (elsewhere / "notes.txt").write_text("mine")
@@ -85,7 +77,7 @@ def test_a_resume_refuses_a_symlink_in_the_run_directory_and_deletes_nothing_thr
 
 
 def test_the_run_directory_itself_may_be_a_link(finished, tmp_path):
-    target = _copy(finished, tmp_path)
+    target = copy_run(finished, tmp_path)
     link = tmp_path / "link"
     link.symlink_to(target)  # a run directory on another disk
     proc = run_cli("deeprl.train", f"resume={link}", "total_frames=768")

@@ -9,7 +9,7 @@ import pickle
 import shutil
 
 import pytest
-from conftest import TINY, run_cli
+from conftest import copy_run, run_cli
 from omegaconf import OmegaConf
 
 import deeprl
@@ -19,18 +19,9 @@ from deeprl.config import ConfigError
 NEWEST, OLDER = "checkpoint-000000000512", "checkpoint-000000000256"
 
 
-@pytest.fixture(scope="module")
-def trained(tmp_path_factory):
-    run_dir = tmp_path_factory.mktemp("untrusted") / "run"
-    deeprl.learn("dqn", overrides=[*TINY, "logger=none", "eval.video=false"], run_dir=run_dir)
-    return run_dir
-
-
 @pytest.fixture
-def run_dir(trained, tmp_path):
-    copy = tmp_path / "run"
-    shutil.copytree(trained, copy, ignore=shutil.ignore_patterns("run.lock"))
-    return copy
+def run_dir(checkpointed_dqn, tmp_path):
+    return copy_run(checkpointed_dqn, tmp_path)
 
 
 class Payload:

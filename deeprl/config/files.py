@@ -100,12 +100,15 @@ def check_run_dir(run_dir: str | Path, resume: str | Path | None) -> None:
                           f"resume={run_dir}, or give this run another hydra.run.dir")
 
 
-def check_no_links(root: Path, key: str) -> None:
+def check_no_links(root: Path, key: str, others: tuple[str, ...] = ()) -> None:
     """Refuse a symbolic link anywhere under ``root`` (a directory a deeprl command writes into and
     prunes): ``tb/hparams`` linked elsewhere would have its target emptied, a linked ``compare/``
     written into. ``root`` itself may be a link (a run directory on another disk); what it holds may
-    not. Raises ConfigError for ``key`` naming the link."""
+    not, except in ``others``: its entries that another program writes and deeprl never writes into
+    (W&B's ``wandb/`` holds W&B's own links). Raises ConfigError for ``key`` naming the link."""
     for parent, dirs, files in os.walk(root):  # links to directories are listed in dirs, never entered
+        if Path(parent) == Path(root):
+            dirs[:] = [d for d in dirs if d not in others]
         for name in sorted(dirs + files):
             path = Path(parent, name)
             if path.is_symlink():
