@@ -6,6 +6,11 @@ bad key or value fails with one line and exit status 2, before any run directory
     python -m deeprl.train algo=dqn env=cartpole seed=1 algo.lr=5e-4
     python -m deeprl.train hydra.run.dir=runs/mine total_frames=20000
     python -m deeprl.train resume=runs/dqn-cartpole/2026-12-13_09-00-00-s0 total_frames=80000
+
+Besides Hydra's flags, two of deeprl's own say what a resumed run's directory may do:
+``--trust-run-code`` (build the networks its config names though deeprl does not ship them) and
+``--load-unverified`` (load a checkpoint without file digests). They are flags, not keys, so that
+the directory's own config can never grant them.
 """
 
 from __future__ import annotations
@@ -82,8 +87,9 @@ def _plain(value):
 def resolve_config(overrides: list[str], trust: Trust = Trust(), networks_given: bool = False) -> DictConfig:
     """Compose, apply resume, validate. Raises ConfigError with a one-line message."""
     composed = compose([o for o in overrides if not _split(o)[0].startswith("hydra.")])
-    if "resume" in dict(map(_split, overrides)) and not composed.resume:  # resume= (empty) is no run to continue
-        raise ConfigError("resume: expected a run directory, got ''")
+    given = dict(map(_split, overrides))
+    if "resume" in given and not composed.resume:  # resume= (empty, or null) is no run to continue
+        raise ConfigError(f"resume: expected a run directory, got {given['resume']!r}")
     cfg = resume_config(composed.resume, overrides, composed, trust, networks_given) if composed.resume else composed
     try:
         OmegaConf.to_container(cfg, resolve=True)  # an interpolation that fails (${oc.env:UNSET}) fails here, once
