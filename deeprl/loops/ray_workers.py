@@ -39,7 +39,9 @@ def connect_ray(ray_cfg) -> None:
         print(f"deeprl: note: the Ray instance started here listens on every interface ({LOCAL_ONLY} is not 0 "
               "when Ray is imported); set it to 0 before importing torchrl to keep it on 127.0.0.1", flush=True)
     try:
-        ray.init(address=address, include_dashboard=False, log_to_driver=False, logging_level=logging.WARNING)
+        # address "local": a new instance for this run, even where `ray start` left a cluster on this machine
+        # (ray.init() with no address would join that one)
+        ray.init(address=address or "local", include_dashboard=False, log_to_driver=False, logging_level=logging.WARNING)
     except (ConnectionError, RuntimeError, ray.exceptions.RayError) as err:
         raise ConfigError(f"ray.address: could not join the Ray cluster at {address}: {first_line(err)}") from None
 
