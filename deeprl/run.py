@@ -8,7 +8,6 @@ module the bookkeeping: ``Run`` owns the run directory and everything written in
 from __future__ import annotations
 
 import contextlib
-import errno
 import json
 import math
 import os
@@ -674,7 +673,7 @@ class Run:
         except NoSpace:  # checked before any tensor was written; TorchRL removed the staging directory
             raise
         except OSError as err:  # a file write that found the disk full: the same, the rotation is as it was
-            if err.errno != errno.ENOSPC:
+            if not is_disk_full(err):
                 raise
             raise NoSpace(self.dir) from None
 

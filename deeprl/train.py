@@ -217,8 +217,9 @@ def _run_job(cfg: DictConfig, run_dir: Path, trust: Trust) -> None:
         print(f"deeprl: {err}", file=sys.stderr, flush=True)
         sys.exit(128 + getattr(signal, err.signal_name))  # the shell's convention: 130 SIGINT, 143 SIGTERM
     except Exception as err:
-        if signalled_in(err) is not None:  # a signal that a library's clean-up turned into another error
-            raise signalled_in(err) from None
+        signalled = signalled_in(err)
+        if signalled is not None:  # a signal that a library's clean-up turned into another error
+            raise signalled from None
         log = run_dir / LOG_FILE
         if not log.is_file():  # before the run directory was taken (building the envs): Python's traceback
             _remove_made_dirs(run_dir)
@@ -227,15 +228,15 @@ def _run_job(cfg: DictConfig, run_dir: Path, trust: Trust) -> None:
         stop(f"the run crashed ({error_line(err)}); the traceback is in {log}", status=1)
 
 
-def interrupted_at_once(err: Signalled, run_dir: Path) -> str:
-    """What a signal that stopped the run at once (no batch to finish) left in ``run_dir``."""
+def interrupted_at_once(err: Signalled, run_dir: Path | None) -> str:
+    """What a signal that stopped the run at once (no batch to finish) left in ``run_dir`` (None:
+    before there was one)."""
     how = f"interrupted ({err})"
-    if any((run_dir / CHECKPOINT_DIR).glob("checkpoint-*")):
+    if run_dir is not None and any((run_dir / CHECKPOINT_DIR).glob("checkpoint-*")):
         when = "before this batch's checkpoint" if err.twice else "before training went on"
         return f"{how} {when}; resume from its last checkpoint with: python -m deeprl.train resume={run_dir}"
-    if (run_dir / CONFIG_FILE).is_file():
-        return (f"{how} before the run's first checkpoint: nothing to resume; the same command starts it over "
-                f"in {run_dir}")
+    if run_dir is not None and (run_dir / CONFIG_FILE).is_file():
+        return f"{how} before the run's first checkpoint: nothing to resume; the same command starts it over in {run_dir}"
     return f"{how} before the run began; nothing was written"
 
 
@@ -302,7 +303,7 @@ def main(argv: list[str] | None = None) -> None:
         try:
             _main(argv)
         except Signalled as err:  # before Hydra's app made the run directory
-            print(f"deeprl: interrupted ({err}) before the run began; nothing was written", file=sys.stderr, flush=True)
+            print(f"deeprl: {interrupted_at_once(err, None)}", file=sys.stderr, flush=True)
             sys.exit(err.status)
 
 
