@@ -1,3 +1,4 @@
+import importlib.util
 import json
 import os
 import subprocess
@@ -19,6 +20,28 @@ try:
     absl.logging.get_absl_handler().python_handler.stream = sys.__stderr__
 except ImportError:
     pass
+
+# The module that tells whether each extra of pyproject.toml a test needs is installed
+EXTRA_MODULES = {
+    "atari": "ale_py", "envpool": "envpool", "mujoco": "mujoco", "compare": "rliable", "wandb": "wandb", "mlflow": "mlflow",
+    "tune": "optuna", "ray": "ray", "joblib": "hydra_plugins.hydra_joblib_launcher",
+    "ray-launcher": "hydra_plugins.hydra_ray_launcher", "submitit": "hydra_plugins.hydra_submitit_launcher",
+    "bench": "stable_baselines3",
+}
+
+
+def installed(extra: str) -> bool:
+    try:
+        return importlib.util.find_spec(EXTRA_MODULES[extra]) is not None
+    except ModuleNotFoundError:  # a dotted name whose parent package is missing
+        return False
+
+
+def needs(*extras: str) -> pytest.MarkDecorator:
+    """Skip, naming the extras to install, unless each of ``extras`` is installed."""
+    missing = [extra for extra in extras if not installed(extra)]
+    return pytest.mark.skipif(bool(missing), reason=f'needs the {", ".join(missing)} extra: pip install -e ".[{",".join(missing)}]"')
+
 
 # A budget that exercises every part of a DQN run (warm-up, updates, eval, checkpoint) in seconds.
 TINY = [
