@@ -345,6 +345,23 @@ def solve_section(args: argparse.Namespace, intervals: dict[str, int], out: Path
     return rows
 
 
+def provenance(argv: list[str]) -> dict[str, str]:
+    """What a results file says of where it came from: the command, the date, the machine, the versions."""
+    import platform
+    import shlex
+    from importlib.metadata import PackageNotFoundError, version
+
+    def installed(package: str) -> str:
+        try:
+            return f"{package} {version(package)}"
+        except PackageNotFoundError:
+            return f"{package} not installed"
+
+    return {"command": shlex.join(["python", "-m", "deeprl.bench", *argv]), "date": time.strftime("%Y-%m-%d %H:%M"),
+            "machine": f"{os.cpu_count()} CPU cores, {platform.platform()}, Python {platform.python_version()}",
+            "versions": ", ".join(installed(p) for p in ("torch", "torchrl", "tensordict", "stable-baselines3"))}
+
+
 def main(argv: list[str] | None = None) -> None:
     argv = sys.argv[1:] if argv is None else argv
     if argv[:1] == ["--sb3-child"]:
@@ -372,9 +389,10 @@ def main(argv: list[str] | None = None) -> None:
     solve_rows = solve_section(args, intervals, out) if "solve" in args.sections else []
     summary = summarise(solve_rows)
     table = markdown(throughput_rows, solve_rows, summary)
-    (out / "bench.md").write_text(table)
+    measured = provenance(sys.argv[1:] if argv is None else argv)
+    (out / "bench.md").write_text(f"# {measured['command']}\n\n{measured['date']}; {measured['machine']}; {measured['versions']}\n\n{table}")
     (out / "bench.json").write_text(json.dumps(
-        {"throughput": throughput_rows, "task": args.task, "solve": solve_rows, "summary": summary,
+        {**measured, "throughput": throughput_rows, "task": args.task, "solve": solve_rows, "summary": summary,
          "deeprl_overrides": args.overrides, "threads": args.threads},
         indent=2))
     print("\n" + table + f"\nwritten: {out / 'bench.md'}, {out / 'bench.json'}")

@@ -39,10 +39,17 @@ def _flat(defaults: dict, prefix: str = "") -> dict:
     return out
 
 
+def _as_given(value) -> str:
+    """A default as the command line writes it (true, null), not as Python prints it."""
+    if value is None:
+        return "null"
+    return str(value).lower() if isinstance(value, bool) else str(value)
+
+
 def keys_table(config: type, prefix: str) -> str:
     assert dataclasses.is_dataclass(config), f"{config!r} is not a key dataclass"
     rules, docs, defaults = key_rules(config), key_docs(config), _flat(key_defaults(config))
-    rows = [f"| `{prefix}{name}` | `{defaults[name]}` | {rules[name].describe()} | {docs[name].replace('|', '/')} |" for name in rules]
+    rows = [f"| `{prefix}{name}` | `{_as_given(defaults[name])}` | {rules[name].describe()} | {docs[name].replace('|', '/')} |" for name in rules]
     return "| key | default | allowed | what it does |\n|---|---|---|---|\n" + "\n".join(rows)
 
 

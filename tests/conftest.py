@@ -43,6 +43,12 @@ def needs(*extras: str) -> pytest.MarkDecorator:
     return pytest.mark.skipif(bool(missing), reason=f'needs the {", ".join(missing)} extra: pip install -e ".[{",".join(missing)}]"')
 
 
+def require(extra: str):
+    """The module that tells ``extra`` is installed, imported; without it the test (or, at a module's
+    top, the module) skips, naming the extra."""
+    return pytest.importorskip(EXTRA_MODULES[extra], reason=f'needs the {extra} extra: pip install -e ".[{extra}]"')
+
+
 # A budget that exercises every part of a DQN run (warm-up, updates, eval, checkpoint) in seconds.
 TINY = [
     "total_frames=512",
@@ -144,3 +150,18 @@ def resume_past_the_last_checkpoint(run_dir: Path, frames: int = 512) -> None:
     resumed = run_cli("deeprl.train", f"resume={run_dir}", f"total_frames={last + frames}")
     assert resumed.returncode == 0, resumed.stderr
     assert read_summary(run_dir)["frames"] == last + frames
+
+
+# The files whose tests start Ray: ray.init joins a cluster another test left running on this machine,
+# so under pytest-xdist they run one after another on one worker
+RAY_FILES = {"test_ray.py", "test_sweeps.py"}
+
+
+def pytest_collection_modifyitems(config, items):
+    """Under ``pytest -n 2 --dist loadgroup`` (.ci/run's slow tier) a file's tests share a worker, so its
+    module fixtures are built once, and the files that start Ray share one."""
+    if not config.pluginmanager.hasplugin("xdist"):
+        return
+    for item in items:
+        name = item.path.name
+        item.add_marker(pytest.mark.xdist_group("ray" if name in RAY_FILES else name))

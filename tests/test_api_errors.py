@@ -37,6 +37,7 @@ def test_the_config_names_the_map_key_and_the_allowed_maps():
         resolve_config(["algo=qlearning", "env=frozenlake", "env.map_name=9x9"])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("args, message", [
     (["/nonexistent"], "deeprl: error: run_dir: expected a run directory holding config.yaml, got '/nonexistent'"),
     (["/nonexistent", "--episodes", "0"], "deeprl: error: --episodes: expected an integer >= 1, got '0'"),

@@ -1,22 +1,20 @@
 """Real Atari through ale-py (the atari extra): the DQN preprocessing and a smoke run."""
 
-import importlib.util
 import sys
 
 import pytest
 import torch
+from conftest import needs, read_summary, require, run_cli
 
-ale_py = pytest.importorskip("ale_py")
+ale_py = require("atari")
 
-from conftest import read_summary, run_cli  # noqa: E402
 from torchrl.data import OneHot  # noqa: E402
 from torchrl.envs.utils import check_env_specs  # noqa: E402
 
 from deeprl.config import ConfigError  # noqa: E402
 from deeprl.envs import make_env  # noqa: E402
 
-BACKENDS = ["ale_py", pytest.param("envpool", marks=pytest.mark.skipif(
-    importlib.util.find_spec("envpool") is None, reason="the envpool extra is not installed"))]
+BACKENDS = ["ale_py", pytest.param("envpool", marks=needs("envpool"))]
 FIRE = 1  # Breakout's and Space Invaders' minimal action sets: NOOP, FIRE, ...
 
 
@@ -33,6 +31,7 @@ def press(env, button: int):
     return policy
 
 
+@pytest.mark.slow
 def test_preprocessing_gives_stacked_84x84_frames_clipped_rewards_and_life_loss_terminals():
     env = make_env("atari", 2, seed=0, id="ALE/Breakout-v5", life_loss_terminal=True)
     check_env_specs(env)
@@ -49,6 +48,7 @@ def test_preprocessing_gives_stacked_84x84_frames_clipped_rewards_and_life_loss_
     assert eval_env.rollout(200, break_when_any_done=False)["next", "terminated"].sum() <= 1  # five lives, one game
 
 
+@pytest.mark.slow
 def test_dqn_smoke_on_atari_with_the_nature_cnn(tmp_path):
     run_dir = tmp_path / "run"
     proc = run_cli("deeprl.train", "algo=dqn", "env=atari", "env.id=ALE/Pong-v5", "env.num_envs=2",
@@ -62,6 +62,7 @@ def test_dqn_smoke_on_atari_with_the_nature_cnn(tmp_path):
     assert any((run_dir / "videos").glob("*.gif"))
 
 
+@pytest.mark.slow
 def test_a_parallel_env_gives_the_serial_pipeline_s_specs_and_repeats_itself():
     serial = make_env("atari", 2, seed=0, id="ALE/Breakout-v5", life_loss_terminal=True)
     runs = []
@@ -78,6 +79,7 @@ def test_a_parallel_env_gives_the_serial_pipeline_s_specs_and_repeats_itself():
     # each copy's no-op starts draw from its own process's generator, so the episodes are not the serial env's
 
 
+@pytest.mark.slow
 def test_dqn_smoke_on_atari_with_parallel_copies(tmp_path):
     run_dir = tmp_path / "run"
     proc = run_cli("deeprl.train", "algo=dqn", "env=atari", "env.id=ALE/Pong-v5", "env.num_envs=2", "env.parallel=true",
@@ -89,6 +91,7 @@ def test_dqn_smoke_on_atari_with_parallel_copies(tmp_path):
     assert read_summary(run_dir)["frames"] == 256
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_a_lost_life_ends_the_training_episode_and_the_game_goes_on_until_its_time_limit(backend):
     limit = 60  # agent steps per game; a Breakout life with the paddle still lasts ~20
@@ -117,8 +120,9 @@ def test_a_lost_life_ends_the_training_episode_and_the_game_goes_on_until_its_ti
     assert 0 < ends.sum() <= 2 and episode["next", "step_count"][ends].min() > 90  # five lives, one episode
 
 
+@pytest.mark.slow
 def test_envpool_gives_the_ale_py_pipeline_s_observations_rewards_and_flags():
-    pytest.importorskip("envpool")
+    require("envpool")
     envs = {backend: make_env("atari", 2, seed=0, id="ALE/Breakout-v5", backend=backend) for backend in ("ale_py", "envpool")}
     ale, pool = envs["ale_py"], envs["envpool"]
     check_env_specs(pool)
@@ -139,8 +143,9 @@ def test_envpool_gives_the_ale_py_pipeline_s_observations_rewards_and_flags():
         assert torch.equal(rollout["observation"][0, 1:][alive][:, :3], rollout["observation"][0, :-1][alive][:, 1:])
 
 
+@pytest.mark.slow
 def test_dqn_smoke_on_envpool_atari(tmp_path):
-    pytest.importorskip("envpool")
+    require("envpool")
     run_dir = tmp_path / "run"
     proc = run_cli("deeprl.train", "algo=dqn", "env=atari", "env.backend=envpool", "env.id=ALE/Pong-v5",
                    "env.num_envs=2", "env.max_episode_steps=40", "total_frames=256", "algo.frames_per_batch=64",
@@ -160,6 +165,7 @@ def test_without_envpool_installed_the_backend_names_the_extra(monkeypatch):
         make_env("atari", 1, id="ALE/Breakout-v5", backend="envpool")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_the_default_evaluation_of_twenty_episodes_plays_on_both_backends(tmp_path, backend):
     # 20 evaluation copies whose games end at different steps (each its own no-op start): the rollout

@@ -3,7 +3,7 @@ was wrong, exit status 2, no traceback, and nothing written, not even an empty `
 wherever the command runs from."""
 
 import pytest
-from conftest import run_cli
+from conftest import require, run_cli
 
 
 @pytest.fixture
@@ -86,6 +86,7 @@ BAD = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", BAD)
 def test_a_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, inputs, case):
     args, line = BAD[case]
@@ -106,8 +107,9 @@ def test_a_bad_summary_is_one_line(tmp_path, inputs):
     assert not (sweep / "compare").exists()
 
 
+@pytest.mark.slow
 def test_a_mujoco_id_that_does_not_exist_leaves_no_run_directory(tmp_path):
-    pytest.importorskip("mujoco")
+    require("mujoco")
     proc = run_cli("deeprl.train", "algo=sac", "env=mujoco", "env.id=NoSuch-v5", cwd=tmp_path)
     assert proc.returncode == 2 and proc.stderr.startswith("deeprl: error: env.id: expected a Gymnasium MuJoCo id")
     assert list(tmp_path.iterdir()) == []

@@ -31,6 +31,7 @@ def test_bad_step_size_and_epsilon_are_refused():
         bandit_testbed(selection="oracle", runs=2, steps=2)
 
 
+@pytest.mark.slow
 def test_epsilon_greedy_beats_greedy_on_the_testbed():
     greedy = bandit_testbed(epsilon=0.0, runs=2000, steps=1000, seed=0)
     eps = bandit_testbed(epsilon=0.1, runs=2000, steps=1000, seed=0)
@@ -50,6 +51,7 @@ def test_ucb_tries_every_arm_once_first():
     assert (N == 1).all()
 
 
+@pytest.mark.slow
 def test_constant_step_size_tracks_a_non_stationary_bandit():
     kwargs = dict(epsilon=0.1, runs=500, steps=5000, seed=1, stationary=False)
     average = bandit_testbed(**kwargs)

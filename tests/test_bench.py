@@ -4,7 +4,9 @@ themselves are benchmarks, run by hand)."""
 import subprocess
 import sys
 
-from deeprl.bench import markdown, summarise
+import pytest
+
+from deeprl.bench import markdown, provenance, summarise
 
 
 def _row(framework, seed, t, budget=None):
@@ -29,6 +31,7 @@ def test_an_unsolved_seed_leaves_no_median_or_worst():
     assert summary["solved"] == 1 and summary["median_s"] is None and summary["worst_s"] is None
 
 
+@pytest.mark.slow
 def test_a_bad_override_is_refused_in_one_line_before_any_run(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "deeprl.bench", "--sections", "solve", "--algos", "ppo",
                            "--no-sb3", "--out", str(tmp_path), "--", "algo.epochz=4"],
@@ -54,3 +57,10 @@ def test_every_compared_pair_has_rl_zoo_hyperparameters_for_sb3():
 
     assert {(a, t) for t, task in TASKS.items() for a in task["algos"]} == set(RL_ZOO)
     assert (_solved_return("cartpole"), _solved_return("pendulum")) == (475.0, -200.0)
+
+
+def test_a_results_file_says_its_command_date_machine_and_versions():
+    measured = provenance(["--sections", "solve", "--seeds", "0", "1"])
+    assert measured["command"] == "python -m deeprl.bench --sections solve --seeds 0 1"
+    assert measured["date"][:2] == "20" and "CPU cores" in measured["machine"]
+    assert measured["versions"].startswith("torch ") and "torchrl " in measured["versions"]

@@ -9,6 +9,8 @@ from conftest import copy_run, read_summary, run_cli
 
 import deeprl
 
+pytestmark = pytest.mark.slow
+
 NEWEST, OLDER = "checkpoint-000000000512", "checkpoint-000000000256"
 
 

@@ -16,6 +16,7 @@ TB_TAGS = {
 }
 
 
+@pytest.mark.slow
 def test_train_smoke_writes_the_run_directory(tmp_path):
     run_dir = tmp_path / "run"
     proc = run_cli("deeprl.train", "algo=dqn", f"hydra.run.dir={run_dir}", *TINY)
@@ -55,6 +56,7 @@ def test_train_smoke_writes_the_run_directory(tmp_path):
     assert "config/text_summary" in acc.Tags()["tensors"]
 
 
+@pytest.mark.slow
 def test_default_run_directory_layout(tmp_path):
     proc = run_cli("deeprl.train", *TINY, "logger=none", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
@@ -108,6 +110,7 @@ def test_tuned_pair_applies_and_cli_still_wins():
     assert resolve_config(["algo.lr=0.123"]).algo.lr == 0.123
 
 
+@pytest.mark.slow
 def test_evaluate_cli_loads_latest_checkpoint(tmp_path):
     run_dir = tmp_path / "run"
     assert run_cli("deeprl.train", f"hydra.run.dir={run_dir}", *TINY, "logger=none").returncode == 0
@@ -118,6 +121,7 @@ def test_evaluate_cli_loads_latest_checkpoint(tmp_path):
     assert bad.returncode == 2 and "Traceback" not in bad.stderr
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", sorted((__import__("deeprl.config").config.CONFIG_DIR / "tuned").glob("*.yaml")),
                          ids=lambda p: p.stem)
 def test_every_tuned_config_is_applied_and_valid(path):
@@ -135,6 +139,7 @@ def test_every_tuned_config_is_applied_and_valid(path):
         assert OmegaConf.select(cfg, key) == value, key
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("threads, used", [("auto", 1), ("2", 2), ("1", 1)])
 def test_threads_key_sets_torchs_intra_op_threads_before_training(tmp_path, threads, used):
     import torch
@@ -199,6 +204,7 @@ def test_a_config_error_and_import_deeprl_answer_without_torch_and_write_nothing
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow
 def test_a_network_refused_at_build_time_leaves_no_directory_behind(tmp_path):
     proc = run_cli("deeprl.train", "+network.hiden_sizes=[8]", cwd=tmp_path)  # checked as the network is built
     assert proc.returncode == 2
@@ -212,6 +218,7 @@ def test_a_network_refused_at_build_time_leaves_no_directory_behind(tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["kept"] and not any((tmp_path / "kept").iterdir())
 
 
+@pytest.mark.slow
 def test_resume_of_a_solved_run_trains_on_and_keeps_its_first_solve(tmp_path):
     run_dir = tmp_path / "run"
     solve_early = tiny_with("eval.stop_on_solve=true", "env.solved_return=1")  # any greedy policy solves
@@ -229,6 +236,7 @@ def test_resume_of_a_solved_run_trains_on_and_keeps_its_first_solve(tmp_path):
     assert (again["frames"], again["solve_frames"], again["stopped_on_solve"]) == (1024, 256, False)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("args, message", [
     (["-m", "seed=0,1", "algo.lrr=1"], "algo.lrr: unknown config key"),
     (["-m", "algo=dqn,ppo2"], "algo: unknown algo 'ppo2'; allowed: a2c"),
@@ -247,12 +255,14 @@ def test_every_path_validates_in_one_line_and_writes_nothing(tmp_path, args, mes
     assert not (tmp_path / "run").exists() and not (tmp_path / "sweep").exists()
 
 
+@pytest.mark.slow
 def test_a_valid_multirun_runs_every_point(tmp_path):
     proc = run_cli("deeprl.train", "-m", "seed=0,1", *TINY, "logger=none", f"hydra.sweep.dir={tmp_path / 'sweep'}")
     assert proc.returncode == 0, proc.stderr
     assert sorted(read_summary(d)["seed"] for d in (tmp_path / "sweep").iterdir() if (d / "summary.json").exists()) == [0, 1]
 
 
+@pytest.mark.slow
 def test_a_misspelt_network_key_is_refused_and_a_leftover_default_key_only_noted(tmp_path):
     proc = run_cli("deeprl.train", *TINY, "+network.hiden_sizes=[8]", f"hydra.run.dir={tmp_path / 'a'}")
     assert proc.returncode == 2
@@ -260,6 +270,7 @@ def test_a_misspelt_network_key_is_refused_and_a_leftover_default_key_only_noted
                                    "it takes hidden_sizes, activation")
 
 
+@pytest.mark.slow
 def test_a_network_that_does_not_fit_is_refused_before_anything_is_written(tmp_path):
     run_dir = tmp_path / "run"
     proc = run_cli("deeprl.train", f"hydra.run.dir={run_dir}", *TINY, "network._target_=torch.nn.Identity")

@@ -8,10 +8,10 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import require, run_cli
 
-pytest.importorskip("rliable")
+require("compare")
 
-from conftest import run_cli  # noqa: E402
 from omegaconf import OmegaConf  # noqa: E402
 
 from deeprl.compare import compare, find_runs, group_runs  # noqa: E402
@@ -59,6 +59,7 @@ def sweep(tmp_path):
     return tmp_path / "sweep"
 
 
+@pytest.mark.slow
 def test_runs_are_grouped_by_config_minus_seed_and_labelled_by_what_differs(sweep, tmp_path):
     _fake_run(sweep / "ppo-lr-s0", "ppo", 0, 500.0, ["algo.lr=0.01"])
     groups = group_runs(find_runs([sweep]))
@@ -66,6 +67,7 @@ def test_runs_are_grouped_by_config_minus_seed_and_labelled_by_what_differs(swee
     assert [r.seed for r in groups["ppo algo.lr=0.005"]] == [0, 1, 2, 3, 4, 5]
 
 
+@pytest.mark.slow
 def test_the_final_scores_are_rliables_iqm_median_mean_and_gap_with_bootstrap_intervals(sweep, tmp_path):
     from rliable import library, metrics
 
@@ -94,6 +96,7 @@ def test_the_final_scores_are_rliables_iqm_median_mean_and_gap_with_bootstrap_in
     assert any((tmp_path / "out" / "tb").iterdir())
 
 
+@pytest.mark.slow
 def test_a_crashed_run_and_a_running_one_are_shown_not_dropped(sweep, tmp_path):
     _fake_run(sweep / "ppo-s6", "ppo", 6, 0.0, finished=False)
     _fake_run(sweep / "ppo-s7", "ppo", 7, 0.0, finished=False)
@@ -111,6 +114,7 @@ def test_a_crashed_run_and_a_running_one_are_shown_not_dropped(sweep, tmp_path):
 
 
 
+@pytest.mark.slow
 def test_solved_counts_what_summary_json_says_and_time_to_solve_the_evaluations_during_training(sweep, tmp_path):
     run_dir = sweep / "ppo-s0"  # solved at its final evaluation only: no periodic evaluation reached 475
     summary = json.loads((run_dir / "summary.json").read_text())
@@ -126,6 +130,7 @@ def test_solved_counts_what_summary_json_says_and_time_to_solve_the_evaluations_
     assert "| 4/6 | 3/6 |" in (tmp_path / "out" / "scores.md").read_text()
 
 
+@pytest.mark.slow
 def test_a_group_with_one_evaluation_is_drawn_as_a_marker(sweep):
     from deeprl.compare import draw_curves, read_curves
 
@@ -138,6 +143,7 @@ def test_a_group_with_one_evaluation_is_drawn_as_a_marker(sweep):
     assert "a2c (1 seeds)" in [text.get_text() for text in axes.get_legend().get_texts()]
 
 
+@pytest.mark.slow
 def test_a_directory_without_runs_and_a_tag_no_run_logged_are_refused_in_one_line(sweep, tmp_path):
     (tmp_path / "empty").mkdir()
     proc = _compare_cli(tmp_path / "empty")
@@ -150,6 +156,7 @@ def test_a_directory_without_runs_and_a_tag_no_run_logged_are_refused_in_one_lin
                            "eval/episode_return, train/loss\n")
 
 
+@pytest.mark.slow
 def test_groups_on_different_envs_get_a_warning_line_and_a_table_each(sweep, tmp_path):
     _fake_run(sweep / "ppo-gridworld-s0", "ppo", 0, 0.5, ["env=gridworld"])
     proc = _compare_cli(sweep, "--out", tmp_path / "out")
@@ -162,6 +169,7 @@ def test_groups_on_different_envs_get_a_warning_line_and_a_table_each(sweep, tmp
     assert [(p["x"], p["y"]) for p in pairs] == [("dqn cartpole", "ppo cartpole")]  # several envs: each label names its env
 
 
+@pytest.mark.slow
 def test_normalized_scores_share_one_scale_and_pool_over_envs(tmp_path):
     from scipy.stats import trim_mean
 
@@ -198,6 +206,7 @@ def _flat_env(env: str) -> dict:
             if k.startswith("env.")}
 
 
+@pytest.mark.slow
 def test_normalizing_an_env_without_references_is_refused_in_one_line(sweep, tmp_path):
     proc = _compare_cli(sweep, "--normalize", "random,human")
     assert proc.returncode == 2 and proc.stderr == "deeprl.compare: error: --normalize: expected random,optimal, got 'random,human'\n"
@@ -207,6 +216,7 @@ def test_normalizing_an_env_without_references_is_refused_in_one_line(sweep, tmp
     assert proc.stderr.startswith("deeprl.compare: error: --normalize: no reference scores for env 'mujoco'")
 
 
+@pytest.mark.slow
 def test_without_rliable_the_command_names_the_extra(sweep, tmp_path, monkeypatch):
     import builtins
 
@@ -224,6 +234,7 @@ def test_without_rliable_the_command_names_the_extra(sweep, tmp_path, monkeypatc
         compare([sweep], out=tmp_path / "out")
 
 
+@pytest.mark.slow
 def test_a_real_sweep_is_compared_whole(tmp_path):
     sweep_dir = tmp_path / "multirun"
     tiny = ["total_frames=1024", "env.num_envs=2", "algo.frames_per_batch=512", "eval.episodes=2",
@@ -251,6 +262,7 @@ def test_latest_is_the_newest_sweep_under_multirun(tmp_path, monkeypatch):
     assert latest_sweep() == tmp_path.joinpath("multirun", "2026-12-15", "00-10-00").relative_to(tmp_path)
 
 
+@pytest.mark.slow
 def test_a_symlinked_compare_directory_is_refused_and_nothing_is_written_through_it(sweep, tmp_path):
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()

@@ -20,6 +20,7 @@ TINY_CONTINUOUS = ["env=pendulum",
                    *tiny_with("algo.updates_per_batch=4", base=[o for o in TINY if not o.startswith("algo.eps_anneal")])]
 
 
+@pytest.mark.slow
 def test_pendulum_steps_as_gymnasiums_from_the_same_states_and_actions():
     rng = np.random.default_rng(0)
     reference = gym.make("Pendulum-v1").unwrapped
@@ -116,6 +117,7 @@ def test_sac_temperature_moves_toward_the_target_entropy(target_entropy, directi
     assert (alphas[-1] - alphas[0]) * direction > 0, alphas
 
 
+@pytest.mark.slow
 def test_a_sac_run_resumes_with_its_buffer_targets_and_temperature(tmp_path):
     from torchrl.checkpoint import Checkpoint
     from torchrl.data import LazyTensorStorage, ReplayBuffer
@@ -147,6 +149,7 @@ def test_a_sac_run_resumes_with_its_buffer_targets_and_temperature(tmp_path):
     assert [step for step, _ in scalars(run_dir)["train/alpha"]][-1] == 768
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("algo, tags", [
     ("sac", {"loss/actor", "loss/qvalue", "loss/alpha", "train/alpha", "train/entropy"}),
     ("td3", {"loss/actor", "loss/qvalue"}),
@@ -210,6 +213,7 @@ TINY_PG = ["env=pendulum", "total_frames=512", "env.num_envs=2", "env.max_episod
            "eval.episodes=2", "eval.interval_frames=256", "checkpoint.interval_frames=256"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("algo, distribution, log_std", [
     ("ppo", "auto", "state_independent"),
     ("a2c", "normal", "state_dependent"),

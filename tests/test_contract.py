@@ -71,6 +71,7 @@ def tiny_q():
     unregister("tiny_q")
 
 
+@pytest.mark.slow
 def test_an_algorithm_defined_outside_deeprl_trains_through_the_cli(tiny_q, tmp_path, monkeypatch, capsys):
     from deeprl.train import main
 
@@ -117,6 +118,7 @@ def test_every_key_has_its_rule_and_doc_in_one_place():
         assert docs.keys() == rules.keys() and all(doc.strip() for doc in docs.values()), config
 
 
+@pytest.mark.slow
 def test_the_bookkeeping_imports_no_algorithm():
     code = ("import sys\nimport deeprl.run, deeprl.checkpoints, deeprl.config, deeprl.loops.off_policy, deeprl.loops.on_policy\n"
             "print(sorted(m for m in sys.modules if m.startswith('deeprl.algos')))")

@@ -18,6 +18,7 @@ def _learn(method, seed=0, frames=300_000, **env_params):
     return state["Q"]
 
 
+@pytest.mark.slow
 def test_q_learning_with_glie_reaches_the_value_iteration_policy():
     Q = _learn("qlearning")
     mdp = make_mdp("gridworld")
@@ -28,6 +29,7 @@ def test_q_learning_with_glie_reaches_the_value_iteration_policy():
     assert (Q.max(-1).values - U)[live].abs().max() < 0.05
 
 
+@pytest.mark.slow
 def test_sarsa_with_glie_reaches_the_value_iteration_policy():
     """On-policy: SARSA learns the values of the exploring policy, so it needs every state
     visited while epsilon is already small; exploring starts give that within the budget."""
@@ -64,6 +66,7 @@ def test_grid_features_are_the_coordinates_per_action():
     assert f[s, 1, 3:6].tolist() == pytest.approx([1.0, 0.5, 1.0]) and f[s, 1].sum() == pytest.approx(2.5)
 
 
+@pytest.mark.slow
 def test_truncation_bootstraps_from_the_true_last_state():
     """recycling is continuing: every episode ends by the time limit, so no transition is
     terminal and Q must approach the discounted value, not the one-step reward."""

@@ -1,7 +1,10 @@
 """A run that an exception ends (a bug, not bad input) says so in one line naming its train.log, exit
 status 1; the log holds the traceback and summary.json records the crash."""
 
+import pytest
 from conftest import TINY, read_summary, run_cli
+
+pytestmark = pytest.mark.slow
 
 
 def test_a_crash_mid_run_is_one_line_naming_the_log_which_holds_the_traceback(tmp_path):

@@ -12,6 +12,8 @@ import deeprl
 from deeprl import checkpoints
 from deeprl.checkpoints import NoSpace, verification_failure
 
+pytestmark = pytest.mark.slow
+
 
 @pytest.fixture
 def small_filesystem(tmp_path):

@@ -7,6 +7,8 @@ import math
 import pytest
 from conftest import TINY, read_summary, run_cli, scalars, tiny_with
 
+pytestmark = pytest.mark.slow
+
 
 def _checkpoint_frames(run_dir):
     return sorted(int(p.name.split("-")[-1]) for p in (run_dir / "checkpoints").glob("checkpoint-*"))

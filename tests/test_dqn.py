@@ -110,6 +110,7 @@ def _learn(tmp_path, name, *overrides):
     return deeprl.learn("dqn", overrides=[*TINY, "progress=off", *overrides], run_dir=tmp_path / name)
 
 
+@pytest.mark.slow
 def test_same_seed_gives_identical_losses_and_returns(tmp_path):
     a, b, c = (_learn(tmp_path, n, f"seed={s}") for n, s in (("a", 3), ("b", 3), ("c", 4)))
     sa, sb, sc = (scalars(tmp_path / n) for n in "abc")
@@ -153,6 +154,7 @@ def test_hard_target_update_and_plain_dqn_run(tmp_path):
     assert summary["frames"] == 512 and summary["updates"] > 0
 
 
+@pytest.mark.slow
 def test_killed_run_leaves_a_loadable_checkpoint(tmp_path):
     """SIGKILL in the middle of training: the latest checkpoint still loads and resumes."""
     run_dir = tmp_path / "run"
@@ -207,6 +209,7 @@ def test_a_checkpointed_replay_buffer_holds_its_transitions_not_its_capacity(tmp
     assert (restored.storage[:] == saved.storage[:]).all()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("change, message", [
     ("network.hidden_sizes=[64]",
      "network.hidden_sizes: a resumed run keeps its network (network.hidden_sizes=[128, 128]), got [64]"),

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 import torch
+from conftest import needs
 from torchrl.envs.utils import check_env_specs
 
 from deeprl.envs import make_env
@@ -66,6 +67,7 @@ def test_unknown_env_and_bad_num_envs():
         make_env("cartpole", num_envs=0)
 
 
+@pytest.mark.slow
 def test_torch_cartpole_matches_gymnasium_step_for_step():
     """Same initial states and actions: same observations, rewards and terminations as
     Gymnasium's CartPole-v1 (float32 tolerance), all 16 copies stepped in one batch."""
@@ -135,18 +137,16 @@ def test_torch_envs_count_steps_and_returns_like_stepcounter_and_rewardsum(name,
         assert (rollout["next", "terminated"] & ~rollout["next", "truncated"]).any()  # and episodes ended on their own
 
 
-def _names_buildable_here():
+def _every_env():
+    """Each env name: the two that need an extra skip without it, naming it; atari (ale-py starts in
+    seconds, not milliseconds) runs in the slow tier."""
     from deeprl.envs import ENVS
 
-    names = sorted(ENVS)
-    try:
-        import ale_py  # noqa: F401  (the atari extra)
-    except ImportError:
-        names.remove("atari")
-    return names
+    marks = {"atari": [needs("atari"), pytest.mark.slow], "mujoco": [needs("mujoco")]}
+    return [pytest.param(name, marks=marks.get(name, ())) for name in sorted(ENVS)]
 
 
-@pytest.mark.parametrize("name", _names_buildable_here())
+@pytest.mark.parametrize("name", _every_env())
 def test_make_env_builds_the_env_the_cli_trains_on(name):
     """make_env(name)'s defaults are the env config's (configs/env/<name>.yaml): the same specs (time
     limit, frame stack) and, seeded alike, the same random rollout (sticky actions, MDP parameters)."""

@@ -1,6 +1,6 @@
-"""Every custom-network example of the README and examples/ learns CartPole: a short run of each,
+"""Every custom-network example of the docs (docs/extending.md) and examples/ learns CartPole: a short run of each,
 through the same composition as the command a user copies, beats random play by a clear margin.
-(The full runs solve it; README, "Custom networks", has their frames and seconds.)"""
+(The full runs solve it: benchmarks/results/examples-2026-12-14.md has their frames and seconds.)"""
 
 import pytest
 
@@ -10,17 +10,19 @@ from deeprl.run import evaluate_policy
 from examples.custom_actor_critic import LayerNormMLP, WideCritic
 from examples.custom_network import DuelingQNet
 
+pytestmark = pytest.mark.slow
+
 # Short runs: at these budgets the examples score 100-480 on seeds 0-2 (random play: ~22).
 BUDGET = {"dqn": 12_000, "ppo": 16_384}
 
 EXAMPLES = {
-    # README / examples/custom_network.py, the CLI form
+    # docs / examples/custom_network.py, the CLI form
     "dueling-cli": ("dqn", None, ["network._target_=examples.custom_network.DuelingQNet", "+network.hidden=128"]),
-    # README / examples/custom_network.py, the Python form
+    # docs / examples/custom_network.py, the Python form
     "dueling-python": ("dqn", DuelingQNet, []),
-    # README / examples/custom_actor_critic.py: one class built twice
+    # docs / examples/custom_actor_critic.py: one class built twice
     "layernorm-twice": ("ppo", None, ["network._target_=examples.custom_actor_critic.LayerNormMLP"]),
-    # ... one shared torso (with the smaller value weight the README gives it)
+    # ... one shared torso (with the smaller value weight the docs give it)
     "layernorm-shared": ("ppo", None, ["algo.shared_torso=true", "algo.value_coef=0.05",
                                        "network._target_=examples.custom_actor_critic.LayerNormMLP"]),
     # ... two different networks from Python

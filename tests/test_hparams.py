@@ -1,9 +1,12 @@
 """TensorBoard's HParams dashboard: every finished run is one entry (its keys and final metrics),
 and a resumed run is still one entry, with the resumed run's metrics."""
 
+import pytest
 from conftest import TINY, read_summary, run_cli
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 from tensorboard.plugins.hparams import plugin_data_pb2
+
+pytestmark = pytest.mark.slow
 
 
 def _hparams(run_dir):

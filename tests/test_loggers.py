@@ -4,7 +4,7 @@ videos and the final metrics, and a resumed run continues its own curve (and its
 import json
 
 import pytest
-from conftest import TINY, read_summary, run_cli, scalars
+from conftest import TINY, read_summary, require, run_cli, scalars
 
 from deeprl.config import ConfigError
 from deeprl.config.composition import compose
@@ -18,6 +18,7 @@ def _csv_scalars(run_dir):
             for p in root.rglob("*.csv")}
 
 
+@pytest.mark.slow
 def test_csv_logger_holds_what_tensorboard_holds_and_a_resume_continues_from_the_checkpoint(tmp_path):
     tb_run, csv_run = tmp_path / "tb", tmp_path / "csv"
     assert run_cli("deeprl.train", f"hydra.run.dir={tb_run}", *TINY, "eval.video=false").returncode == 0
@@ -54,8 +55,9 @@ def test_csv_logger_holds_what_tensorboard_holds_and_a_resume_continues_from_the
     assert "hparams/frames: 768.0" in (texts / "hparams0.txt").read_text()
 
 
+@pytest.mark.slow
 def test_wandb_runs_offline_into_the_run_directory_and_a_resume_continues_its_run(tmp_path):
-    pytest.importorskip("wandb")
+    require("wandb")
     run_dir = tmp_path / "run"
     proc = run_cli("deeprl.train", f"hydra.run.dir={run_dir}", *TINY, "logger=wandb", "eval.video=true")
     assert proc.returncode == 0, proc.stderr
@@ -71,8 +73,9 @@ def test_wandb_runs_offline_into_the_run_directory_and_a_resume_continues_its_ru
     assert len(list((run_dir / "wandb").glob(f"offline-run-*-{run_id}"))) == 2  # one W&B run, two sessions
 
 
+@pytest.mark.slow
 def test_mlflow_gets_params_metrics_and_videos_and_a_resume_continues_its_run(tmp_path):
-    mlflow = pytest.importorskip("mlflow")
+    mlflow = require("mlflow")
     run_dir, uri = tmp_path / "run", f"sqlite:///{tmp_path / 'mlflow.db'}"
     proc = run_cli("deeprl.train", f"hydra.run.dir={run_dir}", *TINY, "logger=mlflow", f"logger.tracking_uri={uri}",
                    "eval.video=true", cwd=tmp_path)

@@ -273,6 +273,7 @@ def test_space_invaders_bullets_kill_aliens_and_a_cleared_wave_comes_back_faster
 
 # ---- CNN torsos -------------------------------------------------------------------------------
 
+@pytest.mark.slow
 def test_pixel_envs_default_to_the_minatar_cnn_and_network_overrides_it():
     from deeprl.train import resolve_config
 
@@ -298,6 +299,7 @@ def test_cnn_shapes():
     assert nature(torch.full((2, 4, 84, 84), 255, dtype=torch.uint8)).shape == (2, 6)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("algo", ["dqn", "ppo"])
 def test_agents_train_on_a_pixel_game_with_the_cnn(tmp_path, algo):
     import deeprl
@@ -359,6 +361,7 @@ def test_evaluation_videos_land_in_tensorboard_and_the_run_directory(tmp_path, e
     assert len(acc.Images("eval/video")) >= 2
 
 
+@pytest.mark.slow
 def test_nature_cnn_on_a_10x10_game_is_one_clear_line(tmp_path):
     from conftest import run_cli
 
@@ -367,6 +370,7 @@ def test_nature_cnn_on_a_10x10_game_is_one_clear_line(tmp_path):
     assert "network: nature_cnn needs frames of at least 36x36 pixels" in proc.stderr
 
 
+@pytest.mark.slow
 def test_the_cli_run_uses_the_cnn_for_pixel_games(tmp_path):
     """The Hydra app composes from the command line itself: the pixel-game default must reach it."""
     from conftest import run_cli

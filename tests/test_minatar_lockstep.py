@@ -11,6 +11,8 @@ from tensordict import TensorDict
 
 from deeprl.envs.minatar.games import GAMES
 
+pytestmark = pytest.mark.slow
+
 TWINS = {"breakout": breakout.Env, "freeway": freeway.Env, "space_invaders": space_invaders.Env}
 
 

@@ -3,10 +3,10 @@ live in the checkpoint, reward scaling that leaves the logged returns alone, and
 
 import pytest
 import torch
+from conftest import read_summary, require, run_cli, scalars
 
-pytest.importorskip("mujoco")
+require("mujoco")
 
-from conftest import read_summary, run_cli, scalars  # noqa: E402
 from torchrl.envs.utils import check_env_specs  # noqa: E402
 
 from deeprl.envs import make_env  # noqa: E402
@@ -68,6 +68,7 @@ def test_the_evaluation_env_normalises_with_the_training_envs_statistics_frozen(
     assert not any(type(t).__name__ == "RewardScaling" for t in eval_env.transform)
 
 
+@pytest.mark.slow
 def test_a_normalising_sac_run_checkpoints_its_statistics_and_evaluates_with_them(tmp_path):
     run_dir = tmp_path / "run"
     proc = run_cli("deeprl.train", "algo=sac", f"hydra.run.dir={run_dir}", *TINY, "env.normalize_observations=true",
@@ -97,6 +98,7 @@ def test_a_normalising_sac_run_checkpoints_its_statistics_and_evaluates_with_the
     assert read_summary(run_dir)["frames"] == 640
 
 
+@pytest.mark.slow
 def test_an_unknown_mujoco_id_is_refused_in_one_line(tmp_path):
     proc = run_cli("deeprl.train", "algo=sac", "env=mujoco", "env.id=HalfCheeta-v5", f"hydra.run.dir={tmp_path / 'run'}")
     assert proc.returncode == 2
@@ -106,6 +108,7 @@ def test_an_unknown_mujoco_id_is_refused_in_one_line(tmp_path):
     assert not (tmp_path / "run").exists()
 
 
+@pytest.mark.slow
 def test_td3_trains_on_mujoco_with_its_tuned_config_through_the_cli(tmp_path):
     run_dir = tmp_path / "run"
     proc = run_cli("deeprl.train", "algo=td3", f"hydra.run.dir={run_dir}", *TINY)
@@ -115,6 +118,7 @@ def test_td3_trains_on_mujoco_with_its_tuned_config_through_the_cli(tmp_path):
     assert read_summary(run_dir)["frames"] == 512
 
 
+@pytest.mark.slow
 def test_an_evaluation_frame_draws_the_state_behind_a_normalised_observation():
     import numpy as np
 

@@ -19,6 +19,7 @@ class ThreeOutputs(nn.Module):
         return self.layer(obs)
 
 
+@pytest.mark.slow
 def test_custom_network_from_the_cli_trains(tmp_path):
     run_dir = tmp_path / "run"
     proc = run_cli(
@@ -33,6 +34,7 @@ def test_custom_network_from_the_cli_trains(tmp_path):
     assert proc.returncode == 0, proc.stderr
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "network",
     [DuelingQNet, lambda obs_shape, num_outputs: DuelingQNet(obs_shape, num_outputs, hidden=16), DuelingQNet((4,), 2, 8)],
@@ -57,6 +59,7 @@ def test_wrong_output_shape_is_refused_with_expected_and_actual():
     assert "expected [2, 2]" in str(err.value) and "got [2, 3]" in str(err.value)
 
 
+@pytest.mark.slow
 def test_wrong_output_shape_from_the_cli_is_one_line(tmp_path):
     proc = run_cli("deeprl.train", f"hydra.run.dir={tmp_path / 'run'}", *TINY, "network._target_=test_networks.ThreeOutputs")
     assert proc.returncode == 2
@@ -65,6 +68,7 @@ def test_wrong_output_shape_from_the_cli_is_one_line(tmp_path):
     assert "Traceback" not in proc.stderr
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "override, message",
     [
@@ -79,6 +83,7 @@ def test_bad_network_config_is_one_line(tmp_path, override, message):
     assert proc.stderr.count("\n") == 1 and "Traceback" not in proc.stderr, proc.stderr  # Hydra's own log lines: none
 
 
+@pytest.mark.slow
 def test_an_example_network_named_from_outside_the_repository_is_one_line_saying_where_it_imports_from(tmp_path):
     import os
     import subprocess

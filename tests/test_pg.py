@@ -40,6 +40,7 @@ def _learn(tmp_path, algo, name, *overrides, network=None, env="cartpole"):
                         run_dir=tmp_path / name, network=network)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("algo", ["ppo", "a2c", "reinforce"])
 def test_smoke_through_the_cli_logs_the_family_tags(tmp_path, algo):
     run_dir = tmp_path / "run"
@@ -128,6 +129,7 @@ def test_reinforce_keeps_only_steps_of_episodes_that_ended_in_the_batch():
     ]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("algo", ["ppo", "a2c", "reinforce"])
 def test_same_seed_gives_identical_curves(tmp_path, algo):
     a, b, c = (_learn(tmp_path, algo, n, f"seed={s}") for n, s in (("a", 3), ("b", 3), ("c", 4)))
@@ -154,6 +156,7 @@ def test_ppo_resume_continues_frames_and_curve(tmp_path):
     assert lr_before == 0.0 and lr_after[0] == pytest.approx(lr * (1 - 640 / 1024)) and lr_after[-1] == 0.0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("algo", ["ppo", "a2c"])
 def test_custom_actor_and_critic_plug_in(tmp_path, algo):
     summary = _learn(tmp_path, algo, "two", network={"actor": LayerNormMLP, "critic": WideCritic})
@@ -238,6 +241,7 @@ def test_wrong_actor_output_shape_is_refused_with_expected_and_actual():
         make_actor_critic(cfg, make_env("cartpole"), {"actor": LayerNormMLP, "critic": ThreeLogits})
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "override, message",
     [

@@ -1,4 +1,4 @@
-"""README, "Adding an algorithm", as written: the example package in examples/my_algorithm is
+"""docs/extending.md, "Adding an algorithm", as written: the example package in examples/my_algorithm is
 installed, and from a directory outside the repository ``algo=myq`` trains, evaluates and resumes
 through the commands a user types; an entry point that does not load is one line naming it."""
 
@@ -39,9 +39,8 @@ def installed(tmp_path_factory):
     return root / "site", root / "work"
 
 
-def test_the_readme_shows_the_example_as_it_is():
-    readme = REPO / "README.md"
-    text = readme.read_text()
+def test_the_docs_show_the_example_as_it_is():
+    text = (REPO / "docs" / "extending.md").read_text()
     section = text[text.index("## Adding an algorithm"):text.index("## Adding an environment")]
     source = (EXAMPLE / "myq.py").read_text() + (EXAMPLE / "pyproject.toml").read_text()
     blocks = re.findall(r"^( *)```(?:python|toml)\n(.*?)^\1```", section, flags=re.S | re.M)
@@ -51,6 +50,7 @@ def test_the_readme_shows_the_example_as_it_is():
     assert "pip install -e examples/my_algorithm" in section and "python -m deeprl.train algo=myq" in section
 
 
+@pytest.mark.slow
 def test_an_installed_algorithm_trains_evaluates_and_resumes_from_outside_the_repository(installed):
     site, work = installed
     proc = _outside(site, work, "deeprl.train", "algo=myq", *TINY_MYQ)

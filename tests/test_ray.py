@@ -1,5 +1,5 @@
 """collector.backend=ray: collection workers as Ray actors on a local Ray head limited to 2 CPUs
-(started here as the README says, and stopped after), the learner in the run's process."""
+(started here as docs/scaling.md says, and stopped after), the learner in the run's process."""
 
 import os
 import re
@@ -11,9 +11,9 @@ import time
 
 import pytest
 import torch
-from conftest import TINY, kill_a_worker_at_the_first_checkpoint, read_summary, resume_past_the_last_checkpoint, run_cli, scalars
+from conftest import TINY, kill_a_worker_at_the_first_checkpoint, read_summary, require, resume_past_the_last_checkpoint, run_cli, scalars
 
-ray = pytest.importorskip("ray")
+ray = require("ray")
 
 from tensordict.nn import TensorDictModule, TensorDictSequential  # noqa: E402
 
@@ -52,6 +52,7 @@ def head():
             os.environ["RAY_AUTH_TOKEN"] = saved
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sync", ["true", "false"])
 def test_dqn_trains_with_two_ray_workers_and_resumes(tmp_path, head, sync):
     run_dir = tmp_path / "run"
@@ -68,6 +69,7 @@ def test_dqn_trains_with_two_ray_workers_and_resumes(tmp_path, head, sync):
     assert sorted({step for step, _ in scalars(run_dir)["eval/episode_return"]}) == [256, 512, 768]
 
 
+@pytest.mark.slow
 def test_the_weights_pushed_after_an_update_are_the_ones_the_ray_workers_act_with(head):
     from deeprl.algos import algorithms
 
@@ -93,6 +95,7 @@ def test_the_weights_pushed_after_an_update_are_the_ones_the_ray_workers_act_wit
         collector.shutdown()
 
 
+@pytest.mark.slow
 def test_an_unreachable_ray_address_stops_the_run_in_one_line_within_its_timeout(tmp_path):
     start = time.monotonic()
     proc = run_cli("deeprl.train", f"hydra.run.dir={tmp_path / 'run'}", *RAY, "ray.address=10.255.255.1:6379",
@@ -127,6 +130,7 @@ def test_without_ray_installed_the_backend_names_the_extra(monkeypatch):
         resolve_config(["collector.backend=ray"])
 
 
+@pytest.mark.slow
 def test_a_killed_ray_worker_stops_the_run_in_one_line_and_the_last_checkpoint_resumes(tmp_path, head):
     def actors(run):  # Ray's worker processes are the raylet's children, not the run's
         found = subprocess.run(["pgrep", "-f", "ray::Collector"], capture_output=True, text=True)
@@ -138,6 +142,7 @@ def test_a_killed_ray_worker_stops_the_run_in_one_line_and_the_last_checkpoint_r
     resume_past_the_last_checkpoint(tmp_path / "run")
 
 
+@pytest.mark.slow
 def test_a_ray_instance_the_run_starts_listens_on_loopback_only(tmp_path):
     import json
 

@@ -46,6 +46,7 @@ def test_horizon_values_by_hand_state_rewards_with_the_exit_step():
     assert horizon_value(mdp, 3, UNIFORM) == pytest.approx(-1 + 0.5 * 3.5 + 0.5 * -2.0)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("env", ["gridworld", "cliffwalking"])
 def test_the_exact_random_reference_is_what_random_episodes_return(env):
     keys = {"name": env, **env_defaults(env)}

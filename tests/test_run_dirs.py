@@ -24,6 +24,7 @@ def finished(tmp_path_factory):
     return run_dir
 
 
+@pytest.mark.slow
 def test_a_fresh_run_in_a_finished_run_s_directory_is_refused_and_leaves_it_as_it_was(finished):
     before = _contents(finished)
     proc = run_cli("deeprl.train", f"hydra.run.dir={finished}", *TINY, "seed=1")
@@ -59,6 +60,7 @@ def test_the_python_api_refuses_a_finished_run_s_directory_too(finished):
     assert _contents(finished) == before
 
 
+@pytest.mark.slow
 def test_a_resume_refuses_a_symlink_in_the_run_directory_and_deletes_nothing_through_it(finished, tmp_path):
     run_dir = copy_run(finished, tmp_path)
     elsewhere = tmp_path / "elsewhere"  # the user's files, outside the run directory
@@ -76,6 +78,7 @@ def test_a_resume_refuses_a_symlink_in_the_run_directory_and_deletes_nothing_thr
     assert (elsewhere / "notes.txt").read_text() == "mine"
 
 
+@pytest.mark.slow
 def test_the_run_directory_itself_may_be_a_link(finished, tmp_path):
     target = copy_run(finished, tmp_path)
     link = tmp_path / "link"
@@ -84,6 +87,7 @@ def test_the_run_directory_itself_may_be_a_link(finished, tmp_path):
     assert proc.returncode == 0, proc.stderr
 
 
+@pytest.mark.slow
 def test_tune_refuses_a_symlink_in_its_directory(tmp_path):
     tune_dir = tmp_path / "study"
     tune_dir.mkdir()

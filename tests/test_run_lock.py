@@ -7,7 +7,10 @@ import subprocess
 import sys
 import time
 
+import pytest
 from conftest import REPO, TINY, read_summary, run_cli, tiny_with
+
+pytestmark = pytest.mark.slow
 
 
 def test_a_second_run_on_a_busy_directory_refuses_and_a_killed_runs_successor_takes_over(tmp_path):

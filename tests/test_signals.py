@@ -12,6 +12,8 @@ import time
 import pytest
 from conftest import REPO, read_summary, run_cli, scalars, tiny_with
 
+pytestmark = pytest.mark.slow
+
 
 @pytest.mark.parametrize("sig, status", [(signal.SIGTERM, 143), (signal.SIGINT, 130)], ids=["SIGTERM", "SIGINT"])
 def test_a_signal_saves_a_checkpoint_and_exits_with_its_status(tmp_path, sig, status):

@@ -6,7 +6,7 @@ import importlib.util
 import sys
 
 import pytest
-from conftest import TINY, read_summary, run_cli
+from conftest import TINY, read_summary, require, run_cli
 
 from deeprl.train import main
 
@@ -26,17 +26,20 @@ def _check_one_failed(proc, sweep):
     assert proc.stderr.strip().splitlines()[-1] == f"deeprl: 1 of 2 runs of the sweep failed: {sweep / '0'}"
 
 
+@pytest.mark.slow
 def test_a_failed_run_fails_alone_and_the_exit_status_counts_it(tmp_path):
     _check_one_failed(_sweep(tmp_path), tmp_path / "sweep")
 
 
+@pytest.mark.slow
 def test_the_joblib_launcher_runs_two_jobs_at_once_and_counts_failures_the_same(tmp_path):
-    pytest.importorskip("hydra_plugins.hydra_joblib_launcher")
+    require("joblib")
     _check_one_failed(_sweep(tmp_path, "hydra/launcher=joblib", "hydra.launcher.n_jobs=2"), tmp_path / "sweep")
 
 
+@pytest.mark.slow
 def test_the_ray_launcher_runs_the_jobs_as_ray_tasks_and_counts_failures_the_same(tmp_path):
-    pytest.importorskip("hydra_plugins.hydra_ray_launcher")
+    require("ray-launcher")
     # the launcher starts a Ray instance limited to this machine's 2 CPUs, and stops it when the sweep ends
     proc = _sweep(tmp_path, "hydra/launcher=ray", "+hydra.launcher.ray.init.num_cpus=2",
                   "+hydra.launcher.ray.init.include_dashboard=false")
@@ -46,6 +49,7 @@ def test_the_ray_launcher_runs_the_jobs_as_ray_tasks_and_counts_failures_the_sam
     assert "hydra_ray_launcher.ray_launcher.RayLauncher" in (tmp_path / "sweep" / "multirun.yaml").read_text()
 
 
+@pytest.mark.slow
 def test_the_slurm_launcher_config_composes():
     pytest.importorskip("hydra_plugins.hydra_submitit_launcher")
     proc = run_cli("deeprl.train", "hydra/launcher=submitit_slurm", "hydra.launcher.partition=gpu",

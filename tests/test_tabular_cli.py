@@ -15,6 +15,7 @@ def _images(run_dir):
     return acc.Tags()["images"]
 
 
+@pytest.mark.slow
 def test_value_iteration_prints_the_grid_and_draws_it(tmp_path):
     run_dir = tmp_path / "vi"
     proc = run_cli("deeprl.train", "algo=value_iteration", "env=gridworld", "env.living_reward=0.0", f"hydra.run.dir={run_dir}")
@@ -36,6 +37,7 @@ def test_value_iteration_prints_the_grid_and_draws_it(tmp_path):
     assert any((run_dir / "checkpoints").iterdir())
 
 
+@pytest.mark.slow
 def test_qlearning_run_learns_logs_and_resumes(tmp_path):
     run_dir = tmp_path / "q"
     args = ["algo=qlearning", "env=gridworld", "total_frames=40000", "eval.interval_frames=20000",
@@ -56,6 +58,7 @@ def test_qlearning_run_learns_logs_and_resumes(tmp_path):
     assert second["frames"] == 80128 and second["optimal_action_fraction"] >= first["optimal_action_fraction"] - 0.12
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("algo", ["due", "adp", "td0"])
 def test_passive_methods_estimate_the_policy_values(tmp_path, algo):
     run_dir = tmp_path / algo
@@ -69,6 +72,7 @@ def test_passive_methods_estimate_the_policy_values(tmp_path, algo):
     assert "eval/utility_rmse" in scalars(run_dir)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("selection, shown", [("epsilon_greedy", "epsilon_greedy (epsilon=0.1)"), ("ucb", "ucb (c=2.0)"),
                                               ("softmax", "softmax (temperature=1.0)"), ("greedy", "greedy")])
 def test_bandit_testbed_run(tmp_path, selection, shown):
@@ -88,6 +92,7 @@ def test_bandit_testbed_run(tmp_path, selection, shown):
     assert (run_dir / "arms.png").is_file()
 
 
+@pytest.mark.slow
 def test_dqn_on_the_gridworld_reports_its_distance_to_the_optimum(tmp_path):
     run_dir = tmp_path / "dqn"
     proc = run_cli("deeprl.train", "algo=dqn", "env=gridworld", *[t for t in TINY if not t.startswith("env.num_envs")],

@@ -26,12 +26,14 @@ def _trials(out):
         return list(csv.DictReader(handle))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("space", sorted(SWEEP_DIR.glob("*.yaml")), ids=lambda p: p.stem)
 def test_every_shipped_search_space_names_real_keys_with_values_they_accept(space):
     algo, env = space.stem.split("-", 1)
     check_space(load_space(space), [f"algo={algo}", f"env={env}"], space)  # every bound and choice composed
 
 
+@pytest.mark.slow
 def test_a_two_trial_study_runs_real_trials_and_writes_the_best_keys(tmp_path):
     space = tmp_path / "space.yaml"
     space.write_text("params:\n  algo.lr: tag(log, interval(1e-4, 1e-2))\n  algo.minibatch_size: choice(64, 128)\n")
@@ -52,6 +54,7 @@ def test_a_two_trial_study_runs_real_trials_and_writes_the_best_keys(tmp_path):
     assert f"best trial {best['trial']}" in proc.stdout
 
 
+@pytest.mark.slow
 def test_a_stored_study_goes_on_where_it_stopped_with_new_points(tmp_path):
     storage, out = f"sqlite:///{tmp_path / 'study.db'}", tmp_path / "study"
     args = [*PPO_TINY, f"tune.space={SWEEP_DIR / 'ppo-cartpole.yaml'}", f"tune.storage={storage}", f"tune.dir={out}"]
@@ -65,6 +68,7 @@ def test_a_stored_study_goes_on_where_it_stopped_with_new_points(tmp_path):
     assert done.returncode == 0 and len(_trials(out)) == 2
 
 
+@pytest.mark.slow
 def test_an_interrupted_study_stops_in_one_line_and_goes_on_without_counting_the_interrupted_trial(tmp_path):
     storage, out = f"sqlite:///{tmp_path / 'study.db'}", tmp_path / "study"
     args = [*PPO_TINY, f"tune.space={SWEEP_DIR / 'ppo-cartpole.yaml'}", f"tune.storage={storage}", f"tune.dir={out}",
@@ -98,6 +102,7 @@ def test_bad_tune_keys_are_refused_in_one_line(argument, message):
         split_arguments(["algo=ppo", argument])
 
 
+@pytest.mark.slow
 def test_a_search_space_naming_a_missing_key_is_refused_before_any_trial(tmp_path):
     space = tmp_path / "space.yaml"
     space.write_text("params:\n  algo.lr: interval(1e-4, 1e-2)\n  algo.learning_rate: interval(1e-4, 1e-2)\n")
@@ -131,6 +136,7 @@ def test_the_hydra_optuna_sweeper_points_to_deeprl_tune():
     assert proc.returncode == 2 and "python -m deeprl.tune" in proc.stderr and "Traceback" not in proc.stderr
 
 
+@pytest.mark.slow
 def test_a_missing_optuna_is_one_line_naming_the_extra(tmp_path):
     shadow = tmp_path / "optuna.py"
     shadow.write_text("raise ImportError('not installed')\n")

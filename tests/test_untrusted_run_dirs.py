@@ -49,6 +49,7 @@ def _set_network(run_dir, network):
     OmegaConf.save(cfg, run_dir / "config.yaml")
 
 
+@pytest.mark.slow
 def test_a_network_target_deeprl_does_not_ship_is_not_imported_without_trust(run_dir, tmp_path):
     marker = tmp_path / "ran"
     # a module shipped in the directory, importable when the command runs from inside it
@@ -65,6 +66,7 @@ def test_a_network_target_deeprl_does_not_ship_is_not_imported_without_trust(run
     assert marker.is_dir(), trusted.stderr  # the flag is what lets it run: the vector is real
 
 
+@pytest.mark.slow
 def test_torch_hub_load_of_the_directory_s_hubconf_is_refused(run_dir, tmp_path):
     marker = tmp_path / "ran"
     (run_dir / "hubconf.py").write_text(f"import os\nos.mkdir({str(marker)!r})\n")
@@ -82,6 +84,7 @@ def test_an_env_id_naming_a_module_is_refused_from_a_run_directory(run_dir):
         deeprl.evaluate_run(run_dir)
 
 
+@pytest.mark.slow
 def test_a_pickled_non_tensor_leaf_in_a_component_is_refused(run_dir, tmp_path):
     marker = tmp_path / "ran"
     state = next((run_dir / "checkpoints" / NEWEST / "components").glob("*-q_network")) / "state"
@@ -101,6 +104,7 @@ def test_a_pickled_non_tensor_leaf_in_a_component_is_refused(run_dir, tmp_path):
     assert not marker.exists()
 
 
+@pytest.mark.slow
 def test_a_replay_buffer_prefetch_pickle_that_imports_is_refused_on_resume(run_dir, tmp_path):
     marker = tmp_path / "ran"
     buffer = next((run_dir / "checkpoints" / NEWEST / "components").glob("*-replay_buffer"))

@@ -15,6 +15,7 @@ from deeprl.train import resolve_config
 WORKERS = [*TINY, "env=cartpole_gym", "collector.workers=2", "eval.video=false"]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sync", ["true", "false"])
 def test_dqn_trains_with_two_collection_workers(tmp_path, sync):
     proc = run_cli("deeprl.train", f"hydra.run.dir={tmp_path / 'run'}", *WORKERS, f"collector.sync={sync}")
@@ -24,6 +25,7 @@ def test_dqn_trains_with_two_collection_workers(tmp_path, sync):
     assert [s for s, _ in scalars(tmp_path / "run")["eval/episode_return"]][-1] == 512
 
 
+@pytest.mark.slow
 def test_a_run_with_synchronous_workers_repeats_itself_under_one_seed(tmp_path):
     # each worker seeds its own generators (exploration, warm-up actions); a fresh process draws them from the OS
     curves = []
@@ -34,6 +36,7 @@ def test_a_run_with_synchronous_workers_repeats_itself_under_one_seed(tmp_path):
     assert curves[0] == curves[1] and len(curves[0]["loss/td"]) > 2
 
 
+@pytest.mark.slow
 def test_ppo_trains_with_two_synchronous_workers(tmp_path):
     proc = run_cli("deeprl.train", f"hydra.run.dir={tmp_path / 'run'}", "algo=ppo", "env=cartpole_gym", "env.num_envs=4",
                    "collector.workers=2", "total_frames=1024", "algo.frames_per_batch=256", "algo.minibatch_size=64",
@@ -66,6 +69,7 @@ def test_bad_worker_settings_are_refused_in_one_line(overrides, message):
     assert str(err.value).startswith(message) and "\n" not in str(err.value)
 
 
+@pytest.mark.slow
 def test_a_killed_worker_stops_the_run_in_one_line_and_the_last_checkpoint_resumes(tmp_path):
     def workers(run):
         found = subprocess.run(["pgrep", "-P", str(run.pid), "-f", "spawn_main"], capture_output=True, text=True)

@@ -1,0 +1,200 @@
+"""Every command the README and the documentation pages (``docs/``) show does what they say, from a
+directory outside the repository (``examples`` importable, as from the repository root):
+
+* ``deeprl.train``: composed and validated as its run would be, with ``--cfg job`` (which prints the
+  config and trains nothing; a sweep's every value is validated, and its first run's config shown);
+  a command a page shows refused (``$ command`` then its ``deeprl: error:`` line) prints that line;
+* ``deeprl.evaluate`` runs, on a run made at the pages' example path; ``deeprl.tune`` checks its
+  keys and its search space; ``deeprl.bench`` parses its arguments; ``deeprl.compare`` reaches its
+  directories (a missing one is its own one-line refusal, not a usage error);
+* ``python benchmarks/<script>.py`` answers ``--help``; every extra a ``pip install`` names exists.
+
+Commands with placeholders (``<dir>``, ``...``) are not commands as written and are left out; the
+examples' scripts are run by tests/test_examples_learn.py, ``deeprl.references`` (minutes of random
+play) and the benchmarks themselves by hand. The pages type no benchmark figure: those come from
+``benchmarks/results/`` through includes, which the strict docs build (``.ci/run``) resolves."""
+
+import re
+import shlex
+import subprocess
+import sys
+from importlib.metadata import metadata
+
+import pytest
+from conftest import REPO, run_cli
+
+PAGES = {path.relative_to(REPO).as_posix(): path.read_text()
+         for path in [REPO / "README.md", *sorted((REPO / "docs").rglob("*.md"))] if "_build" not in path.parts}
+RUN_DIR = "runs/dqn-cartpole/2026-12-13_09-00-00-s0"  # the pages' example run directory
+TINY_RUN = ["total_frames=256", "env.num_envs=2", "algo.frames_per_batch=64", "algo.warmup_frames=64",
+            "algo.batch_size=16", "algo.updates_per_batch=1", "eval.episodes=2", "eval.video=false", "progress=off"]
+# Commands that need what another test sets up: that test runs them
+RUN_ELSEWHERE = {"python -m deeprl.train algo=myq": "tests/test_plugins.py (the example package installed)"}
+# Refusals a page describes in prose: the command, the start of its one line
+REFUSED_IN_PROSE = {
+    "python -m deeprl.train -m hydra/sweeper=optuna": "deeprl: error: hydra/sweeper: Hydra's Optuna sweeper pins optuna<3",
+}
+
+
+def code_blocks(text: str) -> list[list[str]]:
+    """The lines of each plain fenced block (no language, or a shell's), fences matched in pairs: a
+    MyST directive's fence (```{include} ...) closes as any other."""
+    blocks, current, info = [], None, ""
+    for line in text.splitlines():
+        fence = line.strip().startswith("```")
+        if fence and current is None:
+            current, info = [], line.strip()[3:].strip()
+        elif fence:
+            if info in ("", "bash", "console", "shell"):
+                blocks.append([each.strip() for each in current])
+            current = None
+        elif current is not None:
+            current.append(line)
+    return blocks
+
+
+def _commands(prefix: str) -> dict[str, str | None]:
+    """Each command starting with ``prefix`` the pages show, with the error line shown after it (None: it runs)."""
+    found: dict[str, str | None] = {}
+    for text in PAGES.values():
+        for lines in code_blocks(text):
+            for i, line in enumerate(lines):
+                command = re.split(r"\s{2,}#", line.removeprefix("$ "))[0].strip()
+                if command.startswith(prefix):
+                    after = lines[i + 1] if i + 1 < len(lines) else ""
+                    found.setdefault(command, after if line.startswith("$ ") and after.startswith("deeprl: error:") else None)
+        for span in re.findall(rf"`({re.escape(prefix)}[^`]*)`", text):
+            span = " ".join(span.split())  # a span the prose wraps over two lines
+            found.setdefault(span, REFUSED_IN_PROSE.get(span))
+    return {c: e for c, e in found.items() if not re.search(r"<|\.\.\.|…|\|", c) and c not in RUN_ELSEWHERE}
+
+
+COMMANDS = _commands("python -m deeprl.")
+
+
+def _by_module(module: str) -> list[str]:
+    return [c for c in COMMANDS if c.split()[2] == f"deeprl.{module}"]
+
+
+@pytest.fixture(scope="module")
+def workdir(tmp_path_factory):
+    """A directory outside the repository holding the run the pages' resume and evaluate commands name."""
+    work = tmp_path_factory.mktemp("docs")
+    proc = run_cli("deeprl.train", *TINY_RUN, f"hydra.run.dir={RUN_DIR}", cwd=work)
+    assert proc.returncode == 0, proc.stderr
+    return work
+
+
+def test_the_pages_show_the_commands_this_test_checks():
+    assert len(_by_module("train")) >= 40 and _by_module("evaluate") and _by_module("tune") and _by_module("bench")
+    refused = [c for c, e in COMMANDS.items() if e]
+    assert "python -m deeprl.train algo.lr=-1" in refused and len(refused) >= 5
+
+
+def test_the_readme_fits_on_a_few_screens_and_shows_the_comparison():
+    readme = PAGES["README.md"]
+    assert len(readme.splitlines()) <= 200
+    assert "](benchmarks/results/compare-cartpole-2026-12-15/curves.png)" in readme
+    for link in re.findall(r"\]\((docs/[^)#]+)", readme):  # each link into the docs names a page that exists
+        assert (REPO / link).is_file(), link
+
+
+def test_every_extra_a_page_installs_exists():
+    extras = set(metadata("deeprl").get_all("Provides-Extra"))
+    named = {extra for text in PAGES.values() for group in re.findall(r'pip install -e "\.\[([a-z,-]+)\]"', text)
+             for extra in group.split(",")}
+    assert named and named - extras == set()
+
+
+def test_no_page_types_a_dated_figure():
+    """Benchmark figures are dated where they were measured, in benchmarks/results/; a page includes
+    those files. A date on a page outside a results path or the example run directory is a figure
+    typed by hand (or history, which belongs in the results files too)."""
+    paths = r"benchmarks/results/[\w./*-]+|`[\w*.-]*\d{4}-\d\d-\d\d[\w*.,{}/-]*`|\d{4}-\d\d-\d\d_\d\d-\d\d-\d\d"
+    dated = [(page, line) for page, text in PAGES.items() for line in text.splitlines()
+             if re.search(r"\b20\d\d-\d\d-\d\d\b", re.sub(paths, "", line))]
+    assert dated == []
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("command", _by_module("train"))
+def test_a_train_command_composes_or_is_refused_as_the_page_says(command, workdir):
+    import torch
+
+    args = shlex.split(command)[3:]
+    refusal = COMMANDS[command]
+    if "device=cuda" in args and not torch.cuda.is_available():
+        refusal = "deeprl: error: device: expected cpu or auto on this machine"
+    proc = run_cli("deeprl.train", *args, *([] if refusal else ["--cfg", "job"]), cwd=workdir)
+    if refusal:
+        assert proc.returncode == 2 and proc.stderr.count("\n") == 1, proc.stderr
+        assert proc.stderr.startswith(refusal.removesuffix("...").rstrip()), proc.stderr
+    else:
+        assert proc.returncode == 0, proc.stderr
+        assert "algo:" in proc.stdout and "env:" in proc.stdout  # the composed config
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("command", _by_module("evaluate"))
+def test_an_evaluate_command_runs(command, workdir):
+    proc = run_cli("deeprl.evaluate", *shlex.split(command)[3:], cwd=workdir)
+    assert proc.returncode == 0, proc.stderr
+
+
+@pytest.mark.parametrize("command", _by_module("tune"))
+def test_a_tune_command_s_keys_and_space_check(command):
+    from deeprl.train import resolve_config
+    from deeprl.tune import SWEEP_DIR, check_space, load_space, split_arguments
+
+    settings, overrides = split_arguments(shlex.split(command)[3:])
+    cfg = resolve_config(overrides)
+    path = SWEEP_DIR / f"{cfg.algo.name}-{cfg.env.name}.yaml"
+    check_space(load_space(path), overrides, path)
+    assert settings["trials"] >= 1
+
+
+@pytest.mark.parametrize("command", _by_module("bench"))
+def test_a_bench_command_parses(command):
+    from deeprl.bench import parse_arguments
+
+    parse_arguments(shlex.split(command)[3:])  # argparse exits 2 on an argument it does not take
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("command", _by_module("compare"))
+def test_a_compare_command_reaches_its_directories(command, tmp_path):
+    proc = run_cli("deeprl.compare", *shlex.split(command)[3:], cwd=tmp_path)
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1, proc.stderr  # nothing to compare here: one line
+    assert proc.stderr.startswith(("deeprl.compare: error: directories: ", "deeprl.compare: error: --latest: ")), proc.stderr
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("script", sorted({c.split()[1] for c in _commands("python benchmarks/")}))
+def test_a_benchmark_script_a_page_shows_answers_help(script):
+    proc = subprocess.run([sys.executable, script, "--help"], cwd=REPO, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0 and "usage:" in proc.stdout, proc.stderr
+
+
+def test_the_config_group_table_names_every_env_and_algorithm():
+    from deeprl.algos import algorithms
+    from deeprl.config.envs import COURSE_ENVS, ENV_KEYS
+
+    training = PAGES["docs/training.md"]
+    table = training[training.index("| group | options | module |"):]
+    table = table[:table.index("\n\n")]
+    envs = table[table.index("| `env` |"):table.index("| `network` |")]
+    assert [name for name in [*ENV_KEYS, *COURSE_ENVS] if f"`{name}`" not in envs] == []
+    algos = table[table.index("| `algo` |"):table.index("| `env` |")]
+    assert [name for name in algorithms() if f"`{name}`" not in algos] == []
+
+
+def test_each_algorithm_has_its_page_with_its_keys_and_its_module():
+    from deeprl.algos import algorithms
+
+    index = PAGES["docs/algorithms/index.md"]
+    for name, cls in algorithms().items():
+        page = re.search(rf"`{name}`[^\n]*\]\(([\w-]+\.md)\)", index)
+        assert page, f"{name} has no row on docs/algorithms/index.md"
+        text = PAGES[f"docs/algorithms/{page[1]}"]
+        assert f"<!-- keys {cls.__module__}:{cls.Config.__name__} algo -->" in text, (name, page[1])
+        assert f"```{{automodule}} {cls.__module__}" in text, (name, page[1])  # its API reference, generated from the module
