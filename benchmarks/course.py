@@ -4,7 +4,7 @@ Runs the real CLI (default configs, plus tuned/<algo>-<env>.yaml where it exists
 (algo, env, seed), one after another, and prints a markdown table: the greedy policy's share of
 states with an optimal action, the return gap V*(start) - V^pi(start), the frames and the wall-clock.
 
-    python benchmarks/course.py                        # the README's table, seeds 0 1 2
+    python benchmarks/course.py                        # the table of benchmarks/results/course-2026-12-13.md, seeds 0 1 2
     python benchmarks/course.py --pairs qlearning:gridworld sarsa:gridworld --seeds 0 1 2 3
 """
 

@@ -1,4 +1,4 @@
-"""Past one core: what the multi-process paths buy on this machine (README, "Past one core").
+"""Past one core: what the multi-process paths buy on this machine (docs/scaling.md).
 
     python benchmarks/scale_out.py atari [--copies 2 4 8] [--steps 400]
     python benchmarks/scale_out.py workers [--seeds 0 1 2] [--workers 1 2] [--backends local ray]

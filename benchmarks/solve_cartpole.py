@@ -2,7 +2,7 @@
 
 Runs the real CLI once per seed, one after another (so timings don't compete for the two
 cores), and prints each run's 20-episode greedy evaluation and wall-clock, then a markdown
-table for the README.
+table for benchmarks/results/.
 
     python benchmarks/solve_cartpole.py                  # dqn, seeds 0 1 2
     python benchmarks/solve_cartpole.py --algo dqn --seeds 0 1 2 3 4 -- algo.lr=5e-4

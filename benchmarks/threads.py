@@ -1,5 +1,5 @@
 """How many torch threads should a run use? Each command alone and beside a second copy of itself,
-with ``threads=1`` and ``threads=2``: the measurement behind ``threads=auto`` (README, "Threads").
+with ``threads=1`` and ``threads=2``: the measurement behind ``threads=auto`` (docs/training.md, "Threads").
 
 Every run is the real CLI in its own process. "Beside" starts two identical runs at once (two
 training processes sharing the machine, as a sweep or a second experiment does) and reports both.

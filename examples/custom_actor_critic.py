@@ -12,7 +12,7 @@ Three ways to plug in:
       python -m deeprl.train algo=ppo network._target_=examples.custom_actor_critic.LayerNormMLP
 * one shared torso (built once with ``num_outputs = algo.torso_features``; deeprl adds the heads),
   with a smaller weight on the critic's loss: its squared errors (returns in the hundreds) would
-  otherwise swamp the policy's gradient in the shared layers (README, "Custom networks"):
+  otherwise swamp the policy's gradient in the shared layers (docs/extending.md, "Custom networks"):
       python -m deeprl.train algo=ppo algo.shared_torso=true algo.value_coef=0.05 \
           network._target_=examples.custom_actor_critic.LayerNormMLP
 * two different networks, from Python: ``network={"actor": ..., "critic": ...}``

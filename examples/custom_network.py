@@ -26,7 +26,7 @@ class DuelingQNet(nn.Module):
     torso of ``layers`` ReLU layers of ``hidden`` units. The defaults are the default MLP's size (two
     layers of 128), which the tuned DQN config's large, fast steps suit: with one layer of 64 units
     the Q-values diverge there (mean Q past 3,000 where returns are at most 100, the greedy policy
-    stuck on one action; README, "Custom networks")."""
+    stuck on one action; docs/extending.md, "Custom networks")."""
 
     def __init__(self, obs_shape: tuple[int, ...], num_outputs: int, hidden: int = 128, layers: int = 2):
         super().__init__()

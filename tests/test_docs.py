@@ -21,7 +21,7 @@ import sys
 from importlib.metadata import metadata
 
 import pytest
-from conftest import REPO, run_cli
+from conftest import REPO, needs, run_cli
 
 PAGES = {path.relative_to(REPO).as_posix(): path.read_text()
          for path in [REPO / "README.md", *sorted((REPO / "docs").rglob("*.md"))] if "_build" not in path.parts}
@@ -72,8 +72,16 @@ def _commands(prefix: str) -> dict[str, str | None]:
 COMMANDS = _commands("python -m deeprl.")
 
 
-def _by_module(module: str) -> list[str]:
-    return [c for c in COMMANDS if c.split()[2] == f"deeprl.{module}"]
+# What a command needs installed beyond the core, by the override that asks for it
+EXTRA_OF_OVERRIDE = {"env=atari": "atari", "env.backend=envpool": "envpool", "env=mujoco": "mujoco", "collector.backend=ray": "ray",
+                     "logger=wandb": "wandb", "logger=mlflow": "mlflow", "hydra/launcher=joblib": "joblib",
+                     "hydra/launcher=ray": "ray-launcher", "hydra/launcher=submitit_slurm": "submitit"}
+
+
+def _by_module(module: str) -> list:
+    """The commands of ``deeprl.<module>``, each skipping, naming the extra, where one it needs is missing."""
+    return [pytest.param(c, marks=needs(*{EXTRA_OF_OVERRIDE[a] for a in c.split() if a in EXTRA_OF_OVERRIDE}))
+            for c in COMMANDS if c.split()[2] == f"deeprl.{module}"]
 
 
 @pytest.fixture(scope="module")

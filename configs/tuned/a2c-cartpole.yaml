@@ -1,5 +1,5 @@
 # @package _global_
-# A2C on CartPole-v1 (python benchmarks/solve_cartpole.py --algo a2c; README): 16 copies, 8 steps
+# A2C on CartPole-v1 (python benchmarks/solve_cartpole.py --algo a2c; benchmarks/results/pg-cartpole-2026-12-14.md): 16 copies, 8 steps
 # each per update (128 frames), GAE(0.95), one Adam step per batch. Training stops at the first
 # periodic evaluation that solves the task (20 greedy episodes, mean >= 475).
 total_frames: 500000

@@ -1,7 +1,7 @@
 # @package _global_
 # DQN on MinAtar Breakout with MinAtar's CNN: 8 copies, 32 frames per round of 8 gradient steps (one
 # step per 4 frames, batches of 64), lr 5e-4, 3-step returns, 5k random warm-up frames, epsilon
-# 1 -> 0.05 over 100k frames, 500k frames (README, "Pixel games: Breakout", with the figures). The
+# 1 -> 0.05 over 100k frames, 500k frames (benchmarks/results/minatar-2026-12-14.md, with the figures). The
 # 3-step returns carry a brick's reward back to the paddle's move that sent the ball, several steps
 # earlier, which 1-step targets learn much more slowly.
 total_frames: 500000

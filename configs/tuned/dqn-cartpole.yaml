@@ -1,5 +1,5 @@
 # @package _global_
-# DQN on CartPole-v1, tuned for time-to-solve (README, "deeprl vs Stable-Baselines3": the figures and
+# DQN on CartPole-v1, tuned for time-to-solve (benchmarks/results/bench-2026-12-14-summary.md: the figures and
 # the command). Few, large-batch gradient steps at a high step size: on networks this small a step's
 # fixed cost (Python, the optimizer) dominates, so 8 steps of 512 per 128 frames at lr 5e-3 (decaying
 # to 1e-4, so that a solved policy is not unlearned as the buffer fills with successful episodes) buy

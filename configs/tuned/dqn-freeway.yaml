@@ -1,7 +1,7 @@
 # @package _global_
 # DQN on MinAtar Freeway with MinAtar's CNN: Breakout's settings (tuned/dqn-breakout.yaml), not
 # tuned further. DQN: 8 copies, 8 gradient steps (batches of 64) per 32 frames, 3-step returns, 500k frames.
-# Seed 0 in the README ("Pixel games").
+# Seed 0 in benchmarks/results/minatar-2026-12-14.md.
 total_frames: 500000
 env:
   num_envs: 8

@@ -1,5 +1,5 @@
 # @package _global_
-# PPO on CartPole-v1, tuned for time-to-solve (README, "deeprl vs Stable-Baselines3": the figures and
+# PPO on CartPole-v1, tuned for time-to-solve (benchmarks/results/bench-2026-12-14-summary.md: the figures and
 # the command): 32 copies of the torch CartPole, 1024 frames per batch (32 steps each), 10 epochs of 2
 # minibatches of 512, GAE(0.9), a high step size annealed over 200k frames. About twenty gradient
 # steps per batch make it reliable across seeds (fewer epochs at a lower step size solve early on a

@@ -1,7 +1,7 @@
 # @package _global_
 # PPO on MinAtar Freeway: Breakout's settings (tuned/ppo-breakout.yaml), not tuned further: the MLP,
 # 64 copies x 64 steps per batch, 8 epochs of 4 minibatches, lr 1e-3 annealed, 3M frames.
-# Seed 0 in the README ("Pixel games").
+# Seed 0 in benchmarks/results/minatar-2026-12-14.md.
 total_frames: 3000000
 env:
   num_envs: 64

@@ -1,5 +1,5 @@
 # @package _global_
-# PPO on Pendulum-v1 (the torch pendulum), tuned for time-to-solve (README, "Continuous control":
+# PPO on Pendulum-v1 (the torch pendulum), tuned for time-to-solve (benchmarks/results/pendulum-2026-12-14.md:
 # the figures and the command). rl-zoo's discount and GAE (gamma 0.9: a swing-up pays within ~10
 # steps, and a short horizon keeps the value targets low-variance; lambda 0.95), no entropy bonus,
 # ten epochs per batch. 32 torch copies and 4096 frames per batch (128 steps each) with minibatches

@@ -1,5 +1,5 @@
 # @package _global_
-# REINFORCE on CartPole-v1 (python benchmarks/solve_cartpole.py --algo reinforce; README): 4 copies,
+# REINFORCE on CartPole-v1 (python benchmarks/solve_cartpole.py --algo reinforce; benchmarks/results/pg-cartpole-2026-12-14.md): 4 copies,
 # 1024 steps each per update (4096 frames) so that most steps belong to an episode that ends inside
 # the batch (only those count), a learned baseline, normalised advantages and a high step size
 # (one gradient step per batch makes every step count). Training stops at the first periodic

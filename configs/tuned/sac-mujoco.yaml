@@ -3,7 +3,7 @@
 # rl-zoo keeps for HalfCheetah (Haarnoja et al. 2018, table 1; hyperparams/sac.yml): [256, 256] ReLU,
 # Adam 3e-4, batch 256, one gradient step per frame, tau 0.005, automatic temperature toward
 # -action_dim, 10k uniform-random frames first. They are not tuned further here: a HalfCheetah run
-# of 100k frames takes this machine about half an hour (README, "Continuous control").
+# of 100k frames takes this machine about half an hour (benchmarks/results/pendulum-2026-12-14.md).
 total_frames: 1000000
 env:
   num_envs: 1

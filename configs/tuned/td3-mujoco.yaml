@@ -3,7 +3,7 @@
 # MuJoCo tasks (Fujimoto et al. 2018, and its author's code): [256, 256] ReLU, Adam 3e-4, batch 256,
 # one critic step per frame with the actor every second, exploration noise 0.1 and smoothing noise
 # 0.2 clipped at 0.5 (in units of the half-range, which is 1 in MuJoCo), 25k uniform-random frames
-# first. Not tuned further here (README, "Continuous control").
+# first. Not tuned further here (benchmarks/results/pendulum-2026-12-14.md).
 total_frames: 1000000
 env:
   num_envs: 1

@@ -1,5 +1,5 @@
 # @package _global_
-# TD3 on Pendulum-v1 (the torch pendulum), tuned for time-to-solve (README, "Continuous control":
+# TD3 on Pendulum-v1 (the torch pendulum), tuned for time-to-solve (benchmarks/results/pendulum-2026-12-14.md:
 # the figures and the command). Small networks and half a gradient step per frame: a TD3Loss step with
 # 64 hidden units costs under half of one with 256, and Pendulum needs no more capacity, so fewer
 # and cheaper steps at a higher step size buy more learning per second.

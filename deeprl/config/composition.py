@@ -86,7 +86,7 @@ def _default_choice(group: str) -> str | None:
 def default_network(overrides: list[str]) -> list[str]:
     """The network when the command line names none: on the pixel games the algorithm's
     ``pixel_network`` (MinAtar's CNN for DQN; the policy-gradient family keeps the MLP, which learns
-    faster there: README, "Pixel games"), the Nature CNN for Atari, and the MLP (the group default)
+    faster there: benchmarks/results/minatar-2026-12-14.md), the Nature CNN for Atari, and the MLP (the group default)
     otherwise."""
     choice = {o.split("=", 1)[0].lstrip("+~"): o.split("=", 1)[1] for o in overrides if "=" in o}
     if "network" in choice:

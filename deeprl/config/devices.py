@@ -31,7 +31,7 @@ def resolve_threads(threads: int | str) -> int:
     """Torch's intra-op threads for one run. ``auto`` is 1: the networks here are small, and on 2 cores
     a second busy process beside a 2-thread run makes both several times slower (OpenMP's spinning
     threads oversubscribe the cores), while a second thread for a run alone gained at most a quarter
-    (README, "Threads")."""
+    (docs/training.md, "Threads")."""
     return 1 if threads == "auto" else int(threads)
 
 

@@ -51,12 +51,12 @@ class RunKeys:
     seed: int = key(0, INT(0, 2**31 - 1), "drives torch, numpy, random, the envs and their action spaces")
     device: str = key("cpu", CHOICE("cpu", "cuda", "auto"), "cpu | cuda | auto (cuda when available)")
     threads: int | str = key("auto", Rule("int_or_auto", 1),
-                             "torch's intra-op threads: auto (1 per run; README \"Threads\") or a number")
+                             "torch's intra-op threads: auto (1 per run; docs/training.md \"Threads\") or a number")
     total_frames: int = key(50_000, INT(1), "environment steps, summed over parallel envs")
     resume: str | None = key(None, Rule("str_or_null"), "a run directory: continue its last checkpoint in the same directory")
     progress: str = key("auto", CHOICE("auto", "bar", "lines", "off"), "auto (bar on a terminal, lines otherwise) | bar | lines | off")
     compile: bool = key(False, BOOL, "torch.compile the update and the collector's policy (off: on a CPU it costs more "
-                                     "than it saves; README \"Threads\" and benchmarks/results/compile-2026-12-14.md)")
+                                     "than it saves; docs/training.md \"Threads\" and benchmarks/results/compile-2026-12-14.md)")
     cudagraphs: bool = key(False, BOOL, "wrap the collector's policy in CUDA graphs (device=cuda only)")
     eval: EvalKeys = field(default_factory=EvalKeys)
     checkpoint: CheckpointKeys = field(default_factory=CheckpointKeys)

@@ -1,6 +1,6 @@
 """Networks and the custom-network contract.
 
-The contract (the one seam for custom networks, see README "Custom networks"):
+The contract (the one seam for custom networks, see docs/extending.md, "Custom networks"):
 
 * construction: ``Net(obs_shape=tuple_of_ints, num_outputs=int, **your_kwargs)``;
   for DQN ``num_outputs`` is the number of actions.

@@ -1,7 +1,7 @@
 """Networks for continuous actions, from TorchRL parts: the squashed-Gaussian actor (SAC), the
 deterministic tanh actor (TD3) and the critic Q(s, a).
 
-The seam, continuous (README, "Custom networks"):
+The seam, continuous (docs/extending.md, "Custom networks"):
 
 * an actor network is built as ``Net(obs_shape=..., num_outputs=...)`` like every network: its
   ``forward(obs)`` returns ``[batch, 2 * action_dim]`` for a Gaussian (mean, then the log-std's

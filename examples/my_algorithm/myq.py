@@ -1,5 +1,5 @@
 """An algorithm that lives outside deeprl: one-step Q-learning with a replay buffer, no target
-network (README, "Adding an algorithm"). Its package declares it under the ``deeprl.algorithms``
+network (docs/extending.md, "Adding an algorithm"). Its package declares it under the ``deeprl.algorithms``
 entry point (``pyproject.toml`` beside this file), so after ``pip install -e .`` here,
 ``python -m deeprl.train algo=myq`` trains it from any directory, and ``deeprl.evaluate`` and
 ``resume=`` find it too.
