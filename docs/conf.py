@@ -2,9 +2,10 @@
 `sphinx-build -W -n docs docs/_build` (what .ci/run runs: any warning fails the build, a broken link,
 an unknown reference or a page in no table of contents among them).
 
-Sphinx, as Stable-Baselines3's and TorchRL's docs: it is maintained for the long run, MyST lets the
-pages be Markdown as the README is, autodoc renders each module's docstrings so an algorithm's page
-follows its code, and its strict mode checks every internal link and reference."""
+Sphinx, as Stable-Baselines3's and TorchRL's docs: it is maintained for the long run (Material for
+MkDocs 9.8.2 prints its own end of life, May 2027, in every build), MyST lets the pages be
+Markdown as the README is, autodoc renders each module's docstrings so an algorithm's page follows its
+code, and its strict mode checks every internal link and reference."""
 
 import dataclasses
 import importlib
