@@ -389,7 +389,7 @@ def main(argv: list[str] | None = None) -> None:
     solve_rows = solve_section(args, intervals, out) if "solve" in args.sections else []
     summary = summarise(solve_rows)
     table = markdown(throughput_rows, solve_rows, summary)
-    measured = provenance(sys.argv[1:] if argv is None else argv)
+    measured = provenance(argv)
     (out / "bench.md").write_text(f"# {measured['command']}\n\n{measured['date']}; {measured['machine']}; {measured['versions']}\n\n{table}")
     (out / "bench.json").write_text(json.dumps(
         {**measured, "throughput": throughput_rows, "task": args.task, "solve": solve_rows, "summary": summary,
