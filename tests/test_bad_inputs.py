@@ -3,7 +3,7 @@ was wrong, exit status 2, no traceback, and nothing written, not even an empty `
 wherever the command runs from."""
 
 import pytest
-from conftest import require, run_cli
+from conftest import needs, require, run_cli
 
 
 @pytest.fixture
@@ -86,8 +86,12 @@ BAD = {
 }
 
 
+# The cases whose command needs an extra: without it, its own one line names the extra instead
+EXTRAS_OF_CASE = {"tune garbage space": ("tune",), "no such ALE game": ("atari",)}
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("case", BAD)
+@pytest.mark.parametrize("case", [pytest.param(case, marks=needs(*EXTRAS_OF_CASE.get(case, ()))) for case in BAD])
 def test_a_bad_input_is_one_line_exit_2_and_writes_nothing(tmp_path, inputs, case):
     args, line = BAD[case]
     args = [a.replace("{inputs}", str(inputs)) for a in args]

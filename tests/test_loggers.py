@@ -4,7 +4,7 @@ videos and the final metrics, and a resumed run continues its own curve (and its
 import json
 
 import pytest
-from conftest import TINY, read_summary, require, run_cli, scalars
+from conftest import TINY, needs, read_summary, require, run_cli, scalars
 
 from deeprl.config import ConfigError
 from deeprl.config.composition import compose
@@ -19,6 +19,7 @@ def _csv_scalars(run_dir):
 
 
 @pytest.mark.slow
+@needs("compare")  # it ends by comparing the two runs
 def test_csv_logger_holds_what_tensorboard_holds_and_a_resume_continues_from_the_checkpoint(tmp_path):
     tb_run, csv_run = tmp_path / "tb", tmp_path / "csv"
     assert run_cli("deeprl.train", f"hydra.run.dir={tb_run}", *TINY, "eval.video=false").returncode == 0

@@ -6,7 +6,7 @@ duplicate its TensorBoard steps and prune only its own checkpoints)."""
 import hashlib
 
 import pytest
-from conftest import TINY, copy_run, run_cli
+from conftest import TINY, copy_run, needs, run_cli
 
 from deeprl.config import ConfigError
 
@@ -88,6 +88,7 @@ def test_the_run_directory_itself_may_be_a_link(finished, tmp_path):
 
 
 @pytest.mark.slow
+@needs("tune")
 def test_tune_refuses_a_symlink_in_its_directory(tmp_path):
     tune_dir = tmp_path / "study"
     tune_dir.mkdir()

@@ -51,7 +51,7 @@ def test_the_ray_launcher_runs_the_jobs_as_ray_tasks_and_counts_failures_the_sam
 
 @pytest.mark.slow
 def test_the_slurm_launcher_config_composes():
-    pytest.importorskip("hydra_plugins.hydra_submitit_launcher")
+    require("submitit")
     proc = run_cli("deeprl.train", "hydra/launcher=submitit_slurm", "hydra.launcher.partition=gpu",
                    "hydra.launcher.timeout_min=60", "--cfg", "hydra")
     assert proc.returncode == 0, proc.stderr

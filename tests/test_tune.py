@@ -8,13 +8,13 @@ import sys
 import time
 
 import pytest
-from conftest import REPO, read_summary, run_cli
+from conftest import REPO, read_summary, require, run_cli
 from omegaconf import OmegaConf
 
 from deeprl.config import ConfigError
 from deeprl.tune import SWEEP_DIR, check_space, load_space, run_score, split_arguments
 
-pytest.importorskip("optuna")
+require("tune")
 
 PPO_TINY = ["algo=ppo", "total_frames=1024", "env.num_envs=2", "algo.frames_per_batch=512", "algo.minibatch_size=128",
             "algo.epochs=2", "eval.episodes=2",
