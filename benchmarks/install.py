@@ -11,13 +11,14 @@ It clones the repository's committed HEAD (``git clone``), so uncommitted change
 import argparse
 import datetime
 import os
-import platform
 import re
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+from deeprl.bench import provenance
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -63,7 +64,7 @@ def main() -> None:
     out.write_text(
         f"# Installing deeprl ({date}; `python benchmarks/install.py`)\n\n"
         f"A fresh clone and virtual environment, pip's cache off, each step after the one above it. Machine: "
-        f"{os.cpu_count()} CPU cores, {platform.platform()}, Python {platform.python_version()}; torch {versions[0]}, "
+        f"{provenance([])['machine']}; torch {versions[0]}, "
         f"torchrl {versions[1]}, tensordict {versions[2]}. Download times depend on the network.\n\n"
         f"| step | s | virtual environment, MB |\n|---|---|---|\n{table}\n"
         + (f"\nThe fast tier with the test extra only (`--durations=15`):\n\n```\n{summary}\n```\n" if summary else ""))

@@ -37,16 +37,20 @@ def installed(extra: str) -> bool:
         return False
 
 
+def _skip_reason(extras: list[str]) -> str:
+    return f'needs the {", ".join(extras)} extra: pip install -e ".[{",".join(extras)}]"'
+
+
 def needs(*extras: str) -> pytest.MarkDecorator:
     """Skip, naming the extras to install, unless each of ``extras`` is installed."""
     missing = [extra for extra in extras if not installed(extra)]
-    return pytest.mark.skipif(bool(missing), reason=f'needs the {", ".join(missing)} extra: pip install -e ".[{",".join(missing)}]"')
+    return pytest.mark.skipif(bool(missing), reason=_skip_reason(missing))
 
 
 def require(extra: str):
     """The module that tells ``extra`` is installed, imported; without it the test (or, at a module's
     top, the module) skips, naming the extra."""
-    return pytest.importorskip(EXTRA_MODULES[extra], reason=f'needs the {extra} extra: pip install -e ".[{extra}]"')
+    return pytest.importorskip(EXTRA_MODULES[extra], reason=_skip_reason([extra]))
 
 
 # A budget that exercises every part of a DQN run (warm-up, updates, eval, checkpoint) in seconds.
