@@ -11,7 +11,7 @@ from torch import nn
 import deeprl
 from deeprl.algos.reinforce import complete_episodes
 from deeprl.envs import make_env
-from deeprl.nets.actor_critic import advantage_estimator, greedy_policy, make_actor_critic
+from deeprl.nets.actor_critic import greedy_policy, make_actor_critic
 from deeprl.train import resolve_config
 from examples.custom_actor_critic import LayerNormMLP, WideCritic
 
@@ -64,6 +64,16 @@ class _FirstFeature(nn.Module):
         return obs[..., :1]
 
 
+def advantage_estimator(cfg, critic, kind: str):
+    """The on-policy family's advantages (``OnPolicyAlgorithm.advantages``) with ``critic`` as V and
+    ``kind`` gae, or nstep (the discounted returns)."""
+    from deeprl.algos.a2c import A2C
+
+    agent = A2C(cfg, make_env("cartpole"))
+    agent.critic, agent.advantage = critic, "gae" if kind == "gae" else "returns"
+    return agent.advantages
+
+
 @pytest.mark.parametrize("kind", ["gae", "nstep"])
 def test_advantage_bootstraps_through_truncation_not_termination(kind):
     """One step s -> s' with reward 1, V(s) = 0, V(s') = 5: the advantage is 1 when s' ends the
@@ -71,7 +81,7 @@ def test_advantage_bootstraps_through_truncation_not_termination(kind):
     from torchrl.modules import ValueOperator
 
     cfg = resolve_config(["algo=a2c", "algo.gamma=0.9", "algo.gae_lambda=0.95"])
-    estimator = advantage_estimator(cfg.algo, ValueOperator(_FirstFeature(), in_keys=["observation"]), kind)
+    estimator = advantage_estimator(cfg, ValueOperator(_FirstFeature(), in_keys=["observation"]), kind)
 
     def advantage(terminated: bool, truncated: bool) -> float:
         flag = lambda v: torch.tensor([[[v]]])  # noqa: E731  [envs=1, time=1, 1]
@@ -103,7 +113,7 @@ def test_nstep_returns_stop_at_episode_boundaries():
     from torchrl.modules import ValueOperator
 
     cfg = resolve_config(["algo=a2c", "algo.gamma=0.5"])
-    estimator = advantage_estimator(cfg.algo, ValueOperator(_FirstFeature(), in_keys=["observation"]), "nstep")
+    estimator = advantage_estimator(cfg, ValueOperator(_FirstFeature(), in_keys=["observation"]), "nstep")
     terminated = torch.tensor([False, True, False]).reshape(1, 3, 1)
     next_obs = torch.zeros(1, 3, 4)
     next_obs[0, 2, 0] = 4.0

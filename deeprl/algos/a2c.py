@@ -1,4 +1,4 @@
-"""Advantage actor-critic (A2C; the synchronous form of Mnih et al., 2016) from TorchRL parts.
+"""Advantage actor-critic (A2C; the synchronous form of Mnih et al., 2016).
 
 The actor follows the policy gradient  grad log pi(a|s) * A(s, a);  the critic V(s) both learns
 from the same batch and supplies the baseline, so A = (return estimate) - V(s). The return
@@ -9,8 +9,9 @@ in A3C) or GAE(lambda) (``advantage=gae``). One gradient step per batch, no reus
 Actor and critic have separate torsos by default; ``algo.shared_torso=true`` feeds both heads
 from one torso (the A3C paper's layout).
 
-Reads top to bottom: the keys, actor and critic, the advantage estimator, A2CLoss; the on-policy
-loop (``deeprl/loops/on_policy.py``) does the rest.
+Reads top to bottom: the keys, actor and critic, then the update: the policy gradient, the
+critic's regression and the entropy bonus. The on-policy loop (``deeprl/loops/on_policy.py``)
+collects and computes the advantages (``deeprl/algos/policy_gradient.py``: the formulas).
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from deeprl.algos.contract import OnPolicyAlgorithm, OnPolicyConfig
+from deeprl.algos.policy_gradient import entropy, standardised
 from deeprl.config import CHOICE, FLOAT, INT, UNIT, key
 
 if TYPE_CHECKING:
@@ -40,26 +42,28 @@ class A2C(OnPolicyAlgorithm):
     Config = A2CConfig
 
     def __init__(self, cfg: DictConfig, env, network=None):
-        from torchrl.objectives import A2CLoss
-
-        from deeprl.nets.actor_critic import advantage_estimator
-
         super().__init__(cfg, env, network)
-        algo = cfg.algo
+        self.advantage = "gae" if cfg.algo.advantage == "gae" else "returns"  # nstep: TD(1) over the rollout
         self.build_actor_critic(env, network)
-        # Bootstraps from V(next state) through truncation and the rollout's end, not termination.
-        self.estimator = advantage_estimator(algo, self.critic, algo.advantage)
-        self.loss_module = A2CLoss(
-            self.actor,
-            self.critic,
-            entropy_coeff=algo.entropy_coef,
-            # no entropy term at all without its bonus: a TanhNormal's entropy is a Monte Carlo estimate (one
-            # more sample and log-prob per step, a quarter of a PPO step on Pendulum)
-            entropy_bonus=algo.entropy_coef > 0,
-            critic_coeff=algo.value_coef,
-            loss_critic_type=algo.value_loss,
-            functional=False,  # the modules' own parameters: no functional call per step
-        )
-        self.loss_terms = {"loss/policy": "loss_objective", "loss/value": "loss_critic", "loss/entropy": "loss_entropy"}
-        self.normalize_advantage = algo.normalize_advantage  # once per batch (one update per batch)
         self.make_optimizer()
+
+    def update(self, batch) -> dict:
+        algo = self.cfg.algo
+        advantage = batch["advantage"].squeeze(-1)  # A(s_t, a_t) = (return estimate) - V(s_t)
+        if algo.normalize_advantage:
+            advantage = standardised(advantage)
+        dist = self.actor.get_dist(batch)
+        # the actor ascends  grad log pi(a_t|s_t) A_t
+        loss_policy = -(dist.log_prob(batch["action"]) * advantage).mean()
+        # the critic regresses V(s_t) on the return estimate, weighted by value_coef
+        loss_value = algo.value_coef * self.regression(self.value(batch["observation"]), batch["value_target"],
+                                                       algo.value_loss).mean()
+        scalars = {"loss/policy": loss_policy.detach(), "loss/value": loss_value.detach()}
+        loss = loss_policy + loss_value
+        if algo.entropy_coef > 0:  # an entropy bonus keeps the policy from collapsing early
+            policy_entropy = entropy(dist).mean()
+            loss_entropy = -algo.entropy_coef * policy_entropy
+            loss = loss + loss_entropy
+            scalars.update({"loss/entropy": loss_entropy.detach(), "train/entropy": policy_entropy.detach()})
+        scalars["train/grad_norm"] = self.gradient_step(loss, algo.max_grad_norm)
+        return scalars

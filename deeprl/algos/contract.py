@@ -97,7 +97,8 @@ class Algorithm(ABC):
 
 
 class DeepAlgorithm(Algorithm):
-    """What both deep families share: one optimizer, and a gradient step with clipping."""
+    """What both deep families share: one optimizer, a gradient step with clipping, and the
+    critics' regression losses."""
 
     optimizer: torch.optim.Optimizer
 
@@ -125,6 +126,16 @@ class DeepAlgorithm(Algorithm):
             grad_norm = torch.nn.utils.clip_grad_norm_(params, max_grad_norm)
         self.optimizer.step()
         return grad_norm
+
+    @staticmethod
+    def regression(prediction: torch.Tensor, target: torch.Tensor, kind: str) -> torch.Tensor:
+        """A critic's loss per element: the squared error  (y - x)^2  (``l2``) or Huber's
+        0.5 (y - x)^2 where |y - x| < 1, |y - x| - 0.5 beyond (``smooth_l1``: a TD error's
+        gradient is bounded by 1, so one surprising transition cannot swing the network)."""
+        error = (target - prediction).abs()
+        if kind == "l2":
+            return error.square()
+        return (0.5 * error.square()).where(error < 1.0, error - 0.5)
 
 
 @dataclass
@@ -158,6 +169,15 @@ class OffPolicyAlgorithm(DeepAlgorithm):
             raise ConfigError(f"algo.frames_per_batch: expected a multiple of env.num_envs ({cfg.env.num_envs}), "
                               f"got {a.frames_per_batch}")
 
+    @staticmethod
+    def polyak(target: torch.nn.Module, online: torch.nn.Module, tau: float) -> None:
+        """Soft target update (Polyak averaging): theta' <- theta' + tau (theta - theta')."""
+        import torch
+
+        with torch.no_grad():
+            for slow, fast in zip(target.parameters(), online.parameters()):
+                slow.lerp_(fast, tau)
+
     def collected(self, frames: int) -> None:
         """``frames`` more frames were collected (exploration schedules step here)."""
 
@@ -179,7 +199,7 @@ class OnPolicyConfig:
     gamma: float = key(0.99, UNIT, "discount")
     frames_per_batch: int = key(1024, INT(1), "frames collected per update round, summed over env copies")
     anneal: bool = key(True, BOOL, "linear lr decay to 0 over total_frames")
-    normalize_advantage: bool = key(True, BOOL, "standardise the advantages")
+    normalize_advantage: bool = key(True, BOOL, "standardise the advantages within each minibatch (the update's steps)")
     max_grad_norm: float = key(0.5, FLOAT(0.0, low_open=True), "clip the gradient norm")
     init: str = key("torch", CHOICE("torch", "orthogonal"),
                     "torch (layers' own defaults) | orthogonal (gain sqrt 2; policy output 0.01, value output 1)")
@@ -194,28 +214,20 @@ class OnPolicyConfig:
 
 
 class OnPolicyAlgorithm(DeepAlgorithm):
-    """Trained by ``deeprl/loops/on_policy.py``: collector -> advantages from :attr:`estimator` ->
-    ``epochs`` passes of ``minibatches`` calls of :meth:`update`.
+    """Trained by ``deeprl/loops/on_policy.py``: collector -> :meth:`advantages` over the rollout ->
+    ``epochs`` passes of ``minibatches`` calls of :meth:`update`, each the algorithm's own loss.
 
-    Set in ``__init__``: ``actor`` (the stochastic policy), ``action_spec`` (the env's, unbatched),
-    ``critic`` (or None), ``loss_module``,
-    ``estimator``, ``loss_terms`` (TensorBoard tag -> the loss module's output key; their sum is
-    minimised), ``epochs``, ``minibatches`` and ``normalize_advantage`` (standardise the kept
-    steps' advantages once per batch)."""
+    :meth:`build_actor_critic` sets ``actor`` (the stochastic policy the collector runs),
+    ``critic`` (V(s), or None) and ``action_spec`` (the env's, unbatched); ``advantage`` names
+    the estimator :meth:`advantages` uses (``gae`` or ``returns``)."""
 
     family = "on_policy"
     actor: Any
     action_spec: Any
-    critic: Any
-    loss_module: Any
-    estimator: Any
-    loss_terms: dict[str, str]
+    critic: Any = None
+    advantage: str = "gae"  # gae: GAE(lambda) | returns: the discounted reward-to-go, TD(1)
     epochs: int = 1
     minibatches: int = 1
-    normalize_advantage: bool = False
-    # the loss module's diagnostics, logged as their mean over the batch's updates
-    DIAGNOSTICS: ClassVar[dict[str, str]] = {"kl_approx": "train/approx_kl", "clip_fraction": "train/clip_fraction",
-                                             "entropy": "train/entropy"}
 
     @classmethod
     def check(cls, cfg: DictConfig) -> None:
@@ -250,10 +262,40 @@ class OnPolicyAlgorithm(DeepAlgorithm):
         self.actor, self.critic = make_actor_critic(self.cfg, env, network)
 
     def make_optimizer(self) -> None:
-        """Adam over the loss module's parameters (actor and critic), eps 1e-5 as in the PPO paper's code."""
+        """Adam over the actor's and the critic's parameters, eps 1e-5 as in the PPO paper's code."""
         from deeprl.run import make_adam
 
-        self.optimizer = make_adam(self.loss_module.parameters(), lr=self.cfg.algo.lr, eps=1e-5)
+        modules = [self.actor] if self.critic is None else [self.actor, self.critic]
+        params = dict.fromkeys(p for m in modules for p in m.parameters())  # a shared torso's once
+        self.optimizer = make_adam(list(params), lr=self.cfg.algo.lr, eps=1e-5)
+
+    def value(self, observation: torch.Tensor) -> torch.Tensor:
+        """V(s) of the critic for observations ``[..., *obs_shape]`` -> ``[..., 1]`` (the network
+        itself: its TorchRL wrapper would overwrite the batch's ``state_value``, the values at collection)."""
+        return self.critic.module(observation)
+
+    def advantages(self, data: TensorDictBase) -> None:
+        """Write into the rollout ``data [envs, time]``, before any update: ``state_value`` V(s_t),
+        ``advantage`` A_t and ``value_target`` (what V regresses on), from ``algo.gamma`` and, for
+        ``gae``, ``algo.gae_lambda`` (``deeprl/algos/policy_gradient.py`` has the formulas)."""
+        import torch
+
+        from deeprl.algos.policy_gradient import discounted_returns, generalized_advantages
+
+        algo, after = self.cfg.algo, data["next"]
+        reward, terminated, done = after["reward"], after["terminated"], after["done"]
+        with torch.no_grad():
+            if self.critic is None:  # REINFORCE without a baseline: V = 0
+                value = next_value = torch.zeros_like(reward)
+            else:
+                value, next_value = self.value(data["observation"]), self.value(after["observation"])
+        if self.advantage == "gae":
+            advantage = generalized_advantages(reward, value, next_value, terminated, done, algo.gamma, algo.gae_lambda)
+            target = advantage + value  # GAE's value target: the lambda-return
+        else:
+            target = discounted_returns(reward, next_value, terminated, done, algo.gamma)
+            advantage = target - value  # G_t - V(s_t), or G_t itself without a critic
+        data.update({"state_value": value, "advantage": advantage, "value_target": target})
 
     def checkpoint_components(self) -> dict[str, Any]:
         components = {"actor": self.actor, "optimizer": self.optimizer}
@@ -277,15 +319,6 @@ class OnPolicyAlgorithm(DeepAlgorithm):
     def keep(self, data: TensorDictBase) -> torch.Tensor | None:
         """``[envs, time]`` mask of the steps that enter the loss (None: all)."""
         return None
-
-    def update(self, batch: TensorDictBase) -> dict[str, torch.Tensor]:
-        out = self.loss_module(batch)
-        present = {tag: name for tag, name in self.loss_terms.items() if name in out.keys()}
-        loss = sum(out[name] for name in present.values())
-        scalars = {tag: out[name].detach() for tag, name in present.items()}
-        scalars["train/grad_norm"] = self.gradient_step(loss, self.cfg.algo.max_grad_norm)
-        scalars.update({tag: out[name].detach().mean() for name, tag in self.DIAGNOSTICS.items() if name in out.keys()})
-        return scalars
 
 
 class TabularAlgorithm(Algorithm):

@@ -1,13 +1,15 @@
-"""Proximal Policy Optimization (Schulman et al., 2017) from TorchRL parts.
+"""Proximal Policy Optimization (Schulman et al., 2017).
 
 A policy-gradient method that reuses each batch for several epochs of minibatch steps without
 letting the policy move far: the clipped objective  min(r A, clip(r, 1 - eps, 1 + eps) A),
 r = pi(a|s) / pi_old(a|s), stops paying for moving r outside [1 - eps, 1 + eps]. Advantages
-from GAE(lambda) (normalised per minibatch), a value loss for the critic, an entropy bonus,
+from GAE(lambda) (standardised per minibatch), a value loss for the critic, an entropy bonus,
 optional value clipping, linear annealing of the learning rate and of eps, gradient clipping.
 
-Reads top to bottom: the keys, actor and critic, GAE, ClipPPOLoss, annealing; the on-policy loop
-(``deeprl/loops/on_policy.py``) collects, runs the epochs of updates, evaluates and checkpoints.
+Reads top to bottom: the keys, actor and critic, annealing, then one minibatch update: the
+ratio, the clipped surrogate, the value loss, the entropy bonus and the diagnostics. The on-policy
+loop (``deeprl/loops/on_policy.py``) collects, computes GAE (``deeprl/algos/policy_gradient.py``),
+runs the epochs of updates, evaluates and checkpoints.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from deeprl.algos.contract import OnPolicyAlgorithm, OnPolicyConfig
+from deeprl.algos.policy_gradient import entropy, standardised
 from deeprl.config import BOOL, CHOICE, FLOAT, INT, UNIT, ConfigError, Rule, key
 
 if TYPE_CHECKING:
@@ -49,35 +52,50 @@ class PPO(OnPolicyAlgorithm):
                               f"got {a.minibatch_size}")
 
     def __init__(self, cfg: DictConfig, env, network=None):
-        from torchrl.objectives import ClipPPOLoss
-
-        from deeprl.nets.actor_critic import advantage_estimator
+        import torch
 
         super().__init__(cfg, env, network)
         algo = cfg.algo
-        self.build_actor_critic(env, network)
-        # GAE over each copy's [time] axis: bootstraps through truncation, not through termination.
-        self.estimator = advantage_estimator(algo, self.critic, "gae")
-        self.loss_module = ClipPPOLoss(
-            self.actor,
-            self.critic,
-            clip_epsilon=algo.clip_epsilon,
-            entropy_coeff=algo.entropy_coef,
-            # no entropy term at all without its bonus: a TanhNormal's entropy is a Monte Carlo estimate (one
-            # more sample and log-prob per step, a quarter of a PPO step on Pendulum)
-            entropy_bonus=algo.entropy_coef > 0,
-            critic_coeff=algo.value_coef,
-            loss_critic_type=algo.value_loss,
-            normalize_advantage=algo.normalize_advantage,  # per minibatch, inside the loss
-            clip_value=algo.clip_value,
-            functional=False,  # the modules' own parameters: no functional call per step (no meta-RL here)
-            log_explained_variance=False,  # the loop logs it once per batch instead
-        )
-        self.loss_terms = {"loss/policy": "loss_objective", "loss/value": "loss_critic", "loss/entropy": "loss_entropy"}
+        self.build_actor_critic(env, network)  # GAE over each copy's rollout: advantages() in the contract
         self.epochs, self.minibatches = algo.epochs, algo.frames_per_batch // algo.minibatch_size
+        # a tensor, so that annealing it does not recompile a compiled update
+        self.clip_epsilon = torch.tensor(algo.clip_epsilon, device=next(self.actor.parameters()).device)
         self.make_optimizer()
 
     def set_progress(self, fraction: float) -> None:
         super().set_progress(fraction)
         left = 1.0 - fraction if self.cfg.algo.anneal_clip else 1.0
-        self.loss_module.clip_epsilon.fill_(self.cfg.algo.clip_epsilon * left)
+        self.clip_epsilon.fill_(self.cfg.algo.clip_epsilon * left)
+
+    def update(self, batch) -> dict:
+        algo, eps = self.cfg.algo, self.clip_epsilon
+        advantage = batch["advantage"].squeeze(-1)
+        if algo.normalize_advantage:
+            advantage = standardised(advantage)
+        dist = self.actor.get_dist(batch)
+        # log r = log pi(a|s) - log pi_old(a|s), pi_old the policy that collected the batch
+        log_ratio = dist.log_prob(batch["action"]) - batch["action_log_prob"]
+        # the clipped surrogate  min(r A, clip(r, 1 - eps, 1 + eps) A)  (clipped in log space, as TorchRL does)
+        clipped_log_ratio = log_ratio.clamp((1 - eps).log(), (1 + eps).log())
+        surrogate = (log_ratio.exp() * advantage).minimum(clipped_log_ratio.exp() * advantage)
+        loss_policy = -surrogate.mean()
+        # the critic's loss, (V(s) - V_target)^2, optionally no better than with V clipped to V_old +- clip_value
+        value = self.value(batch["observation"])
+        loss_value = self.regression(value, batch["value_target"], algo.value_loss)
+        if algo.clip_value is not None:
+            old = batch["state_value"]
+            clipped_value = old + (value - old).clamp(-algo.clip_value, algo.clip_value)
+            loss_value = loss_value.maximum(self.regression(clipped_value, batch["value_target"], algo.value_loss))
+        loss_value = algo.value_coef * loss_value.mean()
+        loss = loss_policy + loss_value
+        scalars = {"loss/policy": loss_policy.detach(), "loss/value": loss_value.detach(),
+                   # diagnostics: E[log pi_old - log pi] (the KL's simple estimator) and how often r was clipped
+                   "train/approx_kl": -log_ratio.detach().mean(),
+                   "train/clip_fraction": (clipped_log_ratio != log_ratio).float().mean()}
+        if algo.entropy_coef > 0:  # no entropy term without its bonus (a TanhNormal's costs a sample per step)
+            policy_entropy = entropy(dist).mean()
+            loss_entropy = -algo.entropy_coef * policy_entropy
+            loss = loss + loss_entropy
+            scalars.update({"loss/entropy": loss_entropy.detach(), "train/entropy": policy_entropy.detach()})
+        scalars["train/grad_norm"] = self.gradient_step(loss, algo.max_grad_norm)
+        return scalars

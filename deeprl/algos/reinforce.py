@@ -1,18 +1,20 @@
-"""REINFORCE (Williams, 1992) from TorchRL parts: Monte-Carlo policy gradient.
+"""REINFORCE (Williams, 1992): Monte-Carlo policy gradient.
 
 The gradient of the expected return is  E[ sum_t grad log pi(a_t|s_t) * G_t ],  G_t the
 discounted reward-to-go of the episode from step t. It needs whole episodes: a step enters the
 loss only once its episode has ended inside the batch (the rest of an unfinished episode is
 collected, but does not count). With ``algo.baseline=true`` a learned V(s) is subtracted,
 G_t - V(s_t), which leaves the gradient unbiased and lowers its variance; V is regressed on G_t.
-Without it the "critic" is a constant zero and the advantage is G_t itself.
 
-G_t comes from TorchRL's TD(1) estimator: the discounted sum of rewards to the end of the
-episode. An episode cut by the time limit (truncated) adds gamma^k V(s_end) with the baseline,
-0 without; a terminated one adds nothing.
+G_t is the discounted sum of rewards to the end of the episode (``discounted_returns`` in
+``deeprl/algos/policy_gradient.py``). An episode cut by the time limit (truncated) adds
+gamma^k V(s_end) with the baseline, 0 without; a terminated one adds nothing.
 
-Reads top to bottom: the keys, actor (and baseline), the return estimator, ReinforceLoss, the
-complete-episode mask; the on-policy loop (``deeprl/loops/on_policy.py``) does the rest.
+The decks' form, Sum_t grad log pi(a_t|s_t) G_t with no baseline and no standardisation, is
+``configs/deck/reinforce.yaml`` (``+deck=reinforce``).
+
+Reads top to bottom: the keys, actor (and baseline), the complete-episode mask, then the update;
+the on-policy loop (``deeprl/loops/on_policy.py``) collects, computes G_t and runs it.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from deeprl.algos.contract import OnPolicyAlgorithm, OnPolicyConfig
+from deeprl.algos.policy_gradient import standardised
 from deeprl.config import BOOL, CHOICE, INT, key
 
 if TYPE_CHECKING:
@@ -43,27 +46,31 @@ def complete_episodes(data):
 class Reinforce(OnPolicyAlgorithm):
     name = "reinforce"
     Config = ReinforceConfig
+    advantage = "returns"  # G_t, minus V(s_t) with the baseline
 
     def __init__(self, cfg: DictConfig, env, network=None):
-        from torchrl.modules import ValueOperator
-        from torchrl.objectives import ReinforceLoss
-
-        from deeprl.nets.actor_critic import ZeroValue, advantage_estimator
-
         super().__init__(cfg, env, network)
-        algo = cfg.algo
         self.build_actor_critic(env, network)
-        baseline = self.critic
-        if not algo.baseline:
-            baseline = ValueOperator(ZeroValue(), in_keys=["observation"]).to(next(self.actor.parameters()).device)
-            self.critic = None  # nothing to learn or checkpoint
-        self.estimator = advantage_estimator(algo, baseline, "nstep")  # TD(1): the reward-to-go G_t
-        self.loss_module = ReinforceLoss(self.actor, baseline, loss_critic_type=algo.value_loss, functional=False)
-        self.loss_terms = {"loss/policy": "loss_actor"}
-        if algo.baseline:
-            self.loss_terms["loss/value"] = "loss_value"
-        self.normalize_advantage = algo.normalize_advantage
+        if not cfg.algo.baseline:
+            self.critic = None  # nothing to learn or checkpoint: the advantage is G_t itself
         self.make_optimizer()
 
     def keep(self, data):
         return complete_episodes(data)
+
+    def update(self, batch) -> dict:
+        algo = self.cfg.algo
+        advantage = batch["advantage"].squeeze(-1)  # G_t - b(s_t)
+        if algo.normalize_advantage:
+            advantage = standardised(advantage)
+        log_prob = self.actor.get_dist(batch).log_prob(batch["action"])  # log pi(a_t|s_t)
+        # ascend  Sum_t grad log pi(a_t|s_t) (G_t - b(s_t)):  descend its negative mean over the steps
+        loss_policy = -(log_prob * advantage).mean()
+        scalars = {"loss/policy": loss_policy.detach()}
+        loss = loss_policy
+        if self.critic is not None:  # the baseline V(s_t) regresses on G_t
+            loss_value = self.regression(self.value(batch["observation"]), batch["value_target"], algo.value_loss).mean()
+            loss = loss + loss_value
+            scalars["loss/value"] = loss_value.detach()
+        scalars["train/grad_norm"] = self.gradient_step(loss, algo.max_grad_norm)
+        return scalars

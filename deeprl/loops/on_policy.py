@@ -1,5 +1,5 @@
 """The on-policy loop: collect ``algo.frames_per_batch`` frames from all env copies -> advantages
-and value targets from the algorithm's TorchRL estimator -> ``epochs`` passes of ``minibatches``
+and value targets (the algorithm's ``advantages``) -> ``epochs`` passes of ``minibatches``
 updates -> log, evaluate, checkpoint. REINFORCE, A2C and PPO differ in what they build
 (``deeprl/algos/``), not in how this loop runs."""
 
@@ -62,15 +62,11 @@ def epochs_of_updates(agent, update, data, session: Session, device) -> tuple[di
     """Advantages for the whole batch ``[envs, time]`` before any update, then ``agent.epochs``
     passes over the kept steps in ``agent.minibatches`` random minibatches; (the updates' mean
     scalars, the number of updates)."""
-    with torch.no_grad():
-        agent.estimator(data)
+    agent.advantages(data)
     flat = data.reshape(-1)
     keep = agent.keep(data)
     if keep is not None:
         flat = flat[keep.reshape(-1)]
-    if agent.normalize_advantage and flat.shape[0] > 1:
-        adv = flat["advantage"]
-        flat["advantage"] = (adv - adv.mean()) / adv.std().clamp_min(1e-8)
     updates = []
     for _ in range(agent.epochs if flat.shape[0] else 0):  # REINFORCE: no complete episode yet
         order = torch.randperm(flat.shape[0], device=device)

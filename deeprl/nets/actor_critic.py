@@ -1,11 +1,8 @@
 """The policy-gradient family's actor and critic from TorchRL parts: a stochastic policy (logits ->
 categorical distribution for discrete actions; mean and std -> Gaussian for continuous ones) and a
-state-value critic, on separate torsos or one shared torso, the greedy policy read off the
-distribution's parameters, and the advantage estimators (GAE, TD(1)).
-
-Termination vs truncation: the value estimators bootstrap from ``("next", "state_value")`` unless
-``("next", "terminated")``; a time-limit truncation keeps its bootstrap (the env keeps the true last
-observation), and ``("next", "done")`` only cuts the trajectory.
+state-value critic, on separate torsos or one shared torso, and the greedy policy read off the
+distribution's parameters. The returns and advantages they learn from are in
+``deeprl/algos/policy_gradient.py``.
 """
 
 from __future__ import annotations
@@ -18,18 +15,10 @@ from tensordict.nn import AddStateIndependentNormalScale, NormalParamExtractor, 
 from torch import nn
 from torchrl.data import Categorical as CategoricalSpec
 from torchrl.modules import IndependentNormal, OneHotCategorical, ProbabilisticActor, TanhNormal, ValueOperator
-from torchrl.objectives.value import GAE, TD1Estimator
 
 from deeprl.config import ConfigError, resolve_device
 from deeprl.nets import ACTIVATIONS, OneBatchDim, build_network, role_spec
 from deeprl.nets.continuous import check_finite_actions
-
-
-class ZeroValue(nn.Module):
-    """V(s) = 0: a policy gradient without a baseline (the advantage is the return itself)."""
-
-    def forward(self, obs: torch.Tensor) -> torch.Tensor:
-        return obs.new_zeros(obs.shape[:-1] + (1,))
 
 
 def _categorical(name: str, action_spec):
@@ -205,12 +194,3 @@ def greedy_policy(actor: ProbabilisticActor, action_spec) -> TensorDictSequentia
         return action.to(action_spec.dtype)
 
     return TensorDictSequential(params, TensorDictModule(most_probable, in_keys=["logits"], out_keys=["action"]))
-
-
-def advantage_estimator(algo: DictConfig, critic: ValueOperator, kind: str):
-    """TorchRL's estimator of advantages and value targets: ``gae`` (GAE(lambda)) or ``nstep``
-    (TD(1): discounted rewards to the end of the episode or of the rollout, bootstrapped from
-    V there). Both bootstrap through truncation and the rollout's end, never through termination."""
-    if kind == "gae":
-        return GAE(gamma=algo.gamma, lmbda=algo.gae_lambda, value_network=critic, average_gae=False)
-    return TD1Estimator(gamma=algo.gamma, value_network=critic)
