@@ -97,8 +97,7 @@ def test_td3_target_smoothing_noise_stays_within_its_clip():
     cfg = resolve_config(["algo=td3", "env=pendulum", "algo.policy_noise=10.0", "algo.noise_clip=0.1"])
     env = make_env("pendulum", 8, seed=0)
     agent = TD3(cfg, env, network={"actor": ZeroActor, "critic": ActionAsValue})
-    _, metadata = agent.loss_module.value_loss(_batch(env))
-    smoothed = metadata["next_state_value"]  # min over the twins of Q(s', mu'(s') + noise) = the noise
+    smoothed = agent.smoothed_next_value(_batch(env))  # min over the twins of Q(s', mu'(s') + noise) = the noise
     clip = 0.1 * 2.0  # noise_clip in units of the half-range (2 N m)
     assert smoothed.abs().max() <= clip + 1e-6
     assert smoothed.abs().max() > 0.9 * clip  # a noise std of 10 half-ranges reaches the clip
@@ -136,10 +135,11 @@ def test_a_sac_run_resumes_with_its_buffer_targets_and_temperature(tmp_path):
     saved = {**loaded.checkpoint_components(), "replay_buffer": replay_buffer}
     Checkpoint(**saved).load(max((run_dir / "checkpoints").glob("checkpoint-*")), components=set(saved))
     assert len(replay_buffer) == 512  # every transition of the run
-    assert loaded.loss_module.log_alpha.item() != fresh.loss_module.log_alpha.item()  # alpha moved and came back
-    ours, theirs = (a.loss_module.target_qvalue_network_params.flatten_keys() for a in (loaded, fresh))
-    assert ours.shape == (2,)  # both target critics
-    assert all(not torch.equal(ours[k], theirs[k]) for k in ours.keys())
+    assert loaded.log_alpha.item() != fresh.log_alpha.item()  # alpha moved and came back
+    ours, theirs = (torch.stack([torch.cat([p.flatten() for p in c.parameters()]) for c in a.target_critics])
+                    for a in (loaded, fresh))
+    assert ours.shape[0] == 2  # both target critics
+    assert all(not torch.equal(ours[k], theirs[k]) for k in range(2))
     resumed = run_cli("deeprl.train", f"resume={run_dir}", "total_frames=768")
     assert resumed.returncode == 0, resumed.stderr
     assert f"resumed {run_dir} at 512 frames" in resumed.stdout

@@ -13,7 +13,7 @@ from tensordict import TensorDict
 from torch import nn
 
 import deeprl
-from deeprl.algos.dqn import make_loss, make_n_step, make_q_actor
+from deeprl.algos.dqn import DQN, make_n_step
 from deeprl.envs import make_env
 from deeprl.train import resolve_config
 
@@ -31,8 +31,7 @@ def test_td_target_bootstraps_through_truncation_not_termination(double_dqn):
     gamma, reward, next_q = 0.9, 1.0, torch.tensor([3.0, 5.0])
     cfg = resolve_config(["algo.loss=l2", f"algo.gamma={gamma}", f"algo.double_dqn={str(double_dqn).lower()}"])
     env = make_env("cartpole")
-    actor = make_q_actor(cfg, env, network=_first_two_features())
-    loss_module, _ = make_loss(cfg.algo, actor, env.action_spec_unbatched)
+    agent = DQN(cfg, env, network=_first_two_features())
 
     def loss_for(terminated: bool, truncated: bool) -> float:
         flag = lambda v: torch.tensor([[v]])  # noqa: E731
@@ -50,7 +49,7 @@ def test_td_target_bootstraps_through_truncation_not_termination(double_dqn):
             },
             batch_size=[1],
         )
-        return loss_module(td)["loss"].item()
+        return agent.loss(td).item()
 
     assert loss_for(terminated=True, truncated=False) == pytest.approx(reward**2)
     bootstrapped = reward + gamma * next_q.max().item()
@@ -88,16 +87,15 @@ def test_n_step_targets_sum_rewards_and_stop_bootstrapping_at_termination():
     assert windows["next", "reward"].squeeze(-1).tolist() == pytest.approx([1.75, 1.75, 1.75, 1.5, 1.0])
     assert windows["next", "terminated"].squeeze(-1).tolist() == [False, False, True, True, True]
 
-    # Through DQNLoss, Q(s) = (s[0], s[1]): target = n-step reward + gamma^k max Q(s_t+k), unless terminated.
+    # Through DQN's loss, Q(s) = (s[0], s[1]): target = n-step reward + gamma^k max Q(s_t+k), unless terminated.
     env = make_env("cartpole")
-    actor = make_q_actor(cfg, env, network=_first_two_features())
-    loss_module, _ = make_loss(cfg.algo, actor, env.action_spec_unbatched)
+    agent = DQN(cfg, env, network=_first_two_features())
     step0 = windows[:1].clone()
     step0["observation"] = torch.zeros(1, 4)  # Q(s, .) = 0: the loss is target**2
-    assert loss_module(step0)["loss"].item() == pytest.approx((1.75 + gamma**3 * 3) ** 2)
+    assert agent.loss(step0).item() == pytest.approx((1.75 + gamma**3 * 3) ** 2)
     step2 = windows[2:3].clone()
     step2["observation"] = torch.zeros(1, 4)
-    assert loss_module(step2)["loss"].item() == pytest.approx(1.75**2)  # ends in a termination
+    assert agent.loss(step2).item() == pytest.approx(1.75**2)  # ends in a termination
     assert make_n_step(resolve_config([]).algo) is None
 
 

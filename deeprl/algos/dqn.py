@@ -1,24 +1,28 @@
-"""Deep Q-Network (Mnih et al., 2015) from TorchRL parts.
+"""Deep Q-Network (Mnih et al., 2015): Q-learning with a neural network.
 
-Q-learning with a neural network: the TD target  r + gamma * max_a' Q_target(s', a')  is
-regressed by Q(s, a). Two ideas make it stable: experience replay (learn from random
-minibatches of past transitions, not the correlated latest ones) and a target network (a
-slowly moving copy of Q that holds the target still). Double DQN picks a' with the online
-network and values it with the target one, removing the max operator's upward bias.
+The TD target  y = r + gamma * max_a' Q_target(s', a')  is regressed by Q(s, a). Two ideas make
+it stable: experience replay (learn from random minibatches of past transitions, not the
+correlated latest ones) and a target network (a copy of Q that holds the target still, moved
+softly by Polyak averaging or copied every few hundred steps). Double DQN picks a' with the
+online network and values it with the target one, removing the max operator's upward bias.
 
 Termination vs truncation: the TD target bootstraps through truncation (time limit, the
-state still has a future) and not through termination (the episode really ended); DQNLoss's
-TD(0) estimator reads ("next", "terminated") for that, and the env keeps the two apart.
+state still has a future) and not through termination (the episode really ended): it reads
+("next", "terminated"), and the env keeps the two apart.
 
-n-step returns (``algo.n_steps`` > 1, as in Rainbow): the target becomes
-r_t + gamma r_t+1 + ... + gamma^(k-1) r_t+k-1 + gamma^k max_a' Q_target(s_t+k, a'), k = n, or
-fewer where the episode ends inside the window; the "next" entries (observation, terminated,
-truncated) then come from the window's last step and DQNLoss discounts by gamma^k.
+n-step returns (``algo.n_steps`` > 1, as in Rainbow): the replay buffer's windows (TorchRL's
+MultiStepTransform) turn the reward into  r_t + gamma r_t+1 + ... + gamma^(k-1) r_t+k-1  and the
+"next" entries into those of step t+k, k = n or fewer where the episode ends inside the window;
+the target then discounts its bootstrap by gamma^k.
 
-Reads top to bottom: the keys, the Q-network and its epsilon-greedy policy, the loss and the
-target network, n-step windows, then one update. The off-policy loop (``deeprl/loops/off_policy.py``)
-collects, replays, evaluates and checkpoints. TorchRL is imported inside the builders: the CLI
-validates a config without it (``deeprl/algos/contract.py``).
+The decks' DQN, a frozen target copied periodically, the squared error and no Double DQN, is
+``configs/deck/dqn.yaml`` (``+deck=dqn``).
+
+Reads top to bottom: the keys, the Q-network and its epsilon-greedy policy, n-step windows, the
+target network, then the TD target, the loss and one update. The off-policy loop
+(``deeprl/loops/off_policy.py``) collects, replays, evaluates and checkpoints. TorchRL and torch
+are imported inside the methods: the CLI validates a config without them
+(``deeprl/algos/contract.py``).
 """
 
 from __future__ import annotations
@@ -32,7 +36,7 @@ from deeprl.config import BOOL, CHOICE, FLOAT, INT, UNIT, ConfigError, Rule, key
 if TYPE_CHECKING:
     from omegaconf import DictConfig
 
-# Entries of a collected batch that DQNLoss never reads (the actor's outputs, the episode bookkeeping,
+# Entries of a collected batch that the update never reads (the actor's outputs, the episode bookkeeping,
 # the collector's trajectory ids): kept out of the replay buffer's memory and checkpoints.
 NOT_REPLAYED = ("action_value", "chosen_action_value", "episode_reward", "step_count", "collector",
                 ("next", "episode_reward"), ("next", "step_count"), ("next", "original_reward"))
@@ -56,10 +60,8 @@ class DQNConfig(OffPolicyConfig):
     max_grad_norm: float | None = key(10.0, Rule("float_or_null", 0.0, low_open=True), "clip the gradient norm (null: no clipping)")
 
 
-def make_q_actor(cfg: DictConfig, env, network=None):
-    """Q-network wrapped as a greedy actor: observation -> action_value -> argmax action."""
-    from torchrl.modules import QValueActor
-
+def make_q_network(cfg: DictConfig, env, network=None):
+    """The Q-network, observation -> one Q-value per action (``network`` or ``cfg.network``)."""
     from deeprl.config import resolve_device
     from deeprl.nets import build_network
 
@@ -69,27 +71,7 @@ def make_q_actor(cfg: DictConfig, env, network=None):
         raise ConfigError(f"env: dqn needs discrete actions; this env's are continuous ({type(action_spec).__name__} "
                           f"of shape {list(action_spec.shape)}): use sac, td3, ppo, a2c or reinforce")
     q_net = build_network(cfg.network if network is None else network, obs_shape, action_spec.space.n, "Q-network")
-    return QValueActor(q_net, in_keys=["observation"], spec=action_spec).to(resolve_device(cfg.device))
-
-
-def make_loss(algo: DictConfig, actor, action_spec):
-    """DQNLoss with a target copy of the Q-network, and the rule that moves that copy."""
-    from torchrl.objectives import DQNLoss, HardUpdate, SoftUpdate
-
-    loss_module = DQNLoss(
-        actor,
-        loss_function=algo.loss,  # smooth_l1 (Huber) or l2
-        delay_value=True,  # keep a target copy of the Q-network
-        double_dqn=algo.double_dqn,
-        action_space=action_spec,
-    )
-    # TD(0) target r + gamma * (1 - terminated) * Q_target(s', a'): truncation still bootstraps.
-    loss_module.make_value_estimator(gamma=algo.gamma)
-    if algo.target_update == "soft":
-        target_updater = SoftUpdate(loss_module, tau=algo.tau)
-    else:
-        target_updater = HardUpdate(loss_module, value_network_update_interval=algo.target_update_interval)
-    return loss_module, target_updater
+    return q_net.to(resolve_device(cfg.device))
 
 
 def make_n_step(algo: DictConfig):
@@ -118,39 +100,38 @@ class DQN(OffPolicyAlgorithm):
             raise ConfigError(f"algo.eps_end: expected <= algo.eps_start ({cfg.algo.eps_start}), got {cfg.algo.eps_end}")
 
     def __init__(self, cfg: DictConfig, env, network=None):
+        import copy
+
         from tensordict.nn import TensorDictSequential
-        from torchrl.modules import EGreedyModule
+        from torchrl.data import Categorical
+        from torchrl.modules import EGreedyModule, QValueActor
 
         from deeprl.config import resolve_device
         from deeprl.run import make_adam
 
         super().__init__(cfg, env, network)
         algo = self.algo = cfg.algo
-        # ---- Q-network and epsilon-greedy behaviour policy ---------------------------------
-        self.actor = make_q_actor(cfg, env, network)
-        self.exploration = EGreedyModule(
-            env.action_spec_unbatched,
-            eps_init=algo.eps_start,
-            eps_end=algo.eps_end,
-            annealing_num_steps=algo.eps_anneal_frames,
-        ).to(resolve_device(cfg.device))
+        spec = env.action_spec_unbatched
+        # ---- Q-network, its greedy actor and the epsilon-greedy behaviour policy ---------------
+        self.q_network = make_q_network(cfg, env, network)
+        self.one_hot = not isinstance(spec, Categorical)  # actions as one-hot vectors, or as indices
+        self.actor = QValueActor(self.q_network, in_keys=["observation"], spec=spec)  # argmax_a Q(s, a)
+        self.exploration = EGreedyModule(spec, eps_init=algo.eps_start, eps_end=algo.eps_end,
+                                         annealing_num_steps=algo.eps_anneal_frames).to(resolve_device(cfg.device))
         self.policy = TensorDictSequential(self.actor, self.exploration)
-        # ---- loss (TD error) and target network --------------------------------------------
-        self.loss_module, self.target_updater = make_loss(algo, self.actor, env.action_spec_unbatched)
-        self.optimizer = make_adam(self.loss_module.parameters(), lr=algo.lr)
+        self.n_step = make_n_step(algo)  # None for 1-step targets
+        # ---- the target network: a copy of Q, moved softly every update or copied every interval --
+        self.target_network = copy.deepcopy(self.q_network).requires_grad_(False)
+        if algo.target_update == "hard":
+            self.update_delay = algo.target_update_interval  # the loop calls delayed_update that often
+        self.optimizer = make_adam(self.q_network.parameters(), lr=algo.lr)
         # Optional linear decay of the step size to lr_end over the budget: late, small steps keep a
         # solved policy from being unlearned when the buffer fills with only successful episodes.
         self.lr_end = algo.lr if algo.lr_end is None else algo.lr_end
-        self.n_step = make_n_step(algo)  # None for 1-step targets
 
     def checkpoint_components(self) -> dict:
-        return {
-            "q_network": self.actor,
-            "loss": self.loss_module,  # holds the target network's parameters
-            "target_updater": self.target_updater,
-            "optimizer": self.optimizer,
-            "exploration": self.exploration,  # epsilon
-        }
+        return {"q_network": self.actor, "target_network": self.target_network, "optimizer": self.optimizer,
+                "exploration": self.exploration}  # epsilon
 
     def eval_policy(self):
         return self.actor
@@ -174,8 +155,43 @@ class DQN(OffPolicyAlgorithm):
         return {**super().batch_scalars(data), "train/epsilon": self.exploration.eps,
                 "train/q_mean": q_values.mean() if q_values is not None else None}
 
+    def chosen(self, q_values, action):
+        """Q(s, a) of the actions taken, one-hot or indices."""
+        if self.one_hot:
+            return (q_values * action).sum(-1)
+        return q_values.gather(-1, action.unsqueeze(-1)).squeeze(-1)
+
+    def td_target(self, batch):
+        """y = r + gamma^k (1 - terminated) Q_target(s', a'), a' = argmax_a Q(s', a) with Double DQN,
+        argmax_a Q_target(s', a) without; k = 1, or the n-step window's length."""
+        import torch
+
+        after = batch["next"]
+        with torch.no_grad():
+            next_q_target = self.target_network(after["observation"])
+            if self.algo.double_dqn:  # the online network picks a', the target network values it
+                best = self.q_network(after["observation"]).argmax(-1, keepdim=True)
+                next_value = next_q_target.gather(-1, best).squeeze(-1)
+            else:
+                next_value = next_q_target.max(-1).values
+            steps = batch.get("steps_to_next_obs", None)  # the n-step window's k
+            discount = self.algo.gamma if steps is None else self.algo.gamma ** steps.squeeze(-1)
+            not_terminated = (~after["terminated"]).squeeze(-1).to(next_value.dtype)
+            return after["reward"].squeeze(-1) + discount * not_terminated * next_value
+
+    def loss(self, batch):
+        """The TD error's loss, mean over the minibatch: (y - Q(s, a))^2, or Huber's (``algo.loss``)."""
+        q_value = self.chosen(self.q_network(batch["observation"]), batch["action"])
+        return self.regression(q_value, self.td_target(batch), self.algo.loss).mean()
+
     def update(self, batch) -> dict:
-        loss = self.loss_module(batch)["loss"]
+        loss = self.loss(batch)
         grad_norm = self.gradient_step(loss, self.algo.max_grad_norm)
-        self.target_updater.step()
+        if self.algo.target_update == "soft":
+            self.polyak(self.target_network, self.q_network, self.algo.tau)
         return {"loss/td": loss.detach(), "train/grad_norm": grad_norm}
+
+    def delayed_update(self, batch) -> dict:
+        """Every ``target_update_interval`` updates (``target_update=hard``): copy Q into the target."""
+        self.target_network.load_state_dict(self.q_network.state_dict())
+        return {}

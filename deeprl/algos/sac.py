@@ -1,4 +1,4 @@
-"""Soft Actor-Critic (Haarnoja et al., 2018) from TorchRL parts, for continuous actions.
+"""Soft Actor-Critic (Haarnoja et al., 2018), for continuous actions.
 
 The actor is a Gaussian squashed by tanh into the action bounds; it maximises
 E[ min_i Q_i(s, a) - alpha log pi(a|s) ], the return plus the policy's entropy weighted by the
@@ -7,8 +7,8 @@ temperature alpha. Twin Q-networks regress  r + gamma (1 - terminated) (min_i Q_
 learnt too, toward a target entropy (-action_dim by default): it grows while the policy is more
 certain than that and shrinks while it is less. Truncation bootstraps, termination does not.
 
-Reads top to bottom: the keys, the actor and the twin critics, SACLoss with its target networks,
-one optimizer over actor, critics and temperature, then one update. The off-policy loop
+Reads top to bottom: the keys, the actor, the twin critics and their targets, the temperature,
+one optimizer over the three, then the soft target, the three losses and one update. The off-policy loop
 (``deeprl/loops/off_policy.py``) collects, replays, evaluates and checkpoints, as for DQN.
 """
 
@@ -45,7 +45,10 @@ class SAC(OffPolicyAlgorithm):
     actions = ("continuous",)  # a Gaussian actor and Q(s, a) critics
 
     def __init__(self, cfg: DictConfig, env, network=None):
-        from torchrl.objectives import SACLoss, SoftUpdate
+        import copy
+        import math
+
+        import torch
 
         from deeprl.nets.continuous import continuous_spec, make_critic, make_tanh_normal_actor
         from deeprl.run import make_adam
@@ -56,26 +59,22 @@ class SAC(OffPolicyAlgorithm):
         # ---- the squashed-Gaussian actor explores by sampling; evaluation takes its mode ----
         self.actor = make_tanh_normal_actor(cfg, env, network)
         self.policy = self.actor
-        # ---- twin critics (SACLoss stacks two copies) and their Polyak-averaged targets ------
-        self.loss_module = SACLoss(
-            self.actor,
-            make_critic(cfg, env, network),
-            num_qvalue_nets=2,
-            loss_function=algo.loss,
-            alpha_init=algo.alpha_init,
-            target_entropy="auto" if algo.target_entropy is None else algo.target_entropy,
-            action_spec=spec,
-            delay_qvalue=True,
-        )
-        self.loss_module.make_value_estimator(gamma=algo.gamma)
-        self.target_updater = SoftUpdate(self.loss_module, tau=algo.tau)
-        networks = [p for name, p in self.loss_module.named_parameters() if name != "log_alpha"]
+        # ---- twin critics, each with its Polyak-averaged target ------------------------------
+        self.critics = torch.nn.ModuleList([make_critic(cfg, env, network) for _ in range(2)])
+        self.target_critics = copy.deepcopy(self.critics).requires_grad_(False)
+        # ---- the temperature, learnt as log(alpha) so that alpha stays positive ---------------
+        device = next(self.actor.parameters()).device
+        self.temperature = torch.nn.ParameterDict({"log_alpha": torch.nn.Parameter(torch.tensor(math.log(algo.alpha_init),
+                                                                                             device=device))})
+        self.log_alpha = self.temperature["log_alpha"]
+        self.target_entropy = -float(spec.shape[-1]) if algo.target_entropy is None else algo.target_entropy
+        networks = [*self.actor.parameters(), *self.critics.parameters()]
         self.optimizer = make_adam([{"params": networks, "lr": algo.lr},
-                                    {"params": [self.loss_module.log_alpha], "lr": algo.alpha_lr}], lr=algo.lr)
+                                    {"params": [self.log_alpha], "lr": algo.alpha_lr}], lr=algo.lr)
 
     def checkpoint_components(self) -> dict:
-        return {"actor": self.actor, "loss": self.loss_module,  # the critics, their targets and log(alpha)
-                "target_updater": self.target_updater, "optimizer": self.optimizer}
+        return {"actor": self.actor, "critics": self.critics, "target_critics": self.target_critics,
+                "temperature": self.temperature, "optimizer": self.optimizer}
 
     def eval_policy(self):
         return self.actor
@@ -83,10 +82,45 @@ class SAC(OffPolicyAlgorithm):
     def eval_components(self) -> dict:
         return {"actor": self.actor}
 
+    def soft_target(self, batch):
+        """y = r + gamma (1 - terminated) (min_i Q_target,i(s', a') - alpha log pi(a'|s')),  a' ~ pi(.|s')."""
+        import torch
+
+        from deeprl.nets.continuous import q_values
+
+        after, alpha = batch["next"], self.log_alpha.detach().exp()
+        with torch.no_grad():
+            dist = self.actor.get_dist(after.select("observation"))
+            next_action = dist.rsample()
+            next_q = q_values(self.target_critics, after["observation"], next_action).min(0).values
+            soft_value = next_q - alpha * dist.log_prob(next_action)  # V(s') of the maximum-entropy objective
+            not_terminated = (~after["terminated"]).squeeze(-1).to(soft_value.dtype)
+            return after["reward"].squeeze(-1) + self.algo.gamma * not_terminated * soft_value
+
+    def losses(self, batch) -> dict:
+        """The critics', the actor's and the temperature's losses, each a mean over the minibatch."""
+        from deeprl.nets.continuous import q_values
+
+        alpha = self.log_alpha.detach().exp()
+        # the twin critics regress on the soft target: Sum_i (Q_i(s, a) - y)^2
+        q = q_values(self.critics, batch["observation"], batch["action"])
+        loss_qvalue = self.regression(q, self.soft_target(batch).expand_as(q), self.algo.loss).sum(0).mean()
+        # the actor, reparameterised (a = tanh(mu + sigma eps) scaled), maximises min_i Q_i(s, a) - alpha log pi(a|s);
+        # the critics are read with their parameters detached: this loss moves the actor only
+        dist = self.actor.get_dist(batch.select("observation"))
+        action = dist.rsample()
+        log_prob = dist.log_prob(action)
+        loss_actor = (alpha * log_prob - q_values(self.critics, batch["observation"], action, detached=True).min(0).values).mean()
+        # the temperature: alpha grows while the entropy -log pi is below its target, shrinks above it
+        loss_alpha = (-self.log_alpha * (log_prob.detach() + self.target_entropy)).mean()
+        return {"loss_qvalue": loss_qvalue, "loss_actor": loss_actor, "loss_alpha": loss_alpha,
+                "alpha": alpha, "entropy": -log_prob.detach().mean()}
+
     def update(self, batch) -> dict:
-        out = self.loss_module(batch)
+        out = self.losses(batch)
         grad_norm = self.gradient_step(out["loss_actor"] + out["loss_qvalue"] + out["loss_alpha"], self.algo.max_grad_norm)
-        self.target_updater.step()
+        for target, critic in zip(self.target_critics, self.critics):
+            self.polyak(target, critic, self.algo.tau)
         return {"loss/actor": out["loss_actor"].detach(), "loss/qvalue": out["loss_qvalue"].detach(),
-                "loss/alpha": out["loss_alpha"].detach(), "train/alpha": out["alpha"].detach(),
-                "train/entropy": out["entropy"].detach(), "train/grad_norm": grad_norm}
+                "loss/alpha": out["loss_alpha"].detach(), "train/alpha": out["alpha"], "train/entropy": out["entropy"],
+                "train/grad_norm": grad_norm}

@@ -1,4 +1,4 @@
-"""Twin Delayed DDPG (TD3; Fujimoto et al., 2018) from TorchRL parts, for continuous actions.
+"""Twin Delayed DDPG (TD3; Fujimoto et al., 2018), for continuous actions.
 
 A deterministic actor mu(s) (tanh into the action bounds) maximises Q_1(s, mu(s)). Three fixes
 over DDPG: clipped double Q (the critics regress  r + gamma (1 - terminated) min_i Q_target,i(s',
@@ -8,8 +8,9 @@ delayed actor updates (the actor and the targets move every ``policy_delay`` cri
 critics have caught up). Exploration adds Gaussian noise to mu(s), projected into the bounds.
 Noise scales are in units of the action's half-range, as in the paper's [-1, 1] actions.
 
-Reads top to bottom: the keys, the actor and its exploration, the twin critics, TD3Loss, the two
-optimizers, then the critic update and the delayed actor update.
+Reads top to bottom: the keys, the actor and its exploration, the twin critics, the targets, the
+two optimizers, then the smoothed target, the critics' and the actor's losses, the critic update
+and the delayed actor update.
 """
 
 from __future__ import annotations
@@ -45,9 +46,11 @@ class TD3(OffPolicyAlgorithm):
     actions = ("continuous",)  # a deterministic actor and Q(s, a) critics
 
     def __init__(self, cfg: DictConfig, env, network=None):
+        import copy
+
+        import torch
         from tensordict.nn import TensorDictSequential
         from torchrl.modules import AdditiveGaussianModule
-        from torchrl.objectives import SoftUpdate, TD3Loss
 
         from deeprl.config import resolve_device
         from deeprl.nets.continuous import continuous_spec, make_critic, make_tanh_actor
@@ -56,26 +59,27 @@ class TD3(OffPolicyAlgorithm):
         super().__init__(cfg, env, network)
         algo = self.algo = cfg.algo
         spec = continuous_spec(env, self.name)
+        device = resolve_device(cfg.device)
+        self.low, self.high = spec.space.low.to(device), spec.space.high.to(device)
         half_range = float((spec.space.high - spec.space.low).mean()) / 2
         # ---- the deterministic actor, and Gaussian exploration around it --------------------
         self.actor = make_tanh_actor(cfg, env, network)
         self.exploration = AdditiveGaussianModule(spec, sigma_init=algo.exploration_noise, sigma_end=algo.exploration_noise,
-                                                  std=half_range, device=resolve_device(cfg.device))
+                                                  std=half_range, device=device)
         self.policy = TensorDictSequential(self.actor, self.exploration)
-        # ---- twin critics, target smoothing, targets for actor and critics -----------------
-        self.loss_module = TD3Loss(self.actor, make_critic(cfg, env, network), action_spec=spec,
-                                   policy_noise=algo.policy_noise * half_range, noise_clip=algo.noise_clip * half_range,
-                                   loss_function=algo.loss, delay_actor=True, delay_qvalue=True)
-        self.loss_module.make_value_estimator(gamma=algo.gamma)
-        self.target_updater = SoftUpdate(self.loss_module, tau=algo.tau)
-        self.update_delay = algo.policy_delay
+        # ---- twin critics; targets of the actor and of both critics, Polyak-averaged ----------
+        self.critics = torch.nn.ModuleList([make_critic(cfg, env, network) for _ in range(2)])
+        self.target_actor = copy.deepcopy(self.actor).requires_grad_(False)
+        self.target_critics = copy.deepcopy(self.critics).requires_grad_(False)
+        self.policy_noise, self.noise_clip = algo.policy_noise * half_range, algo.noise_clip * half_range
+        self.update_delay = algo.policy_delay  # the loop calls delayed_update every policy_delay-th update
         # Two optimizers: the critics step every update, the actor every policy_delay-th.
-        self.optimizer = make_adam(self.loss_module.qvalue_network_params.values(True, True), lr=algo.lr)
-        self.actor_optimizer = make_adam(self.loss_module.actor_network_params.values(True, True), lr=algo.lr)
+        self.optimizer = make_adam(self.critics.parameters(), lr=algo.lr)
+        self.actor_optimizer = make_adam(self.actor.parameters(), lr=algo.lr)
 
     def checkpoint_components(self) -> dict:
-        return {"actor": self.actor, "loss": self.loss_module,  # the critics and both targets
-                "target_updater": self.target_updater, "optimizer": self.optimizer, "actor_optimizer": self.actor_optimizer}
+        return {"actor": self.actor, "critics": self.critics, "target_actor": self.target_actor,
+                "target_critics": self.target_critics, "optimizer": self.optimizer, "actor_optimizer": self.actor_optimizer}
 
     def eval_policy(self):
         return self.actor
@@ -83,14 +87,48 @@ class TD3(OffPolicyAlgorithm):
     def eval_components(self) -> dict:
         return {"actor": self.actor}
 
+    def smoothed_next_value(self, batch):
+        """min_i Q_target,i(s', a'),  a' = mu_target(s') + clip(N(0, policy_noise), -noise_clip, noise_clip),
+        kept in the action bounds: target policy smoothing with clipped double Q."""
+        import torch
+
+        from deeprl.nets.continuous import q_values
+
+        observation = batch["next", "observation"]
+        with torch.no_grad():
+            noise = (torch.randn_like(batch["action"]) * self.policy_noise).clamp(-self.noise_clip, self.noise_clip)
+            next_action = self.target_actor(batch["next"].select("observation"))["action"]
+            next_action = (next_action + noise).clamp(self.low, self.high)
+            return q_values(self.target_critics, observation, next_action).min(0).values
+
+    def critic_loss(self, batch):
+        """Sum_i (Q_i(s, a) - y)^2, mean over the minibatch,  y = r + gamma (1 - terminated) min_i Q_target,i(s', a')."""
+        from deeprl.nets.continuous import q_values
+
+        after = batch["next"]
+        not_terminated = (~after["terminated"]).squeeze(-1).float()
+        target = after["reward"].squeeze(-1) + self.algo.gamma * not_terminated * self.smoothed_next_value(batch)
+        q = q_values(self.critics, batch["observation"], batch["action"])
+        return self.regression(q, target.expand_as(q), self.algo.loss).sum(0).mean()
+
+    def actor_loss(self, batch):
+        """-Q_1(s, mu(s)), mean over the minibatch: the actor climbs the first critic."""
+        from deeprl.nets.continuous import q_values
+
+        action = self.actor(batch.select("observation"))["action"]
+        return -q_values(self.critics[:1], batch["observation"], action, detached=True)[0].mean()
+
     def update(self, batch) -> dict:
-        loss, _ = self.loss_module.value_loss(batch)
+        loss = self.critic_loss(batch)
         return {"loss/qvalue": loss.detach(), "train/grad_norm": self.gradient_step(loss, self.algo.max_grad_norm)}
 
     def delayed_update(self, batch) -> dict:
-        loss, _ = self.loss_module.actor_loss(batch)
+        """Every ``policy_delay``-th update: one actor step, then the targets move."""
+        loss = self.actor_loss(batch)
         self.actor_optimizer.zero_grad(set_to_none=True)
         loss.backward()
         self.actor_optimizer.step()
-        self.target_updater.step()
+        self.polyak(self.target_actor, self.actor, self.algo.tau)
+        for target, critic in zip(self.target_critics, self.critics):
+            self.polyak(target, critic, self.algo.tau)
         return {"loss/actor": loss.detach()}

@@ -124,6 +124,21 @@ def make_critic(cfg: DictConfig, env, network=None) -> ValueOperator:
     return ValueOperator(_TwoInputs(net, len(obs_shape)), in_keys=["observation", "action"]).to(device)
 
 
+def q_values(critics: Sequence[ValueOperator], observation: torch.Tensor, action: torch.Tensor,
+             detached: bool = False) -> torch.Tensor:
+    """``[critics, batch]``: each critic's Q(s, a). ``detached`` reads them with their parameters cut
+    from the graph (an actor's loss then moves the actor and not the critics, under one optimizer)."""
+    values = []
+    for critic in critics:
+        net = critic.module  # (observation, action) -> Q, [batch, 1]
+        if detached:
+            params = {name: p.detach() for name, p in net.named_parameters()}
+            values.append(torch.func.functional_call(net, params, (observation, action)))
+        else:
+            values.append(net(observation, action))
+    return torch.stack(values).squeeze(-1)
+
+
 @torch.no_grad()
 def check_finite_actions(actor, env) -> None:
     """Refuse an actor whose action on the env's zero observation is NaN or infinite (torch's
