@@ -47,7 +47,8 @@ class A2C(OnPolicyAlgorithm):
         self.build_actor_critic(env, network)
         self.make_optimizer()
 
-    def update(self, batch) -> dict:
+    def losses(self, batch) -> dict:
+        """The loss terms (``loss/...``, their sum is minimised) and diagnostics (``train/...``) of a batch."""
         algo = self.cfg.algo
         advantage = batch["advantage"].squeeze(-1)  # A(s_t, a_t) = (return estimate) - V(s_t)
         if algo.normalize_advantage:
@@ -58,12 +59,8 @@ class A2C(OnPolicyAlgorithm):
         # the critic regresses V(s_t) on the return estimate, weighted by value_coef
         loss_value = algo.value_coef * self.regression(self.value(batch["observation"]), batch["value_target"],
                                                        algo.value_loss).mean()
-        scalars = {"loss/policy": loss_policy.detach(), "loss/value": loss_value.detach()}
-        loss = loss_policy + loss_value
+        terms = {"loss/policy": loss_policy, "loss/value": loss_value}
         if algo.entropy_coef > 0:  # an entropy bonus keeps the policy from collapsing early
             policy_entropy = entropy(dist).mean()
-            loss_entropy = -algo.entropy_coef * policy_entropy
-            loss = loss + loss_entropy
-            scalars.update({"loss/entropy": loss_entropy.detach(), "train/entropy": policy_entropy.detach()})
-        scalars["train/grad_norm"] = self.gradient_step(loss, algo.max_grad_norm)
-        return scalars
+            terms.update({"loss/entropy": -algo.entropy_coef * policy_entropy, "train/entropy": policy_entropy.detach()})
+        return terms

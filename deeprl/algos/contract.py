@@ -215,7 +215,8 @@ class OnPolicyConfig:
 
 class OnPolicyAlgorithm(DeepAlgorithm):
     """Trained by ``deeprl/loops/on_policy.py``: collector -> :meth:`advantages` over the rollout ->
-    ``epochs`` passes of ``minibatches`` calls of :meth:`update`, each the algorithm's own loss.
+    ``epochs`` passes of ``minibatches`` calls of :meth:`update`: a gradient step on the algorithm's
+    own :meth:`losses`.
 
     :meth:`build_actor_critic` sets ``actor`` (the stochastic policy the collector runs),
     ``critic`` (V(s), or None) and ``action_spec`` (the env's, unbatched); ``advantage`` names
@@ -319,6 +320,18 @@ class OnPolicyAlgorithm(DeepAlgorithm):
     def keep(self, data: TensorDictBase) -> torch.Tensor | None:
         """``[envs, time]`` mask of the steps that enter the loss (None: all)."""
         return None
+
+    @abstractmethod
+    def losses(self, batch: TensorDictBase) -> dict[str, torch.Tensor]:
+        """The algorithm's loss terms on a minibatch of steps (``loss/...``: their sum is minimised) and
+        its diagnostics (``train/...``, detached)."""
+
+    def update(self, batch: TensorDictBase) -> dict[str, torch.Tensor]:
+        """One gradient step on the sum of :meth:`losses`' terms, its norm clipped to ``algo.max_grad_norm``."""
+        terms = self.losses(batch)
+        loss = sum(value for tag, value in terms.items() if tag.startswith("loss/"))
+        grad_norm = self.gradient_step(loss, self.cfg.algo.max_grad_norm)
+        return {**{tag: value.detach() for tag, value in terms.items()}, "train/grad_norm": grad_norm}
 
 
 class TabularAlgorithm(Algorithm):

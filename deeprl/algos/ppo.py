@@ -67,7 +67,8 @@ class PPO(OnPolicyAlgorithm):
         left = 1.0 - fraction if self.cfg.algo.anneal_clip else 1.0
         self.clip_epsilon.fill_(self.cfg.algo.clip_epsilon * left)
 
-    def update(self, batch) -> dict:
+    def losses(self, batch) -> dict:
+        """The loss terms (``loss/...``, their sum is minimised) and diagnostics (``train/...``) of a minibatch."""
         algo, eps = self.cfg.algo, self.clip_epsilon
         advantage = batch["advantage"].squeeze(-1)
         if algo.normalize_advantage:
@@ -87,15 +88,11 @@ class PPO(OnPolicyAlgorithm):
             clipped_value = old + (value - old).clamp(-algo.clip_value, algo.clip_value)
             loss_value = loss_value.maximum(self.regression(clipped_value, batch["value_target"], algo.value_loss))
         loss_value = algo.value_coef * loss_value.mean()
-        loss = loss_policy + loss_value
-        scalars = {"loss/policy": loss_policy.detach(), "loss/value": loss_value.detach(),
-                   # diagnostics: E[log pi_old - log pi] (the KL's simple estimator) and how often r was clipped
-                   "train/approx_kl": -log_ratio.detach().mean(),
-                   "train/clip_fraction": (clipped_log_ratio != log_ratio).float().mean()}
+        terms = {"loss/policy": loss_policy, "loss/value": loss_value,
+                 # diagnostics: E[log pi_old - log pi] (the KL's simple estimator) and how often r was clipped
+                 "train/approx_kl": -log_ratio.detach().mean(),
+                 "train/clip_fraction": (clipped_log_ratio != log_ratio).float().mean()}
         if algo.entropy_coef > 0:  # no entropy term without its bonus (a TanhNormal's costs a sample per step)
             policy_entropy = entropy(dist).mean()
-            loss_entropy = -algo.entropy_coef * policy_entropy
-            loss = loss + loss_entropy
-            scalars.update({"loss/entropy": loss_entropy.detach(), "train/entropy": policy_entropy.detach()})
-        scalars["train/grad_norm"] = self.gradient_step(loss, algo.max_grad_norm)
-        return scalars
+            terms.update({"loss/entropy": -algo.entropy_coef * policy_entropy, "train/entropy": policy_entropy.detach()})
+        return terms

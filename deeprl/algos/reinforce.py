@@ -58,19 +58,15 @@ class Reinforce(OnPolicyAlgorithm):
     def keep(self, data):
         return complete_episodes(data)
 
-    def update(self, batch) -> dict:
+    def losses(self, batch) -> dict:
+        """The loss terms of a batch of complete episodes' steps (their sum is minimised)."""
         algo = self.cfg.algo
         advantage = batch["advantage"].squeeze(-1)  # G_t - b(s_t)
         if algo.normalize_advantage:
             advantage = standardised(advantage)
         log_prob = self.actor.get_dist(batch).log_prob(batch["action"])  # log pi(a_t|s_t)
         # ascend  Sum_t grad log pi(a_t|s_t) (G_t - b(s_t)):  descend its negative mean over the steps
-        loss_policy = -(log_prob * advantage).mean()
-        scalars = {"loss/policy": loss_policy.detach()}
-        loss = loss_policy
+        terms = {"loss/policy": -(log_prob * advantage).mean()}
         if self.critic is not None:  # the baseline V(s_t) regresses on G_t
-            loss_value = self.regression(self.value(batch["observation"]), batch["value_target"], algo.value_loss).mean()
-            loss = loss + loss_value
-            scalars["loss/value"] = loss_value.detach()
-        scalars["train/grad_norm"] = self.gradient_step(loss, algo.max_grad_norm)
-        return scalars
+            terms["loss/value"] = self.regression(self.value(batch["observation"]), batch["value_target"], algo.value_loss).mean()
+        return terms
