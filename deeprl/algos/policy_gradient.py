@@ -62,10 +62,20 @@ def standardised(advantage: torch.Tensor) -> torch.Tensor:
     return (advantage - advantage.mean()) / advantage.std().clamp_min(1e-6)
 
 
+def rsample_with_log_prob(dist: torch.distributions.Distribution) -> tuple[torch.Tensor, torch.Tensor]:
+    """A reparameterised sample a ~ pi(.|s) and its log pi(a|s). A tanh-squashed Gaussian (TorchRL's
+    TanhNormal) scores the Gaussian value it drew: recovering it from the action by atanh is wrong
+    once tanh saturates in float32, and the log-probability with it."""
+    if hasattr(dist, "rsample_and_log_prob"):
+        return dist.rsample_and_log_prob()
+    action = dist.rsample()
+    return action, dist.log_prob(action)
+
+
 def entropy(dist: torch.distributions.Distribution) -> torch.Tensor:
     """H[pi(.|s)] per step: exact where the distribution has a formula (categorical, Gaussian); else
     one reparameterised sample's  -log pi(a|s),  an unbiased estimate (a tanh-squashed Gaussian)."""
     try:
         return dist.entropy()
     except NotImplementedError:
-        return -dist.log_prob(dist.rsample())
+        return -rsample_with_log_prob(dist)[1]

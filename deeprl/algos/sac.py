@@ -86,19 +86,20 @@ class SAC(OffPolicyAlgorithm):
         """y = r + gamma (1 - terminated) (min_i Q_target,i(s', a') - alpha log pi(a'|s')),  a' ~ pi(.|s')."""
         import torch
 
+        from deeprl.algos.policy_gradient import rsample_with_log_prob
         from deeprl.nets.continuous import q_values
 
         after, alpha = batch["next"], self.log_alpha.detach().exp()
         with torch.no_grad():
-            dist = self.actor.get_dist(after.select("observation"))
-            next_action = dist.rsample()
+            next_action, next_log_prob = rsample_with_log_prob(self.actor.get_dist(after.select("observation")))
             next_q = q_values(self.target_critics, after["observation"], next_action).min(0).values
-            soft_value = next_q - alpha * dist.log_prob(next_action)  # V(s') of the maximum-entropy objective
+            soft_value = next_q - alpha * next_log_prob  # V(s') of the maximum-entropy objective
             not_terminated = (~after["terminated"]).squeeze(-1).to(soft_value.dtype)
             return after["reward"].squeeze(-1) + self.algo.gamma * not_terminated * soft_value
 
     def losses(self, batch) -> dict:
         """The critics', the actor's and the temperature's losses, each a mean over the minibatch."""
+        from deeprl.algos.policy_gradient import rsample_with_log_prob
         from deeprl.nets.continuous import q_values
 
         alpha = self.log_alpha.detach().exp()
@@ -107,9 +108,7 @@ class SAC(OffPolicyAlgorithm):
         loss_qvalue = self.regression(q, self.soft_target(batch).expand_as(q), self.algo.loss).sum(0).mean()
         # the actor, reparameterised (a = tanh(mu + sigma eps) scaled), maximises min_i Q_i(s, a) - alpha log pi(a|s);
         # the critics are read with their parameters detached: this loss moves the actor only
-        dist = self.actor.get_dist(batch.select("observation"))
-        action = dist.rsample()
-        log_prob = dist.log_prob(action)
+        action, log_prob = rsample_with_log_prob(self.actor.get_dist(batch.select("observation")))
         loss_actor = (alpha * log_prob - q_values(self.critics, batch["observation"], action, detached=True).min(0).values).mean()
         # the temperature: alpha grows while the entropy -log pi is below its target, shrinks above it
         loss_alpha = (-self.log_alpha * (log_prob.detach() + self.target_entropy)).mean()

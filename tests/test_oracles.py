@@ -1,0 +1,271 @@
+"""TorchRL's loss modules and value functions as the oracle of deeprl's own math.
+
+Each algorithm writes its update in plain torch in its module; here TorchRL's maintained
+implementation gets the same parameters and the same batch, and the losses and their gradients
+must agree to 1e-5. Every batch holds terminated and truncated steps (a terminated step must not
+bootstrap, a truncated one must), so that a slip in either side's handling of the two shows.
+"""
+
+import pytest
+import torch
+from tensordict import TensorDict
+from torchrl.objectives import A2CLoss, ClipPPOLoss, DQNLoss, ReinforceLoss, SACLoss, TD3Loss
+from torchrl.objectives.value.functional import generalized_advantage_estimate, td1_return_estimate
+
+from deeprl.algos import algorithms
+from deeprl.algos.policy_gradient import discounted_returns, generalized_advantages
+from deeprl.train import resolve_config
+
+TOL = dict(atol=1e-5, rtol=1e-5)
+
+
+def _flags(shape, generator):
+    """(terminated, truncated, done) with both kinds of ending, never on the same step."""
+    terminated = torch.rand(shape, generator=generator) < 0.15
+    truncated = (torch.rand(shape, generator=generator) < 0.15) & ~terminated
+    terminated.view(-1)[0], truncated.view(-1)[1] = True, True  # at least one of each
+    truncated.view(-1)[0], terminated.view(-1)[1] = False, False
+    return terminated, truncated, terminated | truncated
+
+
+def _with_endings(batch: TensorDict, seed: int = 0) -> TensorDict:
+    """The batch with terminated and truncated steps planted in its ``next`` flags."""
+    terminated, truncated, done = _flags(batch["next", "terminated"].shape, torch.Generator().manual_seed(seed))
+    batch["next", "terminated"], batch["next", "truncated"], batch["next", "done"] = terminated, truncated, done
+    return batch
+
+
+def _agent(algo: str, env: str, *overrides: str):
+    cfg = resolve_config([f"algo={algo}", f"env={env}", *overrides])
+    cls = algorithms()[algo]
+    torch.manual_seed(0)
+    env = cls.make_train_env(cfg, num_envs=4, seed=0)
+    return cls(cfg, env), env, cfg
+
+
+def _grads(params) -> list[torch.Tensor]:
+    return [torch.zeros_like(p) if p.grad is None else p.grad.clone() for p in params]
+
+
+def _agree(ours: torch.Tensor, theirs: torch.Tensor, params) -> None:
+    """The two losses are equal and so are their gradients with respect to ``params``."""
+    params = list(params)
+    torch.testing.assert_close(ours, theirs, **TOL)
+    for p in params:
+        p.grad = None
+    ours.backward(retain_graph=True)
+    mine = _grads(params)
+    for p in params:
+        p.grad = None
+    theirs.backward(retain_graph=True)
+    reference = _grads(params)
+    assert any(g.abs().sum() > 0 for g in mine), "the loss moves no parameter"
+    for a, b in zip(mine, reference):
+        torch.testing.assert_close(a, b, **TOL)
+
+
+# ---- the on-policy family's returns and advantages ----------------------------------------------
+
+
+@pytest.mark.parametrize("gamma, lmbda", [(0.99, 0.95), (0.9, 1.0), (0.5, 0.0)])
+def test_gae_is_torchrls(gamma, lmbda):
+    g = torch.Generator().manual_seed(1)
+    shape = (3, 17, 1)  # [envs, time, 1]
+    reward, value, next_value = (torch.randn(shape, generator=g) for _ in range(3))
+    terminated, _, done = _flags(shape, g)
+    ours = generalized_advantages(reward, value, next_value, terminated, done, gamma, lmbda)
+    theirs, target = generalized_advantage_estimate(gamma, lmbda, value, next_value, reward, done, terminated)
+    torch.testing.assert_close(ours, theirs, **TOL)
+    torch.testing.assert_close(ours + value, target, **TOL)
+
+
+@pytest.mark.parametrize("gamma", [0.99, 0.5])
+def test_discounted_returns_are_torchrls_td1(gamma):
+    g = torch.Generator().manual_seed(2)
+    shape = (3, 17, 1)
+    reward, next_value = torch.randn(shape, generator=g), torch.randn(shape, generator=g)
+    terminated, _, done = _flags(shape, g)
+    ours = discounted_returns(reward, next_value, terminated, done, gamma)
+    torch.testing.assert_close(ours, td1_return_estimate(gamma, next_value, reward, done, terminated), **TOL)
+
+
+def _rollout(agent, env, steps: int = 16) -> TensorDict:
+    """A rollout of the agent's policy [envs, time] with endings planted, its advantages written,
+    then the policy moved a little, so that the ratio pi / pi_old is not 1."""
+    with torch.no_grad():
+        data = env.rollout(steps, agent.actor, break_when_any_done=False)
+    data = _with_endings(data)
+    agent.advantages(data)
+    with torch.no_grad():
+        for p in agent.actor.parameters():
+            p.add_(0.3 * torch.randn_like(p))
+    return data.reshape(-1)
+
+
+def _on_policy_params(agent):
+    return [*agent.actor.parameters(), *agent.critic.parameters()]
+
+
+def test_reinforce_is_torchrls_reinforce_loss():
+    agent, env, cfg = _agent("reinforce", "cartpole", "algo.normalize_advantage=false")
+    batch = _rollout(agent, env)
+    ours = agent.losses(batch.clone())
+    theirs = ReinforceLoss(agent.actor, agent.critic, loss_critic_type=cfg.algo.value_loss, functional=False)(batch.clone())
+    _agree(ours["loss/policy"], theirs["loss_actor"], _on_policy_params(agent))
+    _agree(ours["loss/value"], theirs["loss_value"], _on_policy_params(agent))
+
+
+@pytest.mark.parametrize("env", ["cartpole", "pendulum"])
+def test_a2c_is_torchrls_a2c_loss(env):
+    agent, env_, cfg = _agent("a2c", env, "algo.normalize_advantage=false", "algo.entropy_coef=0.05")
+    batch = _rollout(agent, env_)
+    a = cfg.algo
+    oracle = A2CLoss(agent.actor, agent.critic, entropy_coeff=a.entropy_coef, critic_coeff=a.value_coef,
+                     loss_critic_type=a.value_loss, functional=False)
+    torch.manual_seed(5)  # a tanh-Gaussian's entropy is one sample's -log pi: the same sample on both sides
+    ours = agent.losses(batch.clone())
+    torch.manual_seed(5)
+    theirs = oracle(batch.clone())
+    for mine, their in [("loss/policy", "loss_objective"), ("loss/value", "loss_critic"), ("loss/entropy", "loss_entropy")]:
+        _agree(ours[mine], theirs[their], _on_policy_params(agent))
+
+
+@pytest.mark.parametrize("env, extra", [("cartpole", []), ("cartpole", ["algo.clip_value=0.1", "algo.value_loss=smooth_l1"]),
+                                        ("pendulum", []), ("cartpole", ["algo.normalize_advantage=false"])])
+def test_ppo_is_torchrls_clip_ppo_loss(env, extra):
+    agent, env_, cfg = _agent("ppo", env, "algo.entropy_coef=0.05", *extra)
+    batch = _rollout(agent, env_)
+    a = cfg.algo
+    oracle = ClipPPOLoss(agent.actor, agent.critic, clip_epsilon=a.clip_epsilon, entropy_coeff=a.entropy_coef,
+                         critic_coeff=a.value_coef, loss_critic_type=a.value_loss, normalize_advantage=a.normalize_advantage,
+                         clip_value=a.clip_value, functional=False, log_explained_variance=False)
+    torch.manual_seed(5)
+    ours = agent.losses(batch.clone())
+    torch.manual_seed(5)
+    theirs = oracle(batch.clone())
+    assert 0 < theirs["clip_fraction"] < 1  # the clip is exercised on some steps, not all
+    for mine, their in [("loss/policy", "loss_objective"), ("loss/value", "loss_critic"), ("loss/entropy", "loss_entropy")]:
+        _agree(ours[mine], theirs[their], _on_policy_params(agent))
+    torch.testing.assert_close(ours["train/approx_kl"], theirs["kl_approx"], **TOL)
+    torch.testing.assert_close(ours["train/clip_fraction"], theirs["clip_fraction"], **TOL)
+
+
+# ---- the off-policy family --------------------------------------------------------------------
+
+
+def _transitions(env, n: int = 64) -> TensorDict:
+    """``n`` transitions of random actions, flat, with endings planted."""
+    data = env.rollout(-(-n // env.batch_size[0]), break_when_any_done=False).reshape(-1)[:n]
+    return _with_endings(data.exclude("episode_reward", ("next", "episode_reward")))
+
+
+def _move_target(target: torch.nn.Module) -> None:
+    """Move a target network away from its online network, as training does."""
+    with torch.no_grad():
+        for p in target.parameters():
+            p.add_(0.1 * torch.randn_like(p))
+
+
+@pytest.mark.parametrize("double_dqn", [False, True])
+@pytest.mark.parametrize("loss", ["l2", "smooth_l1"])
+def test_dqn_is_torchrls_dqn_loss(double_dqn, loss):
+    agent, env, cfg = _agent("dqn", "cartpole", f"algo.double_dqn={str(double_dqn).lower()}", f"algo.loss={loss}",
+                             "algo.gamma=0.9")
+    batch = _transitions(env)
+    _move_target(agent.target_network)
+    oracle = DQNLoss(agent.actor, loss_function=loss, delay_value=True, double_dqn=double_dqn,
+                     action_space=env.action_spec_unbatched)
+    oracle.make_value_estimator(gamma=cfg.algo.gamma)
+    _copy_target(oracle.target_value_network_params, agent.target_network)
+    _agree(agent.loss(batch.clone()), oracle(batch.clone())["loss"], agent.q_network.parameters())
+
+
+def _copy_target(target_params, target_network: torch.nn.Module) -> None:
+    """TorchRL's target parameters (a copy of the Q-actor's, keyed as it) set to deeprl's target network's."""
+    flat = target_params.flatten_keys(".")
+    theirs = {name.split(".", 3)[-1]: name for name in flat.keys()}  # "module.0.module.<the network's own name>"
+    for name, p in target_network.named_parameters():
+        flat[theirs[name]].data.copy_(p)
+
+
+def test_n_step_dqn_is_torchrls_dqn_loss():
+    from torchrl.envs import MultiStepTransform
+
+    agent, env, cfg = _agent("dqn", "cartpole", "algo.n_steps=3", "algo.gamma=0.9", "algo.double_dqn=true")
+    n_step = MultiStepTransform(3, cfg.algo.gamma, done_key="done", done_keys=["done"])
+    rollout = _with_endings(env.rollout(20, break_when_any_done=False).exclude("episode_reward", ("next", "episode_reward")))
+    batch = n_step.inv(rollout).reshape(-1)
+    assert "steps_to_next_obs" in batch.keys() and (batch["steps_to_next_obs"] < 3).any()  # windows cut short too
+    _move_target(agent.target_network)
+    oracle = DQNLoss(agent.actor, loss_function=cfg.algo.loss, delay_value=True, double_dqn=True,
+                     action_space=env.action_spec_unbatched)
+    oracle.make_value_estimator(gamma=cfg.algo.gamma)
+    _copy_target(oracle.target_value_network_params, agent.target_network)
+    _agree(agent.loss(batch.clone()), oracle(batch.clone())["loss"], agent.q_network.parameters())
+
+
+def _stacked_critics(oracle_params, critics) -> None:
+    """TorchRL's stacked [2, ...] critic parameters set to deeprl's two critics'."""
+    flat = oracle_params.flatten_keys(".")
+    for i, critic in enumerate(critics):
+        for name, p in critic.named_parameters():
+            flat[name].data[i].copy_(p)
+
+
+def _critic_grads_agree(ours: torch.Tensor, theirs: torch.Tensor, critics, oracle_params) -> None:
+    """The critics' loss and its gradients, deeprl's on its two critics, TorchRL's on its stack of them."""
+    torch.testing.assert_close(ours, theirs, **TOL)
+    ours.backward(retain_graph=True)
+    theirs.backward(retain_graph=True)
+    flat = oracle_params.flatten_keys(".")
+    for i, critic in enumerate(critics):
+        for name, p in critic.named_parameters():
+            assert p.grad is not None and p.grad.abs().sum() > 0
+            torch.testing.assert_close(p.grad, flat[name].grad[i], **TOL)
+
+
+def test_sac_is_torchrls_sac_loss():
+    agent, env, cfg = _agent("sac", "pendulum", "algo.alpha_init=0.3")
+    batch = _transitions(env)
+    for target in agent.target_critics:
+        _move_target(target)
+    a = cfg.algo
+    oracle = SACLoss(agent.actor, list(agent.critics), num_qvalue_nets=2, loss_function=a.loss, alpha_init=a.alpha_init,
+                     action_spec=env.action_spec_unbatched, delay_qvalue=True)
+    oracle.make_value_estimator(gamma=a.gamma)
+    _stacked_critics(oracle.qvalue_network_params, agent.critics)
+    _stacked_critics(oracle.target_qvalue_network_params, agent.target_critics)
+    torch.manual_seed(7)  # the critics' target samples a' ~ pi(.|s') first, then the actor's loss a ~ pi(.|s)
+    ours = agent.losses(batch.clone())
+    torch.manual_seed(7)
+    theirs = oracle(batch.clone())
+    _critic_grads_agree(ours["loss_qvalue"], theirs["loss_qvalue"], agent.critics, oracle.qvalue_network_params)
+    _agree(ours["loss_actor"], theirs["loss_actor"], agent.actor.parameters())
+    torch.testing.assert_close(ours["loss_alpha"], theirs["loss_alpha"], **TOL)
+    ours["loss_alpha"].backward(retain_graph=True)
+    theirs["loss_alpha"].backward()
+    torch.testing.assert_close(agent.log_alpha.grad, oracle.log_alpha.grad, **TOL)
+
+
+def test_td3_is_torchrls_td3_loss():
+    agent, env, cfg = _agent("td3", "pendulum")
+    batch = _transitions(env)
+    _move_target(agent.target_actor)
+    for target in agent.target_critics:
+        _move_target(target)
+    a = cfg.algo
+    oracle = TD3Loss(agent.actor, list(agent.critics), action_spec=env.action_spec_unbatched, policy_noise=agent.policy_noise,
+                     noise_clip=agent.noise_clip, loss_function=a.loss, delay_actor=True, delay_qvalue=True)
+    oracle.make_value_estimator(gamma=a.gamma)
+    _stacked_critics(oracle.qvalue_network_params, agent.critics)
+    _stacked_critics(oracle.target_qvalue_network_params, agent.target_critics)
+    target_actor = oracle.target_actor_network_params.flatten_keys(".")
+    for name, p in agent.target_actor.named_parameters():
+        target_actor[name].data.copy_(p)
+    torch.manual_seed(7)  # the target policy's smoothing noise
+    ours = agent.critic_loss(batch.clone())
+    torch.manual_seed(7)
+    theirs, _ = oracle.value_loss(batch.clone())
+    _critic_grads_agree(ours, theirs, agent.critics, oracle.qvalue_network_params)
+    their_actor_loss, _ = oracle.actor_loss(batch.clone())
+    _agree(agent.actor_loss(batch.clone()), their_actor_loss, agent.actor.parameters())
