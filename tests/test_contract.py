@@ -2,6 +2,7 @@
 contract (one class and its Config dataclass) and trains through the CLI path with everything a
 run has; and the layers point one way (the bookkeeping imports no algorithm)."""
 
+import ast
 import json
 import subprocess
 import sys
@@ -12,7 +13,7 @@ from conftest import REPO, TINY, scalars
 
 import deeprl
 from deeprl.algos import algorithms, register, unregister
-from deeprl.algos.contract import OffPolicyAlgorithm, OffPolicyConfig
+from deeprl.algos.contract import OffPolicyAlgorithm, OffPolicyConfig, OnPolicyAlgorithm, OnPolicyConfig
 from deeprl.config import FLOAT, UNIT, ConfigError, key
 
 
@@ -32,23 +33,23 @@ class TinyQ(OffPolicyAlgorithm):
         import torch
         from tensordict.nn import TensorDictSequential
         from torchrl.modules import EGreedyModule, QValueActor
-        from torchrl.objectives import DQNLoss
 
         from deeprl.nets import build_network
 
         super().__init__(cfg, env, network)
         spec = env.action_spec_unbatched
-        net = build_network(cfg.network if network is None else network, env.observation_spec["observation"].shape[1:],
-                            spec.space.n, "Q-network")
-        self.actor = QValueActor(net, in_keys=["observation"], spec=spec)
+        self.net = build_network(cfg.network if network is None else network, env.observation_spec["observation"].shape[1:],
+                                 spec.space.n, "Q-network")
+        self.actor = QValueActor(self.net, in_keys=["observation"], spec=spec)
         self.exploration = EGreedyModule(spec, eps_init=1.0, eps_end=0.1, annealing_num_steps=256)
         self.policy = TensorDictSequential(self.actor, self.exploration)
-        self.loss_module = DQNLoss(self.actor, delay_value=False, action_space=spec)
-        self.loss_module.make_value_estimator(gamma=cfg.algo.gamma)
-        self.optimizer = torch.optim.Adam(self.loss_module.parameters(), lr=cfg.algo.lr)
+        self.optimizer = torch.optim.Adam(self.net.parameters(), lr=cfg.algo.lr)
 
     def checkpoint_components(self):
         return {"q_network": self.actor, "optimizer": self.optimizer, "exploration": self.exploration}
+
+    def behaviour_policy(self):
+        return self.policy
 
     def eval_policy(self):
         return self.actor
@@ -57,7 +58,14 @@ class TinyQ(OffPolicyAlgorithm):
         self.exploration.step(frames)
 
     def update(self, batch):
-        loss = self.loss_module(batch)["loss"]
+        import torch
+
+        after = batch["next"]
+        taken = (self.net(batch["observation"]) * batch["action"]).sum(-1)  # CartPole's one-hot actions
+        with torch.no_grad():
+            best_next = self.net(after["observation"]).max(-1).values
+            target = after["reward"].squeeze(-1) + self.cfg.algo.gamma * (~after["terminated"]).squeeze(-1) * best_next
+        loss = (target - taken).square().mean()
         return {"loss/td": loss.detach(), "train/grad_norm": self.gradient_step(loss, 10.0)}
 
 
@@ -101,11 +109,87 @@ def test_an_outside_algorithms_keys_are_validated_like_deeprls(tiny_q):
         resolve_config(["algo=tiny_q", "+algo.lrr=1"])
 
 
+def _declared_in_the_source() -> set[str]:
+    """The ``name = "..."`` (or ``name, title = "...", ...``) of every class in deeprl/algos/*.py, read
+    from the source, not imported."""
+    names = set()
+    for path in (REPO / "deeprl" / "algos").glob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ClassDef):
+                for stmt in (s for s in node.body if isinstance(s, ast.Assign) and len(s.targets) == 1):
+                    target, value = stmt.targets[0], stmt.value
+                    pairs = zip(target.elts, value.elts) if isinstance(target, ast.Tuple) else [(target, value)]
+                    names |= {v.value for t, v in pairs if getattr(t, "id", None) == "name" and isinstance(v, ast.Constant)}
+    return names
+
+
 def test_the_registry_is_built_from_the_modules():
     found = algorithms()
-    assert set(found) == {"dqn", "ppo", "a2c", "reinforce", "value_iteration", "policy_iteration", "qlearning", "sarsa",
-                          "expected_sarsa", "linear_q", "due", "adp", "td0", "bandit", "sac", "td3"}
+    assert set(found) == _declared_in_the_source() and len(found) > 10
     assert {cls.family for cls in found.values()} == {"off_policy", "on_policy", "tabular"}
+
+
+@dataclass
+class TinyPGConfig(OnPolicyConfig):
+    gae_lambda: float = key(0.9, UNIT, "GAE's lambda")
+
+
+class TinyPG(OnPolicyAlgorithm):
+    """Advantage actor-critic in four lines: the smallest on-policy algorithm. The family builds the
+    actor, the critic, the optimizer and GAE; the algorithm writes its loss."""
+
+    name = "tiny_pg"
+    Config = TinyPGConfig
+
+    def losses(self, batch):
+        log_prob = self.actor.get_dist(batch).log_prob(batch["action"])
+        value = self.value(batch["observation"])
+        return {"loss/policy": -(log_prob * batch["advantage"].squeeze(-1)).mean(),
+                "loss/value": (value - batch["value_target"]).square().mean()}
+
+
+@pytest.mark.slow
+def test_an_on_policy_algorithm_defined_here_trains_through_the_cli(tmp_path, monkeypatch, capsys):
+    from deeprl.train import main
+
+    register(TinyPG)
+    try:
+        run_dir = tmp_path / "run"
+        monkeypatch.chdir(tmp_path)
+        monkeypatch.setattr(sys, "argv", ["deeprl.train"])
+        main(["algo=tiny_pg", f"hydra.run.dir={run_dir}", "total_frames=1024", "algo.frames_per_batch=256",
+              "env.num_envs=4", "eval.interval_frames=512", "eval.episodes=2", "checkpoint.interval_frames=512",
+              "progress=off", "eval.video=false"])
+    finally:
+        unregister("tiny_pg")
+    assert "deeprl: tiny_pg on cartpole, seed 0, 1024 frames" in capsys.readouterr().out
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert (summary["algo"], summary["frames"], summary["updates"]) == ("tiny_pg", 1024, 4)  # one update per batch
+    curves = scalars(run_dir)
+    assert [step for step, _ in curves["loss/policy"]] == [256, 512, 768, 1024]
+    assert "train/explained_variance" in curves  # the critic the family built is the one that learns
+    newest = max((run_dir / "checkpoints").glob("checkpoint-*"))
+    assert {"actor", "critic", "optimizer"} <= {p.name.split("-", 1)[1] for p in (newest / "components").iterdir()}
+
+
+def test_an_algorithm_missing_a_piece_of_the_contract_is_refused_naming_it():
+    class NoLoss(OnPolicyAlgorithm):
+        name = "no_loss"
+        Config = TinyPGConfig
+
+    class NoPolicy(OffPolicyAlgorithm):
+        name = "no_policy"
+
+        def update(self, batch):
+            return {}
+
+    with pytest.raises(TypeError, match=r"^register: .*NoLoss does not keep the algorithm contract: it lacks losses\(\)$"):
+        register(NoLoss)
+    with pytest.raises(TypeError) as refused:
+        register(NoPolicy)
+    assert str(refused.value).endswith("it lacks behaviour_policy(), checkpoint_components(), eval_policy(), "
+                                       "Config (the dataclass of its algo.* keys)")
+    assert "no_loss" not in algorithms() and "no_policy" not in algorithms()
 
 
 def test_every_key_has_its_rule_and_doc_in_one_place():

@@ -6,22 +6,48 @@ two ways: an installed package declares it under the ``deeprl.algorithms`` entry
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import importlib
 import pkgutil
 from importlib.metadata import entry_points
 
-from deeprl.algos.contract import Algorithm
+from deeprl.algos.contract import Algorithm, OffPolicyAlgorithm, OnPolicyAlgorithm, TabularAlgorithm
 from deeprl.config import error_line
 
 ENTRY_POINTS = "deeprl.algorithms"  # the entry-point group an installed package declares its algorithms in
 _REGISTERED: dict[str, type[Algorithm]] = {}
 
 
+# the families an algorithm belongs to: the two deep loops (deeprl/loops/) and the tabular methods' own learn
+FAMILIES = tuple(family.family for family in (OffPolicyAlgorithm, OnPolicyAlgorithm, TabularAlgorithm))
+
+
+def contract_gaps(cls: type) -> list[str]:
+    """What ``cls`` lacks of the contract (``deeprl/algos/contract.py``): its abstract methods not
+    written, and the class attributes it must set; empty when it keeps the contract."""
+    if not (isinstance(cls, type) and issubclass(cls, Algorithm)):
+        return [f"is not a subclass of {Algorithm.__module__}.Algorithm"]
+    gaps = [f"{method}()" for method in sorted(getattr(cls, "__abstractmethods__", ()))]
+    if not isinstance(vars(cls).get("name", getattr(cls, "name", None)), str):
+        gaps.append("name (its algo= name, a str)")
+    if not dataclasses.is_dataclass(getattr(cls, "Config", None)):
+        gaps.append("Config (the dataclass of its algo.* keys)")
+    if getattr(cls, "family", None) not in FAMILIES:
+        gaps.append(f"family (one of {', '.join(FAMILIES)}: subclass OffPolicyAlgorithm, OnPolicyAlgorithm or TabularAlgorithm)")
+    return gaps
+
+
+def _refusal(cls: type, gaps: list[str]) -> str:
+    return f"{getattr(cls, '__qualname__', cls)!s} does not keep the algorithm contract: it lacks {', '.join(gaps)}"
+
+
 def register(cls: type[Algorithm]) -> type[Algorithm]:
-    """Add an algorithm class from outside ``deeprl/algos/`` (usable as a class decorator)."""
-    if not (isinstance(cls, type) and issubclass(cls, Algorithm) and isinstance(getattr(cls, "name", None), str)):
-        raise TypeError(f"register: expected an Algorithm subclass with a name, got {cls!r}")
+    """Add an algorithm class from outside ``deeprl/algos/`` (usable as a class decorator); one that
+    lacks a piece of the contract is refused with a TypeError naming each piece."""
+    gaps = contract_gaps(cls)
+    if gaps:
+        raise TypeError(f"register: {_refusal(cls, gaps)}")
     _REGISTERED[cls.name] = cls
     return cls
 
@@ -31,8 +57,9 @@ def unregister(name: str) -> None:
     _REGISTERED.pop(name, None)
 
 
-def _concrete(cls: type) -> bool:
-    return isinstance(cls, type) and issubclass(cls, Algorithm) and "name" in vars(cls) and not getattr(cls, "__abstractmethods__", ())
+def _declared(cls: type) -> bool:
+    """A class that declares an algorithm: an Algorithm subclass with its own ``name``."""
+    return isinstance(cls, type) and issubclass(cls, Algorithm) and "name" in vars(cls)
 
 
 @functools.lru_cache(maxsize=1)  # once per process: the entry points are the installed packages'
@@ -49,7 +76,11 @@ def installed() -> tuple[dict[str, type[Algorithm]], dict[str, str]]:
         except Exception as err:  # the package's own import fails: say which and why, in one line
             broken[entry.name] = f"{where} does not load ({error_line(err)})"
             continue
-        if not _concrete(cls) or cls.name != entry.name:
+        gaps = contract_gaps(cls)
+        if gaps:
+            broken[entry.name] = f"{where}: {_refusal(cls, gaps)}"
+            continue
+        if cls.name != entry.name:
             broken[entry.name] = f"{where} is not an Algorithm subclass named {entry.name!r} (got {cls!r})"
             continue
         found[entry.name] = cls
@@ -62,9 +93,12 @@ def algorithms() -> dict[str, type[Algorithm]]:
     found: dict[str, type[Algorithm]] = {}
     for module in pkgutil.iter_modules(__path__):
         for value in vars(importlib.import_module(f"{__name__}.{module.name}")).values():
-            if _concrete(value) and value.__module__ == f"{__name__}.{module.name}":
+            if _declared(value) and value.__module__ == f"{__name__}.{module.name}":
+                gaps = contract_gaps(value)
+                if gaps:  # a module of deeprl's own: a bug to fix, said at once
+                    raise TypeError(f"{value.__module__}: {_refusal(value, gaps)}")
                 found[value.name] = value
     return {**found, **installed()[0], **_REGISTERED}
 
 
-__all__ = ["ENTRY_POINTS", "Algorithm", "algorithms", "installed", "register", "unregister"]
+__all__ = ["ENTRY_POINTS", "FAMILIES", "Algorithm", "algorithms", "contract_gaps", "installed", "register", "unregister"]

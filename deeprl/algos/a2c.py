@@ -44,8 +44,6 @@ class A2C(OnPolicyAlgorithm):
     def __init__(self, cfg: DictConfig, env, network=None):
         super().__init__(cfg, env, network)
         self.advantage = "gae" if cfg.algo.advantage == "gae" else "returns"  # nstep: TD(1) over the rollout
-        self.build_actor_critic(env, network)
-        self.make_optimizer()
 
     def losses(self, batch) -> dict:
         """The loss terms (``loss/...``, their sum is minimised) and diagnostics (``train/...``) of a batch."""

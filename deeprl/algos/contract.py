@@ -154,8 +154,11 @@ class OffPolicyAlgorithm(DeepAlgorithm):
     calls of :meth:`update` on sampled minibatches (each moving the target networks too)."""
 
     family = "off_policy"
-    policy: Any  # the behaviour policy the collector runs (the actor with its exploration)
     update_delay: int | None = None  # every update_delay-th update is followed by delayed_update (TD3's actor)
+
+    @abstractmethod
+    def behaviour_policy(self):
+        """The policy the collector runs: the actor with its exploration (epsilon-greedy, noise, sampling)."""
 
     @classmethod
     def check(cls, cfg: DictConfig) -> None:
@@ -216,19 +219,30 @@ class OnPolicyConfig:
 class OnPolicyAlgorithm(DeepAlgorithm):
     """Trained by ``deeprl/loops/on_policy.py``: collector -> :meth:`advantages` over the rollout ->
     ``epochs`` passes of ``minibatches`` calls of :meth:`update`: a gradient step on the algorithm's
-    own :meth:`losses`.
+    own :meth:`losses`, the one method a subclass must write.
 
-    :meth:`build_actor_critic` sets ``actor`` (the stochastic policy the collector runs),
-    ``critic`` (V(s), or None) and ``action_spec`` (the env's, unbatched); ``advantage`` names
-    the estimator :meth:`advantages` uses (``gae`` or ``returns``)."""
+    ``__init__`` builds ``actor`` (the stochastic policy the collector runs), ``critic`` (V(s); None
+    where :meth:`learns_critic` says so), ``action_spec`` (the env's, unbatched) and the optimizer;
+    ``advantage`` names the estimator :meth:`advantages` uses (``gae`` or ``returns``)."""
 
     family = "on_policy"
-    actor: Any
-    action_spec: Any
-    critic: Any = None
     advantage: str = "gae"  # gae: GAE(lambda) | returns: the discounted reward-to-go, TD(1)
     epochs: int = 1
     minibatches: int = 1
+
+    def __init__(self, cfg: DictConfig, env, network=None):
+        from deeprl.nets.actor_critic import make_actor_critic
+
+        super().__init__(cfg, env, network)
+        self.action_spec = env.action_spec_unbatched
+        self.actor, self.critic = make_actor_critic(cfg, env, network)
+        if not self.learns_critic(cfg):
+            self.critic = None  # nothing to learn or checkpoint
+        self.make_optimizer()
+
+    def learns_critic(self, cfg: DictConfig) -> bool:
+        """Whether the algorithm learns V(s) (REINFORCE without its baseline does not)."""
+        return True
 
     @classmethod
     def check(cls, cfg: DictConfig) -> None:
@@ -254,13 +268,6 @@ class OnPolicyAlgorithm(DeepAlgorithm):
 
             env.append_transform(ClipTransform(in_keys_inv=["action"], low=spec.space.low, high=spec.space.high))
         return env
-
-    def build_actor_critic(self, env, network=None) -> None:
-        """``actor`` and ``critic`` (``deeprl/nets/actor_critic.py``) for ``env``'s actions, and ``action_spec``."""
-        from deeprl.nets.actor_critic import make_actor_critic
-
-        self.action_spec = env.action_spec_unbatched
-        self.actor, self.critic = make_actor_critic(self.cfg, env, network)
 
     def make_optimizer(self) -> None:
         """Adam over the actor's and the critic's parameters, eps 1e-5 as in the PPO paper's code."""

@@ -133,6 +133,9 @@ class DQN(OffPolicyAlgorithm):
         return {"q_network": self.actor, "target_network": self.target_network, "optimizer": self.optimizer,
                 "exploration": self.exploration}  # epsilon
 
+    def behaviour_policy(self):
+        return self.policy
+
     def eval_policy(self):
         return self.actor
 

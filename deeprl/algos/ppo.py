@@ -56,11 +56,9 @@ class PPO(OnPolicyAlgorithm):
 
         super().__init__(cfg, env, network)
         algo = cfg.algo
-        self.build_actor_critic(env, network)  # GAE over each copy's rollout: advantages() in the contract
         self.epochs, self.minibatches = algo.epochs, algo.frames_per_batch // algo.minibatch_size
         # a tensor, so that annealing it does not recompile a compiled update
         self.clip_epsilon = torch.tensor(algo.clip_epsilon, device=next(self.actor.parameters()).device)
-        self.make_optimizer()
 
     def set_progress(self, fraction: float) -> None:
         super().set_progress(fraction)

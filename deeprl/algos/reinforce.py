@@ -48,12 +48,8 @@ class Reinforce(OnPolicyAlgorithm):
     Config = ReinforceConfig
     advantage = "returns"  # G_t, minus V(s_t) with the baseline
 
-    def __init__(self, cfg: DictConfig, env, network=None):
-        super().__init__(cfg, env, network)
-        self.build_actor_critic(env, network)
-        if not cfg.algo.baseline:
-            self.critic = None  # nothing to learn or checkpoint: the advantage is G_t itself
-        self.make_optimizer()
+    def learns_critic(self, cfg: DictConfig) -> bool:
+        return cfg.algo.baseline  # without it the advantage is G_t itself
 
     def keep(self, data):
         return complete_episodes(data)

@@ -58,7 +58,6 @@ class SAC(OffPolicyAlgorithm):
         spec = continuous_spec(env, self.name)
         # ---- the squashed-Gaussian actor explores by sampling; evaluation takes its mode ----
         self.actor = make_tanh_normal_actor(cfg, env, network)
-        self.policy = self.actor
         # ---- twin critics, each with its Polyak-averaged target ------------------------------
         self.critics = torch.nn.ModuleList([make_critic(cfg, env, network) for _ in range(2)])
         self.target_critics = copy.deepcopy(self.critics).requires_grad_(False)
@@ -75,6 +74,9 @@ class SAC(OffPolicyAlgorithm):
     def checkpoint_components(self) -> dict:
         return {"actor": self.actor, "critics": self.critics, "target_critics": self.target_critics,
                 "temperature": self.temperature, "optimizer": self.optimizer}
+
+    def behaviour_policy(self):
+        return self.actor  # it samples
 
     def eval_policy(self):
         return self.actor

@@ -81,6 +81,9 @@ class TD3(OffPolicyAlgorithm):
         return {"actor": self.actor, "critics": self.critics, "target_actor": self.target_actor,
                 "target_critics": self.target_critics, "optimizer": self.optimizer, "actor_optimizer": self.actor_optimizer}
 
+    def behaviour_policy(self):
+        return self.policy
+
     def eval_policy(self):
         return self.actor
 

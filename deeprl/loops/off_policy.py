@@ -26,7 +26,7 @@ def train(agent, run: Run, env, eval_env) -> dict:
     evaluator = Evaluator(cfg, run, eval_env, agent.eval_policy(), state, device, scorer=course_scorer(cfg))
     session = Session(cfg, run, env, state, evaluator)
     collector = make_collector(  # whole batches: Session rounds the budget up, and the warm-up here
-        cfg, env, agent.policy, session.remaining, type(agent).make_train_env, session.env_seed,
+        cfg, env, agent.behaviour_policy(), session.remaining, type(agent).make_train_env, session.env_seed,
         init_random_frames=whole_batches(algo.warmup_frames - state["frames"], algo.frames_per_batch),
     )
     update = compiled_update(agent, cfg)

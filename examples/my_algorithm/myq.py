@@ -4,8 +4,8 @@ entry point (``pyproject.toml`` beside this file), so after ``pip install -e .``
 ``python -m deeprl.train algo=myq`` trains it from any directory, and ``deeprl.evaluate`` and
 ``resume=`` find it too.
 
-The update, Q(s, a) <- r + gamma * max_a' Q(s', a') (zero past a termination), is TorchRL's
-``DQNLoss`` without a delayed copy: a sketch of the seam, not a tuned learner.
+The update regresses Q(s, a) on  r + gamma * max_a' Q(s', a')  (no bootstrap past a termination),
+in plain torch, with no target network: a sketch of the seam, not a tuned learner.
 """
 
 from __future__ import annotations
@@ -31,7 +31,6 @@ class MyQ(OffPolicyAlgorithm):
     def __init__(self, cfg, env, network=None):
         from tensordict.nn import TensorDictSequential
         from torchrl.modules import EGreedyModule, QValueActor
-        from torchrl.objectives import DQNLoss
 
         from deeprl.nets import build_network
         from deeprl.run import make_adam
@@ -39,16 +38,17 @@ class MyQ(OffPolicyAlgorithm):
         super().__init__(cfg, env, network)
         spec = env.action_spec_unbatched
         obs_shape = env.observation_spec["observation"].shape[env.batch_dims:]
-        q_net = build_network(cfg.network if network is None else network, obs_shape, spec.space.n, "Q-network")
-        self.actor = QValueActor(q_net, in_keys=["observation"], spec=spec)
+        self.q_net = build_network(cfg.network if network is None else network, obs_shape, spec.space.n, "Q-network")
+        self.actor = QValueActor(self.q_net, in_keys=["observation"], spec=spec)
         self.exploration = EGreedyModule(spec, eps_init=1.0, eps_end=0.05, annealing_num_steps=cfg.algo.eps_anneal_frames)
         self.policy = TensorDictSequential(self.actor, self.exploration)  # what the collector runs
-        self.loss_module = DQNLoss(self.actor, delay_value=False, action_space=spec)
-        self.loss_module.make_value_estimator(gamma=cfg.algo.gamma)
-        self.optimizer = make_adam(self.loss_module.parameters(), lr=cfg.algo.lr)
+        self.optimizer = make_adam(self.q_net.parameters(), lr=cfg.algo.lr)
 
     def checkpoint_components(self):
         return {"q_network": self.actor, "optimizer": self.optimizer, "exploration": self.exploration}
+
+    def behaviour_policy(self):
+        return self.policy
 
     def eval_policy(self):
         return self.actor  # greedy: argmax_a Q(s, a)
@@ -57,5 +57,13 @@ class MyQ(OffPolicyAlgorithm):
         self.exploration.step(frames)  # the loop calls this after each batch: epsilon anneals with the frames
 
     def update(self, batch):
-        loss = self.loss_module(batch)["loss"]
+        import torch
+
+        q, action, after = self.q_net(batch["observation"]), batch["action"], batch["next"]
+        # Q(s, a) of the action taken: actions are one-hot (CartPole) or indices (the pixel games)
+        taken = (q * action).sum(-1) if action.shape == q.shape else q.gather(-1, action.unsqueeze(-1)).squeeze(-1)
+        with torch.no_grad():  # the TD target y = r + gamma (1 - terminated) max_a' Q(s', a')
+            best_next = self.q_net(after["observation"]).max(-1).values
+            target = after["reward"].squeeze(-1) + self.cfg.algo.gamma * (~after["terminated"]).squeeze(-1) * best_next
+        loss = (target - taken).square().mean()
         return {"loss/td": loss.detach(), "train/grad_norm": self.gradient_step(loss, max_grad_norm=10.0)}
