@@ -15,7 +15,10 @@ Two sections, run by hand on an otherwise idle machine (not in CI):
   another, and every run of both frameworks gets the same torch thread count (``--threads``,
   default 1, deeprl's ``auto``).
 
-For both frameworks the table gives the time to the first solving evaluation with and without
+A solve is confirmed by a second evaluation on fresh episodes right after the first that passes,
+for both frameworks (``deeprl.run.Evaluator.maybe_evaluate``: the first pass is selected on its
+noise); the table counts the first solves that did not hold up. For both frameworks the table
+gives the time to the first confirmed solve with and without
 the time spent evaluating, and the training-only time of SB3's whole rl-zoo budget (its
 usual "100k steps" figure).
 
@@ -151,6 +154,7 @@ def deeprl_solve(algo: str, task: str, seed: int, out: Path, overrides: list[str
             "time_to_solve_no_eval": None if solved_at is None else solved_at - s["solve_eval_seconds"],
             "frames_to_solve": s["solve_frames"],
             "final_eval": s["eval_return_mean"],
+            "unconfirmed_solves": s.get("unconfirmed_solves", 0),  # first solves a second evaluation did not confirm
             # the whole budget's training time where the run did not stop early
             "budget_train_seconds": None if s["stopped_on_solve"] else s["wall_seconds"] - s["eval_seconds"],
             "peak_mib": peak, "process_seconds": process_s}
@@ -200,7 +204,7 @@ def sb3_child(algo: str, task: str, seed: int, eval_interval: int, result: str, 
     class Clock(BaseCallback):
         def __init__(self):
             super().__init__()
-            self.start, self.eval_seconds, self.solved = time.monotonic(), 0.0, None
+            self.start, self.eval_seconds, self.solved, self.unconfirmed = time.monotonic(), 0.0, None, 0
             self.next_eval = eval_interval
 
         def _on_step(self) -> bool:
@@ -208,6 +212,10 @@ def sb3_child(algo: str, task: str, seed: int, eval_interval: int, result: str, 
                 self.next_eval += eval_interval
                 t = time.monotonic()
                 mean, _ = evaluate_policy(self.model, eval_env, n_eval_episodes=EVAL_EPISODES, deterministic=True)
+                if self.solved is None and solved is not None and mean >= solved:
+                    # deeprl's rule (deeprl.run.Evaluator.maybe_evaluate): a second evaluation on fresh episodes confirms
+                    mean, _ = evaluate_policy(self.model, eval_env, n_eval_episodes=EVAL_EPISODES, deterministic=True)
+                    self.unconfirmed += mean < solved
                 self.eval_seconds += time.monotonic() - t
                 if self.solved is None and solved is not None and mean >= solved:
                     elapsed = time.monotonic() - self.start
@@ -222,7 +230,8 @@ def sb3_child(algo: str, task: str, seed: int, eval_interval: int, result: str, 
     final, _ = evaluate_policy(model, eval_env, n_eval_episodes=EVAL_EPISODES, deterministic=True)
     solved = clock.solved or {"time_to_solve": None, "time_to_solve_no_eval": None, "frames_to_solve": None}
     Path(result).write_text(json.dumps({"framework": "sb3", "algo": algo, "seed": seed, **solved,
-                                        "final_eval": float(final), "budget_train_seconds": budget}))
+                                        "final_eval": float(final), "budget_train_seconds": budget,
+                                        "unconfirmed_solves": int(clock.unconfirmed)}))
 
 
 def _solved_return(task: str) -> float | None:
@@ -261,6 +270,8 @@ def summarise(rows: list[dict]) -> list[dict]:
             "budget_train_s": statistics.median(b) if (b := [r["budget_train_seconds"] for r in group if r["budget_train_seconds"]]) else None,
             "peak_mib": max(r["peak_mib"] for r in group),
             "final_eval": [round(r["final_eval"], 1) for r in group],
+            # solving evaluations a second one confirmed, of all that reached the solved return
+            "held": f"{len(solved)}/{len(solved) + sum(r.get('unconfirmed_solves', 0) for r in group)}",
         })
     return out
 
@@ -272,17 +283,18 @@ def markdown(throughput_rows: list[dict], solve_rows: list[dict], summary: list[
         lines += [f"| {r['env']} | {r['num_envs']} | {r['steps_per_second']:,.0f} |" for r in throughput_rows]
         lines.append("")
     if solve_rows:
-        lines += ["| algo | framework | seed | time to solve s | without eval s | frames | final eval | "
-                  "full budget, training s | peak MiB |", "|---|---|---|---|---|---|---|---|---|"]
+        lines += ["| algo | framework | seed | time to solve s | without eval s | frames | unconfirmed solves | "
+                  "final eval | full budget, training s | peak MiB |", "|---|---|---|---|---|---|---|---|---|---|"]
         for r in solve_rows:
             lines.append(f"| {r['algo']} | {r['framework']} | {r['seed']} | {_fmt(r['time_to_solve'])} | "
-                         f"{_fmt(r['time_to_solve_no_eval'])} | {r['frames_to_solve'] or '—'} | {r['final_eval']:.1f} | "
+                         f"{_fmt(r['time_to_solve_no_eval'])} | {r['frames_to_solve'] or '—'} | "
+                         f"{r.get('unconfirmed_solves', 0)} | {r['final_eval']:.1f} | "
                          f"{_fmt(r['budget_train_seconds'])} | {r['peak_mib']:.0f} |")
-        lines += ["", "| algo | framework | solved | median s | worst s | median without eval s | "
-                  "full budget s | peak MiB |", "|---|---|---|---|---|---|---|---|"]
+        lines += ["", "| algo | framework | solved | median s | worst s | median without eval s | first solves held | "
+                  "full budget s | peak MiB |", "|---|---|---|---|---|---|---|---|---|"]
         for s in summary:
             lines.append(f"| {s['algo']} | {s['framework']} | {s['solved']}/{s['seeds']} | {_fmt(s['median_s'])} | "
-                         f"{_fmt(s['worst_s'])} | {_fmt(s['median_no_eval_s'])} | {_fmt(s['budget_train_s'])} | "
+                         f"{_fmt(s['worst_s'])} | {_fmt(s['median_no_eval_s'])} | {s['held']} | {_fmt(s['budget_train_s'])} | "
                          f"{s['peak_mib']:.0f} |")
         for algo in sorted({s["algo"] for s in summary}):
             ours = next((s for s in summary if s["algo"] == algo and s["framework"] == "deeprl"), None)

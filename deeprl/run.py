@@ -305,9 +305,9 @@ class Evaluator:
     separate eval env, logged as ``eval/episode_return``. "Solved" is a mean return of at
     least ``env.solved_return``, or, on a course MDP (``mdp``), a greedy policy that is optimal
     in every state (``eval/optimal_action_fraction``, ``eval/return_gap``, from the ``scorer`` the
-    loop gives it). The first solving
-    evaluation's wall-clock and frames are kept (``solve_seconds``, ``solve_frames``), and so is
-    the time spent evaluating (``eval_seconds``): the benchmark's time-to-solve comes from them.
+    loop gives it). The first confirmed solve's wall-clock and frames are kept (``solve_seconds``,
+    ``solve_frames``; :meth:`maybe_evaluate` says how a solve is confirmed), and so is the time
+    spent evaluating (``eval_seconds``): the benchmark's time-to-solve comes from them.
     """
 
     def __init__(self, cfg: DictConfig, run: "Run", eval_env: EnvBase, policy, state: dict, device="cpu",
@@ -343,8 +343,14 @@ class Evaluator:
 
     def maybe_evaluate(self, frames: int) -> bool:
         """Evaluate if an interval has passed (logs ``eval/*``, records and prints the run's first
-        solve); True when training should stop: this evaluation is the run's first solve and
-        ``eval.stop_on_solve`` is on."""
+        confirmed solve); True when training should stop: this evaluation is the run's first solve,
+        confirmed, and ``eval.stop_on_solve`` is on.
+
+        A solve is confirmed by a second evaluation on fresh episodes, at once: the first evaluation
+        to pass is selected on its noise (20 episodes of a policy that solves on average half the time
+        pass about half the time), so a run stopped there can score below the bar on its final fresh
+        episodes. Both must pass; ``unconfirmed_solves`` counts the first ones that did not hold up.
+        A course MDP's solve (the greedy policy is optimal in every state) is exact and needs none."""
         if frames < self.next:
             return False
         self.next += self.cfg.eval.interval_frames
@@ -353,13 +359,20 @@ class Evaluator:
         every = self.cfg.eval.video_every
         returns, _, solved = self._score(frames, video=every > 0 and self.evaluations % every == 0)
         self.last = returns.mean().item()
+        if solved and self.state["solve_frames"] is None and self.scorer is None:
+            confirming, _, solved = self._score(frames)
+            if not solved:
+                self.state["unconfirmed_solves"] = self.state.get("unconfirmed_solves", 0) + 1
+                print(f"deeprl: an evaluation at {frames} frames reached the solved return ({self.last:.2f}); "
+                      f"a second one on fresh episodes did not ({confirming.mean().item():.2f}): training goes on", flush=True)
+            self.last = confirming.mean().item()
         self.state["eval_seconds"] += time.monotonic() - start
         if not solved or self.state["solve_frames"] is not None:
             return False  # stop-on-solve acts on a run's first solve only: a resumed solved run trains on
         self.state["solve_seconds"] = round(self.run.wall_seconds(), 3)
         self.state["solve_frames"] = frames
         self.state["solve_eval_seconds"] = round(self.state["eval_seconds"], 3)
-        print(f"deeprl: solved at {frames} frames (eval return {self.last:.2f})", flush=True)
+        print(f"deeprl: solved at {frames} frames, confirmed on fresh episodes (eval return {self.last:.2f})", flush=True)
         return bool(self.cfg.eval.stop_on_solve)
 
     def finish(self, frames: int, stopped_on_solve: bool, **extra: Any) -> dict:
@@ -369,6 +382,7 @@ class Evaluator:
             print(f"greedy policy: optimal in {100 * course['optimal_action_fraction']:.0f}% of states; "
                   f"return gap to value iteration {course['return_gap']}")
         timing = {k: self.state.get(k) for k in ("solve_seconds", "solve_frames", "solve_eval_seconds")}
+        timing["unconfirmed_solves"] = self.state.get("unconfirmed_solves", 0)
         return self.run.finish(
             frames, returns, solved=solved if self.scorer is not None else None,
             updates=self.state["updates"], episodes=self.state["episodes"], stopped_on_solve=stopped_on_solve,

@@ -26,6 +26,45 @@ def test_summary_gives_median_and_worst_and_the_ratio_to_sb3():
     assert "1/3.0 of SB3's time-to-solve" in table and "1/10.0 of SB3's full rl-zoo budget" in table
 
 
+def test_the_summary_counts_the_first_solves_that_held():
+    rows = [{**_row("deeprl", 0, 1.0), "unconfirmed_solves": 2}, _row("deeprl", 1, 2.0), _row("deeprl", 2, None)]
+    summary = summarise(rows)[0]
+    assert summary["held"] == "2/4"  # two confirmed solves, two first solves that a second evaluation refused
+    assert "| 2/4 |" in markdown([], rows, [summary])
+
+
+def test_a_solve_stops_the_run_only_once_a_second_evaluation_confirms_it(monkeypatch, capsys):
+    import torch
+
+    from deeprl import run as spine
+    from deeprl.train import resolve_config
+
+    cfg = resolve_config(["eval.stop_on_solve=true", "eval.video=false", "eval.interval_frames=100"])
+    means = iter([480.0, 460.0, 100.0, 490.0, 476.0])  # CartPole's bar is 475
+
+    def evaluate_policy(env, policy, max_steps, first_episode=False):
+        return torch.full((4,), next(means))
+
+    class Run:
+        resuming = False
+
+        def log(self, *args):
+            pass
+
+        def wall_seconds(self):
+            return 1.0
+
+    monkeypatch.setattr(spine, "evaluate_policy", evaluate_policy)
+    state = {"frames": 0}
+    evaluator = spine.Evaluator(cfg, Run(), None, None, state)
+    assert evaluator.maybe_evaluate(100) is False  # 480 passes, its confirmation 460 does not
+    assert state["unconfirmed_solves"] == 1 and state["solve_frames"] is None
+    assert "a second one on fresh episodes did not (460.00): training goes on" in capsys.readouterr().out
+    assert evaluator.maybe_evaluate(200) is False  # 100: no solve
+    assert evaluator.maybe_evaluate(300) is True  # 490, confirmed by 476
+    assert state["solve_frames"] == 300 and state["unconfirmed_solves"] == 1
+
+
 def test_an_unsolved_seed_leaves_no_median_or_worst():
     summary = summarise([_row("deeprl", 0, 1.0), _row("deeprl", 1, None)])[0]
     assert summary["solved"] == 1 and summary["median_s"] is None and summary["worst_s"] is None

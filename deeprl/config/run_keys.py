@@ -14,7 +14,8 @@ class EvalKeys:
     interval_frames: int = key(10_000, INT(1), "frames between periodic evaluations")
     # at most 2**30, so that seed + seed_offset + the copy's index stays below NumPy's 2**32
     seed_offset: int = key(1_000_000, INT(0, 2**30), "eval env seed = seed + seed_offset, away from the training env's seeds")
-    stop_on_solve: bool = key(False, BOOL, "stop training once a periodic evaluation reaches env.solved_return")
+    stop_on_solve: bool = key(False, BOOL, ("stop training once a periodic evaluation reaches env.solved_return "
+                                                "and a second one on fresh episodes confirms it"))
     video: bool = key(True, BOOL, "eval/video (and videos/*.gif): one evaluation episode, for pixel envs and CartPole")
     video_every: int = key(5, INT(0), "... at the end of a run and every this many evaluations (0: only at the end)")
 
