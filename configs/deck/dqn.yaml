@@ -6,5 +6,7 @@
 #   python -m deeprl.train algo=dqn +deck=dqn
 algo:
   target_update: hard
+  # a copy every 100 gradient steps: on CartPole's default (8 steps per 128 frames) every 1,600 frames
+  target_update_interval: 100
   loss: l2
   double_dqn: false
