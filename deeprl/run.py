@@ -215,19 +215,24 @@ DIVERGENCE_WATCHED = ("loss/", "train/grad_norm")
 
 
 class Session:
-    """One training session's bookkeeping, shared by the loops and the tabular TD learners: made after
-    ``run.checkpointing`` restored ``state``, it reseeds the env on resume (fresh episodes, not a
-    replay of the first ones), opens the run's logger at the restored frame, and counts the
-    frames left in whole collector batches (``remaining``) with their progress line."""
+    """One training session's bookkeeping, shared by the loops and the tabular TD learners, opened
+    with :meth:`open` after ``run.register_and_restore`` restored ``state``: it counts the frames
+    left in whole collector batches (``remaining``) with their progress line, and the episodes."""
 
-    def __init__(self, cfg: DictConfig, run: "Run", env: EnvBase, state: dict, evaluator: "Evaluator",
-                 frames_per_batch: int | None = None):
-        # a resumed run plays fresh episodes, not a replay of the first ones (collection workers too)
-        self.env_seed = cfg.seed + state["frames"] if run.resuming else cfg.seed
+    @classmethod
+    def open(cls, cfg: DictConfig, run: "Run", env: EnvBase, state: dict, evaluator: "Evaluator",
+             frames_per_batch: int | None = None) -> "Session":
+        """Reseed ``env`` when resuming (fresh episodes, not a replay of the first ones; collection
+        workers take ``env_seed`` too), open the run's logger at the restored frame, and start counting."""
+        env_seed = cfg.seed + state["frames"] if run.resuming else cfg.seed
         if run.resuming:
-            env.set_seed(self.env_seed)
+            env.set_seed(env_seed)
         run.open_logger(state["frames"])
-        self.run, self.state, self.evaluator = run, state, evaluator
+        return cls(cfg, run, state, evaluator, env_seed, frames_per_batch)
+
+    def __init__(self, cfg: DictConfig, run: "Run", state: dict, evaluator: "Evaluator", env_seed: int,
+                 frames_per_batch: int | None = None):
+        self.run, self.state, self.evaluator, self.env_seed = run, state, evaluator, env_seed
         self.remaining = whole_batches(cfg.total_frames - state["frames"], frames_per_batch or cfg.algo.frames_per_batch)
         self.progress = Progress(cfg.progress, state["frames"] + self.remaining, initial=state["frames"], log=run.log_file)
         self.start, self.frames, self.last_return, self.fps = time.monotonic(), 0, None, None
@@ -239,15 +244,15 @@ class Session:
         self.frames += n
         return n
 
-    def episode_scalars(self, data: TensorDictBase, updated: bool = True) -> dict:
+    def count_batch_episodes(self, data: TensorDictBase, updated: bool = True) -> dict:
         """The batch's finished episodes (one sync per batch) and the training frames/s: frames per
         second since the last batch without gradient steps (``updated`` False: a warm-up batch,
         which runs at the env's speed and would flatten the curve), logged from the first batch
         with updates on."""
-        return self.episodes(*episode_stats(data), updated=updated)
+        return self.count_episodes(*episode_stats(data), updated=updated)
 
-    def episodes(self, returns: torch.Tensor, lengths: torch.Tensor, updated: bool = True) -> dict:
-        """:meth:`episode_scalars` of episodes gathered by the caller (their returns and lengths)."""
+    def count_episodes(self, returns: torch.Tensor, lengths: torch.Tensor, updated: bool = True) -> dict:
+        """:meth:`count_batch_episodes` of episodes gathered by the caller (their returns and lengths)."""
         self.state["episodes"] += returns.numel()
         if returns.numel():
             self.last_return = returns.float().mean().item()
@@ -520,7 +525,7 @@ class Run:
         self.wall_before = 0.0  # wall-clock of earlier sessions of this run (resume)
         self.logger = RunLogger()  # logger=none until open_logger
         self.checkpointer: RunCheckpointer | None = None
-        self.state: dict | None = None  # the counters checkpointing() registered (frames, updates, ...)
+        self.state: dict | None = None  # the counters register_and_restore() registered (frames, updates, ...)
         self.stop: StopOnSignal | None = None  # set while the deep agents' loops run (deeprl.train)
 
     def close(self) -> None:
@@ -647,7 +652,7 @@ class Run:
         return path
 
     # ---- checkpoints ------------------------------------------------------------------------
-    def checkpointing(self, run_state: dict, **components: Any) -> dict:
+    def register_and_restore(self, run_state: dict, **components: Any) -> dict:
         """Register components (modules, optimizer, buffer, ...) and, when resuming, restore them.
 
         ``run_state`` is a JSON dict of counters (frames, updates, ...) restored in place.

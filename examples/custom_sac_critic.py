@@ -3,8 +3,8 @@
 deeprl builds a critic as ``Critic(obs_shape=..., action_dim=..., num_outputs=1, **kwargs)`` and
 calls ``forward(observation, action)`` with float tensors ``[batch, *obs_shape]`` and
 ``[batch, action_dim]``; it returns Q(s, a) ``[batch, 1]``. deeprl wraps it in TorchRL's
-``ValueOperator`` reading ``("observation", "action")``; SACLoss and TD3Loss stack two copies (the
-twin critics) and keep their target copies. The actor is any network of the usual contract,
+``ValueOperator`` reading ``("observation", "action")``; SAC and TD3 build two of them (the twin
+critics) and keep a target copy of each. The actor is any network of the usual contract,
 ``Net(obs_shape=..., num_outputs=...)``: its ``forward(obs)`` returns ``[batch, 2 * action_dim]`` for
 SAC (the Gaussian's mean and the pre-image of its scale) and ``[batch, action_dim]`` for TD3. A wrong
 output shape, or an actor whose actions are NaN, is refused at start in one line.

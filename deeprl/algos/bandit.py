@@ -72,7 +72,7 @@ class Bandit(TabularAlgorithm):
         run.log_figure("arms", arms_figure(result["estimates"][0], result["q_star"][0], result["counts"][0],
                                            f"run 0 after {algo.steps} pulls ({algo.selection})"), algo.steps)
         tables = Tables(estimates=result["estimates"], counts=result["counts"], q_star=result["q_star"])
-        state = run.checkpointing({"frames": algo.runs * algo.steps}, tables=tables)
+        state = run.register_and_restore({"frames": algo.runs * algo.steps}, tables=tables)
         run.save_checkpoint(state, force=True)
 
         tail = max(1, algo.steps // 10)

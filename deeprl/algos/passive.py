@@ -88,7 +88,7 @@ class PassiveLearner(TabularAlgorithm):
         steps = -(-cfg.total_frames // cfg.env.num_envs)
         rollout = env.rollout(steps, policy, break_when_any_done=False, break_when_all_done=False)
         U = self.estimate(run, rollout, policy_table, U_true)
-        state = run.checkpointing({"frames": rollout.numel()}, tables=Tables(U=torch.nan_to_num(U), U_true=U_true))
+        state = run.register_and_restore({"frames": rollout.numel()}, tables=Tables(U=torch.nan_to_num(U), U_true=U_true))
         run.save_checkpoint(state, force=True)
         return self.finish(run, rollout, U, U_true, policy_table)
 

@@ -78,7 +78,7 @@ class Planner(TabularAlgorithm):
         U, policy, title = self.plan(on_step)
         self.tables.U.copy_(U)
         self.tables.policy.copy_(policy)
-        state = run.checkpointing({"frames": steps, "sweeps": steps}, tables=self.tables)  # rotation step: sweeps
+        state = run.register_and_restore({"frames": steps, "sweeps": steps}, tables=self.tables)  # rotation step: sweeps
         run.save_checkpoint(state, force=True)
         return finish(run, self.cfg, self.mdp, U, policy, 0, eval_env, title.format(steps=steps), sweeps=steps)
 

@@ -118,10 +118,10 @@ class TDControl(TabularAlgorithm):
         from deeprl.tabular.runs import CourseScorer, finish
 
         cfg, algo = self.cfg, self.cfg.algo
-        state = run.checkpointing({"frames": 0, "episodes": 0, "wall_seconds": 0.0}, tables=self.tables)
+        state = run.register_and_restore({"frames": 0, "episodes": 0, "wall_seconds": 0.0}, tables=self.tables)
         scorer = CourseScorer(cfg, on_score=self.draw_values)
         evaluator = Evaluator(cfg, run, eval_env, self.eval_policy(), state, scorer=scorer, video=False)
-        session = Session(cfg, run, env, state, evaluator, frames_per_batch=env.batch_size[0])
+        session = Session.open(cfg, run, env, state, evaluator, frames_per_batch=env.batch_size[0])
         learner = {"Q": self.tables.Q, "N": self.tables.N, "frames": state["frames"], "episodes": state["episodes"]}
         if self.features is not None:
             learner["w"] = self.tables.w
@@ -141,7 +141,7 @@ class TDControl(TabularAlgorithm):
                 next_log += algo.log_interval_frames
                 episode = 1.0 + learner["episodes"] / env.batch_size[0]
                 session.log_batch({
-                    **session.episodes(torch.cat(returns_seen), torch.cat(lengths_seen)),
+                    **session.count_episodes(torch.cat(returns_seen), torch.cat(lengths_seen)),
                     "train/epsilon": self.explorer.epsilon(frames, episode) if algo.selection == "epsilon_greedy" else None,
                     "loss/td": torch.stack(deltas).mean(),
                 })

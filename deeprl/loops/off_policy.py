@@ -20,11 +20,11 @@ def train(agent, run: Run, env, eval_env) -> dict:
     replay_buffer = ReplayBuffer(storage=LazyTensorStorage(algo.buffer_size, device=device), batch_size=algo.batch_size)
     save_filled_part_only(replay_buffer.storage)  # checkpoints hold the transitions, not the capacity
 
-    # ---- checkpointing (restores everything when resuming), evaluation, bookkeeping ---------
-    state = run.checkpointing(new_state(), **agent.checkpoint_components(), **env_checkpoint_components(env),
+    # ---- checkpoints (restored when resuming), evaluation, bookkeeping -------------------
+    state = run.register_and_restore(new_state(), **agent.checkpoint_components(), **env_checkpoint_components(env),
                               replay_buffer=replay_buffer)
     evaluator = Evaluator(cfg, run, eval_env, agent.eval_policy(), state, device, scorer=course_scorer(cfg))
-    session = Session(cfg, run, env, state, evaluator)
+    session = Session.open(cfg, run, env, state, evaluator)
     collector = make_collector(  # whole batches: Session rounds the budget up, and the warm-up here
         cfg, env, agent.behaviour_policy(), session.remaining, type(agent).make_train_env, session.env_seed,
         init_random_frames=whole_batches(algo.warmup_frames - state["frames"], algo.frames_per_batch),
@@ -44,7 +44,7 @@ def train(agent, run: Run, env, eval_env) -> dict:
             scalars = mean_scalars(updates(agent, update, replay_buffer, state["updates"], algo.updates_per_batch))
             state["updates"] += algo.updates_per_batch
         push_weights(collector, state["frames"])
-        session.log_batch({**session.episode_scalars(data, updated=bool(scalars)), **agent.batch_scalars(data), **scalars})
+        session.log_batch({**session.count_batch_episodes(data, updated=bool(scalars)), **agent.batch_scalars(data), **scalars})
         stopped_on_solve = session.end_batch()
         if stopped_on_solve:
             break

@@ -17,10 +17,10 @@ from deeprl.run import Evaluator, Run, Session, WorkerDied
 def train(agent, run: Run, env, eval_env) -> dict:
     cfg = agent.cfg
     device = resolve_device(cfg.device)
-    state = run.checkpointing(new_state(), **agent.checkpoint_components(), **env_checkpoint_components(env))
+    state = run.register_and_restore(new_state(), **agent.checkpoint_components(), **env_checkpoint_components(env))
     scorer = course_scorer(cfg)
     evaluator = Evaluator(cfg, run, eval_env, agent.eval_policy(), state, device, scorer=scorer)
-    session = Session(cfg, run, env, state, evaluator)
+    session = Session.open(cfg, run, env, state, evaluator)
     collector = make_collector(cfg, env, agent.actor, session.remaining, type(agent).make_train_env, session.env_seed)
     update = compiled_update(agent, cfg)
 
@@ -43,7 +43,7 @@ def train(agent, run: Run, env, eval_env) -> dict:
         push_weights(collector, state["frames"])
         session.log_batch({
             **scalars,
-            **session.episode_scalars(data, updated=bool(scalars)),
+            **session.count_batch_episodes(data, updated=bool(scalars)),
             **agent.batch_scalars(data),
             "train/explained_variance": explained_variance(data) if agent.critic is not None else None,
         })
