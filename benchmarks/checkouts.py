@@ -19,7 +19,7 @@ import sys
 import time
 from pathlib import Path
 
-from deeprl.bench import deeprl_solve, markdown, provenance, summarise
+from deeprl.bench import deeprl_solve, write_solve_report
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -45,14 +45,8 @@ def main(argv: list[str] | None = None) -> None:
                 row["algo"], row["framework"] = algo, f"{label}: {path.name}"
                 rows.append(row)
                 print(json.dumps(row), flush=True)
-    measured = provenance(sys.argv[1:])
-    measured["command"] = "python benchmarks/checkouts.py " + " ".join(sys.argv[1:])
-    summary = summarise(rows)
-    table = markdown([], rows, summary)
-    (out / "checkouts.md").write_text(f"# {measured['command']}\n\n{measured['date']}; {measured['machine']}; "
-                                      f"{measured['versions']}\n\n{table}")
-    (out / "checkouts.json").write_text(json.dumps({**measured, "checkouts": {k: str(v) for k, v in checkouts.items()},
-                                                    "rows": rows, "summary": summary}, indent=1))
+    command = "python benchmarks/checkouts.py " + " ".join(sys.argv[1:])
+    table = write_solve_report(out, "checkouts", command, rows, checkouts={k: str(v) for k, v in checkouts.items()})
     print(table + f"\nwritten: {out / 'checkouts.md'}")
 
 

@@ -17,7 +17,7 @@ import sys
 import time
 from pathlib import Path
 
-from deeprl.bench import deeprl_solve, markdown, provenance, summarise
+from deeprl.bench import deeprl_solve, write_solve_report
 
 FORMS = {"dqn": ["+deck=dqn"], "reinforce": ["+deck=reinforce"]}
 
@@ -41,13 +41,7 @@ def main(argv: list[str] | None = None) -> None:
                 row["algo"] = f"{algo} ({label})"
                 rows.append(row)
                 print(json.dumps(row), flush=True)
-    measured = provenance(sys.argv[1:])
-    measured["command"] = "python benchmarks/deck_forms.py " + " ".join(sys.argv[1:])
-    summary = summarise(rows)
-    table = markdown([], rows, summary)
-    (out / "deck-forms.md").write_text(f"# {measured['command']}\n\n{measured['date']}; {measured['machine']}; "
-                                       f"{measured['versions']}\n\n{table}")
-    (out / "deck-forms.json").write_text(json.dumps({**measured, "rows": rows, "summary": summary}, indent=1))
+    table = write_solve_report(out, "deck-forms", "python benchmarks/deck_forms.py " + " ".join(sys.argv[1:]), rows)
     print(table + f"\nwritten: {out / 'deck-forms.md'}")
 
 

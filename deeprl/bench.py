@@ -374,6 +374,17 @@ def provenance(argv: list[str]) -> dict[str, str]:
             "versions": ", ".join(installed(p) for p in ("torch", "torchrl", "tensordict", "stable-baselines3"))}
 
 
+def write_solve_report(out: Path, stem: str, command: str, rows: list[dict], **extra) -> str:
+    """A solve benchmark's ``<stem>.md`` (its table under the command, date, machine and versions) and
+    ``<stem>.json`` (that, the runs, their summary and ``extra``) in ``out``; returns the table."""
+    measured = {**provenance([]), "command": command}
+    summary = summarise(rows)
+    table = markdown([], rows, summary)
+    (out / f"{stem}.md").write_text(f"# {command}\n\n{measured['date']}; {measured['machine']}; {measured['versions']}\n\n{table}")
+    (out / f"{stem}.json").write_text(json.dumps({**measured, **extra, "rows": rows, "summary": summary}, indent=1))
+    return table
+
+
 def main(argv: list[str] | None = None) -> None:
     argv = sys.argv[1:] if argv is None else argv
     if argv[:1] == ["--sb3-child"]:

@@ -7,7 +7,8 @@ directory outside the repository (``examples`` importable, as from the repositor
 * ``deeprl.evaluate`` runs, on a run made at the pages' example path; ``deeprl.tune`` checks its
   keys and its search space; ``deeprl.bench`` parses its arguments; ``deeprl.compare`` reaches its
   directories (a missing one is its own one-line refusal, not a usage error);
-* ``python benchmarks/<script>.py`` answers ``--help``; every extra a ``pip install`` names exists.
+* ``python benchmarks/<script>.py`` answers ``--help``, ``bash benchmarks/<script>.sh`` parses; every
+  extra a ``pip install`` names exists.
 
 Commands with placeholders (``<dir>``, ``...``) are not commands as written and are left out; the
 examples' scripts are run by tests/test_examples_learn.py, ``deeprl.references`` (minutes of random
@@ -181,6 +182,13 @@ def test_a_compare_command_reaches_its_directories(command, tmp_path):
 def test_a_benchmark_script_a_page_shows_answers_help(script):
     proc = subprocess.run([sys.executable, script, "--help"], cwd=REPO, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0 and "usage:" in proc.stdout, proc.stderr
+
+
+@pytest.mark.parametrize("script", sorted({c.split()[1] for c in _commands("bash benchmarks/")}))
+def test_a_benchmark_shell_script_a_page_shows_parses(script):
+    """``bash -n``: it parses (it runs where a GPU is lent: benchmarks/gpu.sh)."""
+    proc = subprocess.run(["bash", "-n", script], cwd=REPO, capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
 
 
 def test_the_config_group_table_names_every_env_and_algorithm():
