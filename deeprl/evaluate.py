@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from deeprl.algos import catalogue
 from deeprl.config import ConfigError, apply_threads, load_run_config, resolve_device
 from deeprl.config.arguments import OneLineParser, integer
 from deeprl.config.files import TRUST_FLAG, UNVERIFIED_FLAG, check_run_code
@@ -48,7 +49,7 @@ def evaluate_run(run_dir: str | Path, episodes: int = 20, network=None, seed: in
     seed_everything(seed)
     device = resolve_device(cfg.device if cfg.device != "cuda" or torch.cuda.is_available() else "cpu")
     env = make_env(cfg.env.name, episodes, device, seed=seed, **evaluation_env_kwargs(cfg.env))
-    agent = algorithm(cfg.algo.name)(cfg, env, network)
+    agent = algorithm(cfg.algo.name, catalogue())(cfg, env, network)
     # the env's own state too: a normalising env's observation statistics, frozen after loading
     policy, components = agent.eval_policy(), {**agent.eval_components(), **env_checkpoint_components(env)}
     Checkpoint(**components).load(path, components=set(components), map_location=device)

@@ -30,6 +30,7 @@ from typing import Iterable
 from omegaconf import DictConfig, OmegaConf, open_dict
 from omegaconf.errors import OmegaConfBaseException
 
+from deeprl.algos import catalogue
 from deeprl.config import CONFIG_DIR, GROUPS, ConfigError, apply_threads, error_line, load_run_config
 from deeprl.config.composition import check_overrides, compose, default_network, one_line, register_configs
 from deeprl.config.devices import keep_local_ray_local
@@ -86,7 +87,7 @@ def _plain(value):
 
 def resolve_config(overrides: list[str], trust: Trust = Trust(), networks_given: bool = False) -> DictConfig:
     """Compose, apply resume, validate. Raises ConfigError with a one-line message."""
-    composed = compose([o for o in overrides if not _split(o)[0].startswith("hydra.")])
+    composed = compose([o for o in overrides if not _split(o)[0].startswith("hydra.")], catalogue())
     given = dict(map(_split, overrides))
     if "resume" in given and not composed.resume:  # resume= (empty, or null) is no run to continue
         raise ConfigError(f"resume: expected a run directory, got {given['resume']!r}")
@@ -95,7 +96,7 @@ def resolve_config(overrides: list[str], trust: Trust = Trust(), networks_given:
         OmegaConf.to_container(cfg, resolve=True)  # an interpolation that fails (${oc.env:UNSET}) fails here, once
     except OmegaConfBaseException as err:
         raise ConfigError(f"{err.full_key}: cannot resolve its value ({one_line(err)})") from None
-    validate(cfg)
+    validate(cfg, catalogue())
     return cfg
 
 
@@ -111,7 +112,7 @@ def run_training(cfg: DictConfig, run_dir: str | Path, network=None, command: st
 
     The envs and the algorithm's modules are built before the run directory is touched: a network
     that does not fit the env is refused in one line and leaves nothing behind."""
-    validate(cfg)
+    validate(cfg, catalogue())
     asked = cfg.threads
     with open_dict(cfg):
         cfg.threads = apply_threads(asked)  # before any torch work; config.yaml records the number used
@@ -119,7 +120,7 @@ def run_training(cfg: DictConfig, run_dir: str | Path, network=None, command: st
     from deeprl.loops import train
     from deeprl.run import Run
 
-    algo = algorithm(cfg.algo.name)
+    algo = algorithm(cfg.algo.name, catalogue())
     notes = io.StringIO()  # what building prints (notes on ignored network keys) goes to train.log too
     try:
         with contextlib.redirect_stdout(notes):
@@ -168,7 +169,7 @@ def fail(err: Exception | str, status: int = 2) -> None:
 def _hydra_app(trust: Trust = Trust()) -> None:
     import hydra
 
-    register_configs()  # the dataclass-defined groups' options, before Hydra composes
+    register_configs(catalogue())  # the dataclass-defined groups' options, before Hydra composes
 
     @hydra.main(config_path=str(CONFIG_DIR), config_name="config", version_base="1.3")
     def app(cfg: DictConfig) -> None:
@@ -321,7 +322,7 @@ def _main(argv: list[str] | None) -> None:
     flags, overrides = _split_argv(argv)
     _check_flags(flags)
     _check_command_line(overrides)
-    overrides = default_network(overrides)  # the same composition Hydra's app sees
+    overrides = default_network(overrides, catalogue())  # the same composition Hydra's app sees
     if not ANSWERS_ITSELF & set(flags):  # --help and the like print and exit; everything else is validated
         multirun = bool({"-m", "--multirun"} & set(flags))
         try:

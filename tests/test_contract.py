@@ -209,3 +209,40 @@ def test_the_bookkeeping_imports_no_algorithm():
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=REPO, timeout=120)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip() == "[]"
+
+
+def _imports(path) -> set[str]:
+    """Every deeprl module ``path`` imports, at its top or inside a function."""
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            found |= {alias.name for alias in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            found.add(node.module)
+    return {name for name in found if name == "deeprl" or name.startswith("deeprl.")}
+
+
+TOOLS = ("deeprl.compare", "deeprl.bench", "deeprl.tune")
+LAYERS = {  # each layer, and what it must not import: nothing above it
+    "deeprl/config": ("deeprl.algos", "deeprl.loops", "deeprl.run", "deeprl.train", "deeprl.evaluate", *TOOLS),
+    "deeprl/loops": ("deeprl.algos", "deeprl.train", *TOOLS),
+    "deeprl/run.py": ("deeprl.algos", "deeprl.loops", "deeprl.train", *TOOLS),
+    "deeprl/envs": ("deeprl.algos", "deeprl.loops", "deeprl.run", "deeprl.train", *TOOLS),
+    "deeprl/nets": ("deeprl.algos", "deeprl.loops", "deeprl.run", "deeprl.train", *TOOLS),
+    "deeprl/algos": ("deeprl.train", "deeprl.evaluate", *TOOLS),
+}
+
+
+@pytest.mark.parametrize("layer", sorted(LAYERS))
+def test_no_layer_imports_one_above_it(layer):
+    root = REPO / layer
+    paths = [root] if root.suffix == ".py" else sorted(root.rglob("*.py"))
+    upward = {f"{p.relative_to(REPO)} imports {name}" for p in paths for name in _imports(p)
+              if name.startswith(LAYERS[layer]) and name.split(".")[:2] in [u.split(".")[:2] for u in LAYERS[layer]]}
+    assert not upward, sorted(upward)
+
+
+def test_the_core_imports_no_tool():
+    core = [p for p in (REPO / "deeprl").rglob("*.py") if p.stem not in ("compare", "bench", "tune")]
+    upward = {f"{p.relative_to(REPO)} imports {name}" for p in core for name in _imports(p) if name in TOOLS}
+    assert not upward, sorted(upward)

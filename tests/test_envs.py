@@ -150,10 +150,11 @@ def _every_env():
 def test_make_env_builds_the_env_the_cli_trains_on(name):
     """make_env(name)'s defaults are the env config's (configs/env/<name>.yaml): the same specs (time
     limit, frame stack) and, seeded alike, the same random rollout (sticky actions, MDP parameters)."""
+    from deeprl.algos import catalogue
     from deeprl.config.composition import compose
     from deeprl.run import seeded_envs
 
-    cfg = compose([f"env={name}"])
+    cfg = compose([f"env={name}"], catalogue())
     cli_env, _ = seeded_envs(cfg)
     api_env = make_env(name, cfg.env.num_envs, seed=cfg.seed)
     assert api_env.specs == cli_env.specs

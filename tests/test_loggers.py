@@ -6,6 +6,7 @@ import json
 import pytest
 from conftest import TINY, needs, read_summary, require, run_cli, scalars
 
+from deeprl.algos import catalogue
 from deeprl.config import ConfigError
 from deeprl.config.composition import compose
 from deeprl.config.validation import validate
@@ -99,8 +100,8 @@ def test_mlflow_gets_params_metrics_and_videos_and_a_resume_continues_its_run(tm
 
 @pytest.mark.parametrize("logger", ["wandb", "mlflow"])
 def test_a_logger_whose_package_is_missing_is_refused_in_one_line_naming_the_extra(logger, monkeypatch):
-    cfg = compose([f"logger={logger}"])
+    cfg = compose([f"logger={logger}"], catalogue())
     monkeypatch.setattr("deeprl.config.loggers.importlib.util.find_spec", lambda name: None)
     with pytest.raises(ConfigError, match=rf"^logger: logger={logger} needs the {logger} package: "
                                           rf"pip install 'deeprl\[{logger}\]'$"):
-        validate(cfg)
+        validate(cfg, catalogue())

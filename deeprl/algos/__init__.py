@@ -101,4 +101,13 @@ def algorithms() -> dict[str, type[Algorithm]]:
     return {**found, **installed()[0], **_REGISTERED}
 
 
-__all__ = ["ENTRY_POINTS", "FAMILIES", "Algorithm", "algorithms", "contract_gaps", "installed", "register", "unregister"]
+def catalogue():
+    """The algorithms as the config layer takes them (:class:`deeprl.config.catalogue.Catalogue`):
+    every one by name, and why each broken entry point does not load."""
+    from deeprl.config.catalogue import Catalogue
+
+    return Catalogue(algorithms(), installed()[1])
+
+
+__all__ = ["ENTRY_POINTS", "FAMILIES", "Algorithm", "algorithms", "catalogue", "contract_gaps", "installed", "register",
+           "unregister"]

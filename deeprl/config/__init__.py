@@ -1,8 +1,8 @@
 """A run's config: its keys (each defined once, :mod:`deeprl.config.keys`), where configs live, the
-envs' and the run's keys, devices and threads. This package's ``__init__`` holds the layer below
-everything (no torch, no algorithms); composing with Hydra (:mod:`deeprl.config.composition`) and
-validating (:mod:`deeprl.config.validation`) read the algorithms' registry and are imported from
-their modules."""
+envs' and the run's keys, devices and threads: the layer below everything (no torch, no
+algorithms). Composing with Hydra (:mod:`deeprl.config.composition`) and validating
+(:mod:`deeprl.config.validation`) take the algorithms from their caller, as a
+:class:`~deeprl.config.catalogue.Catalogue`, and are imported from their modules."""
 
 from deeprl.config.devices import apply_threads, policy_acceleration, resolve_device, resolve_threads
 from deeprl.config.envs import COURSE_ENVS, ENV_SHARED_KEYS, PIXEL_ENVS, env_defaults

@@ -3,8 +3,8 @@ keys (:mod:`deeprl.config.run_keys`), each algorithm's (``deeprl/algos/``) and t
 (:mod:`deeprl.config.envs`) and the loggers' (:mod:`deeprl.config.loggers`) go into Hydra's ConfigStore;
 the YAML groups (course envs, networks, ``tuned/<algo>-<env>``) stay files. Hydra's multi-line errors become one line.
 
-This module and :mod:`deeprl.config.validation` sit above the algorithms (they read the registry);
-the rest of ``deeprl.config`` sits below everything.
+The algorithms come in as a :class:`~deeprl.config.catalogue.Catalogue` from the caller (the CLI reads
+the registry): this module imports none, as the rest of ``deeprl.config``.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from hydra.core.config_store import ConfigStore
 from hydra.core.global_hydra import GlobalHydra
 from omegaconf import DictConfig, OmegaConf
 
-from deeprl.algos import algorithms, installed
+from deeprl.config.catalogue import Catalogue
 from deeprl.config.envs import ENV_KEYS, PIXEL_ENVS
 from deeprl.config.files import CONFIG_DIR, GROUPS
 from deeprl.config.keys import ConfigError, key_defaults
@@ -29,20 +29,20 @@ RUN_KEYS_NODE = "deeprl_run_keys"  # configs/config.yaml's first default
 
 
 
-def group_options(group: str) -> list[str]:
+def group_options(group: str, catalogue: Catalogue) -> list[str]:
     files = {p.stem for p in (CONFIG_DIR / group).glob("*.yaml")}
     if group == "algo":
-        return sorted(algorithms())
+        return sorted(catalogue.found)
     return sorted(files | set({"env": ENV_KEYS, "logger": LOGGER_KEYS}.get(group, ())))
 
 
-def register_configs() -> None:
+def register_configs(catalogue: Catalogue) -> None:
     """Put the dataclass-defined keys into Hydra's ConfigStore: the run's keys, every algorithm as an
     ``algo`` option (its Config's defaults, ``name`` first), every deep env as an ``env`` option and
     every logger as a ``logger`` option."""
     store = ConfigStore.instance()
     store.store(name=RUN_KEYS_NODE, node=key_defaults(RunKeys))
-    for name, cls in algorithms().items():
+    for name, cls in catalogue.found.items():
         store.store(group="algo", name=name, node={"name": name, **key_defaults(cls.Config)})
     for name, cls in ENV_KEYS.items():
         store.store(group="env", name=name, node=key_defaults(cls))
@@ -50,12 +50,12 @@ def register_configs() -> None:
         store.store(group="logger", name=name, node=key_defaults(cls))
 
 
-def _check_group_choices(overrides: Iterable[str]) -> None:
+def _check_group_choices(overrides: Iterable[str], catalogue: Catalogue) -> None:
     for item in overrides:
         key, sep, value = item.lstrip("+~").partition("=")
         if sep and key in GROUPS:
-            allowed = group_options(key)
-            broken = installed()[1] if key == "algo" else {}
+            allowed = group_options(key, catalogue)
+            broken = catalogue.broken if key == "algo" else {}
             if value in broken and value not in allowed:  # a package declares it, and it does not load
                 raise ConfigError(f"algo: {broken[value]}")
             if value not in allowed:
@@ -83,7 +83,7 @@ def _default_choice(group: str) -> str | None:
     return None
 
 
-def default_network(overrides: list[str]) -> list[str]:
+def default_network(overrides: list[str], catalogue: Catalogue) -> list[str]:
     """The network when the command line names none: on the pixel games the algorithm's
     ``pixel_network`` (MinAtar's CNN for DQN; the policy-gradient family keeps the MLP, which learns
     faster there: benchmarks/results/minatar-2026-12-14.md), the Nature CNN for Atari, and the MLP (the group default)
@@ -91,7 +91,7 @@ def default_network(overrides: list[str]) -> list[str]:
     choice = {o.split("=", 1)[0].lstrip("+~"): o.split("=", 1)[1] for o in overrides if "=" in o}
     if "network" in choice:
         return overrides
-    env, algo = choice.get("env"), algorithms().get(choice.get("algo") or _default_choice("algo"))
+    env, algo = choice.get("env"), catalogue.found.get(choice.get("algo") or _default_choice("algo"))
     if env in PIXEL_ENVS and algo is not None and algo.pixel_network is not None:
         overrides.append(f"network={algo.pixel_network}")
     if env == "atari":
@@ -119,12 +119,12 @@ def check_overrides(overrides: list[str], once: bool = False) -> None:
         seen[name] = value
 
 
-def compose(overrides: list[str]) -> DictConfig:
+def compose(overrides: list[str], catalogue: Catalogue) -> DictConfig:
     """Compose ``configs/config.yaml`` with command-line style ``overrides`` (no ``hydra.*`` keys)."""
     check_overrides(overrides)
-    _check_group_choices(overrides)
-    overrides = default_network(list(overrides))
-    register_configs()
+    _check_group_choices(overrides, catalogue)
+    overrides = default_network(list(overrides), catalogue)
+    register_configs(catalogue)
     GlobalHydra.instance().clear()
     try:
         with initialize_config_dir(str(CONFIG_DIR), version_base="1.3", job_name="deeprl"):

@@ -13,7 +13,7 @@ from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 
-from deeprl.algos import algorithms, installed
+from deeprl.config.catalogue import Catalogue
 from deeprl.config.course import check_course_env
 from deeprl.config.devices import resolve_device
 from deeprl.config.envs import COURSE_ENVS, action_kind, env_rules
@@ -22,11 +22,11 @@ from deeprl.config.loggers import check_logger_installed, logger_rules
 from deeprl.config.run_keys import RunKeys
 
 
-def algorithm(name: Any):
-    """The algorithm class of ``algo.name``, or a ConfigError naming the known ones."""
-    found = algorithms()
-    if name not in found and name in installed()[1]:  # a package declares it, and it does not load
-        raise ConfigError(f"algo.name: {installed()[1][name]}")
+def algorithm(name: Any, catalogue: Catalogue):
+    """The algorithm class of ``algo.name`` in ``catalogue``, or a ConfigError naming the known ones."""
+    found = catalogue.found
+    if name not in found and name in catalogue.broken:  # a package declares it, and it does not load
+        raise ConfigError(f"algo.name: {catalogue.broken[name]}")
     if name not in found:
         raise ConfigError(f"algo.name: expected one of {', '.join(found)}, got {show_value(name)}")
     return found[name]
@@ -44,9 +44,9 @@ def _flat(cfg: DictConfig, prefix: str = "") -> dict[str, Any]:
     return out
 
 
-def validate(cfg: DictConfig) -> None:
+def validate(cfg: DictConfig, catalogue: Catalogue) -> None:
     """Raise ConfigError on the first bad key, naming the key, the allowed values and the value."""
-    algo, env = algorithm(cfg.algo.get("name")), cfg.env.get("name")
+    algo, env = algorithm(cfg.algo.get("name"), catalogue), cfg.env.get("name")
     rules = {**key_rules(RunKeys), **logger_rules(cfg.logger.get("name")), "env.name": Rule("str"),
              **env_rules(env), "algo.name": CHOICE(algo.name), **key_rules(algo.Config, "algo.")}
     values = {k: v for k, v in _flat(cfg).items() if not k.startswith(("network.", "hydra."))}
@@ -62,7 +62,7 @@ def validate(cfg: DictConfig) -> None:
         if key not in values:
             raise ConfigError(f"{key}: missing from the config")
     _check_default_network(cfg)
-    _cross_checks(cfg)
+    _cross_checks(cfg, catalogue)
 
 
 def _check_default_network(cfg: DictConfig) -> None:
@@ -100,12 +100,12 @@ def _check_atari_id(cfg: DictConfig) -> None:
         raise ConfigError(f"env.id: expected an ALE id such as ALE/Pong-v5, got {cfg.env.id!r} ({error_line(err)})") from None
 
 
-def _check_actions(cfg: DictConfig, a) -> None:
+def _check_actions(cfg: DictConfig, a, catalogue: Catalogue) -> None:
     """An algorithm whose actions the env does not have, from the env's name (nothing built)."""
     kind = action_kind(cfg.env.name)
     if kind is None or kind in a.actions or a.family == "tabular":  # tabular: the course envs only (checked before)
         return
-    fits = [name for name, other in algorithms().items() if kind in other.actions and other.family != "tabular"]
+    fits = [name for name, other in catalogue.found.items() if kind in other.actions and other.family != "tabular"]
     raise ConfigError(f"env: {a.name} needs {' or '.join(a.actions)} actions; {cfg.env.name}'s are {kind}: "
                       f"use {', '.join(fits)}")
 
@@ -142,13 +142,13 @@ def _check_workers(cfg: DictConfig, a) -> None:
                           "(false suits the off-policy algorithms: dqn, sac, td3), got false")
 
 
-def _cross_checks(cfg: DictConfig) -> None:
-    a, e = algorithm(cfg.algo.name), cfg.env
+def _cross_checks(cfg: DictConfig, catalogue: Catalogue) -> None:
+    a, e = algorithm(cfg.algo.name, catalogue), cfg.env
     if (cfg.compile or cfg.cudagraphs) and a.family == "tabular":
         raise ConfigError(f"compile: the tabular algo {a.name!r} has no network to compile")
     if a.family == "tabular" and e.name not in COURSE_ENVS:
         raise ConfigError(f"env: {a.name} needs a tabular course env ({', '.join(COURSE_ENVS)}), got {e.name!r}")
-    _check_actions(cfg, a)
+    _check_actions(cfg, a, catalogue)
     a.check(cfg)
     if e.get("backend") == "envpool" and e.get("parallel"):
         raise ConfigError("env.parallel: EnvPool steps its copies in threads of its own; expected false with "

@@ -1,0 +1,16 @@
+"""The algorithms a command may name, as the config layer sees them: handed down by the layer above
+it (the CLI reads ``deeprl.algos``' registry, ``deeprl.algos.catalogue()``), so that composing and
+validating a config import no algorithm and the layers point one way."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Mapping
+
+
+@dataclass(frozen=True)
+class Catalogue:
+    # algo= name -> its class: Config (the dataclass of its keys), check(cfg), actions, family, pixel_network
+    found: Mapping[str, Any]
+    # algo= name -> why an installed package's entry point for it does not load
+    broken: Mapping[str, str] = field(default_factory=dict)
