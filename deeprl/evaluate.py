@@ -30,8 +30,11 @@ def evaluate_run(run_dir: str | Path, episodes: int = 20, network=None, seed: in
     from torchrl.checkpoint import Checkpoint
 
     from deeprl.checkpoints import newest_verified
+    from deeprl.config.files import CHECKPOINT_DIR
     from deeprl.envs import env_checkpoint_components, freeze_observation_statistics, make_env
-    from deeprl.run import CHECKPOINT_DIR, evaluate_policy, evaluation_env_kwargs, seed_everything
+    from deeprl.envs.from_config import evaluation_env_kwargs
+    from deeprl.evaluation import evaluate_policy
+    from deeprl.seeding import seed_everything
 
     if not isinstance(episodes, int) or isinstance(episodes, bool) or episodes < 1:
         raise ValueError(f"episodes: expected an integer >= 1, got {episodes!r}")

@@ -226,7 +226,9 @@ TOOLS = ("deeprl.compare", "deeprl.bench", "deeprl.tune")
 LAYERS = {  # each layer, and what it must not import: nothing above it
     "deeprl/config": ("deeprl.algos", "deeprl.loops", "deeprl.run", "deeprl.train", "deeprl.evaluate", *TOOLS),
     "deeprl/loops": ("deeprl.algos", "deeprl.train", *TOOLS),
-    "deeprl/run.py": ("deeprl.algos", "deeprl.loops", "deeprl.train", *TOOLS),
+    "deeprl/run.py": ("deeprl.algos", "deeprl.loops", "deeprl.session", "deeprl.evaluation", "deeprl.train", *TOOLS),
+    "deeprl/session.py": ("deeprl.algos", "deeprl.loops", "deeprl.train", *TOOLS),
+    "deeprl/evaluation.py": ("deeprl.algos", "deeprl.loops", "deeprl.session", "deeprl.train", *TOOLS),
     "deeprl/envs": ("deeprl.algos", "deeprl.loops", "deeprl.run", "deeprl.train", *TOOLS),
     "deeprl/nets": ("deeprl.algos", "deeprl.loops", "deeprl.run", "deeprl.train", *TOOLS),
     "deeprl/algos": ("deeprl.train", "deeprl.evaluate", *TOOLS),

@@ -7,7 +7,7 @@ from conftest import needs
 from torchrl.envs.utils import check_env_specs
 
 from deeprl.envs import make_env
-from deeprl.run import episode_stats, evaluate_policy
+from deeprl.evaluation import episode_stats, evaluate_policy
 
 
 @pytest.mark.parametrize("num_envs", [1, 3])
@@ -152,7 +152,7 @@ def test_make_env_builds_the_env_the_cli_trains_on(name):
     limit, frame stack) and, seeded alike, the same random rollout (sticky actions, MDP parameters)."""
     from deeprl.algos import catalogue
     from deeprl.config.composition import compose
-    from deeprl.run import seeded_envs
+    from deeprl.envs.from_config import seeded_envs
 
     cfg = compose([f"env={name}"], catalogue())
     cli_env, _ = seeded_envs(cfg)
@@ -177,7 +177,7 @@ def test_make_env_and_the_env_config_share_their_defaults():
 def test_evaluation_envs_play_whole_episodes_in_the_tasks_own_rewards():
     """Training and deeprl.evaluate build their evaluation envs from the same parameters: no lost
     life ends an Atari evaluation episode, and no reward scale changes a MuJoCo return."""
-    from deeprl.run import evaluation_env_kwargs
+    from deeprl.envs.from_config import evaluation_env_kwargs
     from deeprl.train import resolve_config
 
     atari = resolve_config(["algo=dqn", "env=atari", "env.life_loss_terminal=true"]).env

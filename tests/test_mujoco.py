@@ -53,7 +53,7 @@ def test_the_reward_scale_scales_what_the_learner_sees_and_not_the_logged_return
 
 
 def test_the_evaluation_env_normalises_with_the_training_envs_statistics_frozen():
-    from deeprl.run import seeded_envs
+    from deeprl.envs.from_config import seeded_envs
 
     cfg = resolve_config(["algo=sac", *TINY, "env.normalize_observations=true", "env.reward_scale=0.5"])
     env, eval_env = seeded_envs(cfg)

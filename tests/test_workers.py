@@ -8,8 +8,8 @@ import torch
 from conftest import TINY, kill_a_worker_at_the_first_checkpoint, read_summary, resume_past_the_last_checkpoint, run_cli, scalars
 
 from deeprl.config import ConfigError
+from deeprl.envs.from_config import training_env
 from deeprl.loops import WorkerEnv
-from deeprl.run import training_env
 from deeprl.train import resolve_config
 
 WORKERS = [*TINY, "env=cartpole_gym", "collector.workers=2", "eval.video=false"]

@@ -64,7 +64,7 @@ class Algorithm(ABC):
     @classmethod
     def make_envs(cls, cfg: DictConfig) -> tuple[Any, Any]:
         """(training env, evaluation env), everything seeded from ``cfg.seed``."""
-        from deeprl.run import seeded_envs
+        from deeprl.envs.from_config import seeded_envs
 
         return seeded_envs(cfg, cls.make_train_env)
 
@@ -73,7 +73,7 @@ class Algorithm(ABC):
         """The training env alone: ``num_envs`` copies (``env.num_envs``), seeded from ``seed``
         (``cfg.seed``). A collection worker (``collector.workers``) builds its share with it, in its
         own process; an algorithm that changes its training env does it here."""
-        from deeprl.run import training_env
+        from deeprl.envs.from_config import training_env
 
         return training_env(cfg, num_envs, seed)
 
@@ -126,6 +126,15 @@ class DeepAlgorithm(Algorithm):
             grad_norm = torch.nn.utils.clip_grad_norm_(params, max_grad_norm)
         self.optimizer.step()
         return grad_norm
+
+    @staticmethod
+    def adam(params, lr: float, eps: float = 1e-8) -> torch.optim.Adam:
+        """Adam with the fused update (one kernel for all parameters, on CPU as on CUDA): the same
+        update as the per-tensor loop up to rounding, ~0.2 ms less per gradient step for the small
+        networks here, where a PPO or DQN step is only 2-3 ms."""
+        import torch
+
+        return torch.optim.Adam(params, lr=lr, eps=eps, fused=True)
 
     @staticmethod
     def regression(prediction: torch.Tensor, target: torch.Tensor, kind: str) -> torch.Tensor:
@@ -271,11 +280,9 @@ class OnPolicyAlgorithm(DeepAlgorithm):
 
     def make_optimizer(self) -> None:
         """Adam over the actor's and the critic's parameters, eps 1e-5 as in the PPO paper's code."""
-        from deeprl.run import make_adam
-
         modules = [self.actor] if self.critic is None else [self.actor, self.critic]
         params = dict.fromkeys(p for m in modules for p in m.parameters())  # a shared torso's once
-        self.optimizer = make_adam(list(params), lr=self.cfg.algo.lr, eps=1e-5)
+        self.optimizer = self.adam(list(params), lr=self.cfg.algo.lr, eps=1e-5)
 
     def value(self, observation: torch.Tensor) -> torch.Tensor:
         """V(s) of the critic for observations ``[..., *obs_shape]`` -> ``[..., 1]`` (the network

@@ -107,7 +107,6 @@ class DQN(OffPolicyAlgorithm):
         from torchrl.modules import EGreedyModule, QValueActor
 
         from deeprl.config import resolve_device
-        from deeprl.run import make_adam
 
         super().__init__(cfg, env, network)
         algo = self.algo = cfg.algo
@@ -124,7 +123,7 @@ class DQN(OffPolicyAlgorithm):
         self.target_network = copy.deepcopy(self.q_network).requires_grad_(False)
         if algo.target_update == "hard":
             self.update_delay = algo.target_update_interval  # the loop calls delayed_update that often
-        self.optimizer = make_adam(self.q_network.parameters(), lr=algo.lr)
+        self.optimizer = self.adam(self.q_network.parameters(), lr=algo.lr)
         # Optional linear decay of the step size to lr_end over the budget: late, small steps keep a
         # solved policy from being unlearned when the buffer fills with only successful episodes.
         self.lr_end = algo.lr if algo.lr_end is None else algo.lr_end

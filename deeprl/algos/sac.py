@@ -51,7 +51,6 @@ class SAC(OffPolicyAlgorithm):
         import torch
 
         from deeprl.nets.continuous import continuous_spec, make_critic, make_tanh_normal_actor
-        from deeprl.run import make_adam
 
         super().__init__(cfg, env, network)
         algo = self.algo = cfg.algo
@@ -68,7 +67,7 @@ class SAC(OffPolicyAlgorithm):
         self.log_alpha = self.temperature["log_alpha"]
         self.target_entropy = -float(spec.shape[-1]) if algo.target_entropy is None else algo.target_entropy
         networks = [*self.actor.parameters(), *self.critics.parameters()]
-        self.optimizer = make_adam([{"params": networks, "lr": algo.lr},
+        self.optimizer = self.adam([{"params": networks, "lr": algo.lr},
                                     {"params": [self.log_alpha], "lr": algo.alpha_lr}], lr=algo.lr)
 
     def checkpoint_components(self) -> dict:

@@ -54,7 +54,6 @@ class TD3(OffPolicyAlgorithm):
 
         from deeprl.config import resolve_device
         from deeprl.nets.continuous import continuous_spec, make_critic, make_tanh_actor
-        from deeprl.run import make_adam
 
         super().__init__(cfg, env, network)
         algo = self.algo = cfg.algo
@@ -74,8 +73,8 @@ class TD3(OffPolicyAlgorithm):
         self.policy_noise, self.noise_clip = algo.policy_noise * half_range, algo.noise_clip * half_range
         self.update_delay = algo.policy_delay  # the loop calls delayed_update every policy_delay-th update
         # Two optimizers: the critics step every update, the actor every policy_delay-th.
-        self.optimizer = make_adam(self.critics.parameters(), lr=algo.lr)
-        self.actor_optimizer = make_adam(self.actor.parameters(), lr=algo.lr)
+        self.optimizer = self.adam(self.critics.parameters(), lr=algo.lr)
+        self.actor_optimizer = self.adam(self.actor.parameters(), lr=algo.lr)
 
     def checkpoint_components(self) -> dict:
         return {"actor": self.actor, "critics": self.critics, "target_actor": self.target_actor,

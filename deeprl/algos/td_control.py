@@ -113,7 +113,8 @@ class TDControl(TabularAlgorithm):
     def learn(self, run, env, eval_env) -> dict:
         import torch
 
-        from deeprl.run import Evaluator, Session, episode_stats
+        from deeprl.evaluation import Evaluator, episode_stats
+        from deeprl.session import Session
         from deeprl.tabular.control import td_control
         from deeprl.tabular.runs import CourseScorer, finish
 

@@ -15,7 +15,8 @@ from torchrl.collectors import Collector
 
 from deeprl.config import policy_acceleration, resolve_device
 from deeprl.envs.course import COURSE_MDPS
-from deeprl.run import WorkerDied, seed_everything
+from deeprl.run import WorkerDied
+from deeprl.seeding import seed_everything
 
 FAMILIES = {"off_policy": "deeprl.loops.off_policy", "on_policy": "deeprl.loops.on_policy"}
 

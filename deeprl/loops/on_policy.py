@@ -10,8 +10,10 @@ from tensordict import TensorDict
 
 from deeprl.config import resolve_device
 from deeprl.envs import env_checkpoint_components
+from deeprl.evaluation import Evaluator
 from deeprl.loops import collected_batches, compiled_update, course_scorer, make_collector, mean_scalars, new_state, push_weights
-from deeprl.run import Evaluator, Run, Session, WorkerDied
+from deeprl.run import Run, WorkerDied
+from deeprl.session import Session
 
 
 def train(agent, run: Run, env, eval_env) -> dict:

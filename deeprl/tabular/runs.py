@@ -13,7 +13,9 @@ from tensordict.nn import TensorDictModule
 from deeprl.config import resolve_device
 from deeprl.envs import env_kwargs, make_env, make_mdp
 from deeprl.envs.mdp import TabularMDP
-from deeprl.run import Run, evaluate_policy, seed_everything
+from deeprl.evaluation import evaluate_policy
+from deeprl.run import Run
+from deeprl.seeding import seed_everything
 from deeprl.tabular.planning import policy_gap
 from deeprl.tabular.report import utility_table, value_figure
 

@@ -33,7 +33,6 @@ class MyQ(OffPolicyAlgorithm):
         from torchrl.modules import EGreedyModule, QValueActor
 
         from deeprl.nets import build_network
-        from deeprl.run import make_adam
 
         super().__init__(cfg, env, network)
         spec = env.action_spec_unbatched
@@ -42,7 +41,7 @@ class MyQ(OffPolicyAlgorithm):
         self.actor = QValueActor(self.q_net, in_keys=["observation"], spec=spec)
         self.exploration = EGreedyModule(spec, eps_init=1.0, eps_end=0.05, annealing_num_steps=cfg.algo.eps_anneal_frames)
         self.policy = TensorDictSequential(self.actor, self.exploration)  # what the collector runs
-        self.optimizer = make_adam(self.q_net.parameters(), lr=cfg.algo.lr)
+        self.optimizer = self.adam(self.q_net.parameters(), lr=cfg.algo.lr)
 
     def checkpoint_components(self):
         return {"q_network": self.actor, "optimizer": self.optimizer, "exploration": self.exploration}
