@@ -14,7 +14,6 @@ import torch
 from torchrl.collectors import Collector
 
 from deeprl.config import policy_acceleration, resolve_device
-from deeprl.envs.course import COURSE_MDPS
 from deeprl.run import WorkerDied
 from deeprl.seeding import seed_everything
 
@@ -160,12 +159,3 @@ class WorkerEnv:
         seed_everything(self.seed + WORKER_SEED_OFFSET + self.index)
         share = self.cfg.env.num_envs // self.cfg.collector.workers
         return self.make_train_env(self.cfg, num_envs=share, seed=self.seed + self.index * share)
-
-
-def course_scorer(cfg):
-    """On a course MDP, the scorer of a greedy policy against value iteration's; None elsewhere."""
-    if cfg.env.name not in COURSE_MDPS:
-        return None
-    from deeprl.tabular.runs import CourseScorer  # it draws with matplotlib: loaded for course MDPs only
-
-    return CourseScorer(cfg)

@@ -9,10 +9,11 @@ from torchrl.data import LazyTensorStorage, ReplayBuffer
 from deeprl.config import resolve_device
 from deeprl.envs import env_checkpoint_components
 from deeprl.evaluation import Evaluator
-from deeprl.loops import collected_batches, compiled_update, course_scorer, make_collector, mean_scalars, new_state, push_weights
+from deeprl.loops import collected_batches, compiled_update, make_collector, mean_scalars, new_state, push_weights
 from deeprl.replay_storage import save_filled_part_only
 from deeprl.run import Run
 from deeprl.session import Session, whole_batches
+from deeprl.tabular.runs import course_scorer
 
 
 def train(agent, run: Run, env, eval_env) -> dict:

@@ -6,14 +6,14 @@ updates -> log, evaluate, checkpoint. REINFORCE, A2C and PPO differ in what they
 from __future__ import annotations
 
 import torch
-from tensordict import TensorDict
 
 from deeprl.config import resolve_device
 from deeprl.envs import env_checkpoint_components
 from deeprl.evaluation import Evaluator
-from deeprl.loops import collected_batches, compiled_update, course_scorer, make_collector, mean_scalars, new_state, push_weights
+from deeprl.loops import collected_batches, compiled_update, make_collector, mean_scalars, new_state, push_weights
 from deeprl.run import Run, WorkerDied
 from deeprl.session import Session
+from deeprl.tabular.runs import course_scorer
 
 
 def train(agent, run: Run, env, eval_env) -> dict:
@@ -54,9 +54,7 @@ def train(agent, run: Run, env, eval_env) -> dict:
             break
     session.close(collector)
 
-    course = {}
-    if scorer is not None:
-        course["action_probabilities"] = policy_picture(run, scorer.mdp, agent.actor, state["frames"], device)
+    course = scorer.policy_view(run, agent.actor, state["frames"], device) if scorer is not None else {}
     return evaluator.finish(state["frames"], stopped_on_solve, **course)
 
 
@@ -89,22 +87,6 @@ def stop_if_actor_not_finite(session: Session, actor, batch, where: str) -> None
     params = actor[0](batch.select("observation").clone())
     if not all(torch.isfinite(params[key]).all() for key in actor[0].out_keys):
         session.stop_diverged(f"actor {', '.join(actor[0].out_keys)} ({where})", float("nan"))
-
-
-@torch.no_grad()
-def policy_picture(run: Run, mdp, actor, frames: int, device) -> dict:
-    """The course view of a policy-gradient agent: pi(a|s) in every state, drawn (``policy.png``
-    and TensorBoard ``figures/policy``) and returned as {state: {action: probability}}."""
-    from deeprl.tabular.report import policy_figure  # matplotlib: loaded for course MDPs only
-
-    S = mdp.num_states
-    obs = TensorDict({"observation": torch.eye(S, device=device)}, batch_size=[S])
-    probs = actor.get_dist(obs).probs.cpu()
-    run.log_figure("policy", policy_figure(mdp, probs, f"{run.cfg.algo.name}: pi(a|s)"), frames)
-    return {
-        str(s): {a: round(float(p), 4) for a, p in zip(mdp.actions, row.tolist())}
-        for s, row, t in zip(mdp.states, probs, mdp.terminal.tolist()) if not t
-    }
 
 
 def explained_variance(data) -> torch.Tensor | None:

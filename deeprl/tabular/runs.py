@@ -17,7 +17,6 @@ from deeprl.evaluation import evaluate_policy
 from deeprl.run import Run
 from deeprl.seeding import seed_everything
 from deeprl.tabular.planning import policy_gap
-from deeprl.tabular.report import utility_table, value_figure
 
 
 class Tables(torch.nn.Module):
@@ -87,6 +86,8 @@ def finish(
         },
         frames,
     )
+    from deeprl.tabular.report import utility_table, value_figure  # matplotlib: loaded where a figure is drawn
+
     run.log_figure("values", value_figure(mdp, U, policy, title), frames)
     print(f"{title} ({mdp.name}, gamma={gamma}):\n{utility_table(mdp, U, policy)}")
     print(
@@ -141,3 +142,27 @@ class CourseScorer:
         if self.on_score is not None:
             self.on_score(run, frames)
         return report
+
+    @torch.no_grad()
+    def policy_view(self, run: Run, actor, frames: int, device) -> dict:
+        """The course view of a policy-gradient agent: pi(a|s) in every state, drawn (``policy.png``
+        and TensorBoard ``figures/policy``) and returned as {"action_probabilities": {state: {action: p}}}."""
+        from tensordict import TensorDict
+
+        from deeprl.tabular.report import policy_figure
+
+        mdp, S = self.mdp, self.mdp.num_states
+        obs = TensorDict({"observation": torch.eye(S, device=device)}, batch_size=[S])
+        probs = actor.get_dist(obs).probs.cpu()
+        run.log_figure("policy", policy_figure(mdp, probs, f"{run.cfg.algo.name}: pi(a|s)"), frames)
+        return {"action_probabilities": {
+            str(s): {a: round(float(p), 4) for a, p in zip(mdp.actions, row.tolist())}
+            for s, row, t in zip(mdp.states, probs, mdp.terminal.tolist()) if not t
+        }}
+
+
+def course_scorer(cfg: DictConfig) -> CourseScorer | None:
+    """On a course MDP, the scorer of a deep agent's greedy policy against value iteration's; None elsewhere."""
+    from deeprl.envs.course import COURSE_MDPS
+
+    return CourseScorer(cfg) if cfg.env.name in COURSE_MDPS else None
