@@ -91,36 +91,44 @@ def _worker_died(what: str, frames: int) -> WorkerDied:
 def push_weights(collector, frames: int) -> None:
     """Send the updated policy to the collector's workers, first checking they are all alive: a
     worker killed mid-run (out of memory, a signal) stops the run with :class:`WorkerDied`."""
-    dead = [f"worker {i} (exit code {p.exitcode})" for i, p in enumerate(getattr(collector, "procs", ()))
-            if p.exitcode is not None]
+    dead = dead_workers(collector)
     if dead:
         collector.shutdown()
-        raise _worker_died(", ".join(dead), frames)
+        raise _worker_died(dead, frames)
     try:
         collector.update_policy_weights_()
     except Exception as err:
-        worker = dead_worker(err)
-        if worker is None:
+        dead = dead_workers(collector) or dead_ray_worker(err)
+        if dead is None:
             raise
-        raise _worker_died(worker, frames) from None
+        raise _worker_died(dead, frames) from None
 
 
-# TorchRL's message when a worker is found dead while a batch is gathered (torchrl._utils._check_for_faulty_process,
-# which has already stopped the other workers), and Gloo's when a Ray worker's weight channel closes under
-# TorchRL's Ray weight scheme: the only signs of either, so they are matched here
-_WORKER_FAILED = re.compile(r"At least one process failed: (worker \d+ \(exit code -?\d+\))")
+def dead_workers(collector) -> str | None:
+    """The collector's worker processes that are gone, read off their exit codes (None: all alive).
+    TorchRL closes the others as it stops them after one died: those are not counted."""
+    dead = []
+    for i, process in enumerate(getattr(collector, "procs", ())):
+        try:
+            code = process.exitcode
+        except ValueError:  # closed: stopped by TorchRL, after another worker died
+            continue
+        if code is not None:
+            dead.append(f"worker {i} (exit code {code})")
+    return ", ".join(dead) or None
+
+
+# Gloo's error when a Ray worker's weight channel closes under TorchRL's Ray weight scheme: by then Ray
+# may have restarted the actor, which answers again, so the error's text is the only sign left
 _PEER_CLOSED = re.compile(r"Connection closed by peer")
 
 
-def dead_worker(err: BaseException) -> str | None:
-    """The worker a collector's error says is dead, or None when the error is of another kind."""
-    failed = _WORKER_FAILED.search(str(err))
-    if failed is not None:
-        return failed.group(1)
+def dead_ray_worker(err: BaseException) -> str | None:
+    """The Ray worker an error says is gone (Ray's own typed report, or Gloo's closed channel), or None."""
     ray = sys.modules.get("ray")  # imported by collector.backend=ray only
     if ray is not None and isinstance(err, ray.exceptions.RayActorError):
         return f"Ray worker ({type(err).__name__})"
-    if isinstance(err, RuntimeError) and _PEER_CLOSED.search(str(err)):
+    if ray is not None and isinstance(err, RuntimeError) and _PEER_CLOSED.search(str(err)):
         return "Ray worker (its weight channel closed)"
     return None
 
@@ -135,10 +143,10 @@ def collected_batches(collector, state: dict):
         except StopIteration:
             return
         except Exception as err:
-            worker = dead_worker(err)
-            if worker is None:
+            dead = dead_workers(collector) or dead_ray_worker(err)
+            if dead is None:
                 raise
-            raise _worker_died(worker, state["frames"]) from None
+            raise _worker_died(dead, state["frames"]) from None
         yield data
 
 
