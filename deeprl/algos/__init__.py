@@ -29,7 +29,7 @@ def contract_gaps(cls: type) -> list[str]:
     if not (isinstance(cls, type) and issubclass(cls, Algorithm)):
         return [f"is not a subclass of {Algorithm.__module__}.Algorithm"]
     gaps = [f"{method}()" for method in sorted(getattr(cls, "__abstractmethods__", ()))]
-    if not isinstance(vars(cls).get("name", getattr(cls, "name", None)), str):
+    if not isinstance(getattr(cls, "name", None), str):
         gaps.append("name (its algo= name, a str)")
     if not dataclasses.is_dataclass(getattr(cls, "Config", None)):
         gaps.append("Config (the dataclass of its algo.* keys)")

@@ -141,10 +141,11 @@ class DeepAlgorithm(Algorithm):
         """A critic's loss per element: the squared error  (y - x)^2  (``l2``) or Huber's
         0.5 (y - x)^2 where |y - x| < 1, |y - x| - 0.5 beyond (``smooth_l1``: a TD error's
         gradient is bounded by 1, so one surprising transition cannot swing the network)."""
-        error = (target - prediction).abs()
+        error = target - prediction
         if kind == "l2":
             return error.square()
-        return (0.5 * error.square()).where(error < 1.0, error - 0.5)
+        size = error.abs()
+        return (0.5 * error.square()).where(size < 1.0, size - 0.5)
 
 
 @dataclass
