@@ -76,14 +76,19 @@ def epochs_of_updates(agent, update, data, session: Session, device) -> tuple[di
             except (ValueError, RuntimeError):
                 stop_if_actor_not_finite(session, agent.actor, flat[chunk], "in the loss")
                 raise
-    return mean_scalars(updates), len(updates)
+    scalars = mean_scalars(updates)
+    # A loss that is not finite because the policy's own outputs are not is named for them (a
+    # categorical over NaN logits gives NaN losses, not an error): one check per batch, not per update.
+    if not all(bool(torch.isfinite(value).all()) for tag, value in scalars.items() if tag.startswith("loss/")):
+        stop_if_actor_not_finite(session, agent.actor, flat, "in the loss")
+    return scalars, len(updates)
 
 
 @torch.no_grad()
 def stop_if_actor_not_finite(session: Session, actor, batch, where: str) -> None:
-    """After an error in ``where``: if the actor's distribution parameters (logits, or loc and
-    scale) on ``batch`` are not finite, the run has diverged (torch's distributions refuse NaN
-    parameters with an error of their own); stop it so."""
+    """After an error or a non-finite loss in ``where``: if the actor's distribution parameters
+    (logits, or loc and scale) on ``batch`` are not finite, the run has diverged (torch's
+    distributions refuse some NaN parameters with an error of their own); stop it so."""
     params = actor[0](batch.select("observation").clone())
     if not all(torch.isfinite(params[key]).all() for key in actor[0].out_keys):
         session.stop_diverged(f"actor {', '.join(actor[0].out_keys)} ({where})", float("nan"))
