@@ -7,18 +7,20 @@ families below. Its ``algo.*`` keys are one dataclass (:attr:`Algorithm.Config`)
 dataclass, and validation reads the same fields. Nothing else is edited to add one.
 
 The loops (``deeprl/loops/``) own everything an algorithm does not decide: the collector, the
-replay buffer, advantages and minibatches, evaluation, checkpoints, TensorBoard, progress,
-signals, divergence and stop-on-solve. An algorithm builds its modules from ``(cfg, env,
-network)`` in ``__init__``, names what its checkpoints hold, gives its evaluation policy, and
-updates its modules from a batch in :meth:`update`.
+replay buffer, minibatches, evaluation, checkpoints, TensorBoard, progress, signals, divergence
+and stop-on-solve. An algorithm builds its modules from ``(cfg, env, network)`` in ``__init__``,
+names what its checkpoints hold, gives its behaviour and evaluation policies, and updates its
+modules from a batch in :meth:`update`; an on-policy one writes only its :meth:`losses`, its
+family building the actor, the critic and the advantages (``deeprl/algos/policy_gradient.py``).
+What a family requires is its abstract methods: registration names any that is missing.
 
 ``update`` is a function of the batch and the modules the object holds: it returns its scalars
 as tensors (no ``.item()``, no counters, no logging), so that ``compile=true`` can hand it to
 ``torch.compile``. The loop averages the scalars over a batch's updates and logs them once.
 
-This module imports neither torch nor TorchRL: the CLI reads the registry and validates a
-config before either is imported (a config error answers in well under a second). Algorithm
-modules import their TorchRL parts inside the methods that build them, for the same reason.
+This module imports neither torch nor TorchRL at its top: the CLI reads the registry and
+validates a config before either is imported (a config error answers in well under a second).
+Algorithm modules import torch and their TorchRL parts inside their methods, for the same reason.
 """
 
 from __future__ import annotations
