@@ -64,7 +64,7 @@ class Evaluator:
                  scorer=None, video: bool = True):
         self.cfg, self.run, self.env, self.policy, self.state, self.device = cfg, run, eval_env, policy, state, device
         self.scorer = scorer  # scorer(run, policy, frames, device) -> {optimal_action_fraction, ...}: logs and returns
-        for key, value in (("eval_seconds", 0.0), ("solve_seconds", None), ("solve_frames", None)):
+        for key, value in (("eval_seconds", 0.0), ("solve_seconds", None), ("solve_frames", None), ("unconfirmed_solves", 0)):
             state.setdefault(key, value)
         interval = cfg.eval.interval_frames
         self.next = (state["frames"] // interval + 1) * interval
@@ -112,7 +112,7 @@ class Evaluator:
         if solved and self.state["solve_frames"] is None and self.scorer is None:
             confirming, _, solved = self._score(frames)
             if not solved:
-                self.state["unconfirmed_solves"] = self.state.get("unconfirmed_solves", 0) + 1
+                self.state["unconfirmed_solves"] += 1
                 print(f"deeprl: an evaluation at {frames} frames reached the solved return ({self.last:.2f}); "
                       f"a second one on fresh episodes did not ({confirming.mean().item():.2f}): training goes on", flush=True)
             self.last = confirming.mean().item()
@@ -131,8 +131,7 @@ class Evaluator:
         if self.scorer is not None:
             print(f"greedy policy: optimal in {100 * course['optimal_action_fraction']:.0f}% of states; "
                   f"return gap to value iteration {course['return_gap']}")
-        timing = {k: self.state.get(k) for k in ("solve_seconds", "solve_frames", "solve_eval_seconds")}
-        timing["unconfirmed_solves"] = self.state.get("unconfirmed_solves", 0)
+        timing = {k: self.state.get(k) for k in ("solve_seconds", "solve_frames", "solve_eval_seconds", "unconfirmed_solves")}
         return self.run.finish(
             frames, returns, solved=solved if self.scorer is not None else None,
             updates=self.state["updates"], episodes=self.state["episodes"], stopped_on_solve=stopped_on_solve,

@@ -119,8 +119,7 @@ class SAC(OffPolicyAlgorithm):
     def update(self, batch) -> dict:
         out = self.losses(batch)
         grad_norm = self.gradient_step(out["loss_actor"] + out["loss_qvalue"] + out["loss_alpha"], self.algo.max_grad_norm)
-        for target, critic in zip(self.target_critics, self.critics):
-            self.polyak(target, critic, self.algo.tau)
+        self.polyak(self.target_critics, self.critics, self.algo.tau)  # both twins: a ModuleList's parameters in order
         return {"loss/actor": out["loss_actor"].detach(), "loss/qvalue": out["loss_qvalue"].detach(),
                 "loss/alpha": out["loss_alpha"].detach(), "train/alpha": out["alpha"], "train/entropy": out["entropy"],
                 "train/grad_norm": grad_norm}

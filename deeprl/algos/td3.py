@@ -131,6 +131,5 @@ class TD3(OffPolicyAlgorithm):
         loss.backward()
         self.actor_optimizer.step()
         self.polyak(self.target_actor, self.actor, self.algo.tau)
-        for target, critic in zip(self.target_critics, self.critics):
-            self.polyak(target, critic, self.algo.tau)
+        self.polyak(self.target_critics, self.critics, self.algo.tau)  # both twins: a ModuleList's parameters in order
         return {"loss/actor": loss.detach()}
