@@ -1,7 +1,10 @@
 """``python -m deeprl.train [key=value ...]``: compose the config -> validate -> train.
 
-A Hydra app. Before Hydra starts, the overrides are composed and validated once here, so a
-bad key or value fails with one line and exit status 2, before any run directory exists.
+The overrides are composed with Hydra's compose API and validated once, so a bad key or value
+fails with one line and exit status 2, before any run directory exists; a single run then trains
+on that composition. Hydra's app runs only for what Hydra alone does, and composes again there:
+a sweep (``-m``, each run composed by its launcher), Hydra's answering flags (``--cfg job``,
+``--help``) and Hydra's own ``hydra.*`` keys other than ``hydra.run.dir``.
 
     python -m deeprl.train algo=dqn env=cartpole seed=1 algo.lr=5e-4
     python -m deeprl.train hydra.run.dir=runs/mine total_frames=20000
@@ -167,6 +170,8 @@ def fail(err: Exception | str, status: int = 2) -> None:
 
 
 def _hydra_app(trust: Trust = Trust()) -> None:
+    """Hydra's app, for what only Hydra does: a sweep and its launchers, Hydra's answering flags
+    (``--cfg``, ``--help``) and its own ``hydra.*`` keys. It composes the config again."""
     import hydra
 
     register_configs(catalogue())  # the dataclass-defined groups' options, before Hydra composes
@@ -174,35 +179,40 @@ def _hydra_app(trust: Trust = Trust()) -> None:
     @hydra.main(config_path=str(CONFIG_DIR), config_name="config", version_base="1.3")
     def app(cfg: DictConfig) -> None:
         from hydra.core.hydra_config import HydraConfig
+        from hydra.types import RunMode
 
-        run_dir = Path(HydraConfig.get().runtime.output_dir)
-        try:
-            _run_job(cfg, run_dir, trust)
-        except Signalled as err:  # no batch to finish: before the loop (torch's imports too), a tabular run, twice
-            _remove_made_dirs(run_dir)  # what Hydra made, while still empty
-            print(f"deeprl: {interrupted_at_once(err, run_dir)}", file=sys.stderr, flush=True)
-            # torch stopped mid-import never quiets its loggers: its exit hook's INFO lines would reach Hydra's log
-            logging.getLogger("torch").setLevel(logging.WARNING)
-            sys.exit(err.status)
+        hc = HydraConfig.get()
+        _run_job(cfg, Path(hc.runtime.output_dir), trust, list(hc.overrides.task),
+                 sweep=hc.mode == RunMode.MULTIRUN, resume_applied=False)
 
     app()
 
 
-def _run_job(cfg: DictConfig, run_dir: Path, trust: Trust) -> None:
-    """One run of Hydra's app (a sweep runs several): train, and end any way but success in one line."""
-    from hydra.core.hydra_config import HydraConfig
-    from hydra.types import RunMode
+def _run_job(cfg: DictConfig, run_dir: Path, trust: Trust, overrides: list[str], sweep: bool,
+             resume_applied: bool) -> None:
+    """One run (a sweep runs several): train, and end any way but success in one line. ``overrides``
+    are the command's own (no ``hydra.*``); ``resume_applied``: ``cfg`` is a resumed run's already."""
+    try:
+        _train_job(cfg, run_dir, trust, overrides, sweep, resume_applied)
+    except Signalled as err:  # no batch to finish: before the loop (torch's imports too), a tabular run, twice
+        _remove_made_dirs(run_dir)  # what this command made, while still empty
+        print(f"deeprl: {interrupted_at_once(err, run_dir)}", file=sys.stderr, flush=True)
+        # torch stopped mid-import never quiets its loggers: its exit hook's INFO lines would reach Hydra's log
+        logging.getLogger("torch").setLevel(logging.WARNING)
+        sys.exit(err.status)
 
+
+def _train_job(cfg: DictConfig, run_dir: Path, trust: Trust, overrides: list[str], sweep: bool,
+               resume_applied: bool) -> None:
     from deeprl.checkpoints import NoSpace
     from deeprl.run import Diverged, Interrupted, WorkerDied
 
-    hc = HydraConfig.get()
     # in a sweep, a run that fails fails alone: its line is printed and counted, the sweep goes on
-    stop = fail if hc.mode != RunMode.MULTIRUN else functools.partial(_record_failure, str(run_dir))
+    stop = functools.partial(_record_failure, str(run_dir)) if sweep else fail
     try:
-        if cfg.resume:
-            cfg = resume_config(cfg.resume, list(hc.overrides.task), cfg, trust)
-        run_training(cfg, run_dir, command=" ".join(["python -m deeprl.train", *hc.overrides.task]), trust=trust)
+        if cfg.resume and not resume_applied:
+            cfg = resume_config(cfg.resume, overrides, cfg, trust)
+        run_training(cfg, run_dir, command=" ".join(["python -m deeprl.train", *overrides]), trust=trust)
         _record(str(run_dir), 0)
     except ConfigError as err:
         _remove_made_dirs(run_dir)  # Hydra made the directory; a refused run leaves nothing behind
@@ -337,18 +347,57 @@ def _main(argv: list[str] | None) -> None:
             overrides, multirun = sweep_points(overrides)[0], False
         if multirun:
             return _sweep(flags, overrides, trust)
-        asked = [value for key, value in map(_split, overrides) if key == "hydra.run.dir"]
-        run_dir = asked[-1] if asked else str(cfg.resume or default_run_dir(cfg))  # resume: the same directory
-        if not asked:
+        if not _needs_hydras_app(flags, overrides):  # the one composition is the run's
+            run_dir = _checked_run_dir(overrides, cfg, resolve=True)
+            task = [o for o in overrides if not _split(o)[0].startswith("hydra.")]
+            return _run_job(cfg, Path(run_dir), trust, task, sweep=False, resume_applied=True)
+        run_dir = _checked_run_dir(overrides, cfg, resolve=False)
+        if f"hydra.run.dir={run_dir}" not in overrides:
             overrides.append(f"hydra.run.dir={run_dir}")
-        if "${" not in run_dir:  # an interpolation is Hydra's to resolve (Run checks what it resolved to)
-            try:
-                check_run_dir(run_dir, cfg.resume)
-            except ConfigError as err:
-                fail(err)
-            _MADE_DIRS[:] = _missing_dirs(Path(run_dir))
     sys.argv = [sys.argv[0], *flags, *overrides]
     _hydra_app(trust)
+
+
+def _needs_hydras_app(flags: list[str], overrides: list[str]) -> bool:
+    """Whether a single run needs Hydra's app: Hydra's flags but ``--run``, and Hydra's keys but a
+    ``hydra.run.dir`` that needs no Hydra resolver."""
+    keys = dict(map(_split, overrides))
+    return (not set(flags) <= {"-r", "--run"} or "${hydra:" in keys.get("hydra.run.dir", "")
+            or any(key.startswith("hydra.") and key != "hydra.run.dir" for key in keys))
+
+
+def _checked_run_dir(overrides: list[str], cfg: DictConfig, resolve: bool) -> str:
+    """The run directory this command asks for (``hydra.run.dir``, else the resumed run's, else
+    :func:`default_run_dir`), resolved if ``resolve`` and checked free; the directories it will
+    make are noted so that a refused run removes them again."""
+    asked = [value for key, value in map(_split, overrides) if key == "hydra.run.dir"]
+    run_dir = asked[-1] if asked else str(cfg.resume or default_run_dir(cfg))  # resume: the same directory
+    try:
+        run_dir = resolved_run_dir(run_dir, cfg) if resolve else run_dir
+        if "${" not in run_dir:  # an interpolation left for Hydra's app (Run checks what it resolved to)
+            check_run_dir(run_dir, cfg.resume)
+    except ConfigError as err:
+        fail(err)
+    if "${" not in run_dir:
+        _MADE_DIRS[:] = _missing_dirs(Path(run_dir))
+    return run_dir
+
+
+def resolved_run_dir(run_dir: str, cfg: DictConfig) -> str:
+    """``hydra.run.dir`` with its interpolations resolved as Hydra's app would: against the run's
+    config, and Hydra's ``${now:...}``."""
+    if "${" not in run_dir:
+        return run_dir
+    from hydra.core.utils import setup_globals
+
+    setup_globals()  # Hydra's resolvers (now), registered as its app registers them
+    holder = OmegaConf.create(OmegaConf.to_container(cfg))
+    with open_dict(holder):
+        holder.hydra = {"run": {"dir": run_dir}}
+    try:
+        return str(holder.hydra.run.dir)
+    except OmegaConfBaseException as err:
+        raise ConfigError(f"hydra.run.dir: cannot resolve {run_dir!r} ({one_line(err)})") from None
 
 
 # The run directory and those of its parents that did not exist before this command (deepest first):

@@ -278,3 +278,20 @@ def test_a_network_that_does_not_fit_is_refused_before_anything_is_written(tmp_p
     assert proc.stderr == ("deeprl: error: network: Q-network output shape: expected [2, 2] (batch, 2 outputs) for "
                            "observations [2, 4], got [2, 4]\n")
     assert not run_dir.exists()  # no config.yaml, train.log, run.lock or .hydra/ of a run that never started
+
+
+def test_a_single_run_composes_its_config_once_and_resolves_its_run_directory(tmp_path, monkeypatch):
+    """One composition per command: the one validated before the run is the one trained (Hydra's app,
+    which would compose again, is for sweeps and Hydra's own flags and keys)."""
+    from deeprl import train
+    from deeprl.config import composition
+
+    compositions = []
+    real = composition.hydra_compose
+    monkeypatch.setattr(composition, "hydra_compose", lambda *a, **k: compositions.append(a) or real(*a, **k))
+    monkeypatch.setattr(train, "_hydra_app", lambda trust: pytest.fail("Hydra's app composed the config again"))
+    monkeypatch.chdir(tmp_path)
+    train.main([*tiny_with("total_frames=128", "algo.warmup_frames=64"), "logger=none",
+                "hydra.run.dir=runs/${algo.name}-${env.name}-s${seed}"])
+    assert len(compositions) == 1
+    assert read_summary(tmp_path / "runs" / "dqn-cartpole-s0")["frames"] >= 128
