@@ -12,7 +12,7 @@ from omegaconf import DictConfig
 from tensordict import TensorDictBase
 from torchrl.envs import EnvBase, ExplorationType, set_exploration_type
 
-from deeprl.envs import ENVS
+from deeprl.envs import frame_function
 from deeprl.run import Run
 
 
@@ -72,7 +72,7 @@ class Evaluator:
             print(f"deeprl: this run first solved at {state['solve_frames']} frames; it trains on to "
                   f"total_frames={cfg.total_frames} (stop-on-solve acts on the first solve only)", flush=True)
         # Videos of an evaluation episode: at the end, and every eval.video_every evaluations.
-        self.frame = ENVS[cfg.env.name].frame_function(cfg.env, eval_env) if cfg.eval.video and video else None
+        self.frame = frame_function(cfg.env, eval_env) if cfg.eval.video and video else None
         self.evaluations = 0
         self.max_steps = int(cfg.env.get("max_episode_steps", 10_000))
         self.last: float | None = None

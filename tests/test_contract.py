@@ -9,12 +9,12 @@ import sys
 from dataclasses import dataclass
 
 import pytest
-from conftest import REPO, TINY, scalars
+from conftest import REPO, TINY, scalars, tiny_with
 
 import deeprl
 from deeprl.algos import algorithms, register, unregister
 from deeprl.algos.contract import OffPolicyAlgorithm, OffPolicyConfig, OnPolicyAlgorithm, OnPolicyConfig
-from deeprl.config import FLOAT, UNIT, ConfigError, key
+from deeprl.config import FLOAT, INT, MAYBE_FLOAT, UNIT, ConfigError, Rule, key
 
 
 @dataclass
@@ -170,6 +170,45 @@ def test_an_on_policy_algorithm_defined_here_trains_through_the_cli(tmp_path, mo
     assert "train/explained_variance" in curves  # the critic the family built is the one that learns
     newest = max((run_dir / "checkpoints").glob("checkpoint-*"))
     assert {"actor", "critic", "optimizer"} <= {p.name.split("-", 1)[1] for p in (newest / "components").iterdir()}
+
+
+@dataclass
+class AcrobotKeys:
+    """Gymnasium's Acrobot-v1: an env added by one module (this file) and its keys, registered once."""
+
+    name: str = key("acrobot", Rule("str"), "the env")
+    num_envs: int = key(2, INT(1), "copies in a SyncVectorEnv")
+    max_episode_steps: int = key(40, INT(1), "truncation")
+    solved_return: float | None = key(None, MAYBE_FLOAT, "none")
+
+
+def build_acrobot(num_envs: int, device: str, max_episode_steps: int):
+    from deeprl.envs import gym_vector
+
+    return gym_vector("Acrobot-v1", num_envs, device, max_episode_steps=max_episode_steps), None
+
+
+def test_an_env_defined_here_is_one_registration_away_from_training(tmp_path, monkeypatch, capsys):
+    """The builder and its keys dataclass, registered with one ``env(...)``: the CLI composes env=acrobot,
+    validation refuses an algorithm whose actions it lacks, make_env builds it from the keys' defaults."""
+    from deeprl.config.envs import ENV_KEYS, ENVS, env
+    from deeprl.envs import make_env
+    from deeprl.train import main, resolve_config
+
+    env("test_contract:build_acrobot", "discrete")(AcrobotKeys)
+    try:
+        assert make_env("acrobot", 3, seed=0).rollout(50).shape == (3, 40)  # the keys' time limit truncates
+        with pytest.raises(ConfigError, match="env: td3 needs continuous actions; acrobot's are discrete"):
+            resolve_config(["algo=td3", "env=acrobot"])
+        run_dir = tmp_path / "run"
+        monkeypatch.chdir(tmp_path)
+        main([*tiny_with("env.num_envs=2"), "env=acrobot", f"hydra.run.dir={run_dir}", "logger=none",
+              "env.max_episode_steps=20"])
+    finally:
+        ENVS.pop("acrobot"), ENV_KEYS.pop("acrobot")
+    assert "deeprl: dqn on acrobot, seed 0, 512 frames" in capsys.readouterr().out
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["env"] == "acrobot" and summary["eval_return_mean"] == -20.0  # never swung up: -1 a step, cut at 20
 
 
 def test_an_algorithm_missing_a_piece_of_the_contract_is_refused_naming_it():

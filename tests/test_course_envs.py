@@ -174,12 +174,26 @@ def test_bad_gridworld_parameters_and_names():
         make_mdp("gridworld", start=(2, 2))
 
 
-def test_the_config_knows_every_env_family_without_importing_the_envs():
-    from deeprl.config import COURSE_ENVS as CONFIG_COURSE_ENVS
-    from deeprl.config import PIXEL_ENVS
-    from deeprl.envs.minatar.games import GAMES
+def test_the_registry_answers_without_torch_and_each_entry_names_what_its_family_builds():
+    import subprocess
+    import sys
 
-    assert sorted(CONFIG_COURSE_ENVS) == COURSE_ENVS and sorted(PIXEL_ENVS) == sorted(GAMES)
+    from deeprl.config import CONFIG_DIR
+    from deeprl.config.envs import ENVS
+    from deeprl.envs.minatar import GridGame
+
+    probe = "import sys, deeprl.config.envs as e; print(len(e.ENVS)); assert 'torch' not in sys.modules"
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True)
+    assert done.returncode == 0 and int(done.stdout) == len(ENVS), done.stderr
+    for name, entry in ENVS.items():
+        built = entry.load()
+        if entry.family == "course":  # an MDP builder with its YAML keys
+            assert entry.keys is None and (CONFIG_DIR / "env" / f"{name}.yaml").is_file() and callable(built), name
+        elif entry.family == "pixel":
+            assert isinstance(built, type) and issubclass(built, GridGame), name
+        else:
+            assert entry.family == "vector" and entry.keys is not None and callable(built), name
+        assert entry.frames is None or callable(entry.load("frames")), name
 
 
 def test_the_config_knows_every_env_s_kind_of_actions():

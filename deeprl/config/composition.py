@@ -19,7 +19,7 @@ from hydra.core.global_hydra import GlobalHydra
 from omegaconf import DictConfig, OmegaConf
 
 from deeprl.config.catalogue import Catalogue
-from deeprl.config.envs import ENV_KEYS, PIXEL_ENVS
+from deeprl.config.envs import ENV_KEYS, env_family
 from deeprl.config.files import CONFIG_DIR, GROUPS
 from deeprl.config.keys import ConfigError, key_defaults
 from deeprl.config.loggers import LOGGER_KEYS
@@ -92,7 +92,7 @@ def default_network(overrides: list[str], catalogue: Catalogue) -> list[str]:
     if "network" in choice:
         return overrides
     env, algo = choice.get("env"), catalogue.found.get(choice.get("algo") or _default_choice("algo"))
-    if env in PIXEL_ENVS and algo is not None and algo.pixel_network is not None:
+    if env_family(env) == "pixel" and algo is not None and algo.pixel_network is not None:
         overrides.append(f"network={algo.pixel_network}")
     if env == "atari":
         overrides.append("network=nature_cnn")

@@ -1,25 +1,75 @@
-"""The envs' keys. The deep-RL envs' keys are dataclasses here (Hydra composes ``env=<name>`` from
-them, ``make_env`` reads their defaults); a course MDP's keys are its ``configs/env/<name>.yaml``,
-typed by their values there, their ranges checked by the MDP's builder with the checks in
-:mod:`deeprl.config.course`, which validation runs too. Here, not beside the env code, because ``deeprl.envs`` imports torch and TorchRL, and a
-config is validated without them."""
+"""The envs deeprl knows, each registered once here beside its keys.
+
+A deep-RL env is its module (under ``deeprl/envs/``) and its keys dataclass here, registered by
+:func:`env` on that dataclass: the builder and video-frame functions by import path, its action
+kind and its family. Hydra composes ``env=<name>`` from the dataclass, ``make_env`` reads its
+defaults and imports its builder, validation reads its actions (``ENV_KEYS``, ``PIXEL_ENVS`` and
+``COURSE_ENVS`` are read off :data:`ENVS`). A course MDP's keys are its
+``configs/env/<name>.yaml``, typed by their values there, their ranges checked by the MDP's
+builder with the checks in :mod:`deeprl.config.course`, which validation runs too; it is
+registered in ``COURSE`` below. Here, not beside the env code, because ``deeprl.envs`` imports
+torch and TorchRL, and a config is validated without them."""
 
 from __future__ import annotations
 
+import importlib
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Callable
 
 from omegaconf import OmegaConf
 
 from deeprl.config.files import CONFIG_DIR
 from deeprl.config.keys import BOOL, CHOICE, FLOAT, INT, MAYBE_FLOAT, UNIT, Rule, key, key_defaults, key_rules
 
-# Env families by name (tests/test_course_envs.py checks them against deeprl.envs' GAMES and COURSE_MDPS).
-PIXEL_ENVS = ("catch", "breakout", "freeway", "space_invaders")
-COURSE_ENVS = ("gridworld", "chain", "five_state", "recycling", "bandit10", "frozenlake", "cliffwalking", "taxi")
 ENV_SHARED_KEYS = ("name", "num_envs", "solved_return")
 
 
+@dataclass(frozen=True)
+class EnvEntry:
+    """What deeprl knows of env ``name`` before building it.
+
+    ``build`` and ``frames`` are ``"module:function"`` paths, imported when the env is built (the
+    config layer imports no torch). By ``family``, ``build`` is:
+
+    - ``"vector"``: ``(num_envs, device, **its keys) -> (TorchRL env, time limit or None)``;
+    - ``"pixel"``: a :class:`~deeprl.envs.minatar.GridGame` (``make_env`` stacks its frames; the
+      algorithm's ``pixel_network`` is the default network);
+    - ``"course"``: the :class:`~deeprl.envs.mdp.TabularMDP` builder (``make_env`` samples it in a
+      ``TabularEnv``; only the course envs take tabular algorithms).
+
+    ``frames``: ``(env config, evaluation env) -> (one copy's observation -> RGB frame) or None``,
+    for evaluation videos (None: no videos)."""
+
+    name: str
+    keys: type | None  # the env.* keys dataclass; None: a course MDP's configs/env/<name>.yaml
+    build: str
+    actions: str = "discrete"  # or "continuous": validation refuses an algorithm that lacks them
+    family: str = "vector"
+    frames: str | None = None
+
+    def load(self, what: str = "build") -> Callable:
+        """The function (or class) ``build`` or ``frames`` names, imported."""
+        module, _, name = getattr(self, what).partition(":")
+        return getattr(importlib.import_module(module), name)
+
+
+ENVS: dict[str, EnvEntry] = {}
+ENV_KEYS: dict[str, type] = {}  # the envs with a keys dataclass (every one but the course MDPs): Hydra's env options
+
+
+def env(build: str, actions: str = "discrete", family: str = "vector", frames: str | None = None):
+    """Register the keys dataclass it decorates as the env its ``name`` key's default names."""
+
+    def register(keys: type) -> type:
+        name = key_defaults(keys)["name"]
+        ENVS[name] = EnvEntry(name, keys, build, actions, family, frames)
+        ENV_KEYS[name] = keys
+        return keys
+
+    return register
+
+
+@env("deeprl.envs.cartpole:build", frames="deeprl.envs.render:cartpole_frames")
 @dataclass
 class CartPoleKeys:
     """CartPole-v1 in torch, batched (deeprl/envs/cartpole.py): Gymnasium's dynamics, all copies in one
@@ -32,6 +82,7 @@ class CartPoleKeys:
     solved_return: float = key(475, FLOAT(), "the mean greedy return that solves CartPole-v1")
 
 
+@env("deeprl.envs:build_cartpole_gym", frames="deeprl.envs.render:cartpole_frames")
 @dataclass
 class CartPoleGymKeys(CartPoleKeys):
     """Gymnasium's CartPole-v1 through a SyncVectorEnv (one Python env per copy): the reference the
@@ -40,6 +91,7 @@ class CartPoleGymKeys(CartPoleKeys):
     name: str = key("cartpole_gym", Rule("str"), "the env")
 
 
+@env("deeprl.envs.pendulum:build", "continuous", frames="deeprl.envs.render:pendulum_frames")
 @dataclass
 class PendulumKeys:
     """Pendulum-v1 in torch, batched (deeprl/envs/pendulum.py): swing the rod up and hold it, a torque
@@ -54,6 +106,7 @@ class PendulumKeys:
     max_torque: float = key(2.0, FLOAT(0.0, low_open=True), "the action bound: torques in [-max_torque, max_torque]")
 
 
+@env("deeprl.envs:build_pendulum_gym", "continuous", frames="deeprl.envs.render:pendulum_frames")
 @dataclass
 class PendulumGymKeys:
     """Gymnasium's Pendulum-v1 through a SyncVectorEnv: the reference the torch pendulum is tested against."""
@@ -76,6 +129,7 @@ class PixelGameKeys:
     frame_stack: int = key(1, INT(1), ">1: the last k frames stacked along channels, [N, k * C, 10, 10]")
 
 
+@env("deeprl.envs.minatar.catch:Catch", family="pixel", frames="deeprl.envs.render:pixel_frames")
 @dataclass
 class CatchKeys(PixelGameKeys):
     """Catch on a 10x10 grid: catch the falling ball, +1 or -1, 9 steps; observations [N, 2, 10, 10]
@@ -87,12 +141,14 @@ class CatchKeys(PixelGameKeys):
     sticky: float = key(0.0, UNIT, "Catch is deterministic given the ball's column; no sticky actions")
 
 
+@env("deeprl.envs.minatar.breakout:Breakout", family="pixel", frames="deeprl.envs.render:pixel_frames")
 @dataclass
 class BreakoutKeys(PixelGameKeys):
     """MinAtar Breakout: observations [N, 4, 10, 10] (paddle, ball, trail, brick), actions
     none/left/right, +1 per brick, terminated when the ball is lost."""
 
 
+@env("deeprl.envs.minatar.freeway:Freeway", family="pixel", frames="deeprl.envs.render:pixel_frames")
 @dataclass
 class FreewayKeys(PixelGameKeys):
     """MinAtar Freeway: observations [N, 7, 10, 10] (chicken, car, five speed trails), actions
@@ -102,6 +158,7 @@ class FreewayKeys(PixelGameKeys):
     max_episode_steps: int = key(3000, INT(1), "truncation; the game itself terminates at 2,500 frames")
 
 
+@env("deeprl.envs.minatar.space_invaders:SpaceInvaders", family="pixel", frames="deeprl.envs.render:pixel_frames")
 @dataclass
 class SpaceInvadersKeys(PixelGameKeys):
     """MinAtar Space Invaders: observations [N, 6, 10, 10] (cannon, alien, alien_left, alien_right,
@@ -111,6 +168,7 @@ class SpaceInvadersKeys(PixelGameKeys):
     name: str = key("space_invaders", Rule("str"), "the game")
 
 
+@env("deeprl.envs:build_atari", frames="deeprl.envs.render:atari_frames")
 @dataclass
 class AtariKeys:
     """Atari 2600 through ale-py (pip install -e ".[atari]"; deeprl/envs/atari.py) or EnvPool (".[envpool]";
@@ -135,6 +193,7 @@ class AtariKeys:
                                       "false: a SerialEnv, one after another in the run's process")
 
 
+@env("deeprl.envs.mujoco:build", "continuous", frames="deeprl.envs.mujoco:frame_function")
 @dataclass
 class MujocoKeys:
     """A Gymnasium MuJoCo task (pip install -e ".[mujoco]"; deeprl/envs/mujoco.py), its copies in a
@@ -150,11 +209,14 @@ class MujocoKeys:
     reward_scale: float = key(1.0, FLOAT(0.0, low_open=True), "the learner's reward is the task's times this")
 
 
-ENV_KEYS: dict[str, type] = {
-    "cartpole": CartPoleKeys, "cartpole_gym": CartPoleGymKeys, "pendulum": PendulumKeys, "pendulum_gym": PendulumGymKeys,
-    "catch": CatchKeys, "breakout": BreakoutKeys,
-    "freeway": FreewayKeys, "space_invaders": SpaceInvadersKeys, "atari": AtariKeys, "mujoco": MujocoKeys,
-}
+# The course's MDPs: env name -> its builder in deeprl/envs/course.py (its keys: configs/env/<name>.yaml).
+COURSE = {"gridworld": "gridworld_4x3", "chain": "chain", "five_state": "five_state", "recycling": "recycling_robot",
+          "bandit10": "bandit", "frozenlake": "frozenlake", "cliffwalking": "cliffwalking", "taxi": "taxi"}
+ENVS.update({name: EnvEntry(name, None, f"deeprl.envs.course:{builder}", family="course") for name, builder in COURSE.items()})
+
+# deeprl's own families, read off the registry
+PIXEL_ENVS = tuple(name for name, e in ENVS.items() if e.family == "pixel")
+COURSE_ENVS = tuple(name for name, e in ENVS.items() if e.family == "course")
 
 
 def env_defaults(name: str) -> dict[str, Any]:
@@ -184,14 +246,13 @@ def env_rules(name: str) -> dict[str, Rule]:
     return rules
 
 
-# The envs whose actions are continuous (a torque; MuJoCo's joints); every other env deeprl ships has
-# discrete actions. Validation refuses an algorithm whose actions an env does not have from this,
-# before anything is built (tests/test_course_envs.py checks it against every env's action spec).
-CONTINUOUS_ENVS = ("pendulum", "pendulum_gym", "mujoco")
+def env_family(name: str) -> str | None:
+    """``"vector"``, ``"pixel"`` or ``"course"`` (:class:`EnvEntry`); None for an env not registered."""
+    return ENVS[name].family if name in ENVS else None
 
 
 def action_kind(name: str) -> str | None:
-    """``"discrete"`` or ``"continuous"``: the actions of env ``name`` (None for an env deeprl does not ship)."""
-    if name in CONTINUOUS_ENVS:
-        return "continuous"
-    return "discrete" if name in ENV_KEYS or name in COURSE_ENVS else None
+    """``"discrete"`` or ``"continuous"``: the actions of env ``name`` (None for an env deeprl does not
+    ship). Validation refuses an algorithm whose actions an env does not have from this, before anything
+    is built (tests/test_course_envs.py checks it against every env's action spec)."""
+    return ENVS[name].actions if name in ENVS else None

@@ -12,11 +12,7 @@ length, truncating at the time limit). The torch envs keep them themselves
 
 from __future__ import annotations
 
-import functools
 import logging
-import sys
-from dataclasses import dataclass
-from typing import Callable
 
 import gymnasium as gym
 import torch
@@ -30,38 +26,16 @@ from torchrl.envs import (
 )
 
 from deeprl.config import ENV_SHARED_KEYS, env_defaults
-from deeprl.envs.cartpole import CartPoleEnv
+from deeprl.config.envs import ENVS
 from deeprl.envs.course import COURSE_MDPS
 from deeprl.envs.mdp import TabularMDP
-from deeprl.envs.minatar.games import GAMES
 from deeprl.envs.minatar.games import register_gym_envs as register_pixel_gym_envs
 from deeprl.envs.mujoco import checkpoint_components as env_checkpoint_components
-from deeprl.envs.mujoco import frame_function as mujoco_frame_function
-from deeprl.envs.mujoco import freeze_observation_statistics, make_mujoco, share_observation_statistics
-from deeprl.envs.pendulum import PendulumEnv
-from deeprl.envs.render import atari_frame, cartpole_frame, pendulum_frame, pixel_frame
+from deeprl.envs.mujoco import freeze_observation_statistics, share_observation_statistics
 from deeprl.envs.tabular_env import TabularEnv, register_gym_envs
 
 # TorchRL's GymWrapper announces at INFO level that CartPole's empty info dict has no specs.
 logging.getLogger("torchrl").setLevel(logging.WARNING)
-
-
-@dataclass(frozen=True)
-class EnvInfo:
-    """What the CLI needs to know about an env name before building it."""
-
-    name: str
-    builder: Callable[..., tuple[EnvBase, int | None]]  # -> (env, time limit make_env's StepCounter applies)
-    description: str
-    frame: Callable | None = None  # one copy's observation -> RGB frame, for evaluation videos
-    # (env config, evaluation env) -> such a function or None: for a simulator that draws its state
-    make_frame: Callable | None = None
-
-    def frame_function(self, env_cfg, eval_env) -> Callable | None:
-        """The evaluation videos' observation -> RGB frame (None: this env has no videos)."""
-        if self.frame is not None or self.make_frame is None:
-            return self.frame
-        return self.make_frame(env_cfg, eval_env)
 
 
 def gym_vector(env_id: str, num_envs: int, device: str, **make_kwargs) -> EnvBase:
@@ -75,62 +49,22 @@ def gym_vector(env_id: str, num_envs: int, device: str, **make_kwargs) -> EnvBas
     return GymWrapper(vec, device=device)
 
 
-# The builders take every parameter without a default: make_env fills them from the env's keys
-# (deeprl.config.env_defaults: the env's dataclass or YAML), the one definition the CLI composes too.
+# The builders (deeprl.config.envs registers each by its path) take every parameter without a default:
+# make_env fills them from the env's keys (deeprl.config.env_defaults: the env's dataclass or YAML), the one
+# definition the CLI composes too.
 
 
-def _cartpole(num_envs: int, device: str, max_episode_steps: int):
-    return CartPoleEnv(num_envs, device, max_steps=max_episode_steps), None
-
-
-def _cartpole_gym(num_envs: int, device: str, max_episode_steps: int):
+def build_cartpole_gym(num_envs: int, device: str, max_episode_steps: int):
     # Gymnasium's TimeLimit truncates; make_env adds no limit of its own.
     return gym_vector("CartPole-v1", num_envs, device, max_episode_steps=max_episode_steps), None
 
 
-def _pendulum(num_envs: int, device: str, max_episode_steps: int, g: float, max_torque: float):
-    return PendulumEnv(num_envs, device, max_steps=max_episode_steps, g=g, max_torque=max_torque), None
-
-
-def _pendulum_gym(num_envs: int, device: str, max_episode_steps: int):
+def build_pendulum_gym(num_envs: int, device: str, max_episode_steps: int):
     # Gymnasium's TimeLimit truncates; GymWrapper reads the float64 rewards as float32, as the torch pendulum's
     return gym_vector("Pendulum-v1", num_envs, device, max_episode_steps=max_episode_steps), None
 
 
-def make_mdp(name: str, **params) -> TabularMDP:
-    """The course MDP behind env ``name``: ``params`` over the env config's defaults."""
-    defaults = {k: v for k, v in env_defaults(name).items() if k != "max_episode_steps"}
-    params = {k: tuple(v) if isinstance(v, list) else v for k, v in {**defaults, **params}.items()}  # YAML lists
-    return COURSE_MDPS[name](**params)
-
-
-def _course(name: str):
-    def build(num_envs: int, device: str, max_episode_steps: int, **params):
-        return TabularEnv(make_mdp(name, **params), num_envs, device, max_steps=max_episode_steps), None
-
-    return build
-
-
-def _pixel(name: str):
-    def build(num_envs: int, device: str, max_episode_steps: int, sticky: float, frame_stack: int):
-        game = GAMES[name](num_envs, device, sticky=sticky, max_steps=max_episode_steps)
-        if frame_stack < 1:
-            raise ValueError(f"frame_stack: expected an integer >= 1, got {frame_stack}")
-        if frame_stack == 1:
-            return game, None
-        # The last k frames along the channel axis: [N, k * C, 10, 10]. Stacking on the env side
-        # puts whole stacks in the replay buffer, so a sampled stack never spans two episodes;
-        # at a reset the stack is the first frame repeated.
-        return TransformedEnv(game, CatFrames(N=frame_stack, dim=-3, in_keys=["observation"])), None
-
-    return build
-
-
-def _mujoco(num_envs: int, device: str, max_episode_steps: int, **params):
-    return make_mujoco(num_envs, device, max_episode_steps=max_episode_steps, **params), None
-
-
-def _atari(num_envs: int, device: str, backend: str, parallel: bool, **params):
+def build_atari(num_envs: int, device: str, backend: str, parallel: bool, **params):
     # ale-py and EnvPool are optional (the atari and envpool extras); each counts the time limit per game
     if backend == "envpool":
         from deeprl.envs.envpool import make_envpool_atari
@@ -141,26 +75,42 @@ def _atari(num_envs: int, device: str, backend: str, parallel: bool, **params):
     return make_atari(num_envs, device, parallel=parallel, **params), None
 
 
-ENVS: dict[str, EnvInfo] = {
-    "cartpole": EnvInfo("cartpole", _cartpole, "CartPole-v1's dynamics in torch, batched (4 floats, 2 actions)",
-                        cartpole_frame),
-    "cartpole_gym": EnvInfo("cartpole_gym", _cartpole_gym, "Gymnasium CartPole-v1 in a SyncVectorEnv", cartpole_frame),
-    **{
-        name: EnvInfo(name, _course(name), (builder.__doc__ or name).strip().splitlines()[0])
-        for name, builder in COURSE_MDPS.items()
-    },
-    **{
-        name: EnvInfo(name, _pixel(name), (sys.modules[game.__module__].__doc__ or name).strip().splitlines()[0],
-                      functools.partial(pixel_frame, channels=len(game.channels)))
-        for name, game in GAMES.items()
-    },
-    "pendulum": EnvInfo("pendulum", _pendulum, "Pendulum-v1's dynamics in torch, batched (3 floats, a torque in [-2, 2])",
-                        pendulum_frame),
-    "pendulum_gym": EnvInfo("pendulum_gym", _pendulum_gym, "Gymnasium Pendulum-v1 in a SyncVectorEnv", pendulum_frame),
-    "mujoco": EnvInfo("mujoco", _mujoco, "A Gymnasium MuJoCo task (env.id: HalfCheetah-v5, ...) in a SyncVectorEnv",
-                      make_frame=mujoco_frame_function),
-    "atari": EnvInfo("atari", _atari, "Atari 2600 through ale-py or EnvPool with the DQN preprocessing (84x84x4)", atari_frame),
-}
+def make_mdp(name: str, **params) -> TabularMDP:
+    """The course MDP behind env ``name``: ``params`` over the env config's defaults."""
+    defaults = {k: v for k, v in env_defaults(name).items() if k != "max_episode_steps"}
+    params = {k: tuple(v) if isinstance(v, list) else v for k, v in {**defaults, **params}.items()}  # YAML lists
+    return COURSE_MDPS[name](**params)
+
+
+def _pixel_game(game: type, num_envs: int, device: str, max_episode_steps: int, sticky: float, frame_stack: int):
+    game = game(num_envs, device, sticky=sticky, max_steps=max_episode_steps)
+    if frame_stack < 1:
+        raise ValueError(f"frame_stack: expected an integer >= 1, got {frame_stack}")
+    if frame_stack == 1:
+        return game
+    # The last k frames along the channel axis: [N, k * C, 10, 10]. Stacking on the env side
+    # puts whole stacks in the replay buffer, so a sampled stack never spans two episodes;
+    # at a reset the stack is the first frame repeated.
+    return TransformedEnv(game, CatFrames(N=frame_stack, dim=-3, in_keys=["observation"]))
+
+
+def _build(name: str, num_envs: int, device: str, params: dict) -> tuple[EnvBase, int | None]:
+    """Env ``name`` as its registry entry (deeprl.config.envs.ENVS) says its family builds it."""
+    entry = ENVS[name]
+    if entry.family == "course":
+        max_episode_steps = params.pop("max_episode_steps")
+        return TabularEnv(make_mdp(name, **params), num_envs, device, max_steps=max_episode_steps), None
+    if entry.family == "pixel":
+        return _pixel_game(entry.load(), num_envs, device, **params), None
+    return entry.load()(num_envs=num_envs, device=device, **params)
+
+
+def frame_function(env_cfg, eval_env: EnvBase):
+    """The evaluation videos' observation -> RGB frame for env ``env_cfg.name`` (None: no videos)."""
+    entry = ENVS[env_cfg.name]
+    return entry.load("frames")(env_cfg, eval_env) if entry.frames is not None else None
+
+
 register_gym_envs()
 register_pixel_gym_envs()
 
@@ -189,7 +139,7 @@ def make_env(
         raise TypeError(f"num_envs: expected an integer >= 1, got {num_envs!r} ({type(num_envs).__name__})")
     if num_envs < 1:
         raise ValueError(f"num_envs: expected an integer >= 1, got {num_envs}")
-    base, time_limit = ENVS[name].builder(num_envs=num_envs, device=str(device), **{**env_defaults(name), **kwargs})
+    base, time_limit = _build(name, num_envs, str(device), {**env_defaults(name), **kwargs})
     env = base if isinstance(base, TransformedEnv) else TransformedEnv(base)
     if "step_count" not in env.observation_spec.keys():  # the torch envs (and mujoco's builder) keep their own books
         env.append_transform(RewardSum())
@@ -204,5 +154,5 @@ def env_kwargs(env_cfg) -> dict:
     return {k: v for k, v in env_cfg.items() if k not in ENV_SHARED_KEYS}
 
 
-__all__ = ["make_env", "make_mdp", "env_names", "env_kwargs", "ENVS", "env_checkpoint_components",
+__all__ = ["make_env", "make_mdp", "env_names", "env_kwargs", "frame_function", "ENVS", "env_checkpoint_components",
            "freeze_observation_statistics", "share_observation_statistics"]

@@ -73,3 +73,8 @@ class CartPoleEnv(EnvBase):
 
     def _set_seed(self, seed: int | None) -> None:
         self.rng.manual_seed(0 if seed is None else int(seed))
+
+
+def build(num_envs: int, device: str, max_episode_steps: int) -> tuple[CartPoleEnv, None]:
+    """env=cartpole (registered in deeprl.config.envs): the env keeps its own time limit."""
+    return CartPoleEnv(num_envs, device, max_steps=max_episode_steps), None

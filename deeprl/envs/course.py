@@ -1,7 +1,7 @@
 """The course's environments as :class:`~deeprl.envs.mdp.TabularMDP` definitions.
 
-Each builder takes the decks' numbers as defaults; ``COURSE_MDPS`` maps the CLI's env names to
-them. Reward convention per env (see :mod:`deeprl.envs.mdp`):
+Each builder takes the decks' numbers as defaults; ``deeprl.config.envs.COURSE`` registers them
+under the CLI's env names (``COURSE_MDPS`` here). Reward convention per env (see :mod:`deeprl.envs.mdp`):
 
 ==============  ============  ==================================================================
 env             convention    source
@@ -25,6 +25,7 @@ from typing import Callable
 import torch
 
 from deeprl.config.course import check_at_least, check_frozenlake, check_gridworld, check_probability, check_recycling, grid_cells
+from deeprl.config.envs import COURSE
 from deeprl.envs.mdp import TabularMDP, tabular_mdp
 
 # Directions in (dx, dy), with (1, 1) the bottom-left cell and y growing upwards.
@@ -254,14 +255,6 @@ def taxi(is_rainy: bool = False, fickle_passenger: bool = False) -> TabularMDP:
     return from_gymnasium("Taxi-v4", "taxi", is_rainy=is_rainy, fickle_passenger=fickle_passenger)
 
 
-# CLI env name -> MDP builder (its keyword arguments are the env config's keys).
-COURSE_MDPS: dict[str, Callable[..., TabularMDP]] = {
-    "gridworld": gridworld_4x3,
-    "chain": chain,
-    "five_state": five_state,
-    "recycling": recycling_robot,
-    "bandit10": bandit,
-    "frozenlake": frozenlake,
-    "cliffwalking": cliffwalking,
-    "taxi": taxi,
-}
+# CLI env name -> MDP builder (its keyword arguments are the env config's keys), as deeprl.config.envs.COURSE
+# registers them.
+COURSE_MDPS: dict[str, Callable[..., TabularMDP]] = {name: globals()[builder] for name, builder in COURSE.items()}

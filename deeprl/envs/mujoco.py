@@ -62,6 +62,11 @@ def make_mujoco(num_envs: int, device: str, id: str, max_episode_steps: int, nor
     return env
 
 
+def build(num_envs: int, device: str, **params) -> tuple[EnvBase, None]:
+    """env=mujoco (registered in deeprl.config.envs): Gymnasium's TimeLimit truncates."""
+    return make_mujoco(num_envs, device, **params), None
+
+
 def _log_mujoco_warning(message: str) -> None:
     if "'settotalmass' is deprecated" not in message:
         logging.getLogger("deeprl.mujoco").warning("MuJoCo: %s", message)

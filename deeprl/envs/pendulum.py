@@ -82,3 +82,8 @@ class PendulumEnv(EnvBase):
 
     def _set_seed(self, seed: int | None) -> None:
         self.rng.manual_seed(0 if seed is None else int(seed))
+
+
+def build(num_envs: int, device: str, max_episode_steps: int, g: float, max_torque: float) -> tuple[PendulumEnv, None]:
+    """env=pendulum (registered in deeprl.config.envs): the env keeps its own time limit."""
+    return PendulumEnv(num_envs, device, max_steps=max_episode_steps, g=g, max_torque=max_torque), None

@@ -6,6 +6,9 @@ nothing but the evaluation rollout (no env-side render state, works for batched 
 
 from __future__ import annotations
 
+import functools
+from typing import Callable
+
 import numpy as np
 import torch
 
@@ -57,4 +60,24 @@ def atari_frame(observation: torch.Tensor, scale: int = 2) -> np.ndarray:
     return np.ascontiguousarray(np.repeat(np.repeat(gray, scale, 0), scale, 1)[..., None].repeat(3, -1))
 
 
-__all__ = ["atari_frame", "cartpole_frame", "pixel_frame"]
+# Each env's video frames as deeprl.config.envs registers them: (env config, evaluation env) -> the frame function.
+
+
+def cartpole_frames(env_cfg, eval_env) -> Callable[[torch.Tensor], np.ndarray]:
+    return cartpole_frame
+
+
+def pendulum_frames(env_cfg, eval_env) -> Callable[[torch.Tensor], np.ndarray]:
+    return pendulum_frame
+
+
+def pixel_frames(env_cfg, eval_env) -> Callable[[torch.Tensor], np.ndarray]:
+    channels = eval_env.observation_spec["observation"].shape[-3] // env_cfg.frame_stack  # one frame's channels
+    return functools.partial(pixel_frame, channels=channels)
+
+
+def atari_frames(env_cfg, eval_env) -> Callable[[torch.Tensor], np.ndarray]:
+    return atari_frame
+
+
+__all__ = ["atari_frame", "cartpole_frame", "pendulum_frame", "pixel_frame"]

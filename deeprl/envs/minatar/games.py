@@ -7,15 +7,12 @@ import numpy as np
 import torch
 from tensordict import TensorDict
 
+from deeprl.config.envs import ENVS
 from deeprl.envs.minatar import SIZE, GridGame, rgb
-from deeprl.envs.minatar.breakout import Breakout
-from deeprl.envs.minatar.catch import Catch
-from deeprl.envs.minatar.freeway import Freeway
-from deeprl.envs.minatar.space_invaders import SpaceInvaders
 
-GAMES: dict[str, type[GridGame]] = {"catch": Catch, "breakout": Breakout, "freeway": Freeway, "space_invaders": SpaceInvaders}
-GYM_IDS = {"catch": "deeprl/Catch-v0", "breakout": "deeprl/Breakout-v0", "freeway": "deeprl/Freeway-v0",
-           "space_invaders": "deeprl/SpaceInvaders-v0"}
+# the pixel games registered in deeprl.config.envs, and each one's Gymnasium id (deeprl/<its class>-v0)
+GAMES: dict[str, type[GridGame]] = {name: e.load() for name, e in ENVS.items() if e.family == "pixel"}
+GYM_IDS = {name: f"deeprl/{game.__name__}-v0" for name, game in GAMES.items()}
 
 
 class GridGameGymEnv(gym.Env):
