@@ -1,7 +1,10 @@
 """Compose a run's config with Hydra from ``configs/`` and the registered dataclasses: the run's
 keys (:mod:`deeprl.config.run_keys`), each algorithm's (``deeprl/algos/``) and the deep envs'
-(:mod:`deeprl.config.envs`) and the loggers' (:mod:`deeprl.config.loggers`) go into Hydra's ConfigStore;
-the YAML groups (course envs, networks, ``tuned/<algo>-<env>``) stay files. Hydra's multi-line errors become one line.
+(:mod:`deeprl.config.envs`) and the loggers' (:mod:`deeprl.config.loggers`) go into Hydra's ConfigStore
+as OmegaConf structured configs, so each value is checked against its field's type as it merges;
+the YAML groups (course envs, networks, ``tuned/<algo>-<env>``) stay files. Hydra's multi-line errors
+become one line, a value of the wrong type the line its key's rule writes (``<key>: expected ..., got ...``);
+ranges and the rules between keys are :mod:`deeprl.config.validation`'s.
 
 The algorithms come in as a :class:`~deeprl.config.catalogue.Catalogue` from the caller (the CLI reads
 the registry): this module imports none, as the rest of ``deeprl.config``.
@@ -9,24 +12,38 @@ the registry): this module imports none, as the rest of ``deeprl.config``.
 
 from __future__ import annotations
 
+import dataclasses
 import re
-from typing import Iterable
+import typing
+from typing import Any, Iterable
 
 from hydra import compose as hydra_compose
 from hydra import initialize_config_dir
 from hydra.core.config_store import ConfigStore
 from hydra.core.global_hydra import GlobalHydra
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import MISSING, DictConfig, OmegaConf
+from omegaconf.errors import ValidationError
 
 from deeprl.config.catalogue import Catalogue
 from deeprl.config.envs import ENV_KEYS, env_family
 from deeprl.config.files import CONFIG_DIR, GROUPS
-from deeprl.config.keys import ConfigError, key_defaults
+from deeprl.config.keys import ConfigError, show_value
 from deeprl.config.loggers import LOGGER_KEYS
 from deeprl.config.run_keys import RunKeys
 
 RUN_KEYS_NODE = "deeprl_run_keys"  # configs/config.yaml's first default
 
+
+
+@dataclasses.dataclass
+class RunNode(RunKeys):
+    """The root the groups compose into: the run's own keys, typed, and one node per group (each
+    group's option brings its own types)."""
+
+    algo: Any = MISSING
+    env: Any = MISSING
+    network: Any = MISSING
+    logger: Any = MISSING
 
 
 def group_options(group: str, catalogue: Catalogue) -> list[str]:
@@ -41,13 +58,21 @@ def register_configs(catalogue: Catalogue) -> None:
     ``algo`` option (its Config's defaults, ``name`` first), every deep env as an ``env`` option and
     every logger as a ``logger`` option."""
     store = ConfigStore.instance()
-    store.store(name=RUN_KEYS_NODE, node=key_defaults(RunKeys))
+    store.store(name=RUN_KEYS_NODE, node=RunNode)
     for name, cls in catalogue.found.items():
-        store.store(group="algo", name=name, node={"name": name, **key_defaults(cls.Config)})
+        store.store(group="algo", name=name, node=named(cls.Config, name))
     for name, cls in ENV_KEYS.items():
-        store.store(group="env", name=name, node=key_defaults(cls))
+        store.store(group="env", name=name, node=cls)
     for name, cls in LOGGER_KEYS.items():
-        store.store(group="logger", name=name, node=key_defaults(cls))
+        store.store(group="logger", name=name, node=cls)
+
+
+def named(keys: type, name: str) -> type:
+    """An algorithm's Config dataclass with its ``name`` key first: the ``algo`` option's node."""
+    hints = typing.get_type_hints(keys)  # the fields' types (their annotations are strings here)
+    fields = [(f.name, hints[f.name], dataclasses.field(default=f.default, default_factory=f.default_factory,
+                                                        metadata=f.metadata)) for f in dataclasses.fields(keys)]
+    return dataclasses.make_dataclass(keys.__name__, [("name", str, dataclasses.field(default=name)), *fields])
 
 
 def _check_group_choices(overrides: Iterable[str], catalogue: Catalogue) -> None:
@@ -132,6 +157,24 @@ def compose(overrides: list[str], catalogue: Catalogue) -> DictConfig:
     except ConfigError:
         raise
     except Exception as err:  # Hydra's override/composition errors are multi-line; keep the gist
-        raise ConfigError(one_line(err)) from None
+        raise ConfigError(_wrong_type(err, overrides, catalogue) or one_line(err)) from None
     finally:
         GlobalHydra.instance().clear()
+
+
+def _wrong_type(err: BaseException, overrides: list[str], catalogue: Catalogue) -> str | None:
+    """A value a structured config's typed field refused as it merged (OmegaConf's ValidationError,
+    inside Hydra's composition error), as the line the key's rule writes; None for any other error."""
+    from deeprl.config.validation import config_rules
+
+    cause = err
+    while cause is not None and not isinstance(cause, ValidationError):
+        cause = cause.__cause__ or cause.__context__
+    if cause is None or not cause.full_key:
+        return None
+    choice = {k.lstrip("+~"): v for k, _, v in (o.partition("=") for o in overrides)}
+    algo = catalogue.found.get(choice.get("algo") or _default_choice("algo"))
+    rules = config_rules(algo, choice.get("env") or _default_choice("env"), choice.get("logger") or _default_choice("logger"))
+    rule = rules.get(cause.full_key)
+    expected = rule.describe() if rule is not None else f"a {cause.ref_type.__name__}"
+    return f"{cause.full_key}: expected {expected}, got {show_value(cause.value)}"

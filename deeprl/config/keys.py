@@ -137,8 +137,14 @@ def error_line(err: BaseException) -> str:
     return f"{type(err).__name__}: {message}" if message else type(err).__name__
 
 
-def show_value(value: Any) -> str:
-    return f"{value!r} ({type(value).__name__})" if isinstance(value, str) else repr(value)
+def show_value(value: Any, rule: Rule | None = None) -> str:
+    """A refused value as the error line shows it. A float key's typed field holds a whole number
+    given as ``-1`` as ``-1.0`` (OmegaConf converts it as it merges): shown as given."""
+    if isinstance(value, str):
+        return f"{value!r} ({type(value).__name__})"
+    if rule is not None and rule.kind in ("float", "float_or_null") and isinstance(value, float) and value.is_integer():
+        return _bound(value)
+    return repr(value)
 
 
 # deeprl's MLP's keys, checked before anything is built (other networks check their own keys when built)

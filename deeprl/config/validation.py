@@ -44,11 +44,17 @@ def _flat(cfg: DictConfig, prefix: str = "") -> dict[str, Any]:
     return out
 
 
+def config_rules(algo, env: Any, logger: Any) -> dict[str, Rule]:
+    """Every key's rule in a run of algorithm class ``algo`` on env ``env`` with logger ``logger``
+    (the network's aside: :data:`~deeprl.config.keys.MLP_RULES`)."""
+    return {**key_rules(RunKeys), **logger_rules(logger), "env.name": Rule("str"), **env_rules(env),
+            "algo.name": CHOICE(algo.name), **key_rules(algo.Config, "algo.")}
+
+
 def validate(cfg: DictConfig, catalogue: Catalogue) -> None:
     """Raise ConfigError on the first bad key, naming the key, the allowed values and the value."""
-    algo, env = algorithm(cfg.algo.get("name"), catalogue), cfg.env.get("name")
-    rules = {**key_rules(RunKeys), **logger_rules(cfg.logger.get("name")), "env.name": Rule("str"),
-             **env_rules(env), "algo.name": CHOICE(algo.name), **key_rules(algo.Config, "algo.")}
+    algo = algorithm(cfg.algo.get("name"), catalogue)
+    rules = config_rules(algo, cfg.env.get("name"), cfg.logger.get("name"))
     values = {k: v for k, v in _flat(cfg).items() if not k.startswith(("network.", "hydra."))}
     for key, value in values.items():
         rule = rules.get(key)
@@ -57,7 +63,7 @@ def validate(cfg: DictConfig, catalogue: Catalogue) -> None:
             known = sorted(k for k in rules if (k.split(".")[0] == group if group else "." not in k))
             raise ConfigError(f"{key}: unknown config key; known keys here: {', '.join(known)}")
         if not rule.ok(value):
-            raise ConfigError(f"{key}: expected {rule.describe()}, got {show_value(value)}")
+            raise ConfigError(f"{key}: expected {rule.describe()}, got {show_value(value, rule)}")
     for key in rules:
         if key not in values:
             raise ConfigError(f"{key}: missing from the config")
@@ -73,7 +79,7 @@ def _check_default_network(cfg: DictConfig) -> None:
         value = OmegaConf.select(cfg, key)
         value = OmegaConf.to_object(value) if OmegaConf.is_config(value) else value
         if not rule.ok(value):
-            raise ConfigError(f"{key}: expected {rule.describe()}, got {show_value(value)}")
+            raise ConfigError(f"{key}: expected {rule.describe()}, got {show_value(value, rule)}")
 
 
 def _check_course_env(cfg: DictConfig) -> None:
