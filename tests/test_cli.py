@@ -295,3 +295,17 @@ def test_a_single_run_composes_its_config_once_and_resolves_its_run_directory(tm
                 "hydra.run.dir=runs/${algo.name}-${env.name}-s${seed}"])
     assert len(compositions) == 1
     assert read_summary(tmp_path / "runs" / "dqn-cartpole-s0")["frames"] >= 128
+
+
+def test_the_composed_config_is_typed_by_the_keys_dataclasses():
+    """The keys' dataclasses compose as OmegaConf structured configs: values convert to their field's
+    type as they merge, and a value the type cannot hold is refused there, in the key's own line."""
+    from omegaconf.errors import ValidationError
+
+    cfg = resolve_config(["algo.lr=1", "algo.double_dqn=off", "algo=dqn", "env=cartpole"])
+    assert isinstance(cfg.algo.lr, float) and cfg.algo.lr == 1.0 and cfg.algo.double_dqn is False
+    for node, key, value in ((cfg.algo, "lr", "fast"), (cfg.eval, "episodes", "x"), (cfg.env, "num_envs", 1.5)):
+        with pytest.raises(ValidationError):
+            setattr(node, key, value)
+    with pytest.raises(ConfigError, match=re.escape("env.max_torque: expected a number > 0, got 'x' (str)")):
+        resolve_config(["algo=sac", "env=pendulum", "env.max_torque=x"])

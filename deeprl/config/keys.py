@@ -1,7 +1,10 @@
 """Config keys: each one defined once, with its default, its allowed values and its doc.
 
-A key is a field of a dataclass made with :func:`key`; its :class:`Rule` says which values are
-allowed and describes them in the one-line error (``<key>: expected ..., got ...``). The
+A key is a field of a dataclass made with :func:`key`: its type annotation, its default, its
+:class:`Rule` and its doc. The dataclasses compose as OmegaConf structured configs
+(:mod:`deeprl.config.composition`), so OmegaConf checks each value's type as it merges; the Rule
+adds what a type cannot say (ranges, choices, "auto or an integer") and describes the allowed
+values in the one-line error (``<key>: expected ..., got ...``), for a wrong type too. The
 dataclasses are next to the code that reads them: an algorithm's in its module, the run's in
 :mod:`deeprl.config.run_keys`, the envs' in :mod:`deeprl.config.envs`.
 """
