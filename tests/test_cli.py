@@ -309,3 +309,15 @@ def test_the_composed_config_is_typed_by_the_keys_dataclasses():
             setattr(node, key, value)
     with pytest.raises(ConfigError, match=re.escape("env.max_torque: expected a number > 0, got 'x' (str)")):
         resolve_config(["algo=sac", "env=pendulum", "env.max_torque=x"])
+
+
+def test_a_run_directory_that_cannot_be_resolved_is_one_line_and_nothing_is_written(tmp_path, monkeypatch, capsys):
+    from deeprl import train
+
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit) as stopped:
+        train.main([*TINY, "hydra.run.dir=runs/${no_such_key}"])
+    assert stopped.value.code == 2
+    err = capsys.readouterr().err
+    assert err.startswith("deeprl: error: hydra.run.dir: cannot resolve 'runs/${no_such_key}'") and err.count("\n") == 1
+    assert list(tmp_path.iterdir()) == []
