@@ -215,7 +215,7 @@ def _train_job(cfg: DictConfig, run_dir: Path, trust: Trust, overrides: list[str
         run_training(cfg, run_dir, command=" ".join(["python -m deeprl.train", *overrides]), trust=trust)
         _record(str(run_dir), 0)
     except ConfigError as err:
-        _remove_made_dirs(run_dir)  # Hydra made the directory; a refused run leaves nothing behind
+        _remove_made_dirs(run_dir)  # the directory made for the run: a refused run leaves nothing behind
         stop(err)
     except Diverged as err:
         stop(err, status=3)

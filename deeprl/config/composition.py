@@ -176,5 +176,5 @@ def _wrong_type(err: BaseException, overrides: list[str], catalogue: Catalogue) 
     algo = catalogue.found.get(choice.get("algo") or _default_choice("algo"))
     rules = config_rules(algo, choice.get("env") or _default_choice("env"), choice.get("logger") or _default_choice("logger"))
     rule = rules.get(cause.full_key)
-    expected = rule.describe() if rule is not None else f"a {cause.ref_type.__name__}"
+    expected = rule.describe() if rule is not None else f"a {getattr(cause.ref_type, '__name__', cause.ref_type)}"
     return f"{cause.full_key}: expected {expected}, got {show_value(cause.value)}"
