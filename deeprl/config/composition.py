@@ -100,6 +100,11 @@ def one_line(err: BaseException) -> str:
     return first
 
 
+def _given(overrides: Iterable[str]) -> dict[str, str]:
+    """``{key: value}`` of command-line style overrides (``+``/``~`` prefixes dropped)."""
+    return {o.split("=", 1)[0].lstrip("+~"): o.split("=", 1)[1] for o in overrides if "=" in o}
+
+
 def _default_choice(group: str) -> str | None:
     """The option ``configs/config.yaml``'s defaults list picks for ``group``."""
     for item in OmegaConf.load(CONFIG_DIR / "config.yaml").defaults:
@@ -113,7 +118,7 @@ def default_network(overrides: list[str], catalogue: Catalogue) -> list[str]:
     ``pixel_network`` (MinAtar's CNN for DQN; the policy-gradient family keeps the MLP, which learns
     faster there: benchmarks/results/minatar-2026-12-14.md), the Nature CNN for Atari, and the MLP (the group default)
     otherwise."""
-    choice = {o.split("=", 1)[0].lstrip("+~"): o.split("=", 1)[1] for o in overrides if "=" in o}
+    choice = _given(overrides)
     if "network" in choice:
         return overrides
     env, algo = choice.get("env"), catalogue.found.get(choice.get("algo") or _default_choice("algo"))
@@ -172,7 +177,7 @@ def _wrong_type(err: BaseException, overrides: list[str], catalogue: Catalogue) 
         cause = cause.__cause__ or cause.__context__
     if cause is None or not cause.full_key:
         return None
-    choice = {k.lstrip("+~"): v for k, _, v in (o.partition("=") for o in overrides)}
+    choice = _given(overrides)
     algo = catalogue.found.get(choice.get("algo") or _default_choice("algo"))
     rules = config_rules(algo, choice.get("env") or _default_choice("env"), choice.get("logger") or _default_choice("logger"))
     rule = rules.get(cause.full_key)
