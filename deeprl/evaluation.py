@@ -24,6 +24,16 @@ def episode_stats(data: TensorDictBase) -> tuple[torch.Tensor, torch.Tensor]:
     return returns, lengths
 
 
+def first_episode_returns(rollout: TensorDictBase) -> tuple[torch.Tensor, torch.Tensor]:
+    """Each copy's return over its first episode in a rollout ``[copies, T]``, and the mask of the
+    steps it took in it ``[copies, T]``: rewards up to and including the copy's first done; a copy
+    that never finished contributes what it collected."""
+    done = rollout["next", "done"].squeeze(-1)
+    reward = rollout["next", "reward"].squeeze(-1)
+    before_first_done = (done.cumsum(-1) - done.long()) == 0
+    return (reward * before_first_done).sum(-1), before_first_done
+
+
 @torch.no_grad()
 def evaluate_policy(env: EnvBase, policy, max_steps: int, first_episode: bool = False):
     """Greedy returns of the first episode of each of ``env``'s batched copies.
@@ -35,12 +45,7 @@ def evaluate_policy(env: EnvBase, policy, max_steps: int, first_episode: bool = 
     """
     with set_exploration_type(ExplorationType.DETERMINISTIC):
         rollout = env.rollout(max_steps, policy, break_when_any_done=False, break_when_all_done=True)
-    done = rollout["next", "done"].squeeze(-1)  # [episodes, T]
-    reward = rollout["next", "reward"].squeeze(-1)
-    # Count rewards up to and including each copy's first done; copies that never finish within
-    # max_steps contribute what they collected.
-    before_first_done = (done.cumsum(-1) - done.long()) == 0
-    returns = (reward * before_first_done).sum(-1)
+    returns, before_first_done = first_episode_returns(rollout)
     if not first_episode:
         return returns
     steps = int(before_first_done[0].sum())

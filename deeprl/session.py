@@ -22,16 +22,17 @@ class Progress:
     """A tqdm bar over frames on a terminal; plain periodic lines otherwise (CI logs). The periodic
     lines also go to ``log`` (the run's ``train.log``) whatever the mode."""
 
-    def __init__(self, mode: str, total: int, initial: int = 0, every_seconds: float = 10.0, log=None):
+    def __init__(self, mode: str, total: int, initial: int = 0, every_seconds: float = 10.0, log=None,
+                 unit: str = "frame"):
         if mode == "auto":
             mode = "bar" if sys.stderr.isatty() else "lines"
-        self.mode, self.total, self.frames, self.log = mode, total, initial, log
+        self.mode, self.total, self.frames, self.log, self.unit = mode, total, initial, log, unit
         self.every, self.last_print = every_seconds, 0.0
         self.bar = None
         if mode == "bar":
             from tqdm import tqdm
 
-            self.bar = tqdm(total=total, initial=initial, unit="frame", unit_scale=True, dynamic_ncols=True)
+            self.bar = tqdm(total=total, initial=initial, unit=unit, unit_scale=True, dynamic_ncols=True)
 
     def update(self, frames: int, **stats: float) -> None:
         shown = {k: (f"{v:.1f}" if isinstance(v, float) else v) for k, v in stats.items() if v is not None}
@@ -41,7 +42,7 @@ class Progress:
         now = time.monotonic()
         if now - self.last_print >= self.every or frames >= self.total:
             self.last_print = now
-            line = f"[{frames}/{self.total} frames] " + " ".join(f"{k}={v}" for k, v in shown.items())
+            line = f"[{frames}/{self.total} {self.unit}s] " + " ".join(f"{k}={v}" for k, v in shown.items())
             if self.mode == "lines":
                 print(line, flush=True)  # with stdout teed to the log, this writes both
             elif self.log is not None:

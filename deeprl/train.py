@@ -88,10 +88,23 @@ def _plain(value):
     return OmegaConf.to_object(value) if OmegaConf.is_config(value) else value
 
 
+def _override_value(override: str):
+    """The value of one ``key=value`` override as Hydra parses it (``resume=null`` is None)."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    return OverridesParser.create().parse_override(override).value()
+
+
 def resolve_config(overrides: list[str], trust: Trust = Trust(), networks_given: bool = False) -> DictConfig:
     """Compose, apply resume, validate. Raises ConfigError with a one-line message."""
-    composed = compose([o for o in overrides if not _split(o)[0].startswith("hydra.")], catalogue())
     given = dict(map(_split, overrides))
+    # a resumed run's command composes with the run's own groups, so that its algo.* and env.* keys exist
+    # (``resume=RUN algo.iterations=70``, not the default algorithm's keys)
+    resume = _override_value(f"resume={given['resume']}") if "resume" in given else None
+    saved = load_run_config(resume, trust_run_code=trust.run_code, networks_given=networks_given) if resume else None
+    groups = [f"{group}={saved[group].name}" for group in ("algo", "env", "logger")
+              if saved is not None and group not in given and OmegaConf.select(saved, f"{group}.name")]
+    composed = compose([*groups, *(o for o in overrides if not _split(o)[0].startswith("hydra."))], catalogue())
     if "resume" in given and not composed.resume:  # resume= (empty, or null) is no run to continue
         raise ConfigError(f"resume: expected a run directory, got {given['resume']!r}")
     cfg = resume_config(composed.resume, overrides, composed, trust, networks_given) if composed.resume else composed
@@ -144,7 +157,7 @@ def run_training(cfg: DictConfig, run_dir: str | Path, network=None, command: st
         if command is not None:
             run.log_file.write(f"command: {command}\n")
         run.log_file.write("config:\n" + OmegaConf.to_yaml(cfg, resolve=True))  # the console gets the header only
-        if algo.family == "tabular":  # seconds long; most have no batch boundary to stop at
+        if algo.own_loop:  # the tabular methods and policy search: seconds long, most with no batch boundary to stop at
             summary = agent.learn(run, env, eval_env)
         else:
             from deeprl.run import StopAtBatchEnd

@@ -321,3 +321,19 @@ def test_a_run_directory_that_cannot_be_resolved_is_one_line_and_nothing_is_writ
     err = capsys.readouterr().err
     assert err.startswith("deeprl: error: hydra.run.dir: cannot resolve 'runs/${no_such_key}'") and err.count("\n") == 1
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_resumed_run_s_algorithm_keys_are_its_own_without_naming_its_groups_again(tmp_path):
+    """``resume=RUN algo.<key>=...`` composes with the run's algorithm and env: the default
+    algorithm (DQN) has no ``algo.clip_epsilon``, and the command line need not say ``algo=ppo``."""
+    from omegaconf import OmegaConf
+
+    run_dir = tmp_path / "ppo-run"
+    run_dir.mkdir()
+    OmegaConf.save(resolve_config(["algo=ppo", "env=pendulum"]), run_dir / "config.yaml")
+    cfg = resolve_config([f"resume={run_dir}", "algo.clip_epsilon=0.1"])
+    assert (cfg.algo.name, cfg.env.name, cfg.algo.clip_epsilon, cfg.resume) == ("ppo", "pendulum", 0.1, str(run_dir))
+    with pytest.raises(ConfigError, match="algo: a resumed run keeps its algo"):
+        resolve_config([f"resume={run_dir}", "algo=dqn"])
+    with pytest.raises(ConfigError, match="resume: expected a run directory, got 'null'"):
+        resolve_config(["resume=null"])

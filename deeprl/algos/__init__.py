@@ -12,15 +12,16 @@ import importlib
 import pkgutil
 from importlib.metadata import entry_points
 
-from deeprl.algos.contract import Algorithm, OffPolicyAlgorithm, OnPolicyAlgorithm, TabularAlgorithm
+from deeprl.algos.contract import Algorithm, OffPolicyAlgorithm, OnPolicyAlgorithm, SearchAlgorithm, TabularAlgorithm
 from deeprl.config import error_line
 
 ENTRY_POINTS = "deeprl.algorithms"  # the entry-point group an installed package declares its algorithms in
 _REGISTERED: dict[str, type[Algorithm]] = {}
 
 
-# the families an algorithm belongs to: the two deep loops (deeprl/loops/) and the tabular methods' own learn
-FAMILIES = tuple(family.family for family in (OffPolicyAlgorithm, OnPolicyAlgorithm, TabularAlgorithm))
+# the families an algorithm belongs to: the two deep loops (deeprl/loops/), and the tabular methods' and policy
+# search's own learn
+FAMILIES = tuple(family.family for family in (OffPolicyAlgorithm, OnPolicyAlgorithm, TabularAlgorithm, SearchAlgorithm))
 
 
 def contract_gaps(cls: type) -> list[str]:
@@ -34,7 +35,8 @@ def contract_gaps(cls: type) -> list[str]:
     if not dataclasses.is_dataclass(getattr(cls, "Config", None)):
         gaps.append("Config (the dataclass of its algo.* keys)")
     if getattr(cls, "family", None) not in FAMILIES:
-        gaps.append(f"family (one of {', '.join(FAMILIES)}: subclass OffPolicyAlgorithm, OnPolicyAlgorithm or TabularAlgorithm)")
+        gaps.append(f"family (one of {', '.join(FAMILIES)}: subclass OffPolicyAlgorithm, OnPolicyAlgorithm, TabularAlgorithm "
+                    "or SearchAlgorithm)")
     return gaps
 
 

@@ -1,6 +1,6 @@
 """The algorithm contract: what an algorithm module provides, and what the loops call.
 
-An algorithm is one class in one module of ``deeprl/algos/``, a subclass of one of the three
+An algorithm is one class in one module of ``deeprl/algos/``, a subclass of one of the four
 families below. Its ``algo.*`` keys are one dataclass (:attr:`Algorithm.Config`), each key a
 :func:`deeprl.config.key` with its default, its allowed values and its doc; the registry
 (``deeprl.algos.algorithms()``) finds the class, Hydra composes ``algo=<name>`` from the
@@ -53,6 +53,7 @@ class Algorithm(ABC):
     family: ClassVar[str]
     pixel_network: ClassVar[str | None] = None
     actions: ClassVar[tuple[str, ...]] = ("discrete", "continuous")  # the action spaces it learns on
+    own_loop: ClassVar[bool] = False  # True: learn(run, env, eval_env) trains it (no collector, no network to compile)
 
     @classmethod
     def check(cls, cfg: DictConfig) -> None:
@@ -356,6 +357,7 @@ class TabularAlgorithm(Algorithm):
     :meth:`learn` runs it in the run directory and returns the summary."""
 
     family = "tabular"
+    own_loop = True
 
     @classmethod
     def make_envs(cls, cfg: DictConfig) -> tuple[Any, Any]:
@@ -368,5 +370,20 @@ class TabularAlgorithm(Algorithm):
         """Train (or plan) in ``run``; returns the summary written to ``summary.json``."""
 
 
-__all__ = ["Algorithm", "DeepAlgorithm", "OffPolicyAlgorithm", "OffPolicyConfig", "OnPolicyAlgorithm", "OnPolicyConfig",
-           "TabularAlgorithm"]
+class SearchAlgorithm(Algorithm):
+    """A method that scores whole policies by running them (policy search: no collector, no replay,
+    no gradient), on any env whose actions it takes: :meth:`learn` runs its search in the run
+    directory and returns the summary. Its envs are the deep agents' (the training env and a
+    separate evaluation env); an algorithm that needs a training env of another size builds it in
+    :meth:`make_train_env`."""
+
+    family = "search"
+    own_loop = True
+
+    @abstractmethod
+    def learn(self, run, env, eval_env) -> dict:
+        """Search in ``run``; returns the summary written to ``summary.json``."""
+
+
+__all__ = ["Algorithm", "DeepAlgorithm", "OffPolicyAlgorithm", "OffPolicyConfig", "OnPolicyAlgorithm",
+           "OnPolicyConfig", "SearchAlgorithm", "TabularAlgorithm"]

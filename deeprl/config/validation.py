@@ -132,8 +132,8 @@ def _check_workers(cfg: DictConfig, a) -> None:
         return
     if cfg.collector.backend == "ray":
         _check_ray(cfg)
-    if a.family == "tabular":
-        raise ConfigError(f"collector.workers: the tabular algo {a.name!r} has no collector; expected 1, got {workers}")
+    if a.own_loop:
+        raise ConfigError(f"collector.workers: the {a.family} algo {a.name!r} has no collector; expected 1, got {workers}")
     if workers > copies or copies % workers:
         raise ConfigError(f"collector.workers: expected a divisor of env.num_envs ({copies}): each worker steps an "
                           f"equal share of the copies, got {workers}")
@@ -150,8 +150,8 @@ def _check_workers(cfg: DictConfig, a) -> None:
 
 def _cross_checks(cfg: DictConfig, catalogue: Catalogue) -> None:
     a, e = algorithm(cfg.algo.name, catalogue), cfg.env
-    if (cfg.compile or cfg.cudagraphs) and a.family == "tabular":
-        raise ConfigError(f"compile: the tabular algo {a.name!r} has no network to compile")
+    if (cfg.compile or cfg.cudagraphs) and a.own_loop:
+        raise ConfigError(f"compile: the {a.family} algo {a.name!r} has no network to compile")
     if a.family == "tabular" and e.name not in COURSE_ENVS:
         raise ConfigError(f"env: {a.name} needs a tabular course env ({', '.join(COURSE_ENVS)}), got {e.name!r}")
     _check_actions(cfg, a, catalogue)

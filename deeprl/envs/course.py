@@ -11,6 +11,7 @@ chain           transition    deck 4.4 Q-learning example: A -> B -> C, +10 on r
 five_state      transition    deck 3 direct evaluation / TD: the A-E cross, exits at A and D
 recycling       transition    deck 3 recycling robot (Sutton & Barto ex. 3.3), continuing
 bandit10        transition    deck 2 10-armed bandit: one state, one pull per episode
+three_policies  transition    Pardo deck's three-policy MDP: 0 -> 1/2 -> 3/4 -> 5, policies score 3, 12, -988
 frozenlake      transition    Gymnasium FrozenLake-v1 from its transition table
 cliffwalking    transition    Gymnasium CliffWalking-v1 from its transition table
 taxi            transition    Gymnasium Taxi-v4 from its transition table
@@ -156,6 +157,27 @@ def five_state(
     terminal = torch.tensor([name == "x" for name in states])
     start = torch.tensor([0.0, 0.5, 0.0, 0.0, 0.5, 0.0], dtype=torch.float64)  # episodes start at B or E
     return tabular_mdp(states, actions, P, R, terminal, start, reward_convention="transition", name="five_state")
+
+
+def three_policies() -> TabularMDP:
+    """The MDP of Bryan Pardo's *Reinforcement Learning*, slides "Policies" and "Comparing Policies".
+
+    From 0, ``up`` goes to 1 (+1) and ``down`` to 2 (+2); from 1, ``up`` goes to 3 (+1) and ``down``
+    to 4 (+1); 2 goes on to 4 (-1000), 3 to 5 (+1) and 4 to 5 (+10), whichever the action; 5 ends
+    the episode. Three policies, as the deck counts them: 0 -> 1 -> 3 -> 5 scores 3, 0 -> 1 -> 4 -> 5
+    scores 12 and 0 -> 2 -> 4 -> 5 scores -988. Greedy on the first reward alone (+2) picks the worst."""
+    UP, DOWN = 0, 1
+    edges = {(0, UP): (1, 1.0), (0, DOWN): (2, 2.0), (1, UP): (3, 1.0), (1, DOWN): (4, 1.0),
+             (2, UP): (4, -1000.0), (2, DOWN): (4, -1000.0), (3, UP): (5, 1.0), (3, DOWN): (5, 1.0),
+             (4, UP): (5, 10.0), (4, DOWN): (5, 10.0)}
+    P = torch.zeros(6, 2, 6, dtype=torch.float64)
+    R = torch.zeros(6, 2, 6, dtype=torch.float64)
+    for (s, a), (to, reward) in edges.items():
+        P[s, a, to], R[s, a, to] = 1.0, reward
+    P[5, :, 5] = 1.0
+    terminal = torch.tensor([s == 5 for s in range(6)])
+    return tabular_mdp(tuple(range(6)), ("up", "down"), P, R, terminal, reward_convention="transition",
+                       name="three_policies")
 
 
 FIVE_STATE_POLICY = {"A": "exit", "B": "east", "C": "east", "D": "exit", "E": "north", "x": "exit"}

@@ -166,6 +166,7 @@ GYM_IDS = {
     "frozenlake": ("deeprl/FrozenLake-v0", 100),
     "cliffwalking": ("deeprl/CliffWalking-v0", 500),
     "taxi": ("deeprl/Taxi-v0", 200),
+    "three_policies": ("deeprl/ThreePolicies-v0", 10),
 }
 
 

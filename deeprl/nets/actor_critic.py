@@ -21,8 +21,9 @@ from deeprl.nets import ACTIVATIONS, OneBatchDim, build_network, role_spec
 from deeprl.nets.continuous import check_finite_actions
 
 
-def _categorical(name: str, action_spec):
-    """The discrete policy's distribution over ``action_spec``'s actions (indices or one-hot)."""
+def categorical(name: str, action_spec):
+    """The discrete policy's distribution over ``action_spec``'s actions (indices or one-hot): ``name`` is
+    ``algo.distribution`` (``auto`` picks the one that fits the spec)."""
     one_hot = not isinstance(action_spec, CategoricalSpec)
     if name == "auto":
         name = "one_hot_categorical" if one_hot else "categorical"
@@ -117,7 +118,7 @@ def _policy_parts(cfg: DictConfig, action_spec, device) -> tuple[int, list[nn.Mo
     distribution class, its keyword arguments), for a discrete or a continuous ``action_spec``."""
     algo = cfg.algo
     if action_spec.domain == "discrete":
-        return action_spec.space.n, [], ["logits"], _categorical(algo.distribution, action_spec), {}
+        return action_spec.space.n, [], ["logits"], categorical(algo.distribution, action_spec), {}
     dist, kwargs = _gaussian(algo.distribution, action_spec, device)
     scale, outputs = _scale_module(algo, action_spec.shape[-1])
     return outputs, [scale], ["loc", "scale"], dist, kwargs
