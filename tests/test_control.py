@@ -84,3 +84,19 @@ def test_bad_method_and_schedule():
         td_control(env, "montecarlo", 10)
     with pytest.raises(ValueError, match=r"alpha: expected a step size in \(0, 1\], got -0.5"):
         td_control(env, "qlearning", 10, alpha=-0.5)
+
+
+def test_softmax_picks_each_action_with_the_decks_probability():
+    """Bryan Pardo's *Reinforcement Learning*: p(A = a | S = s) = exp Q(s, a) / sum_a' exp Q(s, a'),
+    in expected SARSA's target (``action_probabilities``) and in the actions drawn (``select_actions``)."""
+    from deeprl.tabular import action_probabilities, select_actions
+
+    Q = torch.tensor([[1.0, 2.0, 0.0, -1.0]], dtype=torch.float64)
+    by_the_formula = Q.exp() / Q.exp().sum()
+    assert torch.allclose(action_probabilities(Q, "softmax", temperature=1.0), by_the_formula)
+    drawn = select_actions(Q.expand(200_000, -1), torch.zeros(200_000, 4), 1, "softmax", torch.Generator().manual_seed(0))
+    frequencies = torch.bincount(drawn, minlength=4).double() / drawn.numel()
+    assert (frequencies - by_the_formula[0]).abs().max() < 0.005  # 200,000 draws: a binomial's spread is ~0.001
+    # a temperature divides Q: tau = 2 flattens it to exp(Q / 2)
+    flat = (Q / 2).exp() / (Q / 2).exp().sum()
+    assert torch.allclose(action_probabilities(Q, "softmax", temperature=2.0), flat)

@@ -13,7 +13,7 @@ from deeprl.tabular.passive import (
 )
 from deeprl.tabular.td import td0_update
 
-# deck 3, slide 18: the four observed episodes under the policy B east, C east, E north, exits
+# INFOB2KI, slide 18: the four observed episodes under the policy B east, C east, E north, exits
 EPISODES = [
     [("B", "east", -1, "C"), ("C", "east", -1, "D"), ("D", "exit", 10, "x")],
     [("B", "east", -1, "C"), ("C", "east", -1, "D"), ("D", "exit", 10, "x")],
@@ -44,7 +44,7 @@ def test_first_and_every_visit_differ_on_a_revisit():
 
 
 def test_due_gridworld_samples():
-    """Deck 4.3: (1,1) -> (1,2) -> (1,3) -> (2,3) -> (3,3) -> (4,3): samples +0.80 and +0.84."""
+    """*Module 4*, 4.3: (1,1) -> (1,2) -> (1,3) -> (2,3) -> (3,3) -> (4,3): samples +0.80 and +0.84."""
     mdp = make_mdp("gridworld")
     path = [(1, 1), (1, 2), (1, 3), (2, 3), (3, 3), (4, 3)]
     moves = ["up", "up", "right", "right", "right", "up"]
@@ -81,13 +81,19 @@ def test_adp_uses_the_structure_direct_evaluation_ignores():
 
 
 def test_td_learning_example():
-    """Deck 3, slides 22-24: gamma = 1, alpha = 1/2, V(D) = 8 initially.
+    """INFOB2KI, slides 22-24, on the deck's own MDP: -2 a move (``env.step_reward=-2``; the direct-
+    evaluation example's -1 is the env's default), gamma = 1, alpha = 1/2, V(D) = 8 initially.
     B, east, -2, C: V(B) <- -1.  C, east, -2, D: V(C) <- 3."""
-    mdp = five_state()
+    mdp = make_mdp("five_state", step_reward=-2.0)
     V = torch.zeros(mdp.num_states, dtype=torch.float64)
     V[mdp.state_index("D")] = 8.0
     B, C, D = (mdp.state_index(s) for s in "BCD")
-    td0_update(V, B, -2.0, C, alpha=0.5, gamma=1.0)
+    east = mdp.action_index("east")
+    # the experience tuples, read off the env: B east lands in C, C east in D (or slips to A)
+    assert mdp.P[B, east, C] == 1.0 and mdp.P[C, east, D] == 0.75
+    r_bc, r_cd = mdp.R[B, east, C].item(), mdp.R[C, east, D].item()
+    assert (r_bc, r_cd) == (-2.0, -2.0)
+    td0_update(V, B, r_bc, C, alpha=0.5, gamma=1.0)
     assert V[B].item() == -1.0
-    td0_update(V, C, -2.0, D, alpha=0.5, gamma=1.0)
+    td0_update(V, C, r_cd, D, alpha=0.5, gamma=1.0)
     assert (V[B].item(), V[C].item(), V[D].item()) == (-1.0, 3.0, 8.0)

@@ -44,12 +44,30 @@ def test_gridworld_layout_and_names():
 
 
 def test_bellman_backup_for_up_at_3_1():
-    """Q(Up) at (3,1) = R(3,1) + gamma [0.8 U(3,2) + 0.1 U(2,1) + 0.1 U(4,1)] (deck 4.2)."""
+    """Q(Up) at (3,1) = R(3,1) + gamma [0.8 U(3,2) + 0.1 U(2,1) + 0.1 U(4,1)] (*Module 4*, 4.2)."""
     mdp = gridworld_4x3(living_reward=-0.04)
     U = torch.rand(mdp.num_states, dtype=torch.float64, generator=torch.Generator().manual_seed(0))
     u = lambda cell: U[mdp.state_index(cell)].item()  # noqa: E731
     q = mdp.q_backup(U, 0.9)[mdp.state_index((3, 1)), mdp.action_index("up")].item()
     assert q == pytest.approx(-0.04 + 0.9 * (0.8 * u((3, 2)) + 0.1 * u((2, 1)) + 0.1 * u((4, 1))))
+
+
+def test_bellman_backup_at_3_1_on_the_grids_own_numbers():
+    """*Module 4*'s worked backup, with the converged utilities (gamma 0.9, R = -0.04, noise 0.2):
+    Q(Up) = -0.04 + 0.9 [0.8 U(3,2) + 0.1 U(2,1) + 0.1 U(4,1)] = -0.04 + 0.9 [0.8 (0.486) + 0.1 (0.254)
+    + 0.1 (0.130)] = 0.345, which is U(3,1): Up is the best action there. The deck's second line puts
+    U(4,1) = -1 ("slips right -> terminal!"), but its own grid has (4,1) as an ordinary cell and the -1
+    terminal at (4,2); with -1 there the line would give 0.243. Pinned here: the grid's numbers."""
+    mdp = gridworld_4x3(living_reward=-0.04)
+    U, policy = value_iteration(mdp, gamma=0.9, tol=1e-12)
+    u = lambda cell: U[mdp.state_index(cell)].item()  # noqa: E731
+    assert [round(u(c), 3) for c in ((3, 2), (2, 1), (4, 1))] == [0.486, 0.254, 0.130]
+    assert not mdp.terminal[mdp.state_index((4, 1))] and mdp.R[mdp.state_index((4, 2))].item() == -1.0
+    q = mdp.q_backup(U, 0.9)[mdp.state_index((3, 1))]
+    assert round(q[mdp.action_index("up")].item(), 3) == 0.345 == round(u((3, 1)), 3)
+    assert mdp.actions[policy[mdp.state_index((3, 1))]] == "up"
+    with_the_decks_minus_1 = -0.04 + 0.9 * (0.8 * u((3, 2)) + 0.1 * u((2, 1)) + 0.1 * -1.0)
+    assert round(with_the_decks_minus_1, 3) == 0.243
 
 
 def test_value_iteration_first_sweep_is_0_72():

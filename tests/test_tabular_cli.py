@@ -128,3 +128,27 @@ def test_bad_env_value_from_the_cli_is_one_line(tmp_path):
     assert proc.returncode == 2
     assert proc.stderr.strip() == "deeprl: error: env.noise: expected a probability in [0, 1], got 2"
     assert not (tmp_path / "x").exists()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("algo, env, overrides, optimal, gap", [
+    ("policy_iteration", "gridworld", [], 1.0, 0.0),
+    # on-policy, GLIE from (1, 1): the start's route is optimal, states off it may not be
+    # (benchmarks/results/course-2026-12-13.md: 89 / 78 / 100% of states, return gap 0.0046 / 0.0046 / 0)
+    ("sarsa", "gridworld", [], 0.75, 0.01),           # tuned: configs/tuned/sarsa-gridworld.yaml
+    ("expected_sarsa", "gridworld", [], 0.75, 0.01),  # tuned: configs/tuned/expected_sarsa-gridworld.yaml
+    ("linear_q", "gridworld", ["total_frames=20000"], 0.0, None),  # (1, x, y) per action cannot represent pi*
+    ("qlearning", "goal_grid", ["total_frames=20000", "algo.alpha_schedule=constant"], 1.0, 0.0),
+])
+def test_each_tabular_learner_trains_from_the_cli(tmp_path, algo, env, overrides, optimal, gap):
+    run_dir = tmp_path / algo
+    proc = run_cli("deeprl.train", f"algo={algo}", f"env={env}", *overrides, f"hydra.run.dir={run_dir}")
+    assert proc.returncode == 0, proc.stderr
+    assert "greedy policy: optimal in" in proc.stdout
+    summary = read_summary(run_dir)
+    assert summary["algo"] == algo and summary["optimal_action_fraction"] >= optimal
+    assert gap is None or summary["return_gap"] <= gap
+    assert (run_dir / "values.png").is_file() and "figures/values" in _images(run_dir)
+    assert any((run_dir / "checkpoints").iterdir())
+    tags = scalars(run_dir)
+    assert "eval/optimal_action_fraction" in tags and ("plan/policy_changes" in tags or "loss/td" in tags)

@@ -65,3 +65,70 @@ def test_bad_step_size_and_discount():
         td0_update(torch.zeros(2), 0, 0.0, 1, alpha=-0.1, gamma=0.9)
     with pytest.raises(ValueError, match=r"gamma: expected a discount in \[0, 1\], got 2"):
         q_learning_update(torch.zeros(2, 2), 0, 0, 0.0, 1, alpha=0.1, gamma=2)
+
+
+def test_q_update_from_72_to_90():
+    """INFOB2KI, slide 32: gamma = 0.9, alpha = 1, Q(s1, right) = 72; from s2 the actions are worth
+    63, 81 and 100, so the sample is 0 + 0.9 max{63, 81, 100} = 90 and Q(s1, right) becomes 90."""
+    S1, S2, RIGHT = 0, 1, 0
+    Q = torch.tensor([[72.0, 0.0, 0.0], [63.0, 81.0, 100.0]], dtype=torch.float64)
+    delta = q_learning_update(Q, S1, RIGHT, 0.0, S2, alpha=1.0, gamma=0.9)
+    assert delta.item() == pytest.approx(18.0) and Q[S1, RIGHT].item() == pytest.approx(90.0)
+    assert Q[S2].tolist() == [63.0, 81.0, 100.0]
+
+
+def _move(mdp, s: str, a: str) -> tuple[int, int, float, int, bool]:
+    """The experience tuple (s, a, r, s', terminated) of a deterministic move, read off the env's P and R."""
+    si, ai = mdp.state_index(s), mdp.action_index(a)
+    to = int(mdp.P[si, ai].argmax())
+    assert mdp.P[si, ai, to] == 1.0
+    return si, ai, mdp.R[si, ai, to].item(), to, bool(mdp.terminal[to])
+
+
+def test_the_reward_spreads_back_through_the_grid_one_episode_at_a_time():
+    """Bryan Pardo's *Reinforcement Learning*: Q(D, East) = alpha 100 after the first episode,
+    Q(C, North) = alpha^2 gamma 100 after the second, Q(A, East) = alpha^3 gamma^2 100 after the third."""
+    from deeprl.envs import make_mdp
+
+    mdp, alpha, gamma = make_mdp("goal_grid"), 0.5, 0.9
+    Q = torch.zeros(mdp.num_states, mdp.num_actions, dtype=torch.float64)
+    q = lambda s, a: Q[mdp.state_index(s), mdp.action_index(a)].item()  # noqa: E731
+    episodes = [[("D", "east")], [("C", "north"), ("D", "east")], [("A", "east"), ("C", "north"), ("D", "east")]]
+    seen = []
+    for episode in episodes:
+        for s, a in episode:
+            si, ai, r, to, terminated = _move(mdp, s, a)
+            q_learning_update(Q, si, ai, r, to, alpha=alpha, gamma=gamma, terminated=terminated)
+            seen.append((s, a, mdp.states[to], r))
+        if len(seen) == 1:
+            assert q("D", "east") == pytest.approx(alpha * 100)
+        if len(seen) == 2:  # C -> D was updated before D -> G moved again
+            assert q("C", "north") == pytest.approx(alpha**2 * gamma * 100)
+        if len(seen) == 4:
+            assert q("A", "east") == pytest.approx(alpha**3 * gamma**2 * 100)
+    assert seen[0] == ("D", "east", "G", 100.0) and seen[1] == ("C", "north", "D", 0.0)
+
+
+# The grid's asymptotic Q values, gamma = 0.9 (north, south, east, west; off the grid: stay put).
+GOAL_GRID_Q = {
+    "A": (81.0, 72.9, 81.0, 72.9), "C": (90.0, 81.0, 90.0, 72.9), "E": (100.0, 90.0, 90.0, 81.0),
+    "B": (81.0, 72.9, 90.0, 81.0), "D": (90.0, 81.0, 100.0, 81.0),
+}
+
+
+def test_q_learning_reaches_the_grids_asymptotic_q_values():
+    """The deck's last picture: Q-learning from a random behaviour policy (off-policy) converges to the
+    table above, value iteration's Q*; 100 next to the goal, and a factor gamma a step further away."""
+    from deeprl.envs import make_env
+    from deeprl.tabular import Explorer, td_control, value_iteration
+
+    env = make_env("goal_grid", num_envs=64, seed=0)
+    mdp = env.base_env.mdp
+    U, _ = value_iteration(mdp, 0.9)
+    Q_star = mdp.q_backup(U, 0.9)
+    for s, row in GOAL_GRID_Q.items():
+        assert Q_star[mdp.state_index(s)].tolist() == pytest.approx(list(row))
+    state = td_control(env, "qlearning", total_frames=20_000, alpha=1.0, gamma=0.9, seed=0,
+                       explorer=Explorer("epsilon_greedy", "constant", eps_start=1.0))
+    live = ~mdp.terminal
+    assert torch.allclose(state["Q"][live], Q_star[live], atol=1e-9)

@@ -1,4 +1,4 @@
-# The 10-armed bandit (deck 2): one state, one pull per episode, reward ~ N(q*(a), 1).
+# The 10-armed bandit (Bryan Pardo's deck): one state, one pull per episode, reward ~ N(q*(a), 1).
 # algo=bandit plays the testbed (many such bandits); other algos learn this one bandit.
 name: bandit10
 num_envs: 64

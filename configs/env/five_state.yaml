@@ -1,4 +1,4 @@
-# The A-E cross of the direct-evaluation and TD examples (deck 3): exits at A (-10) and D (+10),
+# The A-E cross of the direct-evaluation and TD examples (INFOB2KI deck): exits at A (-10) and D (+10),
 # -1 per move, east from C slips to A with 0.25. Episodes start at B or E. Transition rewards.
 name: five_state
 num_envs: 64

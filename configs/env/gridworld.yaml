@@ -1,4 +1,4 @@
-# The 4x3 gridworld (R&N ch. 17; deck 4.1): wall (2,2), terminals (4,3)=+1 and (4,2)=-1, start
+# The 4x3 gridworld (R&N ch. 17; CSE 478 deck value iteration): wall (2,2), terminals (4,3)=+1 and (4,2)=-1, start
 # (1,1). Rewards R(s) on states ("state" convention: the episode steps into a terminal and exits
 # from it with its reward). Observations: one-hot "observation" and the "state" index.
 name: gridworld

@@ -1,4 +1,4 @@
-# The recycling robot (deck 3; Sutton & Barto ex. 3.3): battery high/low; search, wait, recharge.
+# The recycling robot (INFOB2KI deck; Sutton & Barto ex. 3.3): battery high/low; search, wait, recharge.
 # Continuing (no terminal state): episodes are cut by the time limit. Transition rewards.
 name: recycling
 num_envs: 64

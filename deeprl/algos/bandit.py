@@ -1,4 +1,4 @@
-"""k-armed bandit learners on the testbed (course deck 2; Sutton & Barto ch. 2).
+"""k-armed bandit learners on the testbed (Bryan Pardo's *Reinforcement Learning*; Sutton & Barto ch. 2).
 
 ``algo.runs`` independent bandits (true values q*(a) ~ N(0, 1), or random walks when
 ``algo.stationary`` is false) are played for ``algo.steps`` pulls each, all runs in one tensor

@@ -1,4 +1,4 @@
-"""Passive RL: evaluate a fixed policy from experience with DUE, ADP or TD(0) (course deck 4.3).
+"""Passive RL: evaluate a fixed policy from experience with DUE, ADP or TD(0) (*Module 4: Reinforcement Learning*, 4.3).
 
 The policy (``algo.policy``) is the value-iteration optimum or uniformly random. All env copies
 follow it in one batched rollout; the estimate is updated along the rollout's time axis and,

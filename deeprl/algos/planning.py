@@ -1,4 +1,5 @@
-"""Planning with a known model: value iteration and policy iteration (course deck 4.1).
+"""Planning with a known model: value iteration (*CSE 478 Robot Autonomy: Reinforcement Learning*) and
+policy iteration (*INFOB2KI Artificial Intelligence: Reinforcement learning*).
 
 No experience is collected: the planner reads the MDP (P and R) and computes U* and pi*.
 TensorBoard gets the utility of the start state and the largest change per sweep (value

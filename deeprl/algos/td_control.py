@@ -1,5 +1,5 @@
 """Model-free control from experience: Q-learning, SARSA, expected SARSA and approximate
-(linear) Q-learning on a course MDP (course deck 4.4-4.5).
+(linear) Q-learning on a course MDP (*Module 4: Reinforcement Learning*, 4.4-4.5).
 
 Reads top to bottom: the keys, the table (or weights) and the behaviour policy, the learning loop
 (``deeprl.tabular.control.td_control``, which steps all env copies at once and applies the
@@ -173,7 +173,7 @@ class ExpectedSarsa(TDControl):
 
 
 class LinearQ(TDControl):
-    """Approximate Q-learning with linear features (deck 4.5): Q(s,a) = w . f(s,a),
+    """Approximate Q-learning with linear features (*Module 4: Reinforcement Learning*, 4.5): Q(s,a) = w . f(s,a),
     w <- w + alpha [r + gamma max_a' Q(s',a') - Q(s,a)] f(s,a)."""
 
     name, title = "linear_q", "linear Q-learning"

@@ -6,11 +6,12 @@ under the CLI's env names (``COURSE_MDPS`` here). Reward convention per env (see
 ==============  ============  ==================================================================
 env             convention    source
 ==============  ============  ==================================================================
-gridworld       state         R&N's 4x3 world; deck 4.1 value iteration
-chain           transition    deck 4.4 Q-learning example: A -> B -> C, +10 on reaching C
-five_state      transition    deck 3 direct evaluation / TD: the A-E cross, exits at A and D
-recycling       transition    deck 3 recycling robot (Sutton & Barto ex. 3.3), continuing
-bandit10        transition    deck 2 10-armed bandit: one state, one pull per episode
+gridworld       state         R&N's 4x3 world; CSE 478 Robot Autonomy's value iteration
+chain           transition    Module 4's Q-learning example (4.4): A -> B -> C, +10 on reaching C
+five_state      transition    INFOB2KI's direct evaluation / TD: the A-E cross, exits at A and D
+recycling       transition    INFOB2KI's recycling robot (Sutton & Barto ex. 3.3), continuing
+bandit10        transition    Pardo's 10-armed bandit: one state, one pull per episode
+goal_grid       transition    Pardo deck's Q-learning example: a 3x2 grid, +100 on entering the goal
 three_policies  transition    Pardo deck's three-policy MDP: 0 -> 1/2 -> 3/4 -> 5, policies score 3, 12, -988
 frozenlake      transition    Gymnasium FrozenLake-v1 from its transition table
 cliffwalking    transition    Gymnasium CliffWalking-v1 from its transition table
@@ -118,7 +119,7 @@ def chain(length: int = 3, goal_reward: float = 10.0, step_reward: float = 0.0) 
 def five_state(
     step_reward: float = -1.0, exit_a: float = -10.0, exit_d: float = 10.0, slip_to_a: float = 0.25
 ) -> TabularMDP:
-    """The A-E cross of the direct-evaluation and TD examples (deck 3, slides 18-24)::
+    """The A-E cross of the direct-evaluation and TD examples (*INFOB2KI Artificial Intelligence: Reinforcement learning*, slides 18-24)::
 
             A
         B   C   D
@@ -159,6 +160,37 @@ def five_state(
     return tabular_mdp(states, actions, P, R, terminal, start, reward_convention="transition", name="five_state")
 
 
+def goal_grid(goal_reward: float = 100.0) -> TabularMDP:
+    """The 3x2 grid of Bryan Pardo's Q-learning example (after Mitchell's *Machine Learning*, ch. 13),
+    over which the reward spreads back::
+
+        B  D  G
+        A  C  E
+
+    Deterministic moves north/south/east/west (off the grid: stay put), ``goal_reward`` on entering the
+    goal G (terminal), 0 for every other move; episodes start at A. The deck names three cells by their
+    updates, Q(D, East) = alpha 100, Q(C, North) = alpha^2 gamma 100 and Q(A, East) = alpha^3 gamma^2 100,
+    which puts D west of G, C south of D and A west of C; B and E are named here. Transition rewards."""
+    where = {"A": (1, 1), "C": (2, 1), "E": (3, 1), "B": (1, 2), "D": (2, 2), "G": (3, 2)}
+    states = tuple(where)
+    at = {cell: name for name, cell in where.items()}
+    actions = ("north", "south", "east", "west")
+    step = {"north": (0, 1), "south": (0, -1), "east": (1, 0), "west": (-1, 0)}
+    S, A = len(states), len(actions)
+    P = torch.zeros(S, A, S, dtype=torch.float64)
+    R = torch.zeros(S, A, S, dtype=torch.float64)
+    goal = states.index("G")
+    for s, name in enumerate(states):
+        x, y = where[name]
+        for a, action in enumerate(actions):
+            to = states.index(at.get((x + step[action][0], y + step[action][1]), name)) if s != goal else goal
+            P[s, a, to] = 1.0
+    R[:, :, goal] = goal_reward
+    R[goal] = 0.0
+    terminal = torch.tensor([s == goal for s in range(S)])
+    return tabular_mdp(states, actions, P, R, terminal, reward_convention="transition", name="goal_grid")
+
+
 def three_policies() -> TabularMDP:
     """The MDP of Bryan Pardo's *Reinforcement Learning*, slides "Policies" and "Comparing Policies".
 
@@ -186,7 +218,8 @@ FIVE_STATE_POLICY = {"A": "exit", "B": "east", "C": "east", "D": "exit", "E": "n
 def recycling_robot(
     alpha: float = 0.8, beta: float = 0.4, r_search: float = 2.0, r_wait: float = 1.0, r_rescue: float = -3.0
 ) -> TabularMDP:
-    """The recycling robot (deck 3, slide 13): battery ``high`` or ``low``; search, wait, recharge.
+    """The recycling robot (*INFOB2KI Artificial Intelligence: Reinforcement learning*, slide 13):
+    battery ``high`` or ``low``; search, wait, recharge.
 
     Searching from high stays high with ``alpha`` (else low), earning ``r_search``; searching from
     low stays low with ``beta``, else the battery dies and the robot is rescued (``r_rescue``,

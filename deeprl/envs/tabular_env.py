@@ -167,6 +167,7 @@ GYM_IDS = {
     "cliffwalking": ("deeprl/CliffWalking-v0", 500),
     "taxi": ("deeprl/Taxi-v0", 200),
     "three_policies": ("deeprl/ThreePolicies-v0", 10),
+    "goal_grid": ("deeprl/GoalGrid-v0", 100),
 }
 
 

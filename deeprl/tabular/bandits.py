@@ -1,9 +1,9 @@
-"""k-armed bandits (course deck "The Multi Armed Bandit Problem"; Sutton & Barto ch. 2).
+"""k-armed bandits (Bryan Pardo's *Reinforcement Learning*, "The Multi Armed Bandit Problem"; Sutton & Barto ch. 2).
 
 Every learner here runs many independent bandit problems at once: estimates are ``[runs, k]``
 tensors and one step of all runs is a handful of tensor ops, not a Python loop per run.
 
-Estimate updates (deck): sample average ``Q(a) <- Q(a) + 1/N(a) [R - Q(a)]`` for a stationary
+Estimate updates (Bryan Pardo's *Reinforcement Learning*): sample average ``Q(a) <- Q(a) + 1/N(a) [R - Q(a)]`` for a stationary
 world, constant step size ``Q(a) <- Q(a) + alpha [R - Q(a)] = (1 - alpha) Q(a) + alpha R`` for a
 changing one. Action selection: greedy, epsilon-greedy, softmax (Boltzmann) or UCB; ties are
 broken at random.

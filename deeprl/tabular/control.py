@@ -1,4 +1,4 @@
-"""Active, model-free control on a batched tabular env (course deck 4.4-4.5).
+"""Active, model-free control on a batched tabular env (*Module 4: Reinforcement Learning*, 4.4-4.5).
 
 ``td_control`` runs N env copies of :class:`~deeprl.envs.tabular_env.TabularEnv` (from
 ``make_env``) and after every batched step applies one of

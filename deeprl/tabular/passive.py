@@ -1,4 +1,4 @@
-"""Passive RL: learn U^pi of a fixed policy from experience (course deck 4.3).
+"""Passive RL: learn U^pi of a fixed policy from experience (*Module 4: Reinforcement Learning*, 4.3).
 
 * Direct utility estimation (DUE, "direct evaluation"): the average observed reward-to-go of
   every visit (or only the first visit per episode) of each state. Monte Carlo.

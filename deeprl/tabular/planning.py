@@ -1,4 +1,4 @@
-"""Planning with a known model (course deck "Planning with a known model: value iteration").
+"""Planning with a known model (*CSE 478 Robot Autonomy: Reinforcement Learning*, value iteration; *INFOB2KI*, policy iteration).
 
 Every method works on a :class:`~deeprl.envs.mdp.TabularMDP` through its one Bellman backup
 ``mdp.q_backup(U, gamma)``; utilities are indexed by state, policies are action indices.

@@ -1,4 +1,4 @@
-"""Temporal-difference update rules (course deck 4.3-4.4), batched over transitions.
+"""Temporal-difference update rules (*Module 4: Reinforcement Learning*, 4.3-4.4), batched over transitions.
 
 Each rule takes tensors of transitions (one entry per environment copy) and updates the table
 in place. When k transitions of one call hit the same entry, it moves toward their mean target
