@@ -56,22 +56,20 @@ def horizon_value(mdp, horizon: int, policy=None) -> float:
     fixed = mdp.terminal_values()
     for _ in range(horizon):  # U_h from U_{h-1}: one undiscounted backup per step left
         Q = mdp.q_backup(U, 1.0)
-        U = Q.max(-1).values if policy is None else (policy * Q).sum(-1)
+        U = Q.max(-1).values if policy is None else torch.where(policy > 0, policy * Q, 0.0).sum(-1)  # -inf: not in A(s)
         U = torch.where(mdp.terminal, fixed, U)  # a terminal state's exit step (or none) ends the episode
     return float((mdp.start * U).sum())
 
 
 def course_references(env_keys: dict[str, Any]) -> tuple[float, float]:
     """(random, optimal) for a course MDP built from ``env.*`` keys (name and the builder's keys)."""
-    import torch
 
     from deeprl.envs import make_mdp
 
     params = {k: v for k, v in env_keys.items() if k not in ("name", "num_envs", "solved_return", "max_episode_steps")}
     mdp = make_mdp(env_keys["name"], **params)
     horizon = int(env_keys["max_episode_steps"])
-    uniform = torch.full((mdp.num_states, mdp.num_actions), 1.0 / mdp.num_actions, dtype=mdp.P.dtype)
-    return horizon_value(mdp, horizon, uniform), horizon_value(mdp, horizon)
+    return horizon_value(mdp, horizon, mdp.uniform_policy()), horizon_value(mdp, horizon)
 
 
 def _differing_keys(env: str, env_keys: dict[str, Any]) -> list[str]:

@@ -15,6 +15,7 @@ from deeprl.envs.course import (
     five_state,
     recycling_robot,
 )
+from deeprl.envs.mdp import tabular_mdp
 from deeprl.envs.tabular_env import GYM_IDS, TabularGymEnv
 from deeprl.tabular import policy_evaluation, value_iteration
 
@@ -73,6 +74,31 @@ def test_chain_five_state_and_recycling_definitions():
     search = r.action_index("search")
     assert r.P[low, search, high] == pytest.approx(0.6) and r.R[low, search, high] == -3.0
     assert not r.terminal.any()
+
+
+def test_the_recycling_robot_offers_the_decks_action_sets():
+    """INFOB2KI, slide 13: A(high) = {search, wait}, A(low) = {search, wait, recharge}. No planner,
+    tabular learner or random policy recharges a full battery."""
+    from deeprl.algos.passive import UniformRandom
+    from deeprl.tabular import Explorer, policy_iteration, td_control, value_iteration
+
+    r = recycling_robot()
+    high, low, recharge = r.state_index("high"), r.state_index("low"), r.action_index("recharge")
+    assert r.available.tolist() == [[True, True, False], [True, True, True]]
+    assert r.uniform_policy()[high].tolist() == [0.5, 0.5, 0.0] and r.uniform_policy()[low].tolist() == [1 / 3] * 3
+    U = torch.zeros(2, dtype=torch.float64)
+    assert r.q_backup(U, 0.9)[high, recharge] == -torch.inf  # worth nothing to a max
+    for planned in (value_iteration(r, 0.9)[1], policy_iteration(r, 0.9)[1]):
+        assert planned[high] != recharge
+    env = make_env("recycling", num_envs=32, seed=0)
+    for method in ("qlearning", "expected_sarsa"):
+        state = td_control(env, method, 5_000, gamma=0.9, explorer=Explorer(eps_start=0.5), seed=0)
+        assert state["N"][high, recharge] == 0 and state["N"][low, recharge] > 0
+        assert torch.isfinite(state["Q"][low]).all() and state["Q"][high, recharge] == -torch.inf
+    drawn = UniformRandom(r.uniform_policy(), torch.Generator().manual_seed(0))(torch.zeros(10_000, dtype=torch.long))
+    assert set(drawn.tolist()) == {0, 1}
+    with pytest.raises(ValueError, match="allows no action"):
+        tabular_mdp(["a", "b"], ["x"], [[[0.0, 1.0]], [[0.0, 1.0]]], [0.0, 0.0], allowed=[[False], [True]])
 
 
 def _discounted_returns(rollout, gamma):

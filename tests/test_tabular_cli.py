@@ -152,3 +152,24 @@ def test_each_tabular_learner_trains_from_the_cli(tmp_path, algo, env, overrides
     assert any((run_dir / "checkpoints").iterdir())
     tags = scalars(run_dir)
     assert "eval/optimal_action_fraction" in tags and ("plan/policy_changes" in tags or "loss/td" in tags)
+
+
+def test_the_td_learners_start_from_algo_initial_value():
+    """``algo.initial_value`` is the table the learner starts from (optimism: > 0), in every state's
+    actions A(s); the recycling robot's full battery has no recharge, worth -inf."""
+    import torch
+
+    from deeprl.algos import algorithms
+
+    cfg = resolve_config(["algo=sarsa", "env=gridworld", "algo.initial_value=2.0"])
+    cls = algorithms()["sarsa"]
+    env, _ = cls.make_envs(cfg)
+    assert torch.equal(cls(cfg, env).tables.Q, torch.full_like(cls(cfg, env).tables.Q, 2.0))
+    cfg = resolve_config(["algo=qlearning", "env=recycling", "total_frames=640", "algo.initial_value=1.0"])
+    env, _ = algorithms()["qlearning"].make_envs(cfg)
+    from deeprl.tabular import td_control
+
+    agent = algorithms()["qlearning"](cfg, env)
+    learner = {"Q": agent.tables.Q, "N": agent.tables.N, "frames": 0, "episodes": 0}
+    td_control(env, "qlearning", 640, gamma=0.9, state=learner)
+    assert agent.tables.Q[0, 2] == -torch.inf and agent.tables.N[0, 2] == 0 and torch.isfinite(agent.tables.Q[1]).all()

@@ -71,9 +71,9 @@ class PassiveLearner(TabularAlgorithm):
             _, table = value_iteration(mdp, gamma)
             policy = table_policy(table)
         else:
-            policy = TensorDictModule(UniformRandom(mdp.num_actions, torch.Generator().manual_seed(self.cfg.seed)),
+            table = mdp.uniform_policy()
+            policy = TensorDictModule(UniformRandom(table, torch.Generator().manual_seed(self.cfg.seed)),
                                       in_keys=["state"], out_keys=["action"])
-            table = torch.full((mdp.num_states, mdp.num_actions), 1.0 / mdp.num_actions, dtype=torch.float64)
         return policy, table, policy_evaluation(mdp, table, gamma)
 
     def learn(self, run, env, eval_env) -> dict:
@@ -153,15 +153,16 @@ class PassiveLearner(TabularAlgorithm):
 
 
 class UniformRandom:
-    """The uniformly random policy's actions for a batch of states (a callable for TensorDictModule)."""
+    """The uniformly random policy's actions for a batch of states (a callable for TensorDictModule):
+    ``probabilities [S, A]`` is uniform over each state's actions A(s)."""
 
-    def __init__(self, num_actions: int, generator):
-        self.num_actions, self.generator = num_actions, generator
+    def __init__(self, probabilities, generator):
+        self.probabilities, self.generator = probabilities, generator
 
     def __call__(self, state):
         import torch
 
-        return torch.randint(self.num_actions, state.shape, generator=self.generator)
+        return torch.multinomial(self.probabilities[state.reshape(-1).long()], 1, generator=self.generator).reshape(state.shape)
 
 
 def episode_returns(rollout):

@@ -280,8 +280,10 @@ def distinct_policies(mdp, limit: int) -> list[dict[int, int]]:
 
     S, A = mdp.num_states, mdp.num_actions
     R = mdp.R if mdp.reward_convention == "transition" else mdp.R[:, None, None].expand(S, A, S)
-    choice = [not bool(mdp.terminal[s]) and any(not (torch.equal(mdp.P[s, a], mdp.P[s, 0]) and torch.equal(R[s, a], R[s, 0]))
-                                                for a in range(A)) for s in range(S)]
+    actions = [mdp.available[s].nonzero().squeeze(-1).tolist() for s in range(S)]  # A(s)
+    choice = [not bool(mdp.terminal[s]) and any(
+        not (torch.equal(mdp.P[s, a], mdp.P[s, actions[s][0]]) and torch.equal(R[s, a], R[s, actions[s][0]]))
+        for a in actions[s]) for s in range(S)]
     found: list[dict[int, int]] = []
 
     def grow(policy: dict[int, int]) -> None:
@@ -293,11 +295,11 @@ def distinct_policies(mdp, limit: int) -> list[dict[int, int]]:
                 continue
             seen.add(s)
             if choice[s] and s not in policy:
-                for a in range(A):
+                for a in actions[s]:
                     grow({**policy, s: a})
                 return
             if not mdp.terminal[s]:
-                frontier += (mdp.P[s, policy.get(s, 0)] > 0).nonzero().squeeze(-1).tolist()
+                frontier += (mdp.P[s, policy.get(s, actions[s][0])] > 0).nonzero().squeeze(-1).tolist()
         if len(found) >= limit:
             raise ValueError(f"more than {limit}")
         found.append(dict(sorted(policy.items())))
@@ -358,10 +360,8 @@ class PolicyEnumeration(TabularAlgorithm):
         return table_policy(self.tables.policy)
 
     def table(self, policy: dict[int, int]) -> torch.Tensor:
-        """The policy as an action per state (action 0 where it has no choice or never goes)."""
-        import torch
-
-        actions = torch.zeros(self.mdp.num_states, dtype=torch.long)
+        """The policy as an action per state (the state's first action where it has no choice or never goes)."""
+        actions = self.mdp.available.int().argmax(-1)
         for s, a in policy.items():
             actions[s] = a
         return actions

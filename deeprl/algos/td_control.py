@@ -92,7 +92,8 @@ class TDControl(TabularAlgorithm):
         if self.name == "linear_q":
             self.features = grid_features(mdp.states, A) if cfg.algo.features == "grid" else one_hot_features(S, A)
         # the learner's tables, checkpointed (resume continues them)
-        self.tables = Tables(Q=torch.zeros(S, A, dtype=torch.float64), N=torch.zeros(S, A, dtype=torch.float64),
+        self.tables = Tables(Q=torch.full((S, A), float(cfg.algo.initial_value), dtype=torch.float64),
+                             N=torch.zeros(S, A, dtype=torch.float64),
                              w=torch.zeros(0 if self.features is None else self.features.shape[-1], dtype=torch.float64))
 
     def checkpoint_components(self) -> dict:

@@ -224,8 +224,10 @@ def recycling_robot(
     Searching from high stays high with ``alpha`` (else low), earning ``r_search``; searching from
     low stays low with ``beta``, else the battery dies and the robot is rescued (``r_rescue``,
     back to high). Waiting earns ``r_wait`` and keeps the level; recharging goes to high for 0.
-    A(high) has no recharge in the deck: here recharging a full battery is a no-op worth 0, which
-    waiting always beats. A continuing task: no terminal state, so use gamma < 1 and a time limit.
+    The deck's action sets: A(high) = {search, wait}, A(low) = {search, wait, recharge}. Planners and
+    the tabular learners choose within them; an agent that ignores them (a deep agent reads only the
+    observation) and recharges a full battery stays high, for 0. A continuing task: no terminal
+    state, so use gamma < 1 and a time limit.
     """
     check_recycling(alpha, beta)
     HIGH, LOW = 0, 1
@@ -239,8 +241,9 @@ def recycling_robot(
     P[HIGH, WAIT, HIGH] = P[LOW, WAIT, LOW] = 1.0
     R[:, WAIT, :] = r_wait
     P[HIGH, RECHARGE, HIGH] = P[LOW, RECHARGE, HIGH] = 1.0
+    allowed = torch.tensor([[True, True, False], [True, True, True]])  # A(high): no recharge
     return tabular_mdp(("high", "low"), ("search", "wait", "recharge"), P, R,
-                       reward_convention="transition", name="recycling")
+                       reward_convention="transition", name="recycling", allowed=allowed)
 
 
 def bandit(k: int = 10, means_seed: int = 0, reward_std: float = 1.0, mean_std: float = 1.0) -> TabularMDP:

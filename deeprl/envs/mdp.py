@@ -43,6 +43,7 @@ class TabularMDP:
     reward_convention: str = "state"
     name: str = "mdp"
     reward_std: float = 0.0
+    allowed: torch.Tensor | None = None  # [S, A] bool: the actions A(s) of each state (None: every action everywhere)
 
     def __post_init__(self) -> None:
         S, A = len(self.states), len(self.actions)
@@ -74,10 +75,22 @@ class TabularMDP:
                 f"{self.name}: transition row P[{self.states[s]!r}, {self.actions[a]!r}, :] sums to "
                 f"{sums[s, a].item():.6g}, expected 1"
             )
+        self._check_allowed()
         if self.reward_std < 0:
             raise ValueError(f"{self.name}: reward_std: expected a number >= 0, got {self.reward_std}")
         if abs(self.start.sum().item() - 1) > ROW_SUM_TOLERANCE or (self.start < 0).any():
             raise ValueError(f"{self.name}: start distribution sums to {self.start.sum().item():.6g}, expected 1")
+
+    def _check_allowed(self) -> None:
+        if self.allowed is None:
+            return
+        S, A = self.num_states, self.num_actions
+        if tuple(self.allowed.shape) != (S, A) or self.allowed.dtype != torch.bool:
+            raise ValueError(f"{self.name}: allowed: expected a bool mask of shape {[S, A]}, got "
+                             f"{self.allowed.dtype} of shape {list(self.allowed.shape)}")
+        stuck = ~self.allowed.any(-1) & ~self.terminal
+        if stuck.any():
+            raise ValueError(f"{self.name}: state {self.states[int(stuck.nonzero()[0])]!r} allows no action")
 
     @property
     def num_states(self) -> int:
@@ -105,12 +118,25 @@ class TabularMDP:
             return torch.where(self.terminal, self.R, torch.zeros_like(self.R))
         return torch.zeros(self.num_states, dtype=self.P.dtype)
 
+    @property
+    def available(self) -> torch.Tensor:
+        """``[S, A]`` bool: the actions A(s) each state offers (every action, unless ``allowed`` says otherwise)."""
+        return torch.ones(self.num_states, self.num_actions, dtype=torch.bool) if self.allowed is None else self.allowed
+
+    def uniform_policy(self) -> torch.Tensor:
+        """``[S, A]``: the uniformly random policy over each state's actions A(s)."""
+        allowed = self.available.to(self.P.dtype)
+        return allowed / allowed.sum(-1, keepdim=True).clamp_min(1)
+
     def q_backup(self, U: torch.Tensor, gamma: float) -> torch.Tensor:
-        """One Bellman backup: ``Q[s, a]`` from utilities ``U[s]`` (terminal rows are not meaningful)."""
+        """One Bellman backup: ``Q[s, a]`` from utilities ``U[s]`` (terminal rows are not meaningful).
+        An action outside A(s) is worth -inf: no max takes it, no greedy policy picks it."""
         check_discount(gamma)
         if self.reward_convention == "state":
-            return self.R[:, None] + gamma * self.P @ U
-        return (self.P * (self.R + gamma * U[None, None, :])).sum(-1)
+            Q = self.R[:, None] + gamma * self.P @ U
+        else:
+            Q = (self.P * (self.R + gamma * U[None, None, :])).sum(-1)
+        return Q if self.allowed is None else Q.masked_fill(~self.allowed, -torch.inf)
 
     def expected_reward(self) -> torch.Tensor:
         """``r[s, a]``: the expected immediate reward of taking a in s (for the linear solve)."""
@@ -134,8 +160,10 @@ def tabular_mdp(
     reward_convention: str = "state",
     name: str = "mdp",
     reward_std: float = 0.0,
+    allowed=None,
 ) -> TabularMDP:
-    """Build a :class:`TabularMDP` from array-likes; defaults: no terminals, start in state 0."""
+    """Build a :class:`TabularMDP` from array-likes; defaults: no terminals, start in state 0, every
+    action in every state (``allowed``: an ``[S, A]`` mask of the actions A(s) each state offers)."""
     S = len(states)
     P = torch.as_tensor(P, dtype=torch.float64)
     R = torch.as_tensor(R, dtype=torch.float64)
@@ -144,4 +172,5 @@ def tabular_mdp(
         start = torch.zeros(S, dtype=torch.float64)
         start[0] = 1.0
     start = torch.as_tensor(start, dtype=torch.float64)
-    return TabularMDP(tuple(states), tuple(actions), P, R, terminal, start, reward_convention, name, reward_std)
+    allowed = None if allowed is None else torch.as_tensor(allowed, dtype=torch.bool)
+    return TabularMDP(tuple(states), tuple(actions), P, R, terminal, start, reward_convention, name, reward_std, allowed)

@@ -75,14 +75,15 @@ class Explorer:
         # values there down and keeps it off the optimal route.
         return min(1.0, self.glie_c / episode)
 
-    def act(self, Q_rows, N_rows, frames, episode, gen) -> torch.Tensor:
+    def act(self, Q_rows, N_rows, frames, episode, gen, allowed_rows=None) -> torch.Tensor:
         return select_actions(
             Q_rows, N_rows, frames + 1, self.selection, gen, self.epsilon(frames, episode),
-            self.temperature, optimistic_reward=self.optimistic_reward, min_tries=self.min_tries,
+            self.temperature, optimistic_reward=self.optimistic_reward, min_tries=self.min_tries, allowed=allowed_rows,
         )
 
-    def probabilities(self, Q_rows, frames, episode) -> torch.Tensor:
-        return action_probabilities(Q_rows, self.selection, self.epsilon(frames, episode), self.temperature)
+    def probabilities(self, Q_rows, frames, episode, allowed_rows=None) -> torch.Tensor:
+        return action_probabilities(Q_rows, self.selection, self.epsilon(frames, episode), self.temperature,
+                                    allowed=allowed_rows)
 
 
 def td_control(
@@ -107,10 +108,9 @@ def td_control(
     every batched step with that step's tensordict (``("next", "episode_reward")`` etc.); return
     True to stop early.
     """
-    if method not in METHODS:
-        raise ValueError(f"method: expected one of {', '.join(METHODS)}, got {method!r}")
-    if alpha_schedule not in ALPHA_SCHEDULES:
-        raise ValueError(f"alpha_schedule: expected one of {', '.join(ALPHA_SCHEDULES)}, got {alpha_schedule!r}")
+    for name, value, choices in (("method", method, METHODS), ("alpha_schedule", alpha_schedule, ALPHA_SCHEDULES)):
+        if value not in choices:
+            raise ValueError(f"{name}: expected one of {', '.join(choices)}, got {value!r}")
     explorer = explorer or Explorer()
     mdp = env.base_env.mdp
     S, A = mdp.num_states, mdp.num_actions
@@ -120,15 +120,17 @@ def td_control(
         state = {"Q": torch.full((S, A), float(initial_value), dtype=torch.float64),
                  "N": torch.zeros(S, A, dtype=torch.float64), "frames": 0, "episodes": 0}
     Q, N = state["Q"], state["N"]
+    allowed = mdp.available
+    Q.masked_fill_(~allowed, -torch.inf)  # an action outside A(s) is worth -inf: never taken, never a target's max
     if method == "linear_q":
         features = one_hot_features(S, A) if features is None else features.to(torch.float64)
         state.setdefault("w", torch.zeros(features.shape[-1], dtype=torch.float64))
-        Q.copy_(features @ state["w"])
+        Q.copy_((features @ state["w"]).masked_fill(~allowed, -torch.inf))
 
     td = env.reset()
     s = td["state"]
     episode = lambda: 1.0 + state["episodes"] / n_envs  # noqa: E731 (the episode number k of a copy)
-    a = explorer.act(Q[s], N[s], state["frames"], episode(), gen)
+    a = explorer.act(Q[s], N[s], state["frames"], episode(), gen, allowed[s])
     while state["frames"] < total_frames:
         td["action"] = a
         td, next_root = env.step_and_maybe_reset(td)
@@ -143,25 +145,25 @@ def td_control(
 
         # The action each copy takes next: from the true next state (for SARSA's target), and
         # from the reset state where the episode ended.
-        a_next = explorer.act(Q[s_next], N[s_next], state["frames"], episode(), gen)
+        a_next = explorer.act(Q[s_next], N[s_next], state["frames"], episode(), gen, allowed[s_next])
         if method == "qlearning":
             delta = q_learning_update(Q, s, a, r, s_next, step, gamma, terminated)
         elif method == "sarsa":
             delta = sarsa_update(Q, s, a, r, s_next, a_next, step, gamma, terminated)
         elif method == "expected_sarsa":
-            probs = explorer.probabilities(Q[s_next], state["frames"], episode())
+            probs = explorer.probabilities(Q[s_next], state["frames"], episode(), allowed[s_next])
             delta = expected_sarsa_update(Q, s, a, r, s_next, probs, step, gamma, terminated)
         else:  # linear_q: one gradient step on w for the batch's mean semi-gradient
             target = r + gamma * torch.where(terminated, torch.zeros_like(r), Q[s_next].max(-1).values)
             delta = target - Q[s, a]
             rate = torch.as_tensor(step, dtype=torch.float64).reshape(-1, 1) if alpha_schedule == "visits" else step
             state["w"] += (rate * delta[:, None] * features[s, a]).mean(0)
-            Q.copy_(features @ state["w"])
+            Q.copy_((features @ state["w"]).masked_fill(~allowed, -torch.inf))
         state["last_delta"] = delta
 
         transition, td = td, next_root
         s = td["state"]
-        a = torch.where(done, explorer.act(Q[s], N[s], state["frames"], episode(), gen), a_next)
+        a = torch.where(done, explorer.act(Q[s], N[s], state["frames"], episode(), gen, allowed[s]), a_next)
         if on_step is not None and on_step(state, transition):
             break
     return state

@@ -109,7 +109,7 @@ def policy_iteration(
     """
     check_discount(gamma)
     rows = torch.arange(mdp.num_states)
-    policy = torch.zeros(mdp.num_states, dtype=torch.long) if policy is None else policy.clone()
+    policy = mdp.available.int().argmax(-1) if policy is None else policy.clone()  # each state's first action in A(s)
     for i in range(max_iterations):
         U = policy_evaluation(mdp, policy, gamma)
         Q = mdp.q_backup(U, gamma)

@@ -79,4 +79,5 @@ def expected_sarsa_update(Q, s, a, r, s_next, next_probs, alpha: float, gamma: f
     _check(alpha, gamma)
     s, a, r, s_next, done = _transitions(Q, s, a, r, s_next, terminated)
     probs = torch.as_tensor(next_probs, dtype=Q.dtype).reshape(s.shape[0], Q.shape[1])
-    return _q_update(Q, s, a, r, gamma * (probs * Q[s_next]).sum(-1), alpha, done)
+    # an action outside A(s') has pi = 0 and Q = -inf: it adds nothing
+    return _q_update(Q, s, a, r, gamma * torch.where(probs > 0, probs * Q[s_next], 0.0).sum(-1), alpha, done)
