@@ -119,8 +119,7 @@ def td_control(
     if state is None:
         state = {"Q": torch.full((S, A), float(initial_value), dtype=torch.float64),
                  "N": torch.zeros(S, A, dtype=torch.float64), "frames": 0, "episodes": 0}
-    Q, N = state["Q"], state["N"]
-    allowed = mdp.available
+    Q, N, allowed = state["Q"], state["N"], mdp.available
     Q.masked_fill_(~allowed, -torch.inf)  # an action outside A(s) is worth -inf: never taken, never a target's max
     if method == "linear_q":
         features = one_hot_features(S, A) if features is None else features.to(torch.float64)
