@@ -1,0 +1,177 @@
+"""Active ADP: learn the model from experience, plan on it, and explore (*Module 4: Reinforcement
+Learning*, 4.3-4.4; R&N's active ADP agent with an exploration function).
+
+The agent knows the states and each state's actions, not P or R. It learns both from counts. The
+estimates are P^(s' | s, a) = N(s, a, s') / N(s, a) and R^(s, a, s'), the mean reward seen on that
+transition. Every ``algo.plan_every`` frames it plans on them, with optimism in the face of uncertainty:
+
+    U+(s)    = max_a Q+(s, a)
+    Q+(s, a) = R+                                                if N(s, a) < N_e
+             = sum_s' P^(s' | s, a) [R^(s, a, s') + gamma U+(s')]  otherwise
+
+R+ is ``algo.optimistic_value``. Left null, it is the largest reward seen so far, as if paid on every
+step: r_max / (1 - gamma), or r_max times the episode's steps when gamma = 1. N_e is
+``algo.min_tries``. Then it acts greedily on Q+, which tries every action N_e times before judging it.
+The same plan without the optimism (an untried action leads nowhere and is worth 0) is the greedy
+policy that evaluation runs. Terminations are counted into an absorbing END state
+(``deeprl.tabular.passive.ModelEstimate``, the passive ADP's model).
+
+All env copies act at once and every transition is counted. TensorBoard: ``train/episode_return``,
+``train/untried_fraction`` (actions of A(s) tried fewer than N_e times), ``plan/start_value`` (the
+greedy plan's value of the start) and ``plan/sweeps``, and the course scores ``eval/optimal_action_fraction``
+and ``eval/return_gap``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+from deeprl.algos.contract import TabularAlgorithm
+from deeprl.config import FLOAT, INT, UNIT, Rule, key
+
+if TYPE_CHECKING:
+    import torch
+    from omegaconf import DictConfig
+
+
+def plan(model, allowed: torch.Tensor, gamma: float, optimistic: float | None = None, min_tries: int = 0,
+         tol: float = 1e-8, max_sweeps: int = 1000) -> tuple[torch.Tensor, int]:
+    """Value iteration on the learned model: ``(Q [S, A], sweeps)``.
+
+    With ``optimistic`` (R+), an action tried fewer than ``min_tries`` times is worth R+ (the
+    exploration function f(u, n)); without, the model's own estimate, where an untried action leads to
+    END, worth 0. An action outside A(s) (``allowed`` False) is worth -inf. Stops when the largest change
+    is below ``tol``, or after ``max_sweeps`` (an optimistic plan with gamma = 1 may never settle)."""
+    import torch
+
+    S = model.S
+    estimate = model.mdp(range(S), [str(a) for a in range(model.A)])  # the true states, and END (index S)
+    untried = model.counts.sum(-1) < min_tries  # [S, A]
+    U = torch.zeros(S + 1, dtype=model.counts.dtype)
+    for sweep in range(1, max_sweeps + 1):
+        Q = estimate.q_backup(U, gamma)[:S]
+        if optimistic is not None:
+            Q = torch.where(untried, torch.full_like(Q, optimistic), Q)
+        Q = Q.masked_fill(~allowed, -torch.inf)
+        new = torch.cat([Q.max(-1).values, U.new_zeros(1)])  # END is worth 0
+        change = (new - U).abs().max().item()
+        U = new
+        if change < tol:
+            break
+    return Q, sweep
+
+
+@dataclass
+class ActiveADPConfig:
+    gamma: float = key(0.9, UNIT, "discount")
+    min_tries: int = key(5, INT(1), "N_e: an action tried fewer times is worth R+ to the plan that picks actions")
+    optimistic_value: float | None = key(None, Rule("float_or_null"),
+                                         "R+; null: the largest reward seen, paid every step (r_max / (1 - gamma))")
+    plan_every: int = key(1024, INT(1), "K: frames between plans (rounded up to whole batched steps)")
+    tol: float = key(1e-8, FLOAT(0.0, low_open=True), "each plan's value iteration stops below this change")
+    max_sweeps: int = key(1000, INT(1), "sweeps per plan at most")
+    log_interval_frames: int = key(5000, INT(1), "frames between TensorBoard points")
+
+
+class ActiveADP(TabularAlgorithm):
+    name, title = "active_adp", "active ADP"
+    Config = ActiveADPConfig
+
+    def __init__(self, cfg: DictConfig, env, network=None):
+        import torch
+
+        from deeprl.tabular.passive import ModelEstimate
+        from deeprl.tabular.runs import Tables, run_mdp
+
+        super().__init__(cfg, env, network)
+        self.mdp = mdp = run_mdp(cfg)
+        S, A = mdp.num_states, mdp.num_actions
+        self.model = ModelEstimate(S, A)
+        # what a checkpoint holds: the counts, the rewards seen, and the last plans
+        self.tables = Tables(counts=self.model.counts, reward_sums=self.model.reward_sums,
+                             Q=torch.zeros(S, A, dtype=torch.float64), Q_plus=torch.zeros(S, A, dtype=torch.float64),
+                             r_max=torch.zeros((), dtype=torch.float64))
+        self.model.counts, self.model.reward_sums = self.tables.counts, self.tables.reward_sums  # one storage
+
+    def checkpoint_components(self) -> dict:
+        return {"tables": self.tables}
+
+    def eval_policy(self):
+        from deeprl.tabular.runs import table_policy
+
+        return table_policy(self.tables.Q)
+
+    def optimistic_value(self) -> float:
+        """R+: the key, or the largest reward seen as if paid on every step."""
+        algo = self.cfg.algo
+        if algo.optimistic_value is not None:
+            return float(algo.optimistic_value)
+        steps = 1.0 / (1.0 - algo.gamma) if algo.gamma < 1 else float(self.cfg.env.max_episode_steps)
+        return float(self.tables.r_max) * steps
+
+    def replan(self) -> int:
+        """Both plans on the current model; returns the sweeps of the greedy one."""
+        algo, allowed = self.cfg.algo, self.mdp.available
+        Q_plus, _ = plan(self.model, allowed, algo.gamma, self.optimistic_value(), algo.min_tries, algo.tol, algo.max_sweeps)
+        Q, sweeps = plan(self.model, allowed, algo.gamma, tol=algo.tol, max_sweeps=algo.max_sweeps)
+        self.tables.Q_plus.copy_(Q_plus)
+        self.tables.Q.copy_(Q)
+        return sweeps
+
+    def draw_values(self, run, frames: int) -> None:
+        from deeprl.tabular.report import is_grid, value_figure
+
+        Q = self.tables.Q
+        if is_grid(self.mdp):
+            run.log_figure("values", value_figure(self.mdp, Q.max(-1).values, Q.argmax(-1), self.title), frames)
+
+    def learn(self, run, env, eval_env) -> dict:
+        import torch
+
+        from deeprl.evaluation import Evaluator, episode_stats
+        from deeprl.session import Session
+        from deeprl.tabular.exploration import select_actions
+        from deeprl.tabular.runs import CourseScorer, finish
+
+        cfg, algo, mdp = self.cfg, self.cfg.algo, self.mdp
+        state = run.register_and_restore({"frames": 0, "episodes": 0, "wall_seconds": 0.0}, tables=self.tables)
+        evaluator = Evaluator(cfg, run, eval_env, self.eval_policy(), state,
+                              scorer=CourseScorer(cfg, on_score=self.draw_values), video=False)
+        session = Session.open(cfg, run, env, state, evaluator, frames_per_batch=env.batch_size[0])
+        generator = torch.Generator().manual_seed(cfg.seed + state["frames"])  # ties among the greedy actions
+        start = mdp.start.to(torch.float64)
+        sweeps, next_plan, next_log = self.replan(), state["frames"], state["frames"] + algo.log_interval_frames
+        returns_seen, lengths_seen = [], []
+        td = env.reset()
+        while state["frames"] < cfg.total_frames:
+            if state["frames"] >= next_plan:
+                sweeps, next_plan = self.replan(), next_plan + algo.plan_every
+            s = td["state"]
+            td["action"] = select_actions(self.tables.Q_plus[s], self.model.counts.sum(-1)[s], 1, "greedy", generator)
+            td, next_root = env.step_and_maybe_reset(td)
+            reward = td["next", "reward"].squeeze(-1).double()
+            self.model.update(s, td["action"], reward, td["next", "state"], td["next", "terminated"].squeeze(-1))
+            self.tables.r_max.copy_(torch.maximum(self.tables.r_max, reward.max()))
+            session.collected(td)
+            returns, lengths = episode_stats(td)
+            returns_seen.append(returns), lengths_seen.append(lengths)
+            if state["frames"] >= next_log or state["frames"] >= cfg.total_frames:
+                next_log += algo.log_interval_frames
+                allowed = mdp.available
+                untried = (self.model.counts.sum(-1) < algo.min_tries) & allowed
+                session.log_batch({
+                    **session.count_episodes(torch.cat(returns_seen), torch.cat(lengths_seen)),
+                    "train/untried_fraction": untried.sum() / allowed.sum(),
+                    "plan/start_value": (start * self.tables.Q.max(-1).values).sum(), "plan/sweeps": sweeps,
+                })
+                returns_seen.clear(), lengths_seen.clear()
+            td = next_root
+            if session.end_batch():
+                break
+        self.replan()
+        session.close(None)
+        Q = self.tables.Q
+        title = f"{self.title}: max_a Q(s, a) of the learned model after {state['frames']} frames"
+        return finish(run, cfg, mdp, Q.max(-1).values, Q.argmax(-1), state["frames"], eval_env, title,
+                      episodes=state["episodes"], optimistic_value=self.optimistic_value())
