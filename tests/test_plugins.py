@@ -82,4 +82,4 @@ def test_without_the_package_the_algorithm_is_unknown_and_a_broken_entry_point_i
                            "does not load (ModuleNotFoundError: No module named 'no_such_module')\n")
     assert list(tmp_path.iterdir()) == [site]  # nothing written
     proc = _outside(site, tmp_path, "deeprl.train", "algo=myq", "--cfg", "job")  # the others still answer
-    assert proc.returncode == 2 and proc.stderr.startswith("deeprl: error: algo: unknown algo 'myq'; allowed: a2c, adp")
+    assert proc.returncode == 2 and proc.stderr.startswith("deeprl: error: algo: unknown algo 'myq'; allowed: a2c, active_adp, adp")
