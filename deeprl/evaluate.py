@@ -1,5 +1,5 @@
-"""``python -m deeprl.evaluate <run dir> [--episodes N] [--seed S]``: replay a run's latest
-checkpoint greedily and print the mean return."""
+"""``python -m deeprl.evaluate <run dir> [--episodes N] [--seed S] [--record]``: replay a run's latest
+checkpoint greedily and print the mean return; ``--record`` also writes the episodes as demonstrations."""
 
 from __future__ import annotations
 
@@ -7,14 +7,34 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from deeprl.algos import catalogue
-from deeprl.config import ConfigError, apply_threads, load_run_config, resolve_device
+from deeprl.config import ConfigError, apply_threads, resolve_device
 from deeprl.config.arguments import OneLineParser, integer
-from deeprl.config.files import TRUST_FLAG, UNVERIFIED_FLAG, check_run_code
-from deeprl.config.validation import algorithm
+from deeprl.config.files import TRUST_FLAG, UNVERIFIED_FLAG
 
 if TYPE_CHECKING:
     import torch
+
+
+def _run_on_its_env(run_dir, episodes, network, seed, trust_run_code, load_unverified):
+    """``(config, env of `episodes` copies, greedy policy)`` of a finished run, seeded."""
+    import torch
+
+    from deeprl.algos.experts import run_config, run_policy
+    from deeprl.envs import freeze_observation_statistics, make_env
+    from deeprl.envs.from_config import evaluation_env_kwargs
+    from deeprl.seeding import seed_everything
+
+    if not isinstance(episodes, int) or isinstance(episodes, bool) or episodes < 1:
+        raise ValueError(f"episodes: expected an integer >= 1, got {episodes!r}")
+    cfg = run_config(run_dir, network, trust_run_code)  # checked before its env is built
+    seed = cfg.seed + cfg.eval.seed_offset if seed is None else seed
+    apply_threads(cfg.get("threads", "auto"))  # runs from before the threads key have none
+    seed_everything(seed)
+    device = resolve_device(cfg.device if cfg.device != "cuda" or torch.cuda.is_available() else "cpu")
+    env = make_env(cfg.env.name, episodes, device, seed=seed, **evaluation_env_kwargs(cfg.env))
+    policy, _ = run_policy(run_dir, env, network, trust_run_code=trust_run_code, load_unverified=load_unverified)
+    freeze_observation_statistics(env)
+    return cfg, env, policy
 
 
 def evaluate_run(run_dir: str | Path, episodes: int = 20, network=None, seed: int | None = None, *,
@@ -25,39 +45,24 @@ def evaluate_run(run_dir: str | Path, episodes: int = 20, network=None, seed: in
     A run directory may come from anyone: its config runs only the networks deeprl ships unless
     ``trust_run_code``, and a checkpoint without file digests loads only with ``load_unverified``.
     """
-    # torch and torchrl here, not at the top: --help and a bad argument answer without them
-    import torch
-    from torchrl.checkpoint import Checkpoint
-
-    from deeprl.checkpoints import newest_verified
-    from deeprl.config.files import CHECKPOINT_DIR
-    from deeprl.envs import env_checkpoint_components, freeze_observation_statistics, make_env
-    from deeprl.envs.from_config import evaluation_env_kwargs
+    # torch and torchrl in the functions called, not at the top: --help and a bad argument answer without them
     from deeprl.evaluation import evaluate_policy
-    from deeprl.seeding import seed_everything
 
-    if not isinstance(episodes, int) or isinstance(episodes, bool) or episodes < 1:
-        raise ValueError(f"episodes: expected an integer >= 1, got {episodes!r}")
-    cfg = load_run_config(run_dir, key="run_dir", trust_run_code=True)  # read only: checked below
-    if cfg.network.get("_python_api_") and network is None:
-        raise ConfigError(
-            f"network: this run used a Python-API network ({cfg.network._target_}); "
-            "evaluate it with deeprl.evaluate_run(run_dir, network=...)"
-        )
-    if not trust_run_code:
-        check_run_code(cfg, run_dir, "run_dir", networks_given=network is not None)
-    path = newest_verified(Path(run_dir) / CHECKPOINT_DIR, "run_dir", load_unverified=load_unverified)
-    seed = cfg.seed + cfg.eval.seed_offset if seed is None else seed
-    apply_threads(cfg.get("threads", "auto"))  # runs from before the threads key have none
-    seed_everything(seed)
-    device = resolve_device(cfg.device if cfg.device != "cuda" or torch.cuda.is_available() else "cpu")
-    env = make_env(cfg.env.name, episodes, device, seed=seed, **evaluation_env_kwargs(cfg.env))
-    agent = algorithm(cfg.algo.name, catalogue())(cfg, env, network)
-    # the env's own state too: a normalising env's observation statistics, frozen after loading
-    policy, components = agent.eval_policy(), {**agent.eval_components(), **env_checkpoint_components(env)}
-    Checkpoint(**components).load(path, components=set(components), map_location=device)
-    freeze_observation_statistics(env)
+    cfg, env, policy = _run_on_its_env(run_dir, episodes, network, seed, trust_run_code, load_unverified)
     return evaluate_policy(env, policy, int(cfg.env.get("max_episode_steps", 10_000)))
+
+
+def record_run(run_dir: str | Path, episodes: int = 20, network=None, seed: int | None = None, *,
+               trust_run_code: bool = False, load_unverified: bool = False) -> tuple[torch.Tensor, Path]:
+    """Record ``episodes`` greedy episodes of the run as demonstrations in ``run_dir/demonstrations``
+    (their format: :mod:`deeprl.algos.experts`); returns their returns and the directory."""
+    from deeprl.algos.experts import DEMONSTRATIONS, record, save_demonstrations
+
+    cfg, env, policy = _run_on_its_env(run_dir, episodes, network, seed, trust_run_code, load_unverified)
+    demonstrations = record(env, policy, int(cfg.env.get("max_episode_steps", 10_000)))
+    returns = demonstrations["next", "reward"].reshape(-1).double().new_zeros(episodes).index_add_(
+        0, demonstrations["episode"], demonstrations["next", "reward"].reshape(-1).double())
+    return returns, save_demonstrations(demonstrations, Path(run_dir) / DEMONSTRATIONS)
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -69,18 +74,26 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--episodes", type=integer(1), default=20, help="greedy episodes (default 20)")
     parser.add_argument("--seed", type=integer(0, 2**31 - 1), default=None,
                         help="env seed (default: the run's eval seed)")
+    parser.add_argument("--record", action="store_true",
+                        help="also write the episodes as demonstrations, to RUN_DIR/demonstrations (for imitation)")
     parser.add_argument(TRUST_FLAG, action="store_true",
                         help="build the networks the run's config names even when deeprl does not ship them "
                              "(their code runs: only for a run directory you trust)")
     parser.add_argument(UNVERIFIED_FLAG, action="store_true",
                         help="load a checkpoint without file digests (written before deeprl recorded them)")
     args = parser.parse_args(argv)
+    run = record_run if args.record else evaluate_run
     try:
-        returns = evaluate_run(args.run_dir, args.episodes, seed=args.seed, trust_run_code=args.trust_run_code,
-                               load_unverified=args.load_unverified).double()
+        returns = run(args.run_dir, args.episodes, seed=args.seed, trust_run_code=args.trust_run_code,
+                      load_unverified=args.load_unverified)
     except ConfigError as err:
         print(f"deeprl: error: {err}", file=sys.stderr)
         sys.exit(2)
+    if args.record:
+        returns, where = returns
+        print(f"demonstrations: {where} ({returns.numel()} episodes; python -m deeprl.train algo=behaviour_cloning "
+              f"algo.demonstrations={where} ...)")
+    returns = returns.double()
     print(
         f"{args.run_dir}: mean return {returns.mean():.2f} ± {returns.std(unbiased=False):.2f} "
         f"over {returns.numel()} greedy episodes (min {returns.min():.2f}, max {returns.max():.2f})"

@@ -68,7 +68,7 @@ def test_default_run_directory_layout(tmp_path):
 @pytest.mark.parametrize(
     "override, message",
     [
-        ("algo=nope", "algo: unknown algo 'nope'; allowed: a2c, active_adp, adp, bandit, dqn, due, expected_sarsa"),
+        ("algo=nope", "algo: unknown algo 'nope'; allowed: a2c, active_adp, adp, bandit, behaviour_cloning, dagger, dqn, due"),
         ("env=nope", "env: unknown env 'nope'; allowed: atari, bandit10, breakout, cartpole, cartpole_gym, catch, chain"),
         ("algo.lr=-0.1", "algo.lr: expected a number > 0, got -0.1"),
         ("algo.lr=fast", "algo.lr: expected a number > 0, got 'fast' (str)"),

@@ -126,7 +126,7 @@ def _declared_in_the_source() -> set[str]:
 def test_the_registry_is_built_from_the_modules():
     found = algorithms()
     assert set(found) == _declared_in_the_source() and len(found) > 10
-    assert {cls.family for cls in found.values()} == {"off_policy", "on_policy", "tabular", "search"}
+    assert {cls.family for cls in found.values()} == {"off_policy", "on_policy", "tabular", "own_loop"}
 
 
 @dataclass

@@ -12,7 +12,7 @@ import importlib
 import pkgutil
 from importlib.metadata import entry_points
 
-from deeprl.algos.contract import Algorithm, OffPolicyAlgorithm, OnPolicyAlgorithm, SearchAlgorithm, TabularAlgorithm
+from deeprl.algos.contract import Algorithm, OffPolicyAlgorithm, OnPolicyAlgorithm, OwnLoopAlgorithm, TabularAlgorithm
 from deeprl.config import error_line
 
 ENTRY_POINTS = "deeprl.algorithms"  # the entry-point group an installed package declares its algorithms in
@@ -21,7 +21,7 @@ _REGISTERED: dict[str, type[Algorithm]] = {}
 
 # the families an algorithm belongs to: the two deep loops (deeprl/loops/), and the tabular methods' and policy
 # search's own learn
-FAMILIES = tuple(family.family for family in (OffPolicyAlgorithm, OnPolicyAlgorithm, TabularAlgorithm, SearchAlgorithm))
+FAMILIES = tuple(family.family for family in (OffPolicyAlgorithm, OnPolicyAlgorithm, TabularAlgorithm, OwnLoopAlgorithm))
 
 
 def contract_gaps(cls: type) -> list[str]:
@@ -36,7 +36,7 @@ def contract_gaps(cls: type) -> list[str]:
         gaps.append("Config (the dataclass of its algo.* keys)")
     if getattr(cls, "family", None) not in FAMILIES:
         gaps.append(f"family (one of {', '.join(FAMILIES)}: subclass OffPolicyAlgorithm, OnPolicyAlgorithm, TabularAlgorithm "
-                    "or SearchAlgorithm)")
+                    "or OwnLoopAlgorithm)")
     return gaps
 
 

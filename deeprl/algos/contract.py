@@ -370,20 +370,20 @@ class TabularAlgorithm(Algorithm):
         """Train (or plan) in ``run``; returns the summary written to ``summary.json``."""
 
 
-class SearchAlgorithm(Algorithm):
-    """A method that scores whole policies by running them (policy search: no collector, no replay,
-    no gradient), on any env whose actions it takes: :meth:`learn` runs its search in the run
-    directory and returns the summary. Its envs are the deep agents' (the training env and a
-    separate evaluation env); an algorithm that needs a training env of another size builds it in
-    :meth:`make_train_env`."""
+class OwnLoopAlgorithm(Algorithm):
+    """A method with a loop of its own that neither of the deep loops fits, on any env whose actions
+    it takes: policy search (it scores whole policies by running them) and imitation (it copies an
+    expert's actions). :meth:`learn` runs it in the run directory and returns the summary. Its envs
+    are the deep agents' (the training env and a separate evaluation env); an algorithm that needs a
+    training env of another size builds it in :meth:`make_train_env`."""
 
-    family = "search"
+    family = "own_loop"
     own_loop = True
 
     @abstractmethod
     def learn(self, run, env, eval_env) -> dict:
-        """Search in ``run``; returns the summary written to ``summary.json``."""
+        """Train in ``run``; returns the summary written to ``summary.json``."""
 
 
 __all__ = ["Algorithm", "DeepAlgorithm", "OffPolicyAlgorithm", "OffPolicyConfig", "OnPolicyAlgorithm",
-           "OnPolicyConfig", "SearchAlgorithm", "TabularAlgorithm"]
+           "OnPolicyConfig", "OwnLoopAlgorithm", "TabularAlgorithm"]

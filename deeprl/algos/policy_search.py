@@ -34,7 +34,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, ClassVar
 
-from deeprl.algos.contract import SearchAlgorithm, TabularAlgorithm
+from deeprl.algos.contract import OwnLoopAlgorithm, TabularAlgorithm
 from deeprl.config import CHOICE, FLOAT, INT, UNIT, ConfigError, Rule, key
 
 if TYPE_CHECKING:
@@ -168,7 +168,7 @@ class HillClimbingConfig:
                                   "the undiscounted return)")
 
 
-class HillClimbing(SearchAlgorithm):
+class HillClimbing(OwnLoopAlgorithm):
     name = "hill_climbing"
     Config = HillClimbingConfig
     actions: ClassVar[tuple[str, ...]] = ("discrete",)

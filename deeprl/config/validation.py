@@ -111,7 +111,7 @@ def _check_actions(cfg: DictConfig, a, catalogue: Catalogue) -> None:
     kind = action_kind(cfg.env.name)
     if kind is None or kind in a.actions or a.family == "tabular":  # tabular: the course envs only (checked before)
         return
-    fits = [name for name, other in catalogue.found.items() if kind in other.actions and other.family != "tabular"]
+    fits = sorted(name for name, other in catalogue.found.items() if kind in other.actions and other.family != "tabular")
     raise ConfigError(f"env: {a.name} needs {' or '.join(a.actions)} actions; {cfg.env.name}'s are {kind}: "
                       f"use {', '.join(fits)}")
 

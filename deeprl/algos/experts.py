@@ -1,0 +1,131 @@
+"""Experts and their demonstrations: what imitation learns from (``deeprl/algos/imitation.py``), and
+what ``python -m deeprl.evaluate RUN_DIR --record N`` writes.
+
+An expert is a policy that acts greedily: value iteration's on a course MDP, or a finished deeprl
+run's (its newest verified checkpoint, loaded as ``deeprl.evaluate`` loads it).
+
+**The demonstrations' format.** A directory written by TensorDict's ``memmap`` (plain tensors and a
+JSON index, read back by ``TensorDict.load_memmap``; nothing is unpickled). Each row is one step of
+one expert episode, rows in order, ``[steps]``:
+
+- ``observation``: what the expert saw; ``state`` too on a course MDP (the state's index);
+- ``action``: what it did, as the env takes it (an index, or one-hot);
+- ``episode``: which episode the step belongs to (0, 1, ...);
+- ``("next", "reward")``, ``("next", "terminated")``, ``("next", "truncated")``: what followed.
+
+Each env copy contributes its first episode only, so that short episodes are not favoured.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from deeprl.config import ConfigError, error_line
+
+if TYPE_CHECKING:
+    from omegaconf import DictConfig
+    from tensordict import TensorDictBase
+
+DEMONSTRATIONS = "demonstrations"  # the directory --record writes in a run directory
+
+
+def run_config(run_dir: str | Path, network=None, trust_run_code: bool = False) -> DictConfig:
+    """A finished run's config, checked before anything is built from it: it runs only the networks and
+    envs deeprl ships unless ``trust_run_code``, and a Python-API network must be given (``network``)."""
+    from deeprl.config import load_run_config
+    from deeprl.config.files import check_run_code
+
+    cfg = load_run_config(run_dir, key="run_dir", trust_run_code=True)  # read only: checked below
+    if cfg.network.get("_python_api_") and network is None:
+        raise ConfigError(f"network: this run used a Python-API network ({cfg.network._target_}); "
+                          "evaluate it with deeprl.evaluate_run(run_dir, network=...)")
+    if not trust_run_code:
+        check_run_code(cfg, run_dir, "run_dir", networks_given=network is not None)
+    return cfg
+
+
+def run_policy(run_dir: str | Path, env, network=None, trust_run_code: bool = False, load_unverified: bool = False):
+    """``(greedy policy, run config)`` of the finished run ``run_dir``, built on ``env`` (the run's env,
+    built by the caller) from its newest verified checkpoint (:func:`run_config` says what is checked
+    first); a checkpoint without digests loads only with ``load_unverified``."""
+    from torchrl.checkpoint import Checkpoint
+
+    from deeprl.algos import catalogue
+    from deeprl.checkpoints import newest_verified
+    from deeprl.config.files import CHECKPOINT_DIR
+    from deeprl.config.validation import algorithm
+    from deeprl.envs import env_checkpoint_components
+
+    cfg = run_config(run_dir, network, trust_run_code)
+    path = newest_verified(Path(run_dir) / CHECKPOINT_DIR, "run_dir", load_unverified=load_unverified)
+    agent = algorithm(cfg.algo.name, catalogue())(cfg, env, network)
+    # the env's own state too: a normalising env's observation statistics
+    policy, components = agent.eval_policy(), {**agent.eval_components(), **env_checkpoint_components(env)}
+    Checkpoint(**components).load(path, components=set(components), map_location=env.device)
+    return policy, cfg
+
+
+def expert_policy(cfg: DictConfig, env, expert: str):
+    """The expert ``algo.expert`` names, on ``env``: ``optimal`` (value iteration's policy, on a course
+    MDP) or a finished run's directory (trained on the same env)."""
+    from deeprl.config.envs import env_family
+
+    if expert == "optimal":
+        if env_family(cfg.env.name) != "course":
+            raise ConfigError(f"algo.expert: 'optimal' is value iteration's policy, on a course MDP; {cfg.env.name} is "
+                              "not one: expected a finished run's directory")
+        from deeprl.tabular import value_iteration
+        from deeprl.tabular.runs import run_mdp, table_policy
+
+        return table_policy(value_iteration(run_mdp(cfg), cfg.algo.gamma)[1])
+    expert_cfg = run_config(expert)  # checked before anything is built from it
+    if expert_cfg.env.name != cfg.env.name:
+        raise ConfigError(f"algo.expert: expected a run on env={cfg.env.name}, got a run on env={expert_cfg.env.name} "
+                          f"({expert})")
+    return run_policy(expert, env)[0]
+
+
+def record(env, policy, max_steps: int) -> TensorDictBase:
+    """The first episode of each of ``env``'s copies under the greedy ``policy``, as demonstrations
+    (the format above)."""
+    import torch
+    from torchrl.envs import ExplorationType, set_exploration_type
+
+    from deeprl.evaluation import first_episode_returns
+
+    with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+        rollout = env.rollout(max_steps, policy, break_when_any_done=False, break_when_all_done=True)
+    _, steps = first_episode_returns(rollout)
+    rollout["episode"] = torch.arange(rollout.shape[0], device=rollout.device)[:, None].expand(rollout.shape)
+    keys = ["observation", "action", "episode", ("next", "reward"), ("next", "terminated"), ("next", "truncated")]
+    if "state" in rollout.keys():
+        keys.append("state")
+    return rollout.select(*keys)[steps].cpu()
+
+
+def save_demonstrations(demonstrations: TensorDictBase, path: str | Path) -> Path:
+    """Write ``demonstrations`` to the directory ``path`` (replacing one there)."""
+    import shutil
+
+    path = Path(path)
+    if path.exists():
+        shutil.rmtree(path)
+    demonstrations.memmap(prefix=path)
+    return path
+
+
+def load_demonstrations(path: str | Path, key: str = "algo.demonstrations") -> TensorDictBase:
+    """Read demonstrations written by :func:`save_demonstrations`; a directory that is not such is one line."""
+    from tensordict import TensorDict
+
+    try:
+        demonstrations = TensorDict.load_memmap(Path(path)).to_tensordict()
+    except Exception as err:  # a missing or foreign directory: which, and why, in one line
+        raise ConfigError(f"{key}: expected a directory of demonstrations (deeprl.evaluate --record), got "
+                          f"{str(path)!r} ({error_line(err)})") from None
+    missing = [k for k in ("observation", "action", "episode") if k not in demonstrations.keys()]
+    if missing or demonstrations.batch_dims != 1:
+        raise ConfigError(f"{key}: expected demonstrations with observation, action and episode per step, got "
+                          f"{str(path)!r} (keys {sorted(map(str, demonstrations.keys()))})")
+    return demonstrations
