@@ -8,7 +8,8 @@ run's (its newest verified checkpoint, loaded as ``deeprl.evaluate`` loads it).
 JSON index, read back by ``TensorDict.load_memmap``; nothing is unpickled). Each row is one step of
 one expert episode, rows in order, ``[steps]``:
 
-- ``observation``: what the expert saw; ``state`` too on a course MDP (the state's index);
+- ``observation``: what the expert saw; ``state`` and ``("next", "state")`` too on a course MDP (the
+  states' indices);
 - ``action``: what it did, as the env takes it (an index, or one-hot);
 - ``episode``: which episode the step belongs to (0, 1, ...);
 - ``("next", "reward")``, ``("next", "terminated")``, ``("next", "truncated")``: what followed.
@@ -100,7 +101,7 @@ def record(env, policy, max_steps: int) -> TensorDictBase:
     rollout["episode"] = torch.arange(rollout.shape[0], device=rollout.device)[:, None].expand(rollout.shape)
     keys = ["observation", "action", "episode", ("next", "reward"), ("next", "terminated"), ("next", "truncated")]
     if "state" in rollout.keys():
-        keys.append("state")
+        keys += ["state", ("next", "state")]
     return rollout.select(*keys)[steps].cpu()
 
 
