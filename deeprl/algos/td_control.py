@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, ClassVar
 
 from deeprl.algos.contract import TabularAlgorithm
-from deeprl.config import CHOICE, FLOAT, INT, UNIT, ConfigError, key
+from deeprl.config import CHOICE, FLOAT, INT, UNIT, ConfigError, Rule, key
 
 if TYPE_CHECKING:
     from omegaconf import DictConfig
@@ -48,7 +48,8 @@ class TDControlConfig:
 class LinearQConfig(TDControlConfig):
     alpha: float = key(0.1, FLOAT(0.0, 1.0, low_open=True), "step size of the weights")
     alpha_schedule: str = key("constant", CHOICE("constant", "visits"), "constant | visits")
-    features: str = key("grid", CHOICE("grid", "onehot"), "grid: per action (1, x, y) (grid envs only) | onehot: one per (s, a)")
+    features: str = key("grid", Rule("str"), "grid: per action (1, x, y) (grid envs only) | onehot: one per (s, a) | "
+                                             "pacman: the decks' Pac-Man features | a name given to register_features")
 
 
 def make_explorer(algo: DictConfig):
@@ -81,7 +82,7 @@ class TDControl(TabularAlgorithm):
     def __init__(self, cfg: DictConfig, env, network=None):
         import torch
 
-        from deeprl.tabular.control import grid_features, one_hot_features
+        from deeprl.tabular.features import feature_table
         from deeprl.tabular.runs import Tables, run_mdp
 
         super().__init__(cfg, env, network)
@@ -90,7 +91,7 @@ class TDControl(TabularAlgorithm):
         self.explorer = make_explorer(cfg.algo)
         self.features = None
         if self.name == "linear_q":
-            self.features = grid_features(mdp.states, A) if cfg.algo.features == "grid" else one_hot_features(S, A)
+            self.features = feature_table(cfg.algo.features, mdp)
         # the learner's tables, checkpointed (resume continues them)
         self.tables = Tables(Q=torch.full((S, A), float(cfg.algo.initial_value), dtype=torch.float64),
                              N=torch.zeros(S, A, dtype=torch.float64),
@@ -157,8 +158,11 @@ class TDControl(TabularAlgorithm):
         session.close(None)
         Q = self.tables.Q
         title = f"{self.title}: max_a Q(s, a) after {state['frames']} frames"
+        weights = {} if self.features is None else {"weights": [round(float(w), 6) for w in self.tables.w]}
+        if weights and self.features.shape[-1] <= 16:  # a few weights are the lesson: what each feature is worth
+            print(f"weights w ({cfg.algo.features} features): {', '.join(f'{w:.3f}' for w in weights['weights'])}")
         return finish(run, cfg, self.mdp, Q.max(-1).values, Q.argmax(-1), state["frames"], eval_env, title,
-                      episodes=state["episodes"])
+                      episodes=state["episodes"], **weights)
 
 
 class QLearning(TDControl):

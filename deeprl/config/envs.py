@@ -212,7 +212,7 @@ class MujocoKeys:
 # The course's MDPs: env name -> its builder in deeprl/envs/course.py (its keys: configs/env/<name>.yaml).
 COURSE = {"gridworld": "gridworld_4x3", "chain": "chain", "five_state": "five_state", "recycling": "recycling_robot",
           "bandit10": "bandit", "frozenlake": "frozenlake", "cliffwalking": "cliffwalking", "taxi": "taxi",
-          "three_policies": "three_policies", "goal_grid": "goal_grid"}
+          "three_policies": "three_policies", "goal_grid": "goal_grid", "pacman": "pacman"}
 ENVS.update({name: EnvEntry(name, None, f"deeprl.envs.course:{builder}", family="course") for name, builder in COURSE.items()})
 
 # deeprl's own families, read off the registry

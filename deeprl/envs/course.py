@@ -11,6 +11,7 @@ chain           transition    Module 4's Q-learning example (4.4): A -> B -> C, 
 five_state      transition    INFOB2KI's direct evaluation / TD: the A-E cross, exits at A and D
 recycling       transition    INFOB2KI's recycling robot (Sutton & Barto ex. 3.3), continuing
 bandit10        transition    Pardo's 10-armed bandit: one state, one pull per episode
+pacman          transition    Module 4's / INFOB2KI's Pac-Man: a 5x3 maze, 3 food, one random ghost
 goal_grid       transition    Pardo deck's Q-learning example: a 3x2 grid, +100 on entering the goal
 three_policies  transition    Pardo deck's three-policy MDP: 0 -> 1/2 -> 3/4 -> 5, policies score 3, 12, -988
 frozenlake      transition    Gymnasium FrozenLake-v1 from its transition table
@@ -29,6 +30,7 @@ import torch
 from deeprl.config.course import check_at_least, check_frozenlake, check_gridworld, check_probability, check_recycling, grid_cells
 from deeprl.config.envs import COURSE
 from deeprl.envs.mdp import TabularMDP, tabular_mdp
+from deeprl.envs.pacman import pacman  # noqa: F401 (registered in COURSE by its name here)
 
 # Directions in (dx, dy), with (1, 1) the bottom-left cell and y growing upwards.
 MOVES = {"up": (0, 1), "down": (0, -1), "left": (-1, 0), "right": (1, 0)}

@@ -168,6 +168,7 @@ GYM_IDS = {
     "taxi": ("deeprl/Taxi-v0", 200),
     "three_policies": ("deeprl/ThreePolicies-v0", 10),
     "goal_grid": ("deeprl/GoalGrid-v0", 100),
+    "pacman": ("deeprl/PacMan-v0", 100),
 }
 
 

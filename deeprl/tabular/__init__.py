@@ -7,12 +7,14 @@
 * active control: ``td_control`` (Q-learning, SARSA, expected SARSA, linear approximate
   Q-learning over a batched env) with ``Explorer`` (epsilon-greedy constant/linear/GLIE, softmax,
   exploration function), and the single update rules;
+* feature sets for linear Q-learning: ``register_features``, ``feature_table`` (``FEATURES``);
 * k-armed bandits: ``bandit_testbed``, ``select_actions``, ``update_estimates``.
 """
 
 from deeprl.tabular.bandits import bandit_testbed, update_estimates
 from deeprl.tabular.control import Explorer, td_control
 from deeprl.tabular.exploration import action_probabilities, select_actions
+from deeprl.tabular.features import FEATURES, feature_table, register_features
 from deeprl.tabular.passive import (
     ModelEstimate,
     adaptive_dynamic_programming,
@@ -29,6 +31,7 @@ from deeprl.tabular.planning import (
 )
 from deeprl.tabular.td import (
     expected_sarsa_update,
+    linear_q_update,
     q_learning_update,
     sarsa_update,
     td0_update,
@@ -55,4 +58,8 @@ __all__ = [
     "q_learning_update",
     "sarsa_update",
     "expected_sarsa_update",
+    "linear_q_update",
+    "FEATURES",
+    "feature_table",
+    "register_features",
 ]

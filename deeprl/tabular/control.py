@@ -31,7 +31,7 @@ from tensordict import TensorDictBase
 from torchrl.envs import EnvBase
 
 from deeprl.tabular.exploration import action_probabilities, select_actions
-from deeprl.tabular.td import expected_sarsa_update, q_learning_update, sarsa_update
+from deeprl.tabular.td import expected_sarsa_update, linear_q_update, q_learning_update, sarsa_update
 
 METHODS = ("qlearning", "sarsa", "expected_sarsa", "linear_q")
 EPSILON_SCHEDULES = ("constant", "linear", "glie")
@@ -153,10 +153,7 @@ def td_control(
             probs = explorer.probabilities(Q[s_next], state["frames"], episode(), allowed[s_next])
             delta = expected_sarsa_update(Q, s, a, r, s_next, probs, step, gamma, terminated)
         else:  # linear_q: one gradient step on w for the batch's mean semi-gradient
-            target = r + gamma * torch.where(terminated, torch.zeros_like(r), Q[s_next].max(-1).values)
-            delta = target - Q[s, a]
-            rate = torch.as_tensor(step, dtype=torch.float64).reshape(-1, 1) if alpha_schedule == "visits" else step
-            state["w"] += (rate * delta[:, None] * features[s, a]).mean(0)
+            delta = linear_q_update(state["w"], features, Q, s, a, r, s_next, step, gamma, terminated)
             Q.copy_((features @ state["w"]).masked_fill(~allowed, -torch.inf))
         state["last_delta"] = delta
 

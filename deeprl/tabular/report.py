@@ -17,6 +17,7 @@ from deeprl.envs.course import grid_layout  # noqa: E402
 from deeprl.envs.mdp import TabularMDP  # noqa: E402
 
 ARROWS = {"up": "↑", "down": "↓", "left": "←", "right": "→", "north": "↑", "south": "↓", "east": "→", "west": "←"}
+MAX_LINES = 40  # states printed one per line, at most
 # (dx, dy) of an action's arrow in the plot, y up
 ARROW_XY = {"up": (0, 1), "down": (0, -1), "left": (-1, 0), "right": (1, 0)}
 
@@ -41,9 +42,11 @@ def utility_table(mdp: TabularMDP, U: torch.Tensor, policy: torch.Tensor | None 
             text += "\n\npolicy:\n" + "\n".join(rows)
         return text
     lines = []
-    for i, name in enumerate(mdp.states):
+    for i, name in enumerate(mdp.states[:MAX_LINES]):
         action = "" if policy is None or mdp.terminal[i] else f"  {mdp.actions[int(policy[i])]}"
         lines.append(f"{str(name):>8}: {U[i].item():8.3f}{action}")
+    if mdp.num_states > MAX_LINES:  # Taxi's 500 states, Pac-Man's 794: the table is in summary.json
+        lines.append(f"... and {mdp.num_states - MAX_LINES} more states (summary.json: utilities, policy)")
     return "\n".join(lines)
 
 

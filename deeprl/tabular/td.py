@@ -81,3 +81,22 @@ def expected_sarsa_update(Q, s, a, r, s_next, next_probs, alpha: float, gamma: f
     probs = torch.as_tensor(next_probs, dtype=Q.dtype).reshape(s.shape[0], Q.shape[1])
     # an action outside A(s') has pi = 0 and Q = -inf: it adds nothing
     return _q_update(Q, s, a, r, gamma * torch.where(probs > 0, probs * Q[s_next], 0.0).sum(-1), alpha, done)
+
+
+def linear_q_update(w: torch.Tensor, features: torch.Tensor, Q: torch.Tensor, s, a, r, s_next, alpha, gamma: float,
+                    terminated=False) -> torch.Tensor:
+    """Approximate Q-learning with Q(s, a) = w . f(s, a): blame the features that were on,
+
+        delta = r + gamma max_a' Q(s', a') - Q(s, a),    w_i <- w_i + alpha delta f_i(s, a),
+
+    one step for a batch of transitions on the mean of their semi-gradients (``alpha``: a number, or
+    one per transition). ``Q`` is w . f over every (s, a), read for the targets; ``w`` is updated in
+    place and the TD errors returned."""
+    _check(alpha, gamma)
+    s, a, s_next = (_as(x, w, torch.long) for x in (s, a, s_next))
+    r, done = _as(r, w), _as(terminated, w, torch.bool).expand(s.shape)
+    target = r + gamma * torch.where(done, torch.zeros_like(r), Q[s_next].max(-1).values)
+    delta = target - Q[s, a]
+    rate = torch.as_tensor(alpha, dtype=w.dtype).reshape(-1, 1)
+    w += (rate * delta[:, None] * features[s, a]).mean(0)
+    return delta
