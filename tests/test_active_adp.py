@@ -72,3 +72,6 @@ def test_active_adp_from_the_cli_reaches_the_planners_policy_on_the_gridworld_an
     assert proc.returncode == 0, proc.stderr
     second = read_summary(run_dir)
     assert second["frames"] > first["frames"] and second["optimal_action_fraction"] == 1.0
+    # the resumed run kept its model: no action is untried at its first point
+    after = [v for frames, v in scalars(run_dir)["train/untried_fraction"] if frames > first["frames"]]
+    assert after and after[0] == 0.0

@@ -89,3 +89,10 @@ def test_the_reward_recovered_from_a_noisy_expert_planned_on_beats_the_expert(tm
     likelihood = [v for _, v in tags["irl/demo_log_likelihood"]]
     assert likelihood[-1] > likelihood[0] and tags["irl/visitation_gap"][-1][1] < tags["irl/visitation_gap"][0][1]
     assert (tmp_path / "noisy" / "demonstrations" / "meta.json").is_file()
+    # resumed with more iterations, it goes on from its theta on the same demonstrations
+    proc = run_cli("deeprl.train", f"resume={tmp_path / 'noisy'}", "algo.iterations=260")
+    assert proc.returncode == 0, proc.stderr
+    resumed = read_summary(tmp_path / "noisy")
+    assert resumed["demonstrated_steps"] == noisy["demonstrated_steps"] and resumed["expert_return"] == noisy["expert_return"]
+    steps = [step for step, _ in scalars(tmp_path / "noisy")["irl/visitation_gap"]]
+    assert steps[-1] == 260 and 201 in steps

@@ -159,11 +159,12 @@ class MaxEntIRL(TabularAlgorithm):
         return value if abs(value) < 1e12 else None
 
     def demonstrations(self, run):
-        """The noisy expert's episodes, recorded and saved in the run directory, and its policy [S, A]."""
+        """The noisy expert's episodes (recorded and saved in the run directory; a resumed run reads
+        them back), and its policy [S, A]."""
         import torch
         from tensordict.nn import TensorDictModule
 
-        from deeprl.algos.experts import DEMONSTRATIONS, record, save_demonstrations
+        from deeprl.algos.experts import DEMONSTRATIONS, load_demonstrations, record, save_demonstrations
         from deeprl.algos.imitation import Mixture
         from deeprl.algos.passive import UniformRandom
         from deeprl.envs import env_kwargs, make_env
@@ -174,9 +175,12 @@ class MaxEntIRL(TabularAlgorithm):
         uniform = mdp.uniform_policy()
         randomly = TensorDictModule(UniformRandom(uniform, generator), in_keys=["state"], out_keys=["action"])
         noisy = Mixture(randomly, self.expert, algo.expert_noise, generator)  # the random action with prob. noise
-        recorder = make_env(cfg.env.name, algo.expert_episodes, "cpu", seed=cfg.seed + 1, **env_kwargs(cfg.env))
-        demonstrations = record(recorder, noisy, int(cfg.env.max_episode_steps))
-        save_demonstrations(demonstrations, run.dir / DEMONSTRATIONS)
+        if run.resuming and (run.dir / DEMONSTRATIONS).is_dir():
+            demonstrations = load_demonstrations(run.dir / DEMONSTRATIONS, key="resume")
+        else:
+            recorder = make_env(cfg.env.name, algo.expert_episodes, "cpu", seed=cfg.seed + 1, **env_kwargs(cfg.env))
+            demonstrations = record(recorder, noisy, int(cfg.env.max_episode_steps))
+            save_demonstrations(demonstrations, run.dir / DEMONSTRATIONS)
         greedy = torch.nn.functional.one_hot(policy_table(self.expert, mdp), mdp.num_actions).double()
         return demonstrations, (1 - algo.expert_noise) * greedy + algo.expert_noise * uniform
 
@@ -186,8 +190,10 @@ class MaxEntIRL(TabularAlgorithm):
         from deeprl.tabular.runs import finish
 
         cfg, algo, mdp = self.cfg, self.cfg.algo, self.mdp
-        run.open_logger(0)
+        state = run.register_and_restore({"frames": 0, "iterations": 0}, tables=self.tables)  # resume: theta, the count
+        run.open_logger(state["iterations"])
         demonstrations, expert = self.demonstrations(run)
+        state["frames"] = int(demonstrations.shape[0])
         states, actions = demonstrations["state"].long(), demonstrations["action"].long()
         f = demonstrated_visits(states, demonstrations["next", "state"].long(), demonstrations["episode"], mdp.terminal,
                                 mdp.num_states, algo.gamma)
@@ -195,7 +201,7 @@ class MaxEntIRL(TabularAlgorithm):
         optimizer = torch.optim.Adam([theta.requires_grad_()], lr=algo.lr)
         expert_return = self.true_return(expert)
         horizon = int(cfg.env.max_episode_steps)
-        for i in range(1, algo.iterations + 1):
+        for i in range(state["iterations"] + 1, algo.iterations + 1):  # (a resumed run's Adam starts afresh)
             with torch.no_grad():
                 pi = soft_policy(mdp, theta, algo.gamma)
                 gap = f - expected_visits(mdp, pi, horizon, algo.gamma)
@@ -207,9 +213,8 @@ class MaxEntIRL(TabularAlgorithm):
             if i % algo.log_interval == 0 or i == algo.iterations:
                 scalars["irl/plan_return"] = self.true_return(self.plan()[1])
             run.log(scalars, i)
+            state["iterations"] = i
         theta.requires_grad_(False)
-        state = run.register_and_restore({"frames": int(demonstrations.shape[0]), "iterations": algo.iterations},
-                                         tables=self.tables)
         run.save_checkpoint(state, force=True)
         U, policy = self.plan()
         plan_return = self.true_return(policy)
