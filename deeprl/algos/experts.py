@@ -91,13 +91,10 @@ def record(env, policy, max_steps: int) -> TensorDictBase:
     """The first episode of each of ``env``'s copies under the greedy ``policy``, as demonstrations
     (the format above)."""
     import torch
-    from torchrl.envs import ExplorationType, set_exploration_type
 
-    from deeprl.evaluation import first_episode_returns
+    from deeprl.evaluation import first_episodes
 
-    with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
-        rollout = env.rollout(max_steps, policy, break_when_any_done=False, break_when_all_done=True)
-    _, steps = first_episode_returns(rollout)
+    rollout, steps = first_episodes(env, policy, max_steps)
     rollout["episode"] = torch.arange(rollout.shape[0], device=rollout.device)[:, None].expand(rollout.shape)
     keys = ["observation", "action", "episode", ("next", "reward"), ("next", "terminated"), ("next", "truncated")]
     if "state" in rollout.keys():

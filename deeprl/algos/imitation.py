@@ -219,19 +219,15 @@ class DAgger(BehaviourCloning):
     def iterate(self, run, env, expert, dataset, state, evaluator, generator) -> TensorDictBase:
         import torch
         from tensordict import TensorDict
-        from torchrl.envs import ExplorationType, set_exploration_type
 
         from deeprl.algos.experts import save_demonstrations
-        from deeprl.evaluation import first_episode_returns
+        from deeprl.evaluation import first_episodes
 
         algo = self.cfg.algo
         while state["updates"] < algo.iterations:
             i = state["updates"] + 1
             mixture = Mixture(expert, self.clone, algo.beta ** i, generator)
-            with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
-                rollout = env.rollout(int(self.cfg.env.max_episode_steps), mixture, break_when_any_done=False,
-                                      break_when_all_done=True)
-            _, steps = first_episode_returns(rollout)
+            rollout, steps = first_episodes(env, mixture, int(self.cfg.env.max_episode_steps))
             visited = rollout[steps].cpu()  # each copy's first episode
             agreement = action_index(self.clone(visited.clone())["action"]) == action_index(visited["expert_action"])
             labelled = TensorDict({"observation": visited["observation"], "action": visited["expert_action"],

@@ -136,13 +136,11 @@ def make_policies(logits: LinearLogits, action_spec, policy: str):
 def scores(env, policy, settings: int, episodes: int, max_steps: int) -> tuple[torch.Tensor, int]:
     """(each setting's mean return over its ``episodes`` copies' first episodes ``[settings]``, the
     frames the rollout stepped). A softmax policy samples its actions (TorchRL's random exploration)."""
-    import torch
-    from torchrl.envs import ExplorationType, set_exploration_type
+    from torchrl.envs import ExplorationType
 
-    from deeprl.evaluation import first_episode_returns
+    from deeprl.evaluation import first_episode_returns, first_episodes
 
-    with torch.no_grad(), set_exploration_type(ExplorationType.RANDOM):
-        rollout = env.rollout(max_steps, policy, break_when_any_done=False, break_when_all_done=True)
+    rollout, _ = first_episodes(env, policy, max_steps, ExplorationType.RANDOM)
     returns, _ = first_episode_returns(rollout)
     return returns.double().reshape(settings, episodes).mean(-1).cpu(), rollout.numel()
 
