@@ -119,25 +119,18 @@ class ActiveADP(TabularAlgorithm):
         self.tables.Q.copy_(Q)
         return sweeps
 
-    def draw_values(self, run, frames: int) -> None:
-        from deeprl.tabular.report import is_grid, value_figure
-
-        Q = self.tables.Q
-        if is_grid(self.mdp):
-            run.log_figure("values", value_figure(self.mdp, Q.max(-1).values, Q.argmax(-1), self.title), frames)
-
     def learn(self, run, env, eval_env) -> dict:
         import torch
 
         from deeprl.evaluation import Evaluator, episode_stats
         from deeprl.session import Session
         from deeprl.tabular.exploration import select_actions
-        from deeprl.tabular.runs import CourseScorer, finish
+        from deeprl.tabular.runs import CourseScorer, drawing_q_values, finish
 
         cfg, algo, mdp = self.cfg, self.cfg.algo, self.mdp
         state = run.register_and_restore({"frames": 0, "episodes": 0, "wall_seconds": 0.0}, tables=self.tables)
         evaluator = Evaluator(cfg, run, eval_env, self.eval_policy(), state,
-                              scorer=CourseScorer(cfg, on_score=self.draw_values), video=False)
+                              scorer=CourseScorer(cfg, on_score=drawing_q_values(self.mdp, self.tables.Q, self.title)), video=False)
         session = Session.open(cfg, run, env, state, evaluator, frames_per_batch=env.batch_size[0])
         generator = torch.Generator().manual_seed(cfg.seed + state["frames"])  # ties among the greedy actions
         start = mdp.start.to(torch.float64)
@@ -148,7 +141,8 @@ class ActiveADP(TabularAlgorithm):
             if state["frames"] >= next_plan:
                 sweeps, next_plan = self.replan(), next_plan + algo.plan_every
             s = td["state"]
-            td["action"] = select_actions(self.tables.Q_plus[s], self.model.counts.sum(-1)[s], 1, "greedy", generator)
+            Q_plus = self.tables.Q_plus[s]  # greedy on the optimistic plan (greedy reads no counts)
+            td["action"] = select_actions(Q_plus, torch.zeros_like(Q_plus), 1, "greedy", generator)
             td, next_root = env.step_and_maybe_reset(td)
             reward = td["next", "reward"].squeeze(-1).double()
             self.model.update(s, td["action"], reward, td["next", "state"], td["next", "terminated"].squeeze(-1))

@@ -105,24 +105,17 @@ class TDControl(TabularAlgorithm):
 
         return table_policy(self.tables.Q)
 
-    def draw_values(self, run, frames: int) -> None:
-        from deeprl.tabular.report import is_grid, value_figure
-
-        Q = self.tables.Q
-        if is_grid(self.mdp):
-            run.log_figure("values", value_figure(self.mdp, Q.max(-1).values, Q.argmax(-1), self.title), frames)
-
     def learn(self, run, env, eval_env) -> dict:
         import torch
 
         from deeprl.evaluation import Evaluator, episode_stats
         from deeprl.session import Session
         from deeprl.tabular.control import td_control
-        from deeprl.tabular.runs import CourseScorer, finish
+        from deeprl.tabular.runs import CourseScorer, drawing_q_values, finish
 
         cfg, algo = self.cfg, self.cfg.algo
         state = run.register_and_restore({"frames": 0, "episodes": 0, "wall_seconds": 0.0}, tables=self.tables)
-        scorer = CourseScorer(cfg, on_score=self.draw_values)
+        scorer = CourseScorer(cfg, on_score=drawing_q_values(self.mdp, self.tables.Q, self.title))
         evaluator = Evaluator(cfg, run, eval_env, self.eval_policy(), state, scorer=scorer, video=False)
         session = Session.open(cfg, run, env, state, evaluator, frames_per_batch=env.batch_size[0])
         learner = {"Q": self.tables.Q, "N": self.tables.N, "frames": state["frames"], "episodes": state["episodes"]}

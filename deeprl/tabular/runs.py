@@ -130,6 +130,19 @@ def optimality_report(run: Run, cfg: DictConfig, mdp: TabularMDP, policy, frames
     return {**gap, "policy": {str(s): mdp.actions[int(a)] for s, a, t in zip(mdp.states, actions.tolist(), mdp.terminal.tolist()) if not t}}
 
 
+def drawing_q_values(mdp: TabularMDP, Q: torch.Tensor, title: str):
+    """A :class:`CourseScorer`'s ``on_score`` for a learner of ``Q [S, A]`` (its table, updated in place):
+    the greedy utilities max_a Q and their policy, drawn on a grid world at each evaluation."""
+
+    def draw(run: Run, frames: int) -> None:
+        from deeprl.tabular.report import is_grid, value_figure  # matplotlib: loaded where a figure is drawn
+
+        if is_grid(mdp):
+            run.log_figure("values", value_figure(mdp, Q.max(-1).values, Q.argmax(-1), title), frames)
+
+    return draw
+
+
 class CourseScorer:
     """Scores a deep agent's greedy policy on a course MDP against value iteration's (the
     evaluator's ``scorer``): logs and returns the optimal-action fraction and the return gap."""
