@@ -29,19 +29,14 @@ from deeprl.bench import provenance
 
 def true_return(env: str, policy: dict[str, str]) -> float | None:
     """The exact expected undiscounted return of a summary's greedy ``policy`` (action name per state)."""
-    import torch
-
     from deeprl.envs import make_mdp
-    from deeprl.tabular import policy_evaluation
+    from deeprl.tabular.planning import start_value
 
     mdp = make_mdp(env)
     actions = mdp.available.int().argmax(-1)
     for s, name in policy.items():
         actions[[str(x) for x in mdp.states].index(s)] = mdp.action_index(name)
-    try:
-        return float((mdp.start * policy_evaluation(mdp, actions, 1.0)).sum())
-    except torch.linalg.LinAlgError:
-        return None
+    return start_value(mdp, actions, 1.0)
 
 
 def main(argv: list[str] | None = None) -> None:

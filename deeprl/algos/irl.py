@@ -148,15 +148,9 @@ class MaxEntIRL(TabularAlgorithm):
     def true_return(self, policy: torch.Tensor) -> float | None:
         """The exact expected undiscounted return, by the true reward, of ``policy`` (actions [S] or
         probabilities [S, A]); None where it is unbounded (a policy that may never end)."""
-        import torch
+        from deeprl.tabular.planning import start_value
 
-        from deeprl.tabular import policy_evaluation
-
-        try:
-            value = float((self.mdp.start * policy_evaluation(self.mdp, policy, 1.0)).sum())
-        except torch.linalg.LinAlgError:
-            return None
-        return value if abs(value) < 1e12 else None
+        return start_value(self.mdp, policy, 1.0)
 
     def demonstrations(self, run):
         """The noisy expert's episodes (recorded and saved in the run directory; a resumed run reads

@@ -215,17 +215,13 @@ class HillClimbing(OwnLoopAlgorithm):
 
         if self.mdp is None:
             return None
-        from deeprl.tabular.planning import policy_evaluation
+        from deeprl.tabular.planning import start_value
 
         self.logits.set(self.tables.theta[None])
         logits = self.logits(torch.eye(self.mdp.num_states, device=self.logits.theta.device)).double().cpu()
         probs = torch.softmax(logits, -1) if self.policy == "softmax" else torch.nn.functional.one_hot(
             logits.argmax(-1), self.mdp.num_actions).double()
-        try:
-            value = float((self.mdp.start * policy_evaluation(self.mdp, probs, self.cfg.algo.gamma)).sum())
-        except torch.linalg.LinAlgError:
-            return None
-        return value if abs(value) < 1e12 else None
+        return start_value(self.mdp, probs, self.cfg.algo.gamma)
 
     def learn(self, run, env, eval_env) -> dict:
         import torch

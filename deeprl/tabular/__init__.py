@@ -27,6 +27,7 @@ from deeprl.tabular.planning import (
     policy_evaluation_iterative,
     policy_gap,
     policy_iteration,
+    start_value,
     value_iteration,
 )
 from deeprl.tabular.td import (
@@ -47,6 +48,7 @@ __all__ = [
     "policy_evaluation_iterative",
     "policy_gap",
     "policy_iteration",
+    "start_value",
     "value_iteration",
     "direct_utility_estimation",
     "episodes_to_tensors",

@@ -79,6 +79,16 @@ def policy_evaluation(mdp: TabularMDP, policy: torch.Tensor, gamma: float) -> to
     return torch.linalg.solve(A, b)
 
 
+def start_value(mdp: TabularMDP, policy: torch.Tensor, gamma: float) -> float | None:
+    """V^pi from the start distribution, sum_s start(s) U^pi(s), exactly; None where it is unbounded
+    (gamma = 1 and a policy that may never reach a terminal state)."""
+    try:
+        value = float((mdp.start * policy_evaluation(mdp, policy, gamma)).sum())
+    except torch.linalg.LinAlgError:
+        return None
+    return value if abs(value) < 1e12 else None
+
+
 def policy_evaluation_iterative(
     mdp: TabularMDP, policy: torch.Tensor, gamma: float, tol: float = 1e-10, max_sweeps: int = 100_000
 ) -> torch.Tensor:
@@ -136,14 +146,10 @@ def policy_gap(mdp: TabularMDP, policy: torch.Tensor, gamma: float, tol: float =
     policy = policy.long().cpu()
     optimal = Q_star[rows, policy] >= Q_star.max(-1).values - tol
     live = ~mdp.terminal
-    try:
-        U_pi = policy_evaluation(mdp, policy, gamma)
-        gap = float((mdp.start * (U_star - U_pi)).sum())
-        gap = 0.0 if abs(gap) < 1e-9 else gap  # rounding, not a gap
-    except torch.linalg.LinAlgError:
-        gap = None
+    best, value = float((mdp.start * U_star).sum()), start_value(mdp, policy, gamma)
+    gap = None if value is None else best - value
     return {
         "optimal_action_fraction": float(optimal[live].double().mean()),
-        "return_gap": gap if gap is None or abs(gap) < 1e12 else None,
-        "optimal_start_value": float((mdp.start * U_star).sum()),
+        "return_gap": gap if gap is None else (0.0 if abs(gap) < 1e-9 else gap),  # below 1e-9: rounding, not a gap
+        "optimal_start_value": best,
     }
