@@ -36,13 +36,15 @@ def first_episode_returns(rollout: TensorDictBase) -> tuple[torch.Tensor, torch.
 
 @torch.no_grad()
 def first_episodes(env: EnvBase, policy, max_steps: int,
-                   exploration: ExplorationType = ExplorationType.DETERMINISTIC) -> tuple[TensorDictBase, torch.Tensor]:
+                   exploration: ExplorationType = ExplorationType.DETERMINISTIC
+                   ) -> tuple[TensorDictBase, torch.Tensor, torch.Tensor]:
     """One rollout of ``env``'s copies under ``policy`` until each has finished its first episode (or
-    ``max_steps``): the rollout ``[copies, T]`` and the mask of each copy's first-episode steps. A
-    stochastic policy samples its actions with ``exploration=ExplorationType.RANDOM``."""
+    ``max_steps``): the rollout ``[copies, T]``, each copy's first-episode return ``[copies]`` and the
+    mask of its first-episode steps ``[copies, T]``. A stochastic policy samples its actions with
+    ``exploration=ExplorationType.RANDOM``."""
     with set_exploration_type(exploration):
         rollout = env.rollout(max_steps, policy, break_when_any_done=False, break_when_all_done=True)
-    return rollout, first_episode_returns(rollout)[1]
+    return (rollout, *first_episode_returns(rollout))
 
 
 @torch.no_grad()
@@ -54,8 +56,7 @@ def evaluate_policy(env: EnvBase, policy, max_steps: int, first_episode: bool = 
     With ``first_episode``, also returns copy 0's observations over its episode ``[T + 1, ...]``
     (from the reset to the last step), for a video.
     """
-    rollout, _ = first_episodes(env, policy, max_steps)
-    returns, before_first_done = first_episode_returns(rollout)
+    rollout, returns, before_first_done = first_episodes(env, policy, max_steps)
     if not first_episode:
         return returns
     steps = int(before_first_done[0].sum())

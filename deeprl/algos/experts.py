@@ -94,7 +94,7 @@ def record(env, policy, max_steps: int) -> TensorDictBase:
 
     from deeprl.evaluation import first_episodes
 
-    rollout, steps = first_episodes(env, policy, max_steps)
+    rollout, _, steps = first_episodes(env, policy, max_steps)
     rollout["episode"] = torch.arange(rollout.shape[0], device=rollout.device)[:, None].expand(rollout.shape)
     keys = ["observation", "action", "episode", ("next", "reward"), ("next", "terminated"), ("next", "truncated")]
     if "state" in rollout.keys():

@@ -227,7 +227,7 @@ class DAgger(BehaviourCloning):
         while state["updates"] < algo.iterations:
             i = state["updates"] + 1
             mixture = Mixture(expert, self.clone, algo.beta ** i, generator)
-            rollout, steps = first_episodes(env, mixture, int(self.cfg.env.max_episode_steps))
+            rollout, _, steps = first_episodes(env, mixture, int(self.cfg.env.max_episode_steps))
             visited = rollout[steps].cpu()  # each copy's first episode
             agreement = action_index(self.clone(visited.clone())["action"]) == action_index(visited["expert_action"])
             labelled = TensorDict({"observation": visited["observation"], "action": visited["expert_action"],

@@ -138,10 +138,9 @@ def scores(env, policy, settings: int, episodes: int, max_steps: int) -> tuple[t
     frames the rollout stepped). A softmax policy samples its actions (TorchRL's random exploration)."""
     from torchrl.envs import ExplorationType
 
-    from deeprl.evaluation import first_episode_returns, first_episodes
+    from deeprl.evaluation import first_episodes
 
-    rollout, _ = first_episodes(env, policy, max_steps, ExplorationType.RANDOM)
-    returns, _ = first_episode_returns(rollout)
+    rollout, returns, _ = first_episodes(env, policy, max_steps, ExplorationType.RANDOM)
     return returns.double().reshape(settings, episodes).mean(-1).cpu(), rollout.numel()
 
 
