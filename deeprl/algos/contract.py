@@ -293,16 +293,30 @@ class OnPolicyAlgorithm(DeepAlgorithm):
         itself: its TorchRL wrapper would overwrite the batch's ``state_value``, the values at collection)."""
         return self.critic.module(observation)
 
+    def prepare(self, run, env, state: dict) -> None:
+        """Work done once before the first batch, in the run directory with its logger open and the
+        run's components restored on resume (RLHF fits its reward model here; most do nothing)."""
+
+    def training_reward(self, data: TensorDictBase) -> torch.Tensor:
+        """The reward ``[envs, time, 1]`` the advantages are computed from: the env's. RLHF and GAIL
+        put a learned one in its place; ``train/episode_return`` stays the env's return."""
+        return data["next", "reward"]
+
+    def run_summary(self) -> dict[str, Any]:
+        """What the algorithm adds to ``summary.json`` (most: nothing)."""
+        return {}
+
     def advantages(self, data: TensorDictBase) -> None:
         """Write into the rollout ``data [envs, time]``, before any update: ``state_value`` V(s_t),
-        ``advantage`` A_t and ``value_target`` (what V regresses on), from ``algo.gamma`` and, for
-        ``gae``, ``algo.gae_lambda`` (``deeprl/algos/policy_gradient.py`` has the formulas)."""
+        ``advantage`` A_t and ``value_target`` (what V regresses on), from :meth:`training_reward`,
+        ``algo.gamma`` and, for ``gae``, ``algo.gae_lambda`` (``deeprl/algos/policy_gradient.py`` has
+        the formulas)."""
         import torch
 
         from deeprl.algos.policy_gradient import discounted_returns, generalized_advantages
 
         algo, after = self.cfg.algo, data["next"]
-        reward, terminated, done = after["reward"], after["terminated"], after["done"]
+        reward, terminated, done = self.training_reward(data), after["terminated"], after["done"]
         with torch.no_grad():
             if self.critic is None:  # REINFORCE without a baseline: V = 0
                 value = next_value = torch.zeros_like(reward)

@@ -31,22 +31,24 @@ if TYPE_CHECKING:
 DEMONSTRATIONS = "demonstrations"  # the directory --record writes in a run directory
 
 
-def run_config(run_dir: str | Path, network=None, trust_run_code: bool = False) -> DictConfig:
+def run_config(run_dir: str | Path, network=None, trust_run_code: bool = False, key: str = "run_dir") -> DictConfig:
     """A finished run's config, checked before anything is built from it: it runs only the networks and
-    envs deeprl ships unless ``trust_run_code``, and a Python-API network must be given (``network``)."""
+    envs deeprl ships unless ``trust_run_code``, and a Python-API network must be given (``network``).
+    ``key`` is the config key or argument an error names."""
     from deeprl.config import load_run_config
     from deeprl.config.files import check_run_code
 
-    cfg = load_run_config(run_dir, key="run_dir", trust_run_code=True)  # read only: checked below
+    cfg = load_run_config(run_dir, key=key, trust_run_code=True)  # read only: checked below
     if cfg.network.get("_python_api_") and network is None:
         raise ConfigError(f"network: this run used a Python-API network ({cfg.network._target_}); "
                           "evaluate it with deeprl.evaluate_run(run_dir, network=...)")
     if not trust_run_code:
-        check_run_code(cfg, run_dir, "run_dir", networks_given=network is not None)
+        check_run_code(cfg, run_dir, key, networks_given=network is not None)
     return cfg
 
 
-def run_policy(run_dir: str | Path, env, network=None, trust_run_code: bool = False, load_unverified: bool = False):
+def run_policy(run_dir: str | Path, env, network=None, trust_run_code: bool = False, load_unverified: bool = False,
+               key: str = "run_dir"):
     """``(greedy policy, run config)`` of the finished run ``run_dir``, built on ``env`` (the run's env,
     built by the caller) from its newest verified checkpoint (:func:`run_config` says what is checked
     first); a checkpoint without digests loads only with ``load_unverified``."""
@@ -58,8 +60,8 @@ def run_policy(run_dir: str | Path, env, network=None, trust_run_code: bool = Fa
     from deeprl.config.validation import algorithm
     from deeprl.envs import env_checkpoint_components
 
-    cfg = run_config(run_dir, network, trust_run_code)
-    path = newest_verified(Path(run_dir) / CHECKPOINT_DIR, "run_dir", load_unverified=load_unverified)
+    cfg = run_config(run_dir, network, trust_run_code, key)
+    path = newest_verified(Path(run_dir) / CHECKPOINT_DIR, key, load_unverified=load_unverified)
     agent = algorithm(cfg.algo.name, catalogue())(cfg, env, network)
     # the env's own state too: a normalising env's observation statistics
     policy, components = agent.eval_policy(), {**agent.eval_components(), **env_checkpoint_components(env)}
@@ -80,11 +82,11 @@ def expert_policy(cfg: DictConfig, env, expert: str):
         from deeprl.tabular.runs import run_mdp, table_policy
 
         return table_policy(value_iteration(run_mdp(cfg), cfg.algo.gamma)[1])
-    expert_cfg = run_config(expert)  # checked before anything is built from it
+    expert_cfg = run_config(expert, key="algo.expert")  # checked before anything is built from it
     if expert_cfg.env.name != cfg.env.name:
         raise ConfigError(f"algo.expert: expected a run on env={cfg.env.name}, got a run on env={expert_cfg.env.name} "
                           f"({expert})")
-    return run_policy(expert, env)[0]
+    return run_policy(expert, env, key="algo.expert")[0]
 
 
 def record(env, policy, max_steps: int) -> TensorDictBase:

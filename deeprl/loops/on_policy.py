@@ -23,6 +23,7 @@ def train(agent, run: Run, env, eval_env) -> dict:
     scorer = course_scorer(cfg)
     evaluator = Evaluator(cfg, run, eval_env, agent.eval_policy(), state, device, scorer=scorer)
     session = Session.open(cfg, run, env, state, evaluator)
+    agent.prepare(run, env, state)
     collector = make_collector(cfg, env, agent.actor, session.remaining, type(agent).make_train_env, session.env_seed)
     update = compiled_update(agent, cfg)
 
@@ -55,7 +56,7 @@ def train(agent, run: Run, env, eval_env) -> dict:
     session.close(collector)
 
     course = scorer.policy_view(run, agent.actor, state["frames"], device) if scorer is not None else {}
-    return evaluator.finish(state["frames"], stopped_on_solve, **course)
+    return evaluator.finish(state["frames"], stopped_on_solve, **course, **agent.run_summary())
 
 
 def epochs_of_updates(agent, update, data, session: Session, device) -> tuple[dict[str, torch.Tensor], int]:
