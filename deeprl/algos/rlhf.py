@@ -64,7 +64,8 @@ class RLHFConfig(PPOConfig):
                                                        "0: the higher true return always")
     reward_updates: int = key(2000, INT(1), "Adam steps of the reward model's fit, on minibatches of 64 pairs")
     reward_lr: float = key(1e-3, FLOAT(0.0, low_open=True), "the reward model's Adam step size")
-    kl_coef: float = key(0.1, FLOAT(0.0), "beta: the reward is r_hat - beta (log pi - log pi_sft); 0: no KL penalty")
+    # 0.02: InstructGPT's (Ouyang et al., 2022); on CartPole from a weak clone 0.1 holds the policy near the clone
+    kl_coef: float = key(0.02, FLOAT(0.0), "beta: the reward is r_hat - beta (log pi - log pi_sft); 0: no KL penalty")
 
 
 def segments(rollout: TensorDictBase, steps: torch.Tensor, count: int, length: int,
