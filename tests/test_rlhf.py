@@ -10,8 +10,7 @@ from conftest import read_summary, run_cli, scalars
 from omegaconf import OmegaConf
 from tensordict import TensorDict
 
-from deeprl.algos.rlhf import (RewardModel, bradley_terry_loss, correlation, fit_reward_model, preferences,
-                               segments)
+from deeprl.algos.rlhf import RewardModel, bradley_terry_loss, correlation, fit_reward_model, preferences, segments
 
 SMALL_NET = ["network.hidden_sizes=[16]"]
 

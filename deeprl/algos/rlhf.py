@@ -198,8 +198,6 @@ class RLHF(PPO):
     def __init__(self, cfg: DictConfig, env, network=None):
         import copy
 
-        import torch
-
         from deeprl.nets import OneBatchDim, build_network
 
         super().__init__(cfg, env, network)
