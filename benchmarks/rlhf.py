@@ -12,9 +12,9 @@ episodes).
     python benchmarks/rlhf.py --comparisons 10 30 100 500 --kl 0 0.02 0.1 --seeds 1 2 3 --jobs 2 --out runs/bench-rlhf
 
 writes ``rlhf.md`` and ``rlhf.json`` in a dated directory under ``--out``, headed by the command, date,
-machine and versions, and ``deeprl.compare``'s curves of the true return (``compare/``) and of the
-reward model's (``compare-model-return/``). Each run is its own process (the CLI); ``--jobs`` of them at
-a time, one thread each.
+machine and versions; ``rlhf.png``, the curves of the true return and of the reward model's, one panel
+per number of comparisons; and ``deeprl.compare``'s scores and curves of all the groups
+(``compare/``). Each run is its own process (the CLI); ``--jobs`` of them at a time, one thread each.
 """
 
 from __future__ import annotations
@@ -86,12 +86,60 @@ def main(argv: list[str] | None = None) -> None:
         "frames of PPO; the reward model's accuracy on held-out comparisons whose true returns differ, and the "
         f"correlation of its segment sums with the true returns.\n\n{table}")
     (out / "rlhf.json").write_text(json.dumps({**measured, "supervised_return": clone["eval_return_mean"], "rows": rows}, indent=1))
-    rlhf_runs = [str(out / "runs" / name) for name, *_ in results if name.startswith("rlhf")]
-    for tag, where, dirs in (("eval/episode_return", "compare", [str(out / "runs")]),
-                             ("train/model_return", "compare-model-return", rlhf_runs)):  # PPO's runs have no model
-        subprocess.run([sys.executable, "-m", "deeprl.compare", *dirs, "--tag", tag, "--stat", "mean",
-                        "--out", str(out / where)], check=True, stdout=subprocess.DEVNULL)
+    subprocess.run([sys.executable, "-m", "deeprl.compare", str(out / "runs"), "--stat", "mean", "--out", str(out / "compare")],
+                   check=True, stdout=subprocess.DEVNULL)
+    draw(out / "runs", clone["eval_return_mean"], out / "rlhf.png")
     print(table + f"\nwritten: {out / 'rlhf.md'}")
+
+
+def mean_curve(runs, tag: str) -> tuple[list[int], list[float]]:
+    """The mean over ``runs`` of ``tag`` at each frame count every run logged it."""
+    from deeprl.compare import read_curves
+
+    read_curves(runs, tag)
+    steps = sorted(set.intersection(*(set(dict(run.curve)) for run in runs)))
+    return steps, [statistics.fmean(dict(run.curve)[x] for run in runs) for x in steps]
+
+
+def draw(runs_dir: Path, supervised: float, path: Path) -> None:
+    """One panel per number of comparisons. Top: the true return of the greedy policy (the evaluations)
+    for each KL coefficient, beside PPO from scratch and the supervised policy. Bottom: at each KL
+    coefficient, the reward model's return of the training episodes (dashed) beside their true return."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from deeprl.compare import find_runs
+
+    runs = [r for r in find_runs([runs_dir]) if r.status == "finished"]
+    ppo = [r for r in runs if r.config["algo.name"] == "ppo"]
+    rlhf = [r for r in runs if r.config["algo.name"] == "rlhf"]
+    counts = sorted({r.config["algo.comparisons"] for r in rlhf})
+    kls = sorted({r.config["algo.kl_coef"] for r in rlhf})
+    figure, axes = plt.subplots(2, len(counts), figsize=(3.6 * len(counts), 6.4), sharex=True, sharey="row", squeeze=False)
+    colours = dict(zip(kls, plt.rcParams["axes.prop_cycle"].by_key()["color"]))
+    for column, n in enumerate(counts):
+        top, bottom = axes[0, column], axes[1, column]
+        if ppo:
+            top.plot(*mean_curve(ppo, "eval/episode_return"), color="grey", label="PPO on the true reward")
+        top.axhline(supervised, color="black", linestyle=":", label="the supervised policy")
+        for kl in kls:
+            group = [r for r in rlhf if r.config["algo.comparisons"] == n and r.config["algo.kl_coef"] == kl]
+            top.plot(*mean_curve(group, "eval/episode_return"), color=colours[kl], label=f"RLHF, KL beta {kl}")
+            bottom.plot(*mean_curve(group, "train/episode_return"), color=colours[kl], label=f"true, beta {kl}")
+            bottom.plot(*mean_curve(group, "train/model_return"), color=colours[kl], linestyle="--",
+                        label=f"reward model's, beta {kl}")
+        top.set_title(f"{n} comparisons")
+        bottom.set_xlabel("frames")
+    axes[0, 0].set_ylabel("true return (greedy evaluation)")
+    axes[1, 0].set_ylabel("training episodes' return")
+    axes[0, -1].legend(fontsize="small")
+    axes[1, -1].legend(fontsize="x-small")
+    figure.suptitle(f"RLHF on CartPole: the mean over {len({r.seed for r in rlhf})} seeds", fontsize="medium")
+    figure.tight_layout()
+    figure.savefig(path, dpi=100)
+    plt.close(figure)
 
 
 def results_table(rows: list[dict], comparisons: list[int], kls: list[float]) -> str:
