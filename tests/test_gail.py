@@ -107,3 +107,20 @@ def test_demonstrations_that_do_not_fit_are_one_line(tmp_path, demonstrations):
                        f"hydra.run.dir={tmp_path / 'run'}")
         assert proc.returncode == 2, proc.stderr
         assert proc.stderr.startswith(f"deeprl: error: {line}") and len(proc.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.slow
+def test_gail_from_a_ppo_experts_recorded_episodes_solves_cartpole(tmp_path):
+    """PPO's expert, 10 of its episodes recorded, then GAIL on them: the final evaluation solves the
+    task by the true reward, which GAIL never trained on. (Its positive reward pays for surviving as
+    CartPole's own does, so this checks that the pieces train together; the figure that GAIL imitates
+    is Pendulum's, in benchmarks/results/.)"""
+    expert, run = tmp_path / "expert", tmp_path / "gail"
+    proc = run_cli("deeprl.train", "algo=ppo", "env=cartpole", "eval.video=false", f"hydra.run.dir={expert}")
+    assert proc.returncode == 0, proc.stderr
+    proc = run_cli("deeprl.evaluate", str(expert), "--episodes", "10", "--record")
+    assert proc.returncode == 0, proc.stderr
+    proc = run_cli("deeprl.train", "algo=gail", "env=cartpole", "seed=1", "eval.video=false",
+                   f"algo.demonstrations={expert / 'demonstrations'}", f"hydra.run.dir={run}")
+    assert proc.returncode == 0, proc.stderr
+    assert read_summary(run)["eval_return_mean"] >= 475
