@@ -3,6 +3,7 @@ reward model, PPO's reward against it with the KL penalty, and the three steps f
 
 import math
 import re
+import shutil
 
 import pytest
 import torch
@@ -191,6 +192,18 @@ def test_rlhf_starts_from_the_supervised_policy_and_logs_the_true_return_beside_
     Checkpoint(sft_policy=agent.sft).load(newest_verified(run / "checkpoints", "run"), components={"sft_policy"})
     for mine, theirs in zip(network_of(agent.sft).parameters(), network_of(clone[0]).parameters()):
         assert torch.equal(mine, theirs)
+    # a resumed run needs neither the supervised run nor a new fit: its checkpoint has both models
+    shutil.move(sft, sft.parent / "moved")
+    try:
+        proc = run_cli("deeprl.train", f"resume={run}", "total_frames=384")
+    finally:
+        shutil.move(sft.parent / "moved", sft)
+    assert proc.returncode == 0, proc.stderr
+    assert "reward model: loss" not in proc.stdout
+    resumed = read_summary(run)
+    assert resumed["frames"] == 384
+    assert {k: v for k, v in resumed.items() if k.startswith("reward_model")} == {
+        k: v for k, v in summary.items() if k.startswith("reward_model")}
 
 
 def test_a_supervised_run_that_does_not_fit_is_one_line_and_nothing_is_written(tmp_path, sft):
