@@ -15,7 +15,7 @@ if TYPE_CHECKING:
     import torch
 
 
-def _run_on_its_env(run_dir, episodes, network, seed, trust_run_code, load_unverified):
+def run_on_its_env(run_dir, episodes, network, seed, trust_run_code, load_unverified):
     """``(config, env of `episodes` copies, greedy policy)`` of a finished run, seeded."""
     import torch
 
@@ -48,7 +48,7 @@ def evaluate_run(run_dir: str | Path, episodes: int = 20, network=None, seed: in
     # torch and torchrl in the functions called, not at the top: --help and a bad argument answer without them
     from deeprl.evaluation import evaluate_policy
 
-    cfg, env, policy = _run_on_its_env(run_dir, episodes, network, seed, trust_run_code, load_unverified)
+    cfg, env, policy = run_on_its_env(run_dir, episodes, network, seed, trust_run_code, load_unverified)
     return evaluate_policy(env, policy, int(cfg.env.get("max_episode_steps", 10_000)))
 
 
@@ -58,7 +58,7 @@ def record_run(run_dir: str | Path, episodes: int = 20, network=None, seed: int 
     (their format: :mod:`deeprl.algos.experts`); returns their returns and the directory."""
     from deeprl.algos.experts import DEMONSTRATIONS, record, save_demonstrations
 
-    cfg, env, policy = _run_on_its_env(run_dir, episodes, network, seed, trust_run_code, load_unverified)
+    cfg, env, policy = run_on_its_env(run_dir, episodes, network, seed, trust_run_code, load_unverified)
     demonstrations = record(env, policy, int(cfg.env.get("max_episode_steps", 10_000)))
     returns = demonstrations["next", "reward"].reshape(-1).double().new_zeros(episodes).index_add_(
         0, demonstrations["episode"], demonstrations["next", "reward"].reshape(-1).double())

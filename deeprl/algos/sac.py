@@ -54,7 +54,7 @@ class SAC(OffPolicyAlgorithm):
 
         super().__init__(cfg, env, network)
         algo = self.algo = cfg.algo
-        spec = continuous_spec(env, self.name)
+        spec = self.action_spec = continuous_spec(env, self.name)
         # ---- the squashed-Gaussian actor explores by sampling; evaluation takes its mode ----
         self.actor = make_tanh_normal_actor(cfg, env, network)
         # ---- twin critics, each with its Polyak-averaged target ------------------------------
@@ -78,7 +78,10 @@ class SAC(OffPolicyAlgorithm):
         return self.actor  # it samples
 
     def eval_policy(self):
-        return self.actor
+        """The squashed mean, computed from the actor's loc without building its distribution (PPO's greedy head)."""
+        from deeprl.nets.actor_critic import greedy_policy
+
+        return greedy_policy(self.actor, self.action_spec)
 
     def eval_components(self) -> dict:
         return {"actor": self.actor}

@@ -1,0 +1,122 @@
+"""``python -m deeprl.export RUN_DIR --format onnx|torchscript [--out PATH]``: a run's greedy policy,
+observation -> action, as one file that loads without deeprl.
+
+The policy is the one ``deeprl.evaluate`` replays: the newest checkpoint that verifies (a damaged
+newer one is named and passed over; none that verifies is one line), with the run's own checks on
+what its config may build. The file holds the network and the greedy head (the most probable
+action, the squashed or clipped mean, the greedy Q action) and, where the run's env normalises its
+observations (``env.normalize_observations``), the statistics it had at that checkpoint, folded in
+as constants: the file takes the env's raw observations, ``[batch, *observation shape]``, and
+returns the actions the env takes (indices or one-hot, or the continuous action within its bounds).
+
+* ``torchscript``: ``torch.jit.trace`` of the policy; ``torch.jit.load(path)(observation)``.
+* ``onnx``: ``torch.onnx.export`` (its ``torch.export`` path) with a dynamic batch axis, input
+  ``observation``, output ``action``; ``onnxruntime.InferenceSession(path).run(None, {"observation": x})``.
+  Needs the ``export`` extra (``onnx``, ``onnxscript``; ``onnxruntime`` to run it).
+
+A course-MDP method's policy is a table (``summary.json``'s ``policy``), not a network: such a run
+is refused in one line.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from deeprl.config import ConfigError
+from deeprl.config.arguments import OneLineParser
+from deeprl.config.files import TRUST_FLAG, UNVERIFIED_FLAG
+
+if TYPE_CHECKING:
+    import torch
+
+FORMATS = {"torchscript": ".pt", "onnx": ".onnx"}
+EXPORT_DIR = "export"  # the default place in the run directory
+
+
+def exported_policy(run_dir: str | Path, trust_run_code: bool = False, load_unverified: bool = False):
+    """``(module, example observation)``: the run's greedy policy as a plain ``torch.nn.Module``
+    (raw observation ``[batch, ...]`` -> action, on the CPU), and one observation batch from its env."""
+    from deeprl.algos import catalogue
+    from deeprl.algos.experts import run_config
+    from deeprl.config.validation import algorithm
+    from deeprl.envs.mujoco import observation_normalizer
+    from deeprl.evaluate import run_on_its_env
+    from deeprl.nets.deploy import GreedyPolicy
+
+    cfg = run_config(run_dir, trust_run_code=trust_run_code)
+    if algorithm(cfg.algo.name, catalogue()).family == "tabular":
+        raise ConfigError(f"run_dir: expected a run whose policy is a network; algo={cfg.algo.name}'s is a table "
+                          f"(summary.json's policy)")
+    _, env, policy = run_on_its_env(run_dir, 2, None, None, trust_run_code, load_unverified)
+    normalizer = observation_normalizer(env)
+    example = env.reset()["observation"]
+    if normalizer is not None:  # the env's own observations, before its normaliser
+        from tensordict import TensorDict
+
+        example = normalizer.denorm(TensorDict(observation=example))["observation"]
+    spec = env.observation_spec["observation"]
+    module = GreedyPolicy(policy, len(spec.shape) - env.batch_dims, normalizer)
+    return module.cpu().eval(), example.cpu()
+
+
+def export(module, example: torch.Tensor, path: Path, fmt: str) -> None:
+    """Write ``module`` to ``path`` in ``fmt``, traced on ``example`` with the batch axis left free."""
+    import logging
+    import warnings
+
+    import torch
+
+    logging.getLogger("torch.onnx").setLevel(logging.ERROR)  # notes on torchvision's operators, which no policy uses
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    # the trace passes through TensorDict's Python-side shape checks, which it warns it cannot record:
+    # they check the batch size the trace leaves free, not data
+    with torch.no_grad(), warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        if fmt == "torchscript":
+            torch.jit.trace(module, example, check_trace=False).save(str(path))
+            return
+        try:
+            import onnxscript  # noqa: F401  (torch.onnx's exporter needs it)
+        except ImportError:
+            raise ConfigError('--format: onnx needs the export extra (pip install -e ".[export]")') from None
+        batch = torch.export.Dim("batch", min=1)
+        torch.onnx.export(module, (example,), str(path), input_names=["observation"], output_names=["action"],
+                          dynamic_shapes={"observation": {0: batch}}, dynamo=True, verbose=False)
+
+
+def how_to_load(path: Path, fmt: str, example: torch.Tensor) -> str:
+    shape = ", ".join(["batch", *map(str, example.shape[1:])])
+    if fmt == "torchscript":
+        return f'policy = torch.jit.load("{path}"); action = policy(observation)  # observation: [{shape}] {example.dtype}'
+    return (f'session = onnxruntime.InferenceSession("{path}"); action = session.run(None, {{"observation": observation}})[0]'
+            f"  # observation: numpy [{shape}] {str(example.dtype).replace('torch.', '')}")
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = OneLineParser(prog="python -m deeprl.export",
+                           description="Write a run's greedy policy (observation -> action) as one ONNX or TorchScript file.")
+    parser.add_argument("run_dir", help="a run directory written by deeprl.train")
+    parser.add_argument("--format", choices=sorted(FORMATS), required=True, help="onnx or torchscript")
+    parser.add_argument("--out", default=None, help="the file (default: RUN_DIR/export/policy.onnx or policy.pt)")
+    parser.add_argument(TRUST_FLAG, action="store_true",
+                        help="build the networks the run's config names even when deeprl does not ship them "
+                             "(their code runs: only for a run directory you trust)")
+    parser.add_argument(UNVERIFIED_FLAG, action="store_true",
+                        help="load a checkpoint without file digests (written before deeprl recorded them)")
+    args = parser.parse_args(argv)
+    path = Path(args.out) if args.out else Path(args.run_dir) / EXPORT_DIR / f"policy{FORMATS[args.format]}"
+    try:
+        module, example = exported_policy(args.run_dir, args.trust_run_code, args.load_unverified)
+        export(module, example, path, args.format)
+    except ConfigError as err:
+        print(f"deeprl: error: {err}", file=sys.stderr)
+        sys.exit(2)
+    print(f"exported: {path} (observation [batch, {', '.join(map(str, example.shape[1:]))}] -> action)")
+    print(f"load it: {how_to_load(path, args.format, example)}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,133 @@
+"""``python -m deeprl.export``: a run's greedy policy as one ONNX or TorchScript file, whose actions
+are deeprl's greedy actions on the env's observations, observation statistics folded in; and the
+runs it refuses."""
+
+import pytest
+import torch
+from conftest import needs, run_cli, tiny_with
+from tensordict import TensorDict
+
+import deeprl
+from deeprl.algos.experts import run_policy
+from deeprl.envs import make_env
+
+PG_TINY = ["total_frames=256", "env.num_envs=2", "algo.frames_per_batch=64", "algo.minibatch_size=32", "algo.epochs=1",
+           "eval.episodes=2", "eval.interval_frames=128", "checkpoint.interval_frames=128", "eval.stop_on_solve=false",
+           "progress=lines", "logger=none", "eval.video=false", "network.hidden_sizes=[16]"]
+OFF_POLICY_TINY = [*tiny_with("logger=none", "eval.video=false", "network.hidden_sizes=[16]")]
+RUNS = {  # (algo, env, overrides): discrete and continuous, MLP and CNN
+    "dqn-cartpole": ("dqn", "cartpole", OFF_POLICY_TINY),
+    "ppo-cartpole": ("ppo", "cartpole", PG_TINY),
+    "ppo-pendulum": ("ppo", "pendulum", PG_TINY),
+    "sac-pendulum": ("sac", "pendulum", [o for o in OFF_POLICY_TINY if not o.startswith("algo.eps_anneal")]),
+    "td3-pendulum": ("td3", "pendulum", [o for o in OFF_POLICY_TINY if not o.startswith("algo.eps_anneal")]),
+    "dqn-breakout": ("dqn", "breakout", [o for o in OFF_POLICY_TINY if not o.startswith("network.")]),
+    "ppo-breakout": ("ppo", "breakout", [o for o in PG_TINY if not o.startswith("network.")]),
+}
+
+
+def _train(name, where):
+    algo, env, overrides = RUNS[name]
+    run = where / name
+    deeprl.learn(algo, env, overrides=list(overrides), run_dir=run)
+    return run
+
+
+def _observations(env_name: str, n: int = 1000) -> torch.Tensor:
+    """``n`` observations the env gives under random actions, from 10 copies."""
+    torch.manual_seed(1)
+    env = make_env(env_name, num_envs=10, seed=1)
+    rollout = env.rollout(n // 10, break_when_any_done=False)
+    obs = rollout["observation"]
+    return obs.reshape(-1, *obs.shape[2:])[:n]
+
+
+def _greedy(run, env_name, obs):
+    policy, _ = run_policy(run, make_env(env_name, num_envs=1, seed=0))
+    with torch.no_grad():
+        return policy(TensorDict({"observation": obs}, batch_size=obs.shape[:1]))["action"]
+
+
+def _exported_actions(path, fmt, obs):
+    if fmt == "torchscript":
+        with torch.no_grad():
+            return torch.jit.load(str(path))(obs)
+    import onnxruntime
+
+    return torch.from_numpy(onnxruntime.InferenceSession(str(path)).run(None, {"observation": obs.numpy()})[0])
+
+
+def _round_trip(run, env_name, fmt, tmp_path):
+    path = tmp_path / f"{run.name}.{fmt}"
+    proc = run_cli("deeprl.export", str(run), "--format", fmt, "--out", str(path))
+    assert proc.returncode == 0, proc.stderr
+    assert f"exported: {path}" in proc.stdout and "load it: " in proc.stdout
+    obs = _observations(env_name)
+    expected, got = _greedy(run, env_name, obs), _exported_actions(path, fmt, obs)
+    assert got.shape == expected.shape and len(obs) == 1000
+    if env_name == "pendulum":  # continuous: the same arithmetic, up to float rounding
+        assert torch.allclose(got, expected, atol=1e-5)
+    else:
+        assert torch.equal(got.to(expected.dtype), expected)
+
+
+FORMATS = ["torchscript", pytest.param("onnx", marks=needs("export"))]
+
+
+@pytest.mark.parametrize("fmt", FORMATS)
+def test_an_exported_ppo_policy_acts_as_deeprls_greedy_policy(tmp_path, fmt):
+    _round_trip(_train("ppo-cartpole", tmp_path), "cartpole", fmt, tmp_path)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", [n for n in RUNS if n != "ppo-cartpole"])
+@pytest.mark.parametrize("fmt", FORMATS)
+def test_every_deep_agents_exported_policy_acts_as_its_greedy_policy(tmp_path, name, fmt):
+    _round_trip(_train(name, tmp_path), RUNS[name][1], fmt, tmp_path)
+
+
+@pytest.mark.slow
+@needs("mujoco")
+@pytest.mark.parametrize("fmt", FORMATS)
+def test_the_observation_statistics_are_folded_into_the_exported_policy(tmp_path, fmt):
+    """On a normalising env the file takes the raw observations: its actions on them equal the greedy
+    policy's on the normalised ones."""
+    from deeprl.envs.mujoco import observation_normalizer
+    from deeprl.evaluate import run_on_its_env
+
+    run = tmp_path / "sac-mujoco"
+    deeprl.learn("sac", "mujoco", run_dir=run, overrides=[
+        "env.id=HalfCheetah-v5", "env.max_episode_steps=50", "env.normalize_observations=true", "total_frames=512",
+        "algo.warmup_frames=128", "algo.frames_per_batch=64", "algo.updates_per_batch=2", "algo.batch_size=32",
+        "eval.episodes=2", "eval.interval_frames=256", "checkpoint.interval_frames=256", "network.hidden_sizes=[32,32]",
+        "logger=none", "eval.video=false"])
+    path = tmp_path / f"policy.{fmt}"
+    proc = run_cli("deeprl.export", str(run), "--format", fmt, "--out", str(path))
+    assert proc.returncode == 0, proc.stderr
+    _, env, policy = run_on_its_env(run, 4, None, None, False, False)
+    normalizer = observation_normalizer(env)
+    rollout = env.rollout(50, policy, break_when_any_done=False)
+    normalised = rollout["observation"].reshape(-1, rollout["observation"].shape[-1])
+    raw = normalizer.denorm(TensorDict(observation=normalised))["observation"]
+    assert not torch.allclose(raw, normalised)  # the statistics do something
+    with torch.no_grad():
+        expected = policy(TensorDict({"observation": normalised}, batch_size=normalised.shape[:1]))["action"]
+    assert torch.allclose(_exported_actions(path, fmt, raw), expected, atol=1e-4)
+
+
+def test_a_tabular_run_and_a_damaged_checkpoint_are_refused_in_one_line(tmp_path):
+    course = tmp_path / "qlearning"
+    deeprl.learn("qlearning", "chain", run_dir=course, overrides=["total_frames=200", "logger=none"])
+    proc = run_cli("deeprl.export", str(course), "--format", "torchscript")
+    assert proc.returncode == 2
+    assert proc.stderr == ("deeprl: error: run_dir: expected a run whose policy is a network; algo=qlearning's is a "
+                           "table (summary.json's policy)\n")
+    run = _train("dqn-cartpole", tmp_path)
+    for checkpoint in (run / "checkpoints").iterdir():  # every checkpoint damaged: none verifies
+        weights = next(p for p in checkpoint.rglob("*") if p.is_file() and p.stat().st_size > 1000)
+        weights.write_bytes(b"\0" * weights.stat().st_size)
+    proc = run_cli("deeprl.export", str(run), "--format", "torchscript")
+    assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+    assert proc.stderr.startswith("deeprl: error: run_dir: ") and "Traceback" not in proc.stderr
+    assert not (run / "export").exists()
+
