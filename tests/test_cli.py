@@ -267,7 +267,7 @@ def test_a_misspelt_network_key_is_refused_and_a_leftover_default_key_only_noted
     proc = run_cli("deeprl.train", *TINY, "+network.hiden_sizes=[8]", f"hydra.run.dir={tmp_path / 'a'}")
     assert proc.returncode == 2
     assert proc.stderr.strip() == ("deeprl: error: network.hiden_sizes: deeprl.nets.MLP takes no 'hiden_sizes'; "
-                                   "it takes hidden_sizes, activation")
+                                   "it takes hidden_sizes, activation, layer_norm")
 
 
 @pytest.mark.slow

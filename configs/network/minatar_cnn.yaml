@@ -3,3 +3,4 @@
 _target_: deeprl.nets.MinAtarCNN
 channels: 16
 hidden: 128
+layer_norm: false  # true: LayerNorm before each ReLU (PQN's Q-network)

@@ -3,3 +3,4 @@
 _target_: deeprl.nets.MLP
 hidden_sizes: [256, 256]
 activation: relu
+layer_norm: false  # true: LayerNorm before each hidden activation (PQN's Q-network)

@@ -244,14 +244,19 @@ class OnPolicyAlgorithm(DeepAlgorithm):
     minibatches: int = 1
 
     def __init__(self, cfg: DictConfig, env, network=None):
-        from deeprl.nets.actor_critic import make_actor_critic
-
         super().__init__(cfg, env, network)
         self.action_spec = env.action_spec_unbatched
-        self.actor, self.critic = make_actor_critic(cfg, env, network)
+        self.actor, self.critic = self.make_modules(cfg, env, network)
         if not self.learns_critic(cfg):
             self.critic = None  # nothing to learn or checkpoint
         self.make_optimizer()
+
+    def make_modules(self, cfg: DictConfig, env, network=None) -> tuple[Any, Any]:
+        """(the policy the collector runs, the critic V(s)): the actor-critic of
+        ``deeprl/nets/actor_critic.py`` (PQN's is its Q-network, epsilon-greedy, and no critic)."""
+        from deeprl.nets.actor_critic import make_actor_critic
+
+        return make_actor_critic(cfg, env, network)
 
     def learns_critic(self, cfg: DictConfig) -> bool:
         """Whether the algorithm learns V(s) (REINFORCE without its baseline does not)."""
@@ -262,7 +267,7 @@ class OnPolicyAlgorithm(DeepAlgorithm):
         if cfg.algo.frames_per_batch % cfg.env.num_envs:
             raise ConfigError(f"algo.frames_per_batch: expected a multiple of env.num_envs ({cfg.env.num_envs}), "
                               f"got {cfg.algo.frames_per_batch}")
-        distribution, kind = cfg.algo.distribution, action_kind(cfg.env.name)
+        distribution, kind = cfg.algo.get("distribution", "auto"), action_kind(cfg.env.name)  # PQN's: none
         fits = {"discrete": ("categorical", "one_hot_categorical"), "continuous": ("tanh_normal", "normal")}
         if kind is not None and distribution != "auto" and distribution not in fits[kind]:
             needs = "continuous" if kind == "discrete" else "discrete"
@@ -276,7 +281,7 @@ class OnPolicyAlgorithm(DeepAlgorithm):
         log-probability the loss compares. Evaluation's greedy policy clips its own mean."""
         env = super().make_train_env(cfg, num_envs, seed)
         spec = env.action_spec_unbatched
-        if cfg.algo.distribution == "normal" and spec.domain == "continuous" and hasattr(spec.space, "low"):
+        if cfg.algo.get("distribution") == "normal" and spec.domain == "continuous" and hasattr(spec.space, "low"):
             from torchrl.envs import ClipTransform
 
             env.append_transform(ClipTransform(in_keys_inv=["action"], low=spec.space.low, high=spec.space.high))

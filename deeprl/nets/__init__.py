@@ -36,7 +36,8 @@ ACTIVATIONS: dict[str, type[nn.Module]] = {  # deeprl.config.MLP_RULES lists the
 
 
 class MLP(nn.Module):
-    """Flatten the observation, then ``hidden_sizes`` fully connected layers, then a linear head."""
+    """Flatten the observation, then ``hidden_sizes`` fully connected layers, then a linear head;
+    with ``layer_norm``, each hidden layer's pre-activations are layer-normalised (PQN's network)."""
 
     def __init__(
         self,
@@ -44,6 +45,7 @@ class MLP(nn.Module):
         num_outputs: int,
         hidden_sizes: Sequence[int] = (256, 256),
         activation: str = "relu",
+        layer_norm: bool = False,
     ):
         super().__init__()
         if not POSITIVE_INTS.ok(list(hidden_sizes)):
@@ -55,7 +57,8 @@ class MLP(nn.Module):
         layers: list[nn.Module] = [nn.Flatten(start_dim=-len(obs_shape))] if obs_shape else []
         width = math.prod(obs_shape)
         for hidden in hidden_sizes:
-            layers += [nn.Linear(width, int(hidden)), ACTIVATIONS[activation]()]
+            layers += [nn.Linear(width, int(hidden)), *([nn.LayerNorm(int(hidden))] if layer_norm else []),
+                       ACTIVATIONS[activation]()]
             width = int(hidden)
         layers.append(nn.Linear(width, num_outputs))
         self.layers = nn.Sequential(*layers)
@@ -66,15 +69,19 @@ class MLP(nn.Module):
 
 class MinAtarCNN(nn.Module):
     """MinAtar's network (Young & Tian, 2019): one 3x3 convolution with 16 channels, then a
-    hidden layer of 128 units, for ``[C, 10, 10]`` grids of 0/1 channels."""
+    hidden layer of 128 units, for ``[C, 10, 10]`` grids of 0/1 channels; with ``layer_norm``, the
+    convolution's and the hidden layer's outputs are layer-normalised before their ReLU (PQN's network)."""
 
-    def __init__(self, obs_shape: Sequence[int], num_outputs: int, channels: int = 16, hidden: int = 128):
+    def __init__(self, obs_shape: Sequence[int], num_outputs: int, channels: int = 16, hidden: int = 128,
+                 layer_norm: bool = False):
         super().__init__()
         if len(obs_shape) != 3:
             raise ConfigError(f"network: minatar_cnn needs [channels, height, width] observations, got {list(obs_shape)}")
         C, H, W = obs_shape
-        self.conv = nn.Sequential(nn.Conv2d(C, channels, 3, stride=1), nn.ReLU(), nn.Flatten())
-        self.head = nn.Sequential(nn.Linear(channels * (H - 2) * (W - 2), hidden), nn.ReLU(), nn.Linear(hidden, num_outputs))
+        norm = (lambda *shape: [nn.LayerNorm(list(shape))]) if layer_norm else (lambda *shape: [])  # noqa: E731
+        self.conv = nn.Sequential(nn.Conv2d(C, channels, 3, stride=1), *norm(channels, H - 2, W - 2), nn.ReLU(), nn.Flatten())
+        self.head = nn.Sequential(nn.Linear(channels * (H - 2) * (W - 2), hidden), *norm(hidden), nn.ReLU(),
+                                  nn.Linear(hidden, num_outputs))
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         return self.head(self.conv(obs.float()))

@@ -1,0 +1,143 @@
+"""PQN, parallel Q-learning (Gallici et al., 2024, "Simplifying Deep Temporal Difference Learning"):
+Q-learning over many env copies at once, with no replay buffer and no target network.
+
+Each batch is a short rollout of every copy under epsilon-greedy. Its targets are Q(lambda)
+returns, computed backwards over the rollout from the Q-network's own greedy values,
+
+    G_t = r_t + gamma (1 - terminated_t) [ (1 - lambda) max_a Q(s_t+1, a) + lambda G_t+1 ]
+
+with G_t+1 replaced by max_a Q(s_t+1, a) where an episode ends at t (a truncation still
+bootstraps) and at the rollout's last step. Then a few epochs of minibatch regressions of
+Q(s_t, a_t) on G_t, 1/2 (Q - G)^2. What stands in for DQN's replay buffer and target network: the
+copies decorrelate the batch, and LayerNorm in the Q-network (``network.layer_norm=true``, which
+the tuned configs set) keeps the bootstrapped regression stable. Epsilon falls linearly from
+``algo.eps_start`` to ``algo.eps_end`` over the first ``algo.eps_decay`` of the budget; the step size
+anneals to 0 with ``algo.anneal``.
+
+It runs in the on-policy loop (``deeprl/loops/on_policy.py``): collect, targets (``advantages``),
+epochs of minibatches (``losses``). TorchRL's TD(lambda) return estimator, with the greedy value
+max_a Q as the state value, is the targets' test oracle.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+from deeprl.algos.contract import OnPolicyAlgorithm
+from deeprl.config import BOOL, FLOAT, INT, UNIT, ConfigError, key
+
+if TYPE_CHECKING:
+    import torch
+    from omegaconf import DictConfig
+    from tensordict import TensorDictBase
+
+
+@dataclass
+class PQNConfig:
+    lr: float = key(1e-3, FLOAT(0.0, low_open=True), "Adam step size (annealed linearly to 0 with anneal=true)")
+    gamma: float = key(0.99, UNIT, "discount")
+    frames_per_batch: int = key(1024, INT(1), "frames collected per update round, summed over env copies")
+    anneal: bool = key(True, BOOL, "linear lr decay to 0 over total_frames")
+    max_grad_norm: float = key(10.0, FLOAT(0.0, low_open=True), "clip the gradient norm")
+    q_lambda: float = key(0.65, UNIT, "lambda of the Q(lambda) targets (0: one-step Q-learning targets)")
+    # 4 epochs of minibatches of 128 (32 steps a batch of 1024): with 2 of 256 CartPole did not learn in 200k frames
+    epochs: int = key(4, INT(1), "passes over each batch")
+    minibatch_size: int = key(128, INT(1), "frames per gradient step (a divisor of frames_per_batch)")
+    eps_start: float = key(1.0, UNIT, "epsilon-greedy: initial exploration rate")
+    eps_end: float = key(0.05, UNIT, "epsilon-greedy: final exploration rate")
+    eps_decay: float = key(0.25, FLOAT(0.0, 1.0, low_open=True), "the share of total_frames over which epsilon decays")
+
+
+def q_lambda_returns(reward: torch.Tensor, next_value: torch.Tensor, terminated: torch.Tensor, done: torch.Tensor,
+                     gamma: float, lmbda: float) -> torch.Tensor:
+    """G_t = r_t + gamma (1 - terminated_t) [(1 - lambda) V(s_t+1) + lambda G_t+1] over each copy's
+    ``[time]`` axis (dim -2), ``next_value`` = V(s_t+1) = max_a Q(s_t+1, a); G_t+1 is V(s_t+1) where
+    the episode ends at t (``done``) and at the rollout's last step."""
+    not_terminated = (~terminated).to(reward.dtype)
+    returns = reward.new_empty(reward.shape)
+    future = next_value[..., -1, :]  # the rollout's end: bootstrap from V(s_T)
+    for t in reversed(range(reward.shape[-2])):
+        value = next_value[..., t, :]
+        if t < reward.shape[-2] - 1:
+            future = value.where(done[..., t, :], future)  # an episode ended at t: no G_t+1 from the next one
+        future = reward[..., t, :] + gamma * not_terminated[..., t, :] * ((1 - lmbda) * value + lmbda * future)
+        returns[..., t, :] = future
+    return returns
+
+
+class PQN(OnPolicyAlgorithm):
+    name = "pqn"
+    Config = PQNConfig
+    actions = ("discrete",)  # one Q-value per action
+    pixel_network = "minatar_cnn"
+
+    @classmethod
+    def check(cls, cfg: DictConfig) -> None:
+        super().check(cfg)
+        a = cfg.algo
+        if a.minibatch_size > a.frames_per_batch or a.frames_per_batch % a.minibatch_size:
+            raise ConfigError(f"algo.minibatch_size: expected a divisor of algo.frames_per_batch ({a.frames_per_batch}), "
+                              f"got {a.minibatch_size}")
+        if a.eps_end > a.eps_start:
+            raise ConfigError(f"algo.eps_end: expected <= algo.eps_start ({a.eps_start}), got {a.eps_end}")
+
+    def __init__(self, cfg: DictConfig, env, network=None):
+        super().__init__(cfg, env, network)
+        algo = cfg.algo
+        self.epochs, self.minibatches = algo.epochs, algo.frames_per_batch // algo.minibatch_size
+
+    def make_modules(self, cfg: DictConfig, env, network=None):
+        """The Q-network, its greedy actor (argmax_a Q) and the epsilon-greedy policy the collector runs; no critic."""
+        from tensordict.nn import TensorDictSequential
+        from torchrl.modules import EGreedyModule, QValueActor
+
+        from deeprl.algos.dqn import make_q_network
+        from deeprl.config import resolve_device
+        from deeprl.nets import OneBatchDim
+
+        spec = env.action_spec_unbatched
+        obs_ndim = len(env.observation_spec["observation"].shape) - env.batch_dims
+        self.q_network = OneBatchDim(make_q_network(cfg, env, network), obs_ndim)  # the rollout's [envs, time, ...] too
+        self.greedy = QValueActor(self.q_network, in_keys=["observation"], spec=spec)
+        # its schedule is set from the budget's fraction (set_progress), not stepped
+        self.exploration = EGreedyModule(spec, eps_init=cfg.algo.eps_start, eps_end=cfg.algo.eps_end).to(
+            resolve_device(cfg.device))
+        return TensorDictSequential(self.greedy, self.exploration), None
+
+    def learns_critic(self, cfg: DictConfig) -> bool:
+        return False
+
+    def eval_policy(self):
+        return self.greedy
+
+    def eval_components(self) -> dict:
+        return {"actor": self.actor}
+
+    def set_progress(self, fraction: float) -> None:
+        """The step size anneals (the family's rule); epsilon falls linearly over the first eps_decay of the budget."""
+        super().set_progress(fraction)
+        algo = self.cfg.algo
+        left = max(0.0, 1.0 - fraction / algo.eps_decay)
+        self.exploration.eps.fill_(algo.eps_end + (algo.eps_start - algo.eps_end) * left)
+
+    def advantages(self, data: TensorDictBase) -> None:
+        """The Q(lambda) targets ``value_target`` of the whole rollout ``[envs, time]``, before any update."""
+        import torch
+
+        after = data["next"]
+        with torch.no_grad():
+            next_value = self.q_network(after["observation"]).max(-1, keepdim=True).values
+        data["value_target"] = q_lambda_returns(self.training_reward(data), next_value, after["terminated"],
+                                                after["done"], self.cfg.algo.gamma, self.cfg.algo.q_lambda)
+
+    def losses(self, batch: TensorDictBase) -> dict:
+        """1/2 (Q(s, a) - G)^2 on a minibatch of steps."""
+        from deeprl.algos.imitation import action_index
+
+        q = self.q_network(batch["observation"]).gather(-1, action_index(batch["action"])[..., None])
+        td_error = q - batch["value_target"]
+        return {"loss/td": 0.5 * td_error.square().mean(), "train/q_mean": q.detach().mean()}
+
+    def batch_scalars(self, data: TensorDictBase) -> dict:
+        return {**super().batch_scalars(data), "train/epsilon": self.exploration.eps}
