@@ -10,7 +10,7 @@ import pytest
 import torch
 from tensordict import TensorDict
 from torchrl.objectives import A2CLoss, ClipPPOLoss, DQNLoss, ReinforceLoss, SACLoss, TD3Loss
-from torchrl.objectives.value.functional import generalized_advantage_estimate, td1_return_estimate
+from torchrl.objectives.value.functional import generalized_advantage_estimate, td1_return_estimate, td_lambda_return_estimate
 
 from deeprl.algos import algorithms
 from deeprl.algos.policy_gradient import discounted_returns, generalized_advantages
@@ -87,6 +87,20 @@ def test_discounted_returns_are_torchrls_td1(gamma):
     terminated, _, done = _flags(shape, g)
     ours = discounted_returns(reward, next_value, terminated, done, gamma)
     torch.testing.assert_close(ours, td1_return_estimate(gamma, next_value, reward, done, terminated), **TOL)
+
+
+@pytest.mark.parametrize("gamma, lmbda", [(0.99, 0.65), (0.9, 1.0), (0.5, 0.0)])
+def test_pqns_q_lambda_targets_are_torchrls_td_lambda_returns_of_the_greedy_value(gamma, lmbda):
+    """With V(s') = max_a Q(s', a) as the next state's value, PQN's Q(lambda) targets are TD(lambda) returns."""
+    from deeprl.algos.pqn import q_lambda_returns
+
+    g = torch.Generator().manual_seed(3)
+    shape = (3, 17, 1)
+    reward, next_value = torch.randn(shape, generator=g), torch.randn(shape, generator=g)
+    terminated, _, done = _flags(shape, g)
+    ours = q_lambda_returns(reward, next_value, terminated, done, gamma, lmbda)
+    theirs = td_lambda_return_estimate(gamma, lmbda, next_value, reward, done, terminated)
+    torch.testing.assert_close(ours, theirs, **TOL)
 
 
 def _rollout(agent, env, steps: int = 16) -> TensorDict:
