@@ -105,14 +105,8 @@ class PQN(OnPolicyAlgorithm):
             resolve_device(cfg.device))
         return TensorDictSequential(self.greedy, self.exploration), None
 
-    def learns_critic(self, cfg: DictConfig) -> bool:
-        return False
-
     def eval_policy(self):
         return self.greedy
-
-    def eval_components(self) -> dict:
-        return {"actor": self.actor}
 
     def set_progress(self, fraction: float) -> None:
         """The step size anneals (the family's rule); epsilon falls linearly over the first eps_decay of the budget."""

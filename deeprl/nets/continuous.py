@@ -30,14 +30,15 @@ from deeprl.nets import MLP, OneBatchDim, build_network, role_spec
 
 
 class QCritic(nn.Module):
-    """Q(s, a): the observation (flattened) and the action concatenated into deeprl's MLP."""
+    """Q(s, a): the observation (flattened) and the action concatenated into deeprl's MLP (its keys:
+    ``network.hidden_sizes``, ``activation``, ``layer_norm``)."""
 
     def __init__(self, obs_shape: Sequence[int], action_dim: int, num_outputs: int = 1,
-                 hidden_sizes: Sequence[int] = (256, 256), activation: str = "relu"):
+                 hidden_sizes: Sequence[int] = (256, 256), activation: str = "relu", layer_norm: bool = False):
         super().__init__()
         width = int(torch.Size(obs_shape).numel())
         self.obs_ndim = len(obs_shape)
-        self.mlp = MLP((width + action_dim,), num_outputs, hidden_sizes, activation)
+        self.mlp = MLP((width + action_dim,), num_outputs, hidden_sizes, activation, layer_norm)
 
     def forward(self, observation: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         flat = observation.float().flatten(start_dim=observation.ndim - self.obs_ndim)
