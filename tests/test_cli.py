@@ -1,6 +1,7 @@
 """The real entry point: `python -m deeprl.train` end to end, and its one-line config errors."""
 
 import re
+from pathlib import Path
 
 import pytest
 import yaml
@@ -124,11 +125,14 @@ def test_evaluate_cli_loads_latest_checkpoint(tmp_path):
 @pytest.mark.slow
 @pytest.mark.parametrize("path", sorted((__import__("deeprl.config").config.CONFIG_DIR / "tuned").glob("*.yaml")),
                          ids=lambda p: p.stem)
-def test_every_tuned_config_is_applied_and_valid(path):
+def test_every_tuned_config_is_applied_and_valid(path, tmp_path):
     from omegaconf import OmegaConf
 
     algo, env = path.stem.split("-", 1)
-    cfg = resolve_config([f"algo={algo}", f"env={env}"])  # validated: a misspelt key or bad value fails here
+    required = {"gail": lambda: ["algo.demonstrations=demonstrations"],  # checked for a value here; read when training starts
+                "rlhf": lambda: [f"algo.sft={_supervised_run(tmp_path, env)}"]}  # its supervised run's config is read
+    extra = required[algo]() if algo in required else []
+    cfg = resolve_config([f"algo={algo}", f"env={env}", *extra])  # validated: a misspelt key or bad value fails here
     tuned = OmegaConf.to_container(OmegaConf.load(path))
 
     def leaves(d, prefix=""):
@@ -137,6 +141,17 @@ def test_every_tuned_config_is_applied_and_valid(path):
 
     for key, value in leaves(tuned):
         assert OmegaConf.select(cfg, key) == value, key
+
+
+def _supervised_run(tmp_path, env: str) -> Path:
+    """A run directory with a behaviour-cloning config on ``env`` (its tuned network): what RLHF's
+    validation reads of its supervised run."""
+    from omegaconf import OmegaConf
+
+    run = tmp_path / "sft"
+    run.mkdir()
+    OmegaConf.save(resolve_config(["algo=behaviour_cloning", f"env={env}", "algo.expert=expert"]), run / "config.yaml")
+    return run
 
 
 @pytest.mark.slow

@@ -27,7 +27,7 @@ def test_custom_network_from_the_cli_trains(tmp_path):
         "network._target_=examples.custom_network.DuelingQNet", "+network.hidden=32",
     )
     assert proc.returncode == 0, proc.stderr
-    assert "takes no activation, hidden_sizes; ignored" in proc.stdout  # the default MLP's keys
+    assert "takes no activation, hidden_sizes, layer_norm; ignored" in proc.stdout  # the default MLP's keys
     assert read_summary(run_dir)["frames"] == 512
     # and the run can be evaluated from its directory alone, trusting the network it names
     proc = run_cli("deeprl.evaluate", str(run_dir), "--episodes", "2", "--trust-run-code")
