@@ -8,8 +8,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from deeprl.config import ConfigError, apply_threads, resolve_device
-from deeprl.config.arguments import OneLineParser, integer
-from deeprl.config.files import TRUST_FLAG, UNVERIFIED_FLAG
+from deeprl.config.arguments import OneLineParser, add_run_directory_flags, integer
 
 if TYPE_CHECKING:
     import torch
@@ -76,11 +75,7 @@ def main(argv: list[str] | None = None) -> None:
                         help="env seed (default: the run's eval seed)")
     parser.add_argument("--record", action="store_true",
                         help="also write the episodes as demonstrations, to RUN_DIR/demonstrations (for imitation)")
-    parser.add_argument(TRUST_FLAG, action="store_true",
-                        help="build the networks the run's config names even when deeprl does not ship them "
-                             "(their code runs: only for a run directory you trust)")
-    parser.add_argument(UNVERIFIED_FLAG, action="store_true",
-                        help="load a checkpoint without file digests (written before deeprl recorded them)")
+    add_run_directory_flags(parser)
     args = parser.parse_args(argv)
     run = record_run if args.record else evaluate_run
     try:

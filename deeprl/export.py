@@ -25,8 +25,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from deeprl.config import ConfigError
-from deeprl.config.arguments import OneLineParser
-from deeprl.config.files import TRUST_FLAG, UNVERIFIED_FLAG
+from deeprl.config.arguments import OneLineParser, add_run_directory_flags
 
 if TYPE_CHECKING:
     import torch
@@ -101,11 +100,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("run_dir", help="a run directory written by deeprl.train")
     parser.add_argument("--format", choices=sorted(FORMATS), required=True, help="onnx or torchscript")
     parser.add_argument("--out", default=None, help="the file (default: RUN_DIR/export/policy.onnx or policy.pt)")
-    parser.add_argument(TRUST_FLAG, action="store_true",
-                        help="build the networks the run's config names even when deeprl does not ship them "
-                             "(their code runs: only for a run directory you trust)")
-    parser.add_argument(UNVERIFIED_FLAG, action="store_true",
-                        help="load a checkpoint without file digests (written before deeprl recorded them)")
+    add_run_directory_flags(parser)
     args = parser.parse_args(argv)
     path = Path(args.out) if args.out else Path(args.run_dir) / EXPORT_DIR / f"policy{FORMATS[args.format]}"
     try:

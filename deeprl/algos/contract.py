@@ -287,6 +287,14 @@ class OnPolicyAlgorithm(DeepAlgorithm):
             env.append_transform(ClipTransform(in_keys_inv=["action"], low=spec.space.low, high=spec.space.high))
         return env
 
+    @staticmethod
+    def check_minibatches(cfg: DictConfig) -> None:
+        """``algo.minibatch_size`` divides ``algo.frames_per_batch`` (PPO's and PQN's epochs of minibatches)."""
+        a = cfg.algo
+        if a.minibatch_size > a.frames_per_batch or a.frames_per_batch % a.minibatch_size:
+            raise ConfigError(f"algo.minibatch_size: expected a divisor of algo.frames_per_batch ({a.frames_per_batch}), "
+                              f"got {a.minibatch_size}")
+
     def make_optimizer(self) -> None:
         """Adam over the actor's and the critic's parameters, eps 1e-5 as in the PPO paper's code."""
         modules = [self.actor] if self.critic is None else [self.actor, self.critic]

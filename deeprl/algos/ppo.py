@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING
 
 from deeprl.algos.contract import OnPolicyAlgorithm, OnPolicyConfig
 from deeprl.algos.policy_gradient import entropy, standardised
-from deeprl.config import BOOL, CHOICE, FLOAT, INT, UNIT, ConfigError, Rule, key
+from deeprl.config import BOOL, CHOICE, FLOAT, INT, UNIT, Rule, key
 
 if TYPE_CHECKING:
     from omegaconf import DictConfig
@@ -46,10 +46,7 @@ class PPO(OnPolicyAlgorithm):
     @classmethod
     def check(cls, cfg: DictConfig) -> None:
         super().check(cfg)
-        a = cfg.algo
-        if a.minibatch_size > a.frames_per_batch or a.frames_per_batch % a.minibatch_size:
-            raise ConfigError(f"algo.minibatch_size: expected a divisor of algo.frames_per_batch ({a.frames_per_batch}), "
-                              f"got {a.minibatch_size}")
+        cls.check_minibatches(cfg)
 
     def __init__(self, cfg: DictConfig, env, network=None):
         import torch

@@ -75,10 +75,8 @@ class PQN(OnPolicyAlgorithm):
     @classmethod
     def check(cls, cfg: DictConfig) -> None:
         super().check(cfg)
+        cls.check_minibatches(cfg)
         a = cfg.algo
-        if a.minibatch_size > a.frames_per_batch or a.frames_per_batch % a.minibatch_size:
-            raise ConfigError(f"algo.minibatch_size: expected a divisor of algo.frames_per_batch ({a.frames_per_batch}), "
-                              f"got {a.minibatch_size}")
         if a.eps_end > a.eps_start:
             raise ConfigError(f"algo.eps_end: expected <= algo.eps_start ({a.eps_start}), got {a.eps_end}")
 

@@ -24,6 +24,17 @@ class OneLineParser(argparse.ArgumentParser):
         sys.exit(2)
 
 
+def add_run_directory_flags(parser: argparse.ArgumentParser) -> None:
+    """The two flags of a command that loads someone's run directory (``deeprl.evaluate``, ``deeprl.export``)."""
+    from deeprl.config.files import TRUST_FLAG, UNVERIFIED_FLAG
+
+    parser.add_argument(TRUST_FLAG, action="store_true",
+                        help="build the networks the run's config names even when deeprl does not ship them "
+                             "(their code runs: only for a run directory you trust)")
+    parser.add_argument(UNVERIFIED_FLAG, action="store_true",
+                        help="load a checkpoint without file digests (written before deeprl recorded them)")
+
+
 def integer(low: int, high: int | None = None):
     """An argparse ``type``: an integer in [low, high], its error naming both ends and the value."""
     def parse(text: str) -> int:
