@@ -208,15 +208,21 @@ class OffPolicyAlgorithm(DeepAlgorithm):
 
 
 @dataclass
-class OnPolicyConfig:
-    """The on-policy loop's keys and the actor-critic's, shared by the policy-gradient family."""
+class OnPolicyLoopConfig:
+    """The on-policy loop's keys: what every algorithm it trains reads (PQN's are these alone)."""
 
     lr: float = key(1e-3, FLOAT(0.0, low_open=True), "Adam step size (annealed linearly to 0 with anneal=true)")
     gamma: float = key(0.99, UNIT, "discount")
     frames_per_batch: int = key(1024, INT(1), "frames collected per update round, summed over env copies")
     anneal: bool = key(True, BOOL, "linear lr decay to 0 over total_frames")
-    normalize_advantage: bool = key(True, BOOL, "standardise the advantages within each minibatch (the update's steps)")
     max_grad_norm: float = key(0.5, FLOAT(0.0, low_open=True), "clip the gradient norm")
+
+
+@dataclass
+class OnPolicyConfig(OnPolicyLoopConfig):
+    """The loop's keys and the actor-critic's, shared by the policy-gradient family."""
+
+    normalize_advantage: bool = key(True, BOOL, "standardise the advantages within each minibatch (the update's steps)")
     init: str = key("torch", CHOICE("torch", "orthogonal"),
                     "torch (layers' own defaults) | orthogonal (gain sqrt 2; policy output 0.01, value output 1)")
     shared_torso: bool = key(False, BOOL, "true: one torso (network, torso_features outputs) feeds both heads")
@@ -413,4 +419,4 @@ class OwnLoopAlgorithm(Algorithm):
 
 
 __all__ = ["Algorithm", "DeepAlgorithm", "OffPolicyAlgorithm", "OffPolicyConfig", "OnPolicyAlgorithm",
-           "OnPolicyConfig", "OwnLoopAlgorithm", "TabularAlgorithm"]
+           "OnPolicyConfig", "OnPolicyLoopConfig", "OwnLoopAlgorithm", "TabularAlgorithm"]

@@ -24,8 +24,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from deeprl.algos.contract import OnPolicyAlgorithm
-from deeprl.config import BOOL, FLOAT, INT, UNIT, ConfigError, key
+from deeprl.algos.contract import OnPolicyAlgorithm, OnPolicyLoopConfig
+from deeprl.config import FLOAT, INT, UNIT, ConfigError, key
 
 if TYPE_CHECKING:
     import torch
@@ -34,11 +34,8 @@ if TYPE_CHECKING:
 
 
 @dataclass
-class PQNConfig:
-    lr: float = key(1e-3, FLOAT(0.0, low_open=True), "Adam step size (annealed linearly to 0 with anneal=true)")
-    gamma: float = key(0.99, UNIT, "discount")
-    frames_per_batch: int = key(1024, INT(1), "frames collected per update round, summed over env copies")
-    anneal: bool = key(True, BOOL, "linear lr decay to 0 over total_frames")
+class PQNConfig(OnPolicyLoopConfig):
+    # 10: the paper's; the family's 0.5 is PPO's
     max_grad_norm: float = key(10.0, FLOAT(0.0, low_open=True), "clip the gradient norm")
     q_lambda: float = key(0.65, UNIT, "lambda of the Q(lambda) targets (0: one-step Q-learning targets)")
     # 4 epochs of minibatches of 128 (32 steps a batch of 1024): with 2 of 256 CartPole did not learn in 200k frames
