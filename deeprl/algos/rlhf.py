@@ -209,7 +209,6 @@ class RLHF(PPO):
         self.reward_net = OneBatchDim(net, len(obs_shape)).to(device)
         self.reward_model = RewardModel(self.reward_net)
         self.fit: dict = {}
-        self.segment_frames = 0  # the frames of the episodes the segments were cut from
         self.running: torch.Tensor | None = None  # each copy's r_hat summed over its episode so far
 
     def checkpoint_components(self) -> dict:
@@ -255,9 +254,9 @@ class RLHF(PPO):
         return ProbabilisticActor(TensorDictSequential(self.sft, mixing), in_keys=["logits"],
                                   distribution_class=categorical("auto", spec), spec=spec)
 
-    def labelled_pairs(self, env, count: int, seed: int, generator) -> tuple[dict, dict, torch.Tensor]:
-        """``count`` pairs of segments from ``algo.segment_episodes`` fresh episodes of the sampler, and
-        the labeller's answers."""
+    def labelled_pairs(self, env, count: int, seed: int, generator) -> tuple[tuple[dict, dict, torch.Tensor], int]:
+        """``count`` pairs of segments from ``algo.segment_episodes`` fresh episodes of the sampler with the
+        labeller's answers, and the frames those episodes took."""
         from torchrl.envs.utils import ExplorationType
 
         from deeprl.envs import env_kwargs, make_env
@@ -268,19 +267,17 @@ class RLHF(PPO):
         rollout, _, steps = first_episodes(episodes, self.sampler(env.action_spec_unbatched), int(cfg.env.max_episode_steps),
                                            ExplorationType.RANDOM)
         episodes.close()
-        self.segment_frames += int(steps.sum())
         both = segments(rollout, steps, 2 * count, algo.segment_length, generator)
         a, b = ({k: v[half] for k, v in both.items()} for half in (slice(0, count), slice(count, None)))
-        return a, b, preferences(a["returns"], b["returns"], algo.labeller_temperature, generator)
+        return (a, b, preferences(a["returns"], b["returns"], algo.labeller_temperature, generator)), int(steps.sum())
 
     def fit_reward_model(self, env) -> dict:
         import torch
 
         cfg, algo = self.cfg, self.cfg.algo
         generator = torch.Generator().manual_seed(cfg.seed)
-        self.segment_frames = 0
-        train = self.labelled_pairs(env, algo.comparisons, cfg.seed + 1, generator)
-        test_a, test_b, _ = self.labelled_pairs(env, algo.test_comparisons, cfg.seed + 2, generator)
+        train, train_frames = self.labelled_pairs(env, algo.comparisons, cfg.seed + 1, generator)
+        (test_a, test_b, _), test_frames = self.labelled_pairs(env, algo.test_comparisons, cfg.seed + 2, generator)
         optimizer = torch.optim.Adam(self.reward_net.parameters(), lr=algo.reward_lr)
         loss = fit_reward_model(self.reward_model, optimizer, train, algo.reward_updates, generator)
         with torch.no_grad():
@@ -288,7 +285,7 @@ class RLHF(PPO):
         return {"loss": loss, "train_accuracy": agreement(self.reward_model, train[0], train[1]),
                 "test_accuracy": agreement(self.reward_model, test_a, test_b),
                 "return_correlation": correlation(scores, torch.cat([test_a["returns"], test_b["returns"]])),
-                "comparisons": algo.comparisons, "segment_frames": self.segment_frames}
+                "comparisons": algo.comparisons, "segment_frames": train_frames + test_frames}
 
     def training_reward(self, data: TensorDictBase) -> torch.Tensor:
         """r_hat(s, a) - beta (log pi(a|s) - log pi_sft(a|s)), ``[envs, time, 1]``; r_hat and the KL sample
