@@ -201,6 +201,13 @@ class OffPolicyAlgorithm(DeepAlgorithm):
         """The update made after every ``update_delay``-th :meth:`update`, on the same batch."""
         raise NotImplementedError(f"{self.name} sets update_delay but has no delayed_update")
 
+    def replay_sampler(self):
+        """The replay buffer's TorchRL sampler; None: uniform (TorchRL's default). A prioritized one
+        (:class:`deeprl.replay_priorities.ProportionalSampler`) gets its priorities back after each update from
+        the sample's ``"td_error"`` (``deeprl.replay_priorities.PRIORITY``), which :meth:`update` sets per
+        transition; the sample carries the importance weights as ``"priority_weight"``."""
+        return None
+
     def replayable(self, data: TensorDictBase) -> TensorDictBase | None:
         """The transitions of a collected batch ``[envs, time]`` that enter the replay buffer, flat
         ``[envs * time]`` (None: nothing yet)."""

@@ -60,8 +60,9 @@ class DQNConfig(OffPolicyConfig):
     max_grad_norm: float | None = key(10.0, Rule("float_or_null", 0.0, low_open=True), "clip the gradient norm (null: no clipping)")
 
 
-def make_q_network(cfg: DictConfig, env, network=None):
-    """The Q-network, observation -> one Q-value per action (``network`` or ``cfg.network``)."""
+def make_q_network(cfg: DictConfig, env, network=None, per_action: int = 1, shared: int = 0):
+    """The Q-network (``network`` or ``cfg.network``), observation -> one Q-value per action: or
+    ``per_action`` outputs for each action and ``shared`` more (Rainbow's atoms, its dueling value)."""
     from deeprl.config import resolve_device
     from deeprl.nets import build_network
 
@@ -70,7 +71,8 @@ def make_q_network(cfg: DictConfig, env, network=None):
     if action_spec.domain != "discrete":
         raise ConfigError(f"env: dqn needs discrete actions; this env's are continuous ({type(action_spec).__name__} "
                           f"of shape {list(action_spec.shape)}): use sac, td3, ppo, a2c or reinforce")
-    q_net = build_network(cfg.network if network is None else network, obs_shape, action_spec.space.n, "Q-network")
+    q_net = build_network(cfg.network if network is None else network, obs_shape,
+                          action_spec.space.n * per_action + shared, "Q-network")
     return q_net.to(resolve_device(cfg.device))
 
 
@@ -112,7 +114,7 @@ class DQN(OffPolicyAlgorithm):
         algo = self.algo = cfg.algo
         spec = env.action_spec_unbatched
         # ---- Q-network, its greedy actor and the epsilon-greedy behaviour policy ---------------
-        self.q_network = make_q_network(cfg, env, network)
+        self.q_network = self.build_q_network(cfg, env, network)
         self.one_hot = not isinstance(spec, Categorical)  # actions as one-hot vectors, or as indices
         self.actor = QValueActor(self.q_network, in_keys=["observation"], spec=spec)  # argmax_a Q(s, a)
         self.exploration = EGreedyModule(spec, eps_init=algo.eps_start, eps_end=algo.eps_end,
@@ -127,6 +129,10 @@ class DQN(OffPolicyAlgorithm):
         # Optional linear decay of the step size to lr_end over the budget: late, small steps keep a
         # solved policy from being unlearned when the buffer fills with only successful episodes.
         self.lr_end = algo.lr if algo.lr_end is None else algo.lr_end
+
+    def build_q_network(self, cfg: DictConfig, env, network=None):
+        """observation -> Q(s, .), one value per action (Rainbow's holds a distribution per action)."""
+        return make_q_network(cfg, env, network)
 
     def checkpoint_components(self) -> dict:
         return {"q_network": self.actor, "target_network": self.target_network, "optimizer": self.optimizer,

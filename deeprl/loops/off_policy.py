@@ -4,12 +4,13 @@ any :class:`~deeprl.algos.contract.OffPolicyAlgorithm` (SAC, TD3) runs on it unc
 
 from __future__ import annotations
 
-from torchrl.data import LazyTensorStorage, ReplayBuffer
+from torchrl.data import LazyTensorStorage, ReplayBuffer, TensorDictReplayBuffer
 
 from deeprl.config import resolve_device
 from deeprl.envs import env_checkpoint_components
 from deeprl.evaluation import Evaluator
 from deeprl.loops import collected_batches, compiled_update, make_collector, mean_scalars, new_state, push_weights
+from deeprl.replay_priorities import PRIORITY
 from deeprl.replay_storage import save_filled_part_only
 from deeprl.run import Run
 from deeprl.session import Session, whole_batches
@@ -21,7 +22,12 @@ def train(agent, run: Run, env, eval_env) -> dict:
     device = resolve_device(cfg.device)
 
     # ---- experience replay ------------------------------------------------------------------
-    replay_buffer = ReplayBuffer(storage=LazyTensorStorage(algo.buffer_size, device=device), batch_size=algo.batch_size)
+    storage, sampler = LazyTensorStorage(algo.buffer_size, device=device), agent.replay_sampler()
+    if sampler is None:
+        replay_buffer = ReplayBuffer(storage=storage, batch_size=algo.batch_size)
+    else:  # each sample carries its storage "index" and "priority_weight"; update sets its PRIORITY
+        replay_buffer = TensorDictReplayBuffer(storage=storage, sampler=sampler, batch_size=algo.batch_size,
+                                               priority_key=PRIORITY)
     save_filled_part_only(replay_buffer.storage)  # checkpoints hold the transitions, not the capacity
 
     # ---- checkpoints (restored when resuming), evaluation, bookkeeping -------------------
@@ -64,6 +70,8 @@ def updates(agent, update, replay_buffer, done: int, n: int):
     for i in range(done, done + n):
         sample = replay_buffer.sample()
         scalars = dict(update(sample))
+        if PRIORITY in sample.keys():  # a prioritized buffer: the update's TD errors are the new priorities
+            replay_buffer.update_tensordict_priority(sample)
         if agent.update_delay is not None and (i + 1) % agent.update_delay == 0:
             scalars.update(agent.delayed_update(sample))
         yield scalars
