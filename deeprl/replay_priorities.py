@@ -7,7 +7,8 @@ rule on one tensor of priorities: a draw is O(N) (``torch.multinomial``) where t
 O(log N), a fraction of a millisecond for the buffers here. It plugs into TorchRL's
 ``TensorDictReplayBuffer`` as a sampler does: the buffer tells it of new transitions
 (``extend``), it draws indices with their importance weights (``sample``), the buffer hands it the
-new priorities (``update_tensordict_priority``), and the buffer's checkpoint writes it (``dumps``).
+new priorities (``update_priority``; TorchRL's ``update_tensordict_priority`` serves only its own
+sampler), and the buffer's checkpoint writes it (``dumps``).
 """
 
 from __future__ import annotations
@@ -20,8 +21,8 @@ import torch
 from tensordict import MemoryMappedTensor
 from torchrl.data.replay_buffers import Sampler
 
-# The entry of a sample where a prioritized update leaves each transition's new priority (TorchRL's
-# TensorDictReplayBuffer reads it back: update_tensordict_priority).
+# The entry of a sample where a prioritized update leaves each transition's new priority (the off-policy
+# loop hands it to the buffer with the sample's "index").
 PRIORITY = "td_error"
 
 

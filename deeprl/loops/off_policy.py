@@ -70,8 +70,8 @@ def updates(agent, update, replay_buffer, done: int, n: int):
     for i in range(done, done + n):
         sample = replay_buffer.sample()
         scalars = dict(update(sample))
-        if PRIORITY in sample.keys():  # a prioritized buffer: the update's TD errors are the new priorities
-            replay_buffer.update_tensordict_priority(sample)
+        if PRIORITY in sample.keys():  # a prioritized buffer: the update's losses are the new priorities
+            replay_buffer.update_priority(sample["index"], sample[PRIORITY])
         if agent.update_delay is not None and (i + 1) % agent.update_delay == 0:
             scalars.update(agent.delayed_update(sample))
         yield scalars
