@@ -48,7 +48,7 @@ EVAL_EPISODES = 20
 # The tasks the solve section runs: deeprl's env, Gymnasium's id for SB3, the algorithms compared.
 # "Solved" is each env's own solved_return (CartPole-v1: 475; Pendulum-v1: -200), read from deeprl's config.
 TASKS = {
-    "cartpole": dict(gym_id="CartPole-v1", algos=("ppo", "dqn")),
+    "cartpole": dict(gym_id="CartPole-v1", algos=("ppo", "dqn", "rainbow")),
     "pendulum": dict(gym_id="Pendulum-v1", algos=("ppo", "sac", "td3")),
     # no solved_return: the comparison is the final evaluation after the budget, and its wall-clock
     "mujoco": dict(gym_id="HalfCheetah-v5", algos=("sac",)),
@@ -65,6 +65,11 @@ RL_ZOO = {
         learning_rate=2.3e-3, batch_size=64, buffer_size=100_000, learning_starts=1000, gamma=0.99,
         target_update_interval=10, train_freq=256, gradient_steps=128, exploration_fraction=0.16,
         exploration_final_eps=0.04, policy_kwargs=dict(net_arch=[256, 256]))),
+    # Rainbow's baseline is sb3-contrib's QR-DQN (SB3 has no Rainbow), with rl-zoo's hyperparams/qrdqn.yml
+    ("rainbow", "cartpole"): dict(n_envs=1, n_timesteps=50_000, baseline="sb3_contrib.QRDQN", kwargs=dict(
+        learning_rate=2.3e-3, batch_size=64, buffer_size=100_000, learning_starts=1000, gamma=0.99,
+        target_update_interval=10, train_freq=256, gradient_steps=128, exploration_fraction=0.16,
+        exploration_final_eps=0.04, policy_kwargs=dict(net_arch=[256, 256], n_quantiles=10))),
     ("ppo", "pendulum"): dict(n_envs=4, n_timesteps=100_000, kwargs=dict(
         n_steps=1024, gae_lambda=0.95, gamma=0.9, n_epochs=10, ent_coef=0.0, learning_rate=1e-3,
         clip_range=0.2, use_sde=True, sde_sample_freq=4)),
@@ -172,7 +177,6 @@ def sb3_solve(algo: str, task: str, seed: int, out: Path, eval_interval: int, th
 def _sb3_model(algo: str, task: str, env, seed: int):
     """SB3's ``algo`` with rl-zoo's hyperparameters for ``task`` on ``env``."""
     import numpy as np
-    import stable_baselines3
     from stable_baselines3.common.noise import NormalActionNoise
 
     spec = RL_ZOO[(algo, task)]
@@ -184,7 +188,17 @@ def _sb3_model(algo: str, task: str, env, seed: int):
     if "noise_std" in spec:
         n = env.action_space.shape[-1]
         kwargs["action_noise"] = NormalActionNoise(np.zeros(n), spec["noise_std"] * np.ones(n))
-    return getattr(stable_baselines3, algo.upper())("MlpPolicy", env, seed=seed, verbose=0, device="cpu", **kwargs)
+    return baseline_class(algo, task)("MlpPolicy", env, seed=seed, verbose=0, device="cpu", **kwargs)
+
+
+def baseline_class(algo: str, task: str):
+    """The SB3 (or sb3-contrib) class that ``algo`` is compared with on ``task``."""
+    import importlib
+
+    import stable_baselines3
+
+    module, _, name = RL_ZOO[(algo, task)].get("baseline", f"stable_baselines3.{algo.upper()}").rpartition(".")
+    return getattr(stable_baselines3 if module == "stable_baselines3" else importlib.import_module(module), name)
 
 
 def sb3_child(algo: str, task: str, seed: int, eval_interval: int, result: str, threads: int) -> None:
@@ -301,8 +315,10 @@ def markdown(throughput_rows: list[dict], solve_rows: list[dict], summary: list[
             sb3 = next((s for s in summary if s["algo"] == algo and s["framework"] == "sb3"), None)
             if ours and sb3 and ours["median_s"]:
                 parts = [f"{algo}: deeprl's median time-to-solve is"]
+                theirs = next((" " + spec["baseline"].rpartition(".")[2] for (a, _), spec in RL_ZOO.items()
+                               if a == algo and "baseline" in spec), "")  # QRDQN where it is not the same algorithm
                 if sb3["median_s"]:
-                    parts.append(f"1/{sb3['median_s'] / ours['median_s']:.1f} of SB3's time-to-solve,")
+                    parts.append(f"1/{sb3['median_s'] / ours['median_s']:.1f} of SB3's{theirs} time-to-solve,")
                 if sb3["budget_train_s"]:
                     parts.append(f"1/{sb3['budget_train_s'] / ours['median_s']:.1f} of SB3's full rl-zoo budget")
                 lines += ["", " ".join(parts).rstrip(",") + "."]
@@ -371,7 +387,7 @@ def provenance(argv: list[str]) -> dict[str, str]:
 
     return {"command": shlex.join(["python", "-m", "deeprl.bench", *argv]), "date": time.strftime("%Y-%m-%d %H:%M"),
             "machine": f"{os.cpu_count()} CPU cores, {platform.platform()}, Python {platform.python_version()}",
-            "versions": ", ".join(installed(p) for p in ("torch", "torchrl", "tensordict", "stable-baselines3"))}
+            "versions": ", ".join(installed(p) for p in ("torch", "torchrl", "tensordict", "stable-baselines3", "sb3-contrib"))}
 
 
 def write_solve_report(out: Path, stem: str, command: str, rows: list[dict], **extra) -> str:

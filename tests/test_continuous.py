@@ -169,9 +169,9 @@ def test_a_continuous_algorithm_trains_through_the_cli(algo, tags, tmp_path):
 @pytest.mark.parametrize("args, line", [
     (["algo=dqn", "env=pendulum"], "env: dqn needs discrete actions; pendulum's are continuous: use a2c, gail, ppo, reinforce, sac, td3"),
     (["algo=sac", "env=cartpole"], "env: sac needs continuous actions; cartpole's are discrete: use a2c, behaviour_cloning, "
-                                   "dagger, dqn, gail, hill_climbing, ppo, pqn, reinforce, rlhf"),
+                                   "dagger, dqn, gail, hill_climbing, ppo, pqn, rainbow, reinforce, rlhf"),
     (["algo=td3", "env=breakout"], "env: td3 needs continuous actions; breakout's are discrete: use a2c, behaviour_cloning, "
-                                   "dagger, dqn, gail, hill_climbing, ppo, pqn, reinforce, rlhf"),
+                                   "dagger, dqn, gail, hill_climbing, ppo, pqn, rainbow, reinforce, rlhf"),
     (["algo=td3", "env=pendulum", "env.max_torque=-1"], "env.max_torque: expected a number > 0, got -1"),
 ])
 def test_actions_an_algorithm_cannot_take_are_refused_in_one_line(args, line, tmp_path):
