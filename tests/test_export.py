@@ -22,6 +22,9 @@ RUNS = {  # (algo, env, overrides): discrete and continuous, MLP and CNN
     "sac-pendulum": ("sac", "pendulum", [o for o in OFF_POLICY_TINY if not o.startswith("algo.eps_anneal")]),
     "td3-pendulum": ("td3", "pendulum", [o for o in OFF_POLICY_TINY if not o.startswith("algo.eps_anneal")]),
     "dqn-breakout": ("dqn", "breakout", [o for o in OFF_POLICY_TINY if not o.startswith("network.")]),
+    # noisy layers (mu alone in the file), a dueling C51 head (softmax over atoms, then the expectation)
+    "rainbow-cartpole": ("rainbow", "cartpole", tiny_with("algo.v_min=0", "algo.v_max=50", "algo.atoms=21",
+                                                          base=OFF_POLICY_TINY)),
     "ppo-breakout": ("ppo", "breakout", [o for o in PG_TINY if not o.startswith("network.")]),
 }
 
