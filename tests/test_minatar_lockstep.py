@@ -6,14 +6,15 @@ identical on every step of hundreds of episodes."""
 import numpy as np
 import pytest
 import torch
-from minatar.environments import breakout, freeway, space_invaders  # the test extra installs minatar
+from minatar.environments import asterix, breakout, freeway, space_invaders  # the test extra installs minatar
 from tensordict import TensorDict
 
 from deeprl.envs.minatar.games import GAMES
 
 pytestmark = pytest.mark.slow
 
-TWINS = {"breakout": breakout.Env, "freeway": freeway.Env, "space_invaders": space_invaders.Env}
+TWINS = {"breakout": breakout.Env, "freeway": freeway.Env, "space_invaders": space_invaders.Env,
+         "asterix": asterix.Env}
 
 
 class FreewaySpeeds:
@@ -30,6 +31,23 @@ class FreewaySpeeds:
         return np.where(self.game.speed[self.i].numpy() > 0, 0.75, 0.25)
 
 
+class AsterixSpawns:
+    """Stands in for an Asterix twin's ``numpy`` RandomState: each spawn's side, kind and lane are the
+    ones deeprl's copy ``i`` drew (read after deeprl's step, which spawned first)."""
+
+    def __init__(self, game, i, twin):
+        self.game, self.i, self.twin, self.calls = game, i, twin, 0
+
+    def rand(self):  # MinAtar: moves right = rand() < 1/2, then gold = rand() < 1/3
+        self.calls += 1
+        drew = self.game.spawn_right if self.calls % 2 else self.game.spawn_gold
+        return 0.0 if drew[self.i] else 0.99
+
+    def randint(self, n):  # MinAtar: the lane's index among its empty ones (deeprl's must be one of them)
+        empty = [j for j, entity in enumerate(self.twin.entities) if entity is None]
+        return empty.index(int(self.game.spawn_lane[self.i]))
+
+
 def copy_reset(name, game, twin, i):
     """Give MinAtar's fresh game copy ``i``'s random start (the rest of a reset is deterministic)."""
     if name == "breakout":  # which wall the ball starts at
@@ -39,11 +57,13 @@ def copy_reset(name, game, twin, i):
         twin.random = FreewaySpeeds(game, i)
         for lane, speed in enumerate(game.speed[i].tolist()):
             twin.cars[lane][2:4] = [abs(speed), speed]
+    elif name == "asterix":  # where entities spawn
+        twin.random = AsterixSpawns(game, i, twin)
 
 
 def play_in_lockstep(name, policy, copies, steps, seed=0):
     """Step ``copies`` deeprl games and as many MinAtar games together; returns every finished
-    episode's return. Fails on the first step where the two disagree."""
+    episode's (return, length). Fails on the first step where the two disagree."""
     game = GAMES[name](copies, "cpu", sticky=0.0)
     game.set_seed(seed)
     twins = [TWINS[name]() for _ in range(copies)]
@@ -53,7 +73,7 @@ def play_in_lockstep(name, policy, copies, steps, seed=0):
         twin.reset()
         copy_reset(name, game, twin, i)
     rng = np.random.default_rng(seed)
-    running, returns = np.zeros(copies), []
+    running, length, returns = np.zeros(copies), np.zeros(copies, dtype=int), []
     for t in range(steps):
         for i, twin in enumerate(twins):
             expected = np.transpose(twin.state(), (2, 0, 1))
@@ -67,13 +87,14 @@ def play_in_lockstep(name, policy, copies, steps, seed=0):
                 f"{name}: (reward, terminated) differs at step {t}, copy {i}"
             )
         running += reward.numpy()
+        length += 1
         obs = out["observation"]
         if terminated.any():
             fresh = game.reset(TensorDict({"_reset": terminated.unsqueeze(-1)}, batch_size=[copies]))
             obs = torch.where(terminated.view(-1, 1, 1, 1), fresh["observation"], obs)
             for i in terminated.nonzero().squeeze(-1).tolist():
-                returns.append(running[i])
-                running[i] = 0
+                returns.append((running[i], length[i]))
+                running[i], length[i] = 0, 0
                 twins[i].reset()
                 copy_reset(name, game, twins[i], i)
     return returns
@@ -96,6 +117,22 @@ def mostly_up(game, rng):
     return torch.where(torch.as_tensor(rng.random(game.batch_size[0]) < 0.7), 1, uniform_random(game, rng))
 
 
+def dodge(game, rng):
+    """Asterix's player takes a random move among those whose cell no enemy can reach within two
+    moves (any move where none is safe): long episodes, deep into the difficulty ramp."""
+    moves = {0: (0, 0), 1: (-1, 0), 2: (0, -1), 3: (1, 0), 4: (0, 1)}  # none, left, up, right, down
+    safe = []
+    for dx, dy in moves.values():
+        x, y = (game.x + dx).clamp(0, 9), (game.y + dy).clamp(1, 8)
+        lane = y - 1
+        ex = game.entity_x[game.rows, lane]
+        ahead = torch.where(game.rightward[game.rows, lane], x - ex, ex - x)  # cells the enemy still has to go
+        enemy = game.present[game.rows, lane] & ~game.gold[game.rows, lane]
+        safe.append(~(enemy & (ahead >= -1) & (ahead <= 2)))
+    safe = torch.stack(safe, -1).float() + 1e-3  # every move possible, the safe ones far likelier
+    return torch.multinomial(safe, 1, generator=torch.Generator().manual_seed(int(rng.integers(2**31)))).squeeze(-1)
+
+
 @pytest.mark.parametrize(
     "name, policy, copies, steps, min_episodes",
     [
@@ -104,13 +141,19 @@ def mostly_up(game, rng):
         ("space_invaders", uniform_random, 32, 400, 200),
         ("freeway", uniform_random, 40, 2600, 40),
         ("freeway", mostly_up, 100, 2600, 100),
+        ("asterix", uniform_random, 64, 400, 150),
+        ("asterix", dodge, 32, 3000, 20),
     ],
-    ids=["breakout-random", "breakout-follow", "space_invaders-random", "freeway-random", "freeway-up"],
+    ids=["breakout-random", "breakout-follow", "space_invaders-random", "freeway-random", "freeway-up",
+         "asterix-random", "asterix-dodge"],
 )
 def test_pixel_game_plays_exactly_like_its_minatar_twin(name, policy, copies, steps, min_episodes):
-    returns = play_in_lockstep(name, policy, copies, steps)
-    assert len(returns) >= min_episodes
+    episodes = play_in_lockstep(name, policy, copies, steps)
+    assert len(episodes) >= min_episodes
+    returns, lengths = [r for r, _ in episodes], [n for _, n in episodes]
     if policy is follow_the_ball:
         assert max(returns) > 30  # some rally broke a whole wall of 30 bricks and played on into the next
+    if policy is dodge:  # long episodes, some deep into the difficulty ramp (a change every 101 frames)
+        assert max(lengths) >= 606 and max(returns) > 0, max(lengths)
     if policy is mostly_up:
         assert sum(returns) >= 100  # many crossings, each redrawing the lane speeds

@@ -168,6 +168,15 @@ class SpaceInvadersKeys(PixelGameKeys):
     name: str = key("space_invaders", Rule("str"), "the game")
 
 
+@env("deeprl.envs.minatar.asterix:Asterix", family="pixel", frames="deeprl.envs.render:pixel_frames")
+@dataclass
+class AsterixKeys(PixelGameKeys):
+    """MinAtar Asterix: observations [N, 4, 10, 10] (player, enemy, trail, gold), actions
+    none/left/up/right/down, +1 per gold, terminated by an enemy; spawns and moves speed up every 100 frames."""
+
+    name: str = key("asterix", Rule("str"), "the game")
+
+
 @env("deeprl.envs:build_atari", frames="deeprl.envs.render:atari_frames")
 @dataclass
 class AtariKeys:
