@@ -271,6 +271,66 @@ def test_space_invaders_bullets_kill_aliens_and_a_cleared_wave_comes_back_faster
     assert env.move_interval.item() == 11 and env.ramp.item() == 1
 
 
+# ---- asterix ----------------------------------------------------------------------------------
+
+def _asterix():
+    env = GAMES["asterix"](1, "cpu", sticky=0.0)
+    env.reset()
+    return env
+
+
+def test_asterix_spawns_every_ten_frames_at_a_wall_into_an_empty_lane():
+    env = _asterix()
+    for _ in range(10):
+        step(env, 0)
+    assert not env.present.any()
+    _, _, obs = step(env, 0)  # the eleventh frame: the spawn timer reached 0
+    lane = env.spawn_lane.item()
+    assert env.present[0].tolist() == [j == lane for j in range(8)]
+    wall = 0 if env.spawn_right.item() else 9
+    assert env.entity_x[0, lane].item() == abs(wall - 1)  # the entities move on this frame too: one cell in
+    kind = "gold" if env.gold[0, lane] else "enemy"
+    assert cell(obs, env, kind) == (lane + 1, abs(wall - 1)) and cell(obs, env, "trail") == (lane + 1, wall)
+    env.present[0] = True  # every lane full: the draws are made, nothing spawns
+    env.spawn_timer[:] = 0
+    step(env, 0)
+    assert env.spawn_lane.item() == -1
+
+
+def test_asterix_gold_pays_one_an_enemy_ends_the_episode_and_the_player_stays_in_the_lanes():
+    env = _asterix()
+    env.present[0, 4], env.gold[0, 4], env.entity_x[0, 4], env.rightward[0, 4] = True, True, 6, False
+    env.spawn_timer[:], env.move_timer[:] = 50, 50
+    reward, terminated, obs = step(env, 3)  # right, onto the gold in row 5
+    assert (reward, terminated) == (1.0, False) and not env.present[0, 4]
+    assert cell(obs, env, "player") == (5, 6)
+    env = _asterix()
+    env.spawn_timer[:] = 50
+    for _ in range(6):
+        step(env, 2)  # up, to row 1 and no further
+    assert env.y.item() == 1
+
+
+def test_asterix_an_enemy_that_reaches_the_player_ends_the_episode():
+    env = _asterix()
+    env.present[0, 4], env.gold[0, 4], env.entity_x[0, 4], env.rightward[0, 4] = True, False, 4, True
+    env.spawn_timer[:], env.move_timer[:] = 50, 0
+    reward, terminated, _ = step(env, 0)
+    assert (reward, terminated) == (0.0, True)
+
+
+def test_asterix_the_ramp_speeds_spawns_every_102_frames_and_moves_every_other_change():
+    env = _asterix()
+    changes = {102: (9, 5), 204: (8, 4), 306: (7, 4)}  # (spawn interval, move interval) from that frame on
+    for frame in range(1, 307):
+        env.present[:] = False  # nothing to meet: the clock alone
+        step(env, 0)
+        if frame + 1 in changes:
+            assert (env.spawn_speed.item(), env.move_speed.item()) != changes[frame + 1], frame
+        if frame in changes:
+            assert (env.spawn_speed.item(), env.move_speed.item()) == changes[frame], frame
+
+
 # ---- CNN torsos -------------------------------------------------------------------------------
 
 @pytest.mark.slow

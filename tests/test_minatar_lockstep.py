@@ -153,7 +153,7 @@ def test_pixel_game_plays_exactly_like_its_minatar_twin(name, policy, copies, st
     returns, lengths = [r for r, _ in episodes], [n for _, n in episodes]
     if policy is follow_the_ball:
         assert max(returns) > 30  # some rally broke a whole wall of 30 bricks and played on into the next
-    if policy is dodge:  # long episodes, some deep into the difficulty ramp (a change every 101 frames)
+    if policy is dodge:  # long episodes, some deep into the difficulty ramp (a change every 102 frames)
         assert max(lengths) >= 606 and max(returns) > 0, max(lengths)
     if policy is mostly_up:
         assert sum(returns) >= 100  # many crossings, each redrawing the lane speeds

@@ -11,8 +11,9 @@ spawn if due; the player moves; the entity in the player's cell is collected (go
 gone) or ends the episode (an enemy); then, if the entities are due to move, they move, and the
 same check runs in the player's cell again.
 
-Difficulty ramp: every 100 frames (101 between changes: the timer counts down through 0) the spawn
-interval drops by one frame down to 1, and on every other change the move interval too, down to 1.
+Difficulty ramp: every 102 frames (a timer of 100 counts down through 0 to -1, and the change takes
+a frame) the spawn interval drops by one frame down to 1, and on every other change, from the second
+on, the move interval too, down to 1.
 
 Channels: ``player``, ``enemy``, ``trail`` (the cell each entity came from, so one frame shows its
 direction) and ``gold``.
