@@ -61,7 +61,9 @@ def test_evaluate_policy_returns_each_copys_first_episode():
 
 
 def test_unknown_env_and_bad_num_envs():
-    with pytest.raises(ValueError, match="unknown env 'nope'; known envs: asterix, atari, bandit10, breakout, cartpole, cartpole_gym, catch, chain"):
+    with pytest.raises(ValueError, match="unknown env 'nope'; known envs: asterix, atari, bandit10, breakout, cartpole, cartpole_gym, catch, chain, "
+                       "cliffwalking, five_state, freeway, frozenlake, goal_grid, gridworld, mujoco, pacman, pendulum, "
+                       "pendulum_gym, recycling, seaquest, space_invaders"):
         make_env("nope")
     with pytest.raises(ValueError, match="num_envs: expected an integer >= 1, got 0"):
         make_env("cartpole", num_envs=0)

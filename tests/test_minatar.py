@@ -331,6 +331,57 @@ def test_asterix_the_ramp_speeds_spawns_every_102_frames_and_moves_every_other_c
             assert (env.spawn_speed.item(), env.move_speed.item()) == changes[frame], frame
 
 
+# ---- seaquest ---------------------------------------------------------------------------------
+
+UP, EAST, DOWN, FIRE = 2, 3, 4, 5  # Seaquest's actions (its right is 3)
+
+
+def _seaquest():
+    env = GAMES["seaquest"](1, "cpu", sticky=0.0)
+    env.reset()
+    env.spawn_timer[:], env.diver_timer[:] = 500, 500  # nothing spawns unless a test says so
+    return env
+
+
+def test_seaquest_surfacing_without_a_diver_ends_and_oxygen_runs_out_below():
+    env = _seaquest()
+    assert step(env, DOWN)[1] is False and env.oxygen.item() == 199
+    assert step(env, UP)[1] is True  # back at the surface with no diver
+    env = _seaquest()
+    step(env, DOWN)
+    ends = [step(env, 0)[1] for _ in range(200)]
+    assert ends.index(True) == 199  # 200 frames of oxygen: the check at 0 comes on the next frame
+
+
+def test_seaquest_a_torpedo_destroys_a_shark_and_six_divers_pay_the_oxygen_left():
+    env = _seaquest()
+    step(env, DOWN)
+    step(env, EAST)  # faces right, at (1, 6)
+    env.sharks.append(torch.tensor([True]), x=torch.tensor([8]), y=torch.tensor([1]), right=torch.tensor([0]),
+                      timer=torch.tensor([50]))
+    rewards = [step(env, FIRE)[0], step(env, 0)[0]]
+    assert rewards == [0.0, 1.0] and not env.sharks.alive.any()  # the torpedo reaches (1, 8) on the second frame
+    env.divers_held[:], env.oxygen[:] = 6, 101
+    reward, terminated, obs = step(env, UP)
+    assert (reward, terminated) == (5.0, False)  # 100 frames of oxygen left x 10 / 200
+    assert env.divers_held.item() == -1 and env.oxygen.item() == 200 and env.spawn_speed.item() == 19
+    assert obs[env.channels.index("oxygen_guage"), 9].all() and not obs[env.channels.index("diver_guage")].any()
+
+
+def test_seaquest_enemy_submarines_fire_every_ten_frames_and_picked_up_divers_fill_the_guage():
+    env = _seaquest()
+    step(env, DOWN)
+    env.subs.append(torch.tensor([True]), x=torch.tensor([0]), y=torch.tensor([4]), right=torch.tensor([1]),
+                    timer=torch.tensor([50]), shot=torch.tensor([0]))
+    _, _, obs = step(env, 0)
+    assert cell(obs, env, "enemy_bullet") == (4, 1) and env.subs.shot[0, 0].item() == 10
+    env.swimmers.append(torch.tensor([True]), x=torch.tensor([5]), y=torch.tensor([1]), right=torch.tensor([1]),
+                        timer=torch.tensor([3]))
+    _, _, obs = step(env, 0)
+    assert env.divers_held.item() == 1 and not env.swimmers.alive.any()
+    assert cell(obs, env, "diver_guage") == (9, 8)
+
+
 # ---- CNN torsos -------------------------------------------------------------------------------
 
 @pytest.mark.slow

@@ -6,7 +6,7 @@ identical on every step of hundreds of episodes."""
 import numpy as np
 import pytest
 import torch
-from minatar.environments import asterix, breakout, freeway, space_invaders  # the test extra installs minatar
+from minatar.environments import asterix, breakout, freeway, seaquest, space_invaders  # the test extra installs minatar
 from tensordict import TensorDict
 
 from deeprl.envs.minatar.games import GAMES
@@ -14,7 +14,7 @@ from deeprl.envs.minatar.games import GAMES
 pytestmark = pytest.mark.slow
 
 TWINS = {"breakout": breakout.Env, "freeway": freeway.Env, "space_invaders": space_invaders.Env,
-         "asterix": asterix.Env}
+         "asterix": asterix.Env, "seaquest": seaquest.Env}
 
 
 class FreewaySpeeds:
@@ -46,6 +46,30 @@ class AsterixSpawns:
     def randint(self, n):  # MinAtar: the lane's index among its empty ones (deeprl's must be one of them)
         empty = [j for j, entity in enumerate(self.twin.entities) if entity is None]
         return empty.index(int(self.game.spawn_lane[self.i]))
+
+
+class SeaquestSpawns:
+    """Stands in for a Seaquest twin's ``numpy`` RandomState for one frame: the draws deeprl's copy ``i``
+    made (an enemy's side, kind and row, then a diver's side and row), in MinAtar's order of calls."""
+
+    def __init__(self, game, i):
+        self.queue = []
+        if game.enemy_drawn[i]:
+            self.queue += [0.0 if game.enemy_right[i] else 0.99, 0.0 if game.enemy_is_sub[i] else 0.99, int(game.enemy_row[i])]
+        if game.diver_drawn[i]:
+            self.queue += [0.0 if game.diver_right[i] else 0.99, int(game.diver_row[i])]
+
+    def rand(self):
+        return self.queue.pop(0)
+
+    def randint(self, low, high):
+        return self.queue.pop(0)
+
+
+def before_act(name, game, twin, i):
+    """What MinAtar's copy ``i`` draws on this frame, when it must be handed over frame by frame."""
+    if name == "seaquest":
+        twin.random = SeaquestSpawns(game, i)
 
 
 def copy_reset(name, game, twin, i):
@@ -82,6 +106,7 @@ def play_in_lockstep(name, policy, copies, steps, seed=0):
         out = game.step(TensorDict({"action": action}, batch_size=[copies]))["next"]
         reward, terminated = out["reward"].reshape(copies), out["terminated"].reshape(copies)
         for i, twin in enumerate(twins):
+            before_act(name, game, twin, i)
             twin_reward, twin_terminal = twin.act(minimal[int(action[i])])
             assert (reward[i].item(), terminated[i].item()) == (twin_reward, twin_terminal), (
                 f"{name}: (reward, terminated) differs at step {t}, copy {i}"
@@ -133,6 +158,22 @@ def dodge(game, rng):
     return torch.multinomial(safe, 1, generator=torch.Generator().manual_seed(int(rng.integers(2**31)))).squeeze(-1)
 
 
+def hunt_divers(game, rng):
+    """Seaquest's submarine swims to the first diver in sight, fires now and then, and surfaces with
+    its divers when it holds 6 or runs low on oxygen: surfacings, full-crew bonuses and the ramp."""
+    d = game.swimmers
+    has = d.alive.any(-1)
+    first = d.alive.long().argmax(-1)
+    tx, ty = d.x[game.rows, first], d.y[game.rows, first]
+    chase = torch.where(ty < game.y, 2, torch.where(ty > game.y, 4, torch.where(tx < game.x, 1, 3)))
+    wander = uniform_random(game, rng)
+    act = torch.where(has, chase, wander)
+    act = torch.where(torch.as_tensor(rng.random(game.batch_size[0]) < 0.2), 5, act)  # fire
+    home = (game.divers_held >= 6) | ((game.divers_held > 0) & (game.oxygen < 40))
+    act = torch.where(home, 2, act)  # up
+    return torch.where((game.y == 0) & (game.divers_held <= 0), 4, act)  # down, from the surface
+
+
 @pytest.mark.parametrize(
     "name, policy, copies, steps, min_episodes",
     [
@@ -143,9 +184,11 @@ def dodge(game, rng):
         ("freeway", mostly_up, 100, 2600, 100),
         ("asterix", uniform_random, 64, 400, 150),
         ("asterix", dodge, 32, 3000, 20),
+        ("seaquest", uniform_random, 64, 400, 100),
+        ("seaquest", hunt_divers, 64, 2000, 64),
     ],
     ids=["breakout-random", "breakout-follow", "space_invaders-random", "freeway-random", "freeway-up",
-         "asterix-random", "asterix-dodge"],
+         "asterix-random", "asterix-dodge", "seaquest-random", "seaquest-divers"],
 )
 def test_pixel_game_plays_exactly_like_its_minatar_twin(name, policy, copies, steps, min_episodes):
     episodes = play_in_lockstep(name, policy, copies, steps)
@@ -155,5 +198,7 @@ def test_pixel_game_plays_exactly_like_its_minatar_twin(name, policy, copies, st
         assert max(returns) > 30  # some rally broke a whole wall of 30 bricks and played on into the next
     if policy is dodge:  # long episodes, some deep into the difficulty ramp (a change every 102 frames)
         assert max(lengths) >= 606 and max(returns) > 0, max(lengths)
+    if policy is hunt_divers:  # surfacings with divers (an episode outlasts its 200 frames of oxygen) and crew bonuses
+        assert max(lengths) >= 400 and max(returns) >= 10, (max(lengths), max(returns))
     if policy is mostly_up:
         assert sum(returns) >= 100  # many crossings, each redrawing the lane speeds

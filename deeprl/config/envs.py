@@ -177,6 +177,17 @@ class AsterixKeys(PixelGameKeys):
     name: str = key("asterix", Rule("str"), "the game")
 
 
+@env("deeprl.envs.minatar.seaquest:Seaquest", family="pixel", frames="deeprl.envs.render:pixel_frames")
+@dataclass
+class SeaquestKeys(PixelGameKeys):
+    """MinAtar Seaquest: observations [N, 10, 10, 10] (sub_front, sub_back, friendly_bullet, trail,
+    enemy_bullet, enemy_fish, enemy_sub, oxygen_guage, diver_guage, diver), actions
+    none/left/up/right/down/fire, +1 per enemy and a bonus for surfacing with 6 divers; ends on contact,
+    without oxygen, or surfacing with no diver."""
+
+    name: str = key("seaquest", Rule("str"), "the game")
+
+
 @env("deeprl.envs:build_atari", frames="deeprl.envs.render:atari_frames")
 @dataclass
 class AtariKeys:
