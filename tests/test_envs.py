@@ -111,6 +111,21 @@ def test_torch_cartpole_truncates_at_500_and_cartpole_gym_is_gymnasiums():
     assert gym_env.rollout(5)["next", "observation"].shape == (2, 5, 4)
 
 
+@pytest.mark.parametrize("name", ["cartpole", "cartpole_gym"])
+def test_cartpole_without_velocities_observes_the_position_and_the_angle_alone(name):
+    from torchrl.envs.utils import step_mdp
+
+    full, partial = make_env(name, num_envs=4, seed=3), make_env(name, num_envs=4, seed=3, velocities=False)
+    assert partial.observation_spec["observation"].shape == (4, 2)
+    td_full, td_partial = full.reset(), partial.reset()
+    for t in range(8):  # alternating pushes: no pole falls this soon
+        assert torch.equal(td_partial["observation"], td_full["observation"][:, [0, 2]]), t
+        action = torch.nn.functional.one_hot(torch.tensor([t % 2, 1 - t % 2, t % 2, 1 - t % 2]), 2)
+        td_full = step_mdp(full.step(td_full.set("action", action)))
+        td_partial = step_mdp(partial.step(td_partial.set("action", action)))
+    check_env_specs(partial)
+
+
 @pytest.mark.parametrize("name, limit", [("cartpole", 30), ("gridworld", 9), ("breakout", 25), ("catch", 5)])
 def test_torch_envs_count_steps_and_returns_like_stepcounter_and_rewardsum(name, limit):
     """The torch envs' own step_count / episode_reward / truncated, checked against the rule

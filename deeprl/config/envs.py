@@ -80,6 +80,8 @@ class CartPoleKeys:
     num_envs: int = key(8, INT(1), "parallel envs stepped as one batch (tuned/<algo>-cartpole.yaml may change it)")
     max_episode_steps: int = key(500, INT(1), "truncation")
     solved_return: float = key(475, FLOAT(), "the mean greedy return that solves CartPole-v1")
+    velocities: bool = key(True, BOOL, "false: observe [x, theta] alone, without the velocities (partially "
+                                       "observed: a policy needs memory; rl-zoo's CartPoleNoVel)")
 
 
 @env("deeprl.envs:build_cartpole_gym", frames="deeprl.envs.render:cartpole_frames")

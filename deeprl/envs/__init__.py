@@ -38,12 +38,13 @@ from deeprl.envs.tabular_env import TabularEnv, register_gym_envs
 logging.getLogger("torchrl").setLevel(logging.WARNING)
 
 
-def gym_vector(env_id: str, num_envs: int, device: str, **make_kwargs) -> EnvBase:
+def gym_vector(env_id: str, num_envs: int, device: str, wrap=None, **make_kwargs) -> EnvBase:
     # SyncVectorEnv steps the copies in this process: on 2 cores it beats subprocesses, and
     # SAME_STEP autoreset puts the true final observation in ("next", obs), so truncated
     # transitions bootstrap from the real last state, not from the reset state.
+    wrap = wrap or (lambda env: env)  # a Gymnasium wrapper around each copy
     vec = gym.vector.SyncVectorEnv(
-        [lambda: gym.make(env_id, **make_kwargs)] * num_envs,
+        [lambda: wrap(gym.make(env_id, **make_kwargs))] * num_envs,
         autoreset_mode=gym.vector.AutoresetMode.SAME_STEP,
     )
     return GymWrapper(vec, device=device)
@@ -54,9 +55,19 @@ def gym_vector(env_id: str, num_envs: int, device: str, **make_kwargs) -> EnvBas
 # definition the CLI composes too.
 
 
-def build_cartpole_gym(num_envs: int, device: str, max_episode_steps: int):
+def build_cartpole_gym(num_envs: int, device: str, max_episode_steps: int, velocities: bool):
     # Gymnasium's TimeLimit truncates; make_env adds no limit of its own.
-    return gym_vector("CartPole-v1", num_envs, device, max_episode_steps=max_episode_steps), None
+    return gym_vector("CartPole-v1", num_envs, device, wrap=None if velocities else positions_only,
+                      max_episode_steps=max_episode_steps), None
+
+
+def positions_only(env: gym.Env) -> gym.Env:
+    """CartPole observing [x, theta] alone (Gymnasium has no wrapper that drops observation entries)."""
+    from deeprl.envs.cartpole import POSITIONS
+
+    space = env.observation_space
+    kept = gym.spaces.Box(space.low[POSITIONS], space.high[POSITIONS], dtype=space.dtype)
+    return gym.wrappers.TransformObservation(env, lambda obs: obs[POSITIONS], kept)
 
 
 def build_pendulum_gym(num_envs: int, device: str, max_episode_steps: int):

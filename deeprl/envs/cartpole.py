@@ -6,6 +6,10 @@ terminates when |x| > 2.4 or |theta| > 12 degrees and is truncated at 500 steps.
 Reward 1 per step, the terminating step included; the start state is uniform in +-0.05.
 The state is kept in float64 like Gymnasium's, observations are float32, actions one-hot
 (0: push left, 1: push right), as the Gymnasium env reads through TorchRL's GymWrapper.
+
+With ``velocities=False`` the observation is the cart's position and the pole's angle alone,
+``[x, theta]``: the task is partially observed, and a policy must remember the last observations to
+tell which way the pole is falling (rl-zoo's "CartPole-v1 without velocities", CartPoleNoVel).
 """
 
 from __future__ import annotations
@@ -24,6 +28,7 @@ TOTAL_MASS = MASS_CART + MASS_POLE
 POLE_MASS_LENGTH = MASS_POLE * HALF_LENGTH
 FORCE, TAU = 10.0, 0.02
 THETA_LIMIT, X_LIMIT = 12 * 2 * math.pi / 360, 2.4
+POSITIONS = [0, 2]  # x and theta: what a CartPole without velocities observes
 
 
 def cartpole_step(state: torch.Tensor, push_right: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -42,12 +47,16 @@ def cartpole_step(state: torch.Tensor, push_right: torch.Tensor) -> tuple[torch.
 class CartPoleEnv(EnvBase):
     """``num_envs`` CartPoles as one batched TorchRL env, truncated after ``max_steps`` steps."""
 
-    def __init__(self, num_envs: int = 1, device: torch.device | str = "cpu", max_steps: int | None = 500):
+    def __init__(self, num_envs: int = 1, device: torch.device | str = "cpu", max_steps: int | None = 500,
+                 velocities: bool = True):
         super().__init__(device=device, batch_size=torch.Size([num_envs]))
         N = num_envs
         high = torch.tensor([X_LIMIT * 2, torch.finfo(torch.float32).max, THETA_LIMIT * 2, torch.finfo(torch.float32).max])
+        self.observed = slice(None) if velocities else POSITIONS
+        high = high[self.observed]
         self.observation_spec = Composite(
-            observation=Bounded(-high.expand(N, 4), high.expand(N, 4), shape=(N, 4), dtype=torch.float32, device=self.device),
+            observation=Bounded(-high.expand(N, -1), high.expand(N, -1), shape=(N, len(high)), dtype=torch.float32,
+                                device=self.device),
             shape=(N,),
             device=self.device,
         )
@@ -63,18 +72,19 @@ class CartPoleEnv(EnvBase):
         fresh = (torch.rand(N, 4, generator=self.rng, device=self.device, dtype=torch.float64) - 0.5) * 0.1
         mask = None if tensordict is None else tensordict.get("_reset", None)
         self.state = fresh if mask is None else torch.where(mask.reshape(N, 1), fresh, self.state)
-        return reset_output(self, {"observation": self.state.float()}, mask)
+        return reset_output(self, {"observation": self.state[:, self.observed].float()}, mask)
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         N = self.batch_size[0]
         push_right = tensordict["action"].reshape(N, 2).argmax(-1) == 1
         self.state, terminated = cartpole_step(self.state, push_right)
-        return step_output(self, {"observation": self.state.float()}, torch.ones(N, device=self.device), terminated)
+        return step_output(self, {"observation": self.state[:, self.observed].float()}, torch.ones(N, device=self.device),
+                           terminated)
 
     def _set_seed(self, seed: int | None) -> None:
         self.rng.manual_seed(0 if seed is None else int(seed))
 
 
-def build(num_envs: int, device: str, max_episode_steps: int) -> tuple[CartPoleEnv, None]:
+def build(num_envs: int, device: str, max_episode_steps: int, velocities: bool) -> tuple[CartPoleEnv, None]:
     """env=cartpole (registered in deeprl.config.envs): the env keeps its own time limit."""
-    return CartPoleEnv(num_envs, device, max_steps=max_episode_steps), None
+    return CartPoleEnv(num_envs, device, max_steps=max_episode_steps, velocities=velocities), None
