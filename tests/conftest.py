@@ -76,6 +76,17 @@ def tiny_with(*overrides: str, base: list[str] = TINY) -> list[str]:
     return [o for o in base if o.split("=", 1)[0] not in keys] + list(overrides)
 
 
+def assert_solves(algo: str, env: str, seed: int, where: Path) -> dict:
+    """``algo`` on ``env`` with its tuned config (``configs/tuned/<algo>-<env>.yaml``) reaches the env's
+    solved return, confirmed, and its final evaluation holds it; returns the run's summary."""
+    run = where / algo
+    proc = run_cli("deeprl.train", f"algo={algo}", f"env={env}", f"seed={seed}", "eval.video=false", f"hydra.run.dir={run}")
+    assert proc.returncode == 0, proc.stderr
+    summary = read_summary(run)
+    assert summary["solve_frames"] is not None and summary["eval_return_mean"] >= summary["solved_return"], summary
+    return summary
+
+
 def run_cli(module: str, *args: str, cwd: Path = REPO) -> subprocess.CompletedProcess:
     env = {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONPATH": f"{REPO}:{REPO / 'tests'}"}
     return subprocess.run(

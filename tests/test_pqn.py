@@ -3,7 +3,7 @@ regression, epsilon's schedule, LayerNorm in the networks, and from the CLI, on 
 
 import pytest
 import torch
-from conftest import read_summary, run_cli, scalars
+from conftest import assert_solves, read_summary, run_cli, scalars
 from tensordict import TensorDict
 
 from deeprl.algos.pqn import q_lambda_returns
@@ -87,11 +87,7 @@ def test_a_minibatch_that_does_not_divide_the_batch_is_one_line(tmp_path):
 
 @pytest.mark.slow
 def test_pqn_solves_cartpole_with_its_tuned_config(tmp_path):
-    run = tmp_path / "pqn"
-    proc = run_cli("deeprl.train", "algo=pqn", "env=cartpole", "seed=1", "eval.video=false", f"hydra.run.dir={run}")
-    assert proc.returncode == 0, proc.stderr
-    summary = read_summary(run)
-    assert summary["solve_frames"] is not None and summary["eval_return_mean"] >= 475
+    assert_solves("pqn", "cartpole", 1, tmp_path)
 
 
 def test_the_greedy_policy_is_argmax_q():

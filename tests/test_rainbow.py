@@ -6,7 +6,7 @@ import json
 
 import pytest
 import torch
-from conftest import read_summary, run_cli, scalars, tiny_with
+from conftest import assert_solves, read_summary, run_cli, scalars, tiny_with
 from tensordict import TensorDict
 from torch import nn
 
@@ -267,8 +267,4 @@ def test_pick_gathers_each_rows_action():
 
 @pytest.mark.slow
 def test_rainbow_solves_cartpole_with_its_tuned_config(tmp_path):
-    run = tmp_path / "rainbow"
-    proc = run_cli("deeprl.train", "algo=rainbow", "env=cartpole", "seed=1", "eval.video=false", f"hydra.run.dir={run}")
-    assert proc.returncode == 0, proc.stderr
-    summary = read_summary(run)
-    assert summary["solve_frames"] is not None and summary["eval_return_mean"] >= 475
+    assert_solves("rainbow", "cartpole", 1, tmp_path)
