@@ -65,11 +65,6 @@ RL_ZOO = {
         learning_rate=2.3e-3, batch_size=64, buffer_size=100_000, learning_starts=1000, gamma=0.99,
         target_update_interval=10, train_freq=256, gradient_steps=128, exploration_fraction=0.16,
         exploration_final_eps=0.04, policy_kwargs=dict(net_arch=[256, 256]))),
-    # Rainbow's baseline is sb3-contrib's QR-DQN (SB3 has no Rainbow), with rl-zoo's hyperparams/qrdqn.yml
-    ("rainbow", "cartpole"): dict(n_envs=1, n_timesteps=50_000, baseline="sb3_contrib.QRDQN", kwargs=dict(
-        learning_rate=2.3e-3, batch_size=64, buffer_size=100_000, learning_starts=1000, gamma=0.99,
-        target_update_interval=10, train_freq=256, gradient_steps=128, exploration_fraction=0.16,
-        exploration_final_eps=0.04, policy_kwargs=dict(net_arch=[256, 256], n_quantiles=10))),
     ("ppo", "pendulum"): dict(n_envs=4, n_timesteps=100_000, kwargs=dict(
         n_steps=1024, gae_lambda=0.95, gamma=0.9, n_epochs=10, ent_coef=0.0, learning_rate=1e-3,
         clip_range=0.2, use_sde=True, sde_sample_freq=4)),
@@ -81,6 +76,11 @@ RL_ZOO = {
     # steps here (rl-zoo's budget is 1M); deeprl runs the same budget (total_frames=100000)
     ("sac", "mujoco"): dict(n_envs=1, n_timesteps=100_000, kwargs=dict(learning_starts=10_000)),
 }
+
+# Rainbow's baseline is sb3-contrib's QR-DQN (SB3 has no Rainbow): rl-zoo's hyperparams/qrdqn.yml for CartPole-v1
+# is its dqn.yml with 10 quantiles
+RL_ZOO[("rainbow", "cartpole")] = dict(RL_ZOO[("dqn", "cartpole")], baseline="sb3_contrib.QRDQN", kwargs=dict(
+    RL_ZOO[("dqn", "cartpole")]["kwargs"], policy_kwargs=dict(net_arch=[256, 256], n_quantiles=10)))
 
 
 # ---- throughput ---------------------------------------------------------------------------

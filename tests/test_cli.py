@@ -70,7 +70,7 @@ def test_default_run_directory_layout(tmp_path):
     "override, message",
     [
         ("algo=nope", "algo: unknown algo 'nope'; allowed: a2c, active_adp, adp, bandit, behaviour_cloning, dagger, dqn, due"),
-        ("env=nope", "env: unknown env 'nope'; allowed: atari, bandit10, breakout, cartpole, cartpole_gym, catch, chain"),
+        ("env=nope", "env: unknown env 'nope'; allowed: asterix, atari, bandit10, breakout, cartpole, cartpole_gym, catch, chain"),
         ("algo.lr=-0.1", "algo.lr: expected a number > 0, got -0.1"),
         ("algo.lr=fast", "algo.lr: expected a number > 0, got 'fast' (str)"),
         ("algo.gamma=1.5", "algo.gamma: expected a number in [0, 1], got 1.5"),
