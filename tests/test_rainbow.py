@@ -235,6 +235,7 @@ def test_rainbow_trains_resumes_and_evaluates_from_the_cli(tmp_path):
     assert proc.returncode == 0, proc.stderr
 
 
+@pytest.mark.slow  # the math of each is in the fast tier; these are end-to-end runs of the combinations
 @pytest.mark.parametrize("env,overrides", [
     ("cartpole", ["algo.distributional=qr", "algo.dueling=false", "algo.prioritized=false", "algo.noisy=false",
                   "algo.eps_start=1.0", "algo.n_steps=1", SMALL]),  # QR-DQN
