@@ -82,7 +82,8 @@ class RainbowConfig(DQNConfig):
 
 def with_noisy_layers(net: nn.Module, std: float) -> nn.Module:
     """``net`` with each of its ``torch.nn.Linear`` layers replaced by TorchRL's NoisyLinear of the same
-    shape (convolutions stay: Rainbow's noise is in the fully connected layers)."""
+    shape, freshly initialised, in place (convolutions stay: Rainbow's noise is in the fully connected
+    layers)."""
     from torch import nn
     from torchrl.modules import NoisyLinear
 
