@@ -26,7 +26,7 @@ EXTRA_MODULES = {
     "atari": "ale_py", "envpool": "envpool", "mujoco": "mujoco", "compare": "rliable", "wandb": "wandb", "mlflow": "mlflow",
     "tune": "optuna", "ray": "ray", "joblib": "hydra_plugins.hydra_joblib_launcher",
     "ray-launcher": "hydra_plugins.hydra_ray_launcher", "submitit": "hydra_plugins.hydra_submitit_launcher",
-    "bench": "stable_baselines3", "export": "onnxruntime",
+    "bench": "stable_baselines3", "export": "onnxruntime", "docs": "sphinx",
 }
 
 
@@ -180,3 +180,16 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         name = item.path.name
         item.add_marker(pytest.mark.xdist_group("ray" if name in RAY_FILES else name))
+
+
+
+def pytest_terminal_summary(terminalreporter, config):
+    """With ``DEEPRL_SKIPPED_FOR_EXTRAS=<file>`` set, write there the node id of each test (or module) that
+    skipped for want of an extra, one a line, for ``pytest @<file>`` to run once the extras are in: .ci/run
+    runs the fast tier first with the test extra alone, as the README installs it, then what that skipped."""
+    path = os.environ.get("DEEPRL_SKIPPED_FOR_EXTRAS")
+    if not path or hasattr(config, "workerinput"):  # the controller writes it, not an xdist worker
+        return
+    skipped = [report.nodeid for report in terminalreporter.stats.get("skipped", [])
+               if isinstance(report.longrepr, tuple) and "extra: pip install" in str(report.longrepr[2])]
+    Path(path).write_text("".join(f"{nodeid}\n" for nodeid in dict.fromkeys(skipped)))

@@ -97,7 +97,11 @@ def test_every_compared_pair_has_rl_zoo_hyperparameters_for_sb3():
 
     assert {(a, t) for t, task in TASKS.items() for a in task["algos"]} == set(RL_ZOO)
     assert (_solved_return("cartpole"), _solved_return("pendulum")) == (475.0, -200.0)
-    from deeprl.bench import baseline_class
+
+
+def test_each_compared_algorithm_has_its_sb3_class():
+    require("bench")
+    from deeprl.bench import TASKS, baseline_class
 
     # SB3 has no Rainbow: sb3-contrib's QR-DQN, with rl-zoo's qrdqn.yml, is its baseline
     assert [baseline_class(a, "cartpole").__name__ for a in TASKS["cartpole"]["algos"]] == ["PPO", "DQN", "QRDQN"]

@@ -173,6 +173,13 @@ def test_a_continuous_algorithm_trains_through_the_cli(algo, tags, tmp_path):
     (["algo=td3", "env=breakout"], "env: td3 needs continuous actions; breakout's are discrete: use a2c, behaviour_cloning, "
                                    "dagger, dqn, gail, hill_climbing, ppo, pqn, rainbow, reinforce, rlhf"),
     (["algo=td3", "env=pendulum", "env.max_torque=-1"], "env.max_torque: expected a number > 0, got -1"),
+    # an id of another family is refused by name, before its actions: it would train with MuJoCo's 1,000-step limit
+    (["algo=sac", "env=mujoco", "env.id=Acrobot-v1"], "env.id: expected a Gymnasium MuJoCo id such as HalfCheetah-v5, got "
+                                                      "'Acrobot-v1', a classic_control task: no deeprl env group runs "
+                                                      "classic_control's tasks yet"),
+    (["algo=dqn", "env=mujoco", "env.id=CartPole-v1"], "env.id: expected a Gymnasium MuJoCo id such as HalfCheetah-v5, got "
+                                                       "'CartPole-v1', a classic_control task: env=cartpole_gym runs it "
+                                                       "(env=cartpole: the same task in torch)"),
 ])
 def test_actions_an_algorithm_cannot_take_are_refused_in_one_line(args, line, tmp_path):
     proc = run_cli("deeprl.train", *args, f"hydra.run.dir={tmp_path / 'run'}")

@@ -8,18 +8,23 @@ directory outside the repository (``examples`` importable, as from the repositor
   keys and its search space; ``deeprl.bench`` parses its arguments; ``deeprl.compare`` reaches its
   directories (a missing one is its own one-line refusal, not a usage error);
 * ``python benchmarks/<script>.py`` answers ``--help``, ``bash benchmarks/<script>.sh`` parses; every
-  extra a ``pip install`` names exists.
+  extra a ``pip install`` names exists;
+* every other shell command the README shows, in its blocks and its prose: each program answers
+  ``--help`` with the arguments as written (a tool the project does not install fails here), each
+  ``pip install`` names the torch that .ci/run installs and extras that exist.
 
 Commands with placeholders (``<dir>``, ``...``) are not commands as written and are left out; the
 examples' scripts are run by tests/test_examples_learn.py, ``deeprl.references`` (minutes of random
 play) and the benchmarks themselves by hand. The pages type no benchmark figure: those come from
 ``benchmarks/results/`` through includes, which the strict docs build (``.ci/run``) resolves."""
 
+import importlib.util
 import re
 import shlex
 import subprocess
 import sys
 from importlib.metadata import metadata
+from pathlib import Path
 
 import pytest
 from conftest import REPO, needs, run_cli
@@ -71,6 +76,63 @@ def _commands(prefix: str) -> dict[str, str | None]:
 
 
 COMMANDS = _commands("python -m deeprl.")
+
+
+def readme_commands() -> list[str]:
+    """Every shell command the README shows: each line of its shell blocks and each inline span that
+    starts with a program's name, split at ``&&``, its comment and its ``$ `` prompt cut."""
+    readme = PAGES["README.md"]
+    lines = [line for block in code_blocks(readme) for line in block if not line.startswith("deeprl: error:")]
+    lines += [span for span in re.findall(r"`([^`\n]+)`", readme) if re.fullmatch(r"[a-z][\w.-]* .+", span)]
+    commands = [part.strip() for line in lines for part in re.split(r"\s{2,}#", line.removeprefix("$ "))[0].split("&&")]
+    return list(dict.fromkeys(c for c in commands if c))
+
+
+CI_TORCH = re.search(r"pip install torch==([\d.]+)", (REPO / ".ci" / "run").read_text())[1]
+PROGRAM_EXTRA = {"sphinx-build": "docs"}  # a program an extra installs: its command skips without it
+
+
+def _pip_install_is_the_projects(args: list[str]) -> None:
+    """``pip install`` of the torch .ci/run installs (from PyPI or PyTorch's CPU index), or of deeprl with extras that exist."""
+    assert args[0] == "install", args
+    extras = set(metadata("deeprl").get_all("Provides-Extra"))
+    if args[1].startswith("torch=="):
+        assert args[1] == f"torch=={CI_TORCH}" and args[2:] in ([], ["--index-url", "https://download.pytorch.org/whl/cpu"]), args
+        return
+    assert args[1] == "-e" and len(args) == 3, args
+    target = re.fullmatch(r"\.(?:\[([a-z,-]+)\])?", args[2])
+    assert target and set((target[1] or "").split(",")) - {""} <= extras, args
+
+
+def _check_readme_command(command: str) -> None:
+    words = shlex.split(command)
+    program, args = words[0], words[1:]
+    if program == ".":  # the venv's activate script, which `python3 -m venv .venv` (the same line) made
+        assert args == [".venv/bin/activate"], command
+        return
+    if program == "pip":
+        return _pip_install_is_the_projects(args)
+    if program in ("python", "python3") and args[1].startswith("deeprl."):
+        # its own arguments are checked with the deeprl commands above; here, that the module exists
+        assert importlib.util.find_spec(args[1]) is not None, command
+        return
+    args = [arg for arg in args if arg not in ("RUN",)]  # a placeholder: --help answers before it is read
+    executable = Path(sys.executable).parent / program if program not in ("python", "python3") else Path(sys.executable)
+    assert executable.exists(), f"{program}: not installed beside {sys.executable} ({command})"
+    proc = subprocess.run([str(executable), *args, "--help"], cwd=REPO, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, (command, proc.stderr[-2000:])
+
+
+def test_the_readme_shows_the_commands_this_test_checks():
+    commands = readme_commands()
+    assert {"pip install -e .", "tensorboard --logdir runs", "pytest", "sphinx-build docs docs/_build"} <= set(commands)
+    assert f"pip install torch=={CI_TORCH} --index-url https://download.pytorch.org/whl/cpu" in commands  # the CPU build anywhere
+
+
+@pytest.mark.parametrize("command", [pytest.param(c, marks=needs(*[PROGRAM_EXTRA[w] for w in c.split()[:1] if w in PROGRAM_EXTRA]))
+                                     for c in readme_commands()])
+def test_a_shell_command_the_readme_shows_works_as_written(command):
+    _check_readme_command(command)
 
 
 # What a command needs installed beyond the core, by the override that asks for it

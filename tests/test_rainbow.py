@@ -6,7 +6,7 @@ import json
 
 import pytest
 import torch
-from conftest import assert_solves, read_summary, run_cli, scalars, tiny_with
+from conftest import assert_solves, read_summary, require, run_cli, scalars, tiny_with
 from tensordict import TensorDict
 from torch import nn
 
@@ -44,12 +44,16 @@ def test_c51_projection_by_hand():
     assert torch.allclose(c51_loss(logits, target), -(target * torch.log_softmax(logits, -1)).sum(-1))
 
 
-def test_the_quantile_loss_by_hand_and_against_sb3_contrib():
+def test_the_quantile_loss_by_hand():
     # theta = (0, 1) at tau = 1/4, 3/4; targets 0.5, 2: u_0j = 0.5, 2 (weight 1/4); u_1j = -0.5 (weight
     # |3/4 - 1|), 1 (weight 3/4); Huber 0.125, 1.5 | 0.125, 0.5
     loss = quantile_loss(torch.tensor([[0.0, 1.0]]), torch.tensor([[0.5, 2.0]]), _huber)
     expected = (0.25 * 0.125 + 0.25 * 1.5) / 2 + (0.25 * 0.125 + 0.75 * 0.5) / 2
     assert loss.item() == pytest.approx(expected)
+
+
+def test_the_quantile_loss_against_sb3_contrib():
+    require("bench")
     from sb3_contrib.common.utils import quantile_huber_loss
 
     quantiles, target = torch.randn(16, 7), torch.randn(16, 7) * 3

@@ -106,6 +106,32 @@ def _check_atari_id(cfg: DictConfig) -> None:
         raise ConfigError(f"env.id: expected an ALE id such as ALE/Pong-v5, got {cfg.env.id!r} ({error_line(err)})") from None
 
 
+# Gymnasium's own ids that a deeprl env group other than env=mujoco runs, by the module of their entry point
+GYM_ID_GROUPS = {"gymnasium.envs.classic_control.cartpole": "env=cartpole_gym runs it (env=cartpole: the same task in torch)",
+                 "gymnasium.envs.classic_control.pendulum": "env=pendulum_gym runs it (env=pendulum: the same task in torch)",
+                 "ale_py": "env=atari runs it"}
+
+
+def _check_mujoco_id(cfg: DictConfig) -> None:
+    """``env.id`` against Gymnasium's registry (no torch, no MuJoCo: the ids are registered by name): a
+    MuJoCo task's entry point lies in ``gymnasium.envs.mujoco``. Another task is refused, naming the
+    env group that runs it, rather than trained with the MuJoCo group's keys (its 1,000-step limit)."""
+    import gymnasium as gym
+
+    expected = f"env.id: expected a Gymnasium MuJoCo id such as HalfCheetah-v5, got {cfg.env.id!r}"
+    try:
+        spec = gym.spec(cfg.env.id)
+    except gym.error.Error as err:
+        raise ConfigError(f"{expected} ({error_line(err)})") from None
+    module = str(spec.entry_point).partition(":")[0]
+    if module.startswith("gymnasium.envs.mujoco"):
+        return
+    family = module.removeprefix("gymnasium.envs.").split(".")[0]
+    group = next((g for prefix, g in GYM_ID_GROUPS.items() if module.startswith(prefix)),
+                 f"no deeprl env group runs {family}'s tasks yet")
+    raise ConfigError(f"{expected}, a {family} task: {group}")
+
+
 def _check_actions(cfg: DictConfig, a, catalogue: Catalogue) -> None:
     """An algorithm whose actions the env does not have, from the env's name (nothing built)."""
     kind = action_kind(cfg.env.name)
@@ -154,6 +180,8 @@ def _cross_checks(cfg: DictConfig, catalogue: Catalogue) -> None:
         raise ConfigError(f"compile: the {a.family} algo {a.name!r} has no network to compile")
     if a.family == "tabular" and e.name not in COURSE_ENVS:
         raise ConfigError(f"env: {a.name} needs a tabular course env ({', '.join(COURSE_ENVS)}), got {e.name!r}")
+    if e.name == "mujoco":  # before the actions: an id of another group's is named as such
+        _check_mujoco_id(cfg)
     _check_actions(cfg, a, catalogue)
     a.check(cfg)
     if e.get("backend") == "envpool" and e.get("parallel"):
