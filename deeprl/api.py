@@ -32,6 +32,12 @@ def learn(
     from deeprl.nets import check_network_spec, network_config
     from deeprl.train import default_run_dir, resolve_config, run_training
 
+    if not isinstance(algo, str):
+        raise TypeError(f"algo: expected an algorithm's name (dqn, ppo, ...: deeprl.algos.algorithms()), got a {type(algo).__name__}")
+    if not isinstance(env, str):  # an env object would reach Hydra as its repr
+        raise TypeError(f"env: expected a registered env's name (cartpole, pendulum, gridworld, ...: deeprl.envs.env_names()), "
+                        f"got a {type(env).__name__}; an env of your own is registered once under a name "
+                        "(docs/extending.md, 'Adding an environment')")
     if isinstance(overrides, str) or not all(isinstance(o, str) for o in overrides):
         raise TypeError(f"overrides: expected a list of 'key=value' strings, got {overrides!r}")
     check_network_spec(network)  # before anything is written

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 
 from deeprl.config import ConfigError, apply_threads, resolve_device
 from deeprl.config.arguments import OneLineParser, add_run_directory_flags, integer
+from deeprl.config.files import run_config
 
 if TYPE_CHECKING:
     import torch
@@ -19,8 +20,8 @@ def run_on_its_env(run_dir, episodes, network, seed, trust_run_code, load_unveri
     import torch
 
     from deeprl.algos import catalogue
-    from deeprl.algos.experts import run_config, run_policy
-    from deeprl.config.validation import algorithm
+    from deeprl.algos.experts import run_policy
+    from deeprl.config.validation import algorithm, check_env_registered
     from deeprl.envs import freeze_observation_statistics, make_env
     from deeprl.envs.from_config import evaluation_env_kwargs
     from deeprl.seeding import seed_everything
@@ -28,12 +29,14 @@ def run_on_its_env(run_dir, episodes, network, seed, trust_run_code, load_unveri
     if not isinstance(episodes, int) or isinstance(episodes, bool) or episodes < 1:
         raise ValueError(f"episodes: expected an integer >= 1, got {episodes!r}")
     cfg = run_config(run_dir, network, trust_run_code)  # checked before its env is built
+    known = catalogue()  # installed packages' algorithms load here, and the envs they register with them
+    check_env_registered(cfg.env.name)  # an env the training program registered, and this process has not
     seed = cfg.seed + cfg.eval.seed_offset if seed is None else seed
     apply_threads(cfg.get("threads", "auto"))  # runs from before the threads key have none
     seed_everything(seed)
     device = resolve_device(cfg.device if cfg.device != "cuda" or torch.cuda.is_available() else "cpu")
     env = make_env(cfg.env.name, episodes, device, seed=seed, **evaluation_env_kwargs(cfg.env))
-    for transform in algorithm(cfg.algo.name, catalogue()).policy_env_transforms(cfg):  # a recurrent policy's
+    for transform in algorithm(cfg.algo.name, known).policy_env_transforms(cfg):  # a recurrent policy's
         env.append_transform(transform)
     policy, _ = run_policy(run_dir, env, network, trust_run_code=trust_run_code, load_unverified=load_unverified)
     freeze_observation_statistics(env)
@@ -83,6 +86,7 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     run = record_run if args.record else evaluate_run
     try:
+        run_config(args.run_dir, trust_run_code=args.trust_run_code)  # the directory and its config, before torch loads
         returns = run(args.run_dir, args.episodes, seed=args.seed, trust_run_code=args.trust_run_code,
                       load_unverified=args.load_unverified)
     except ConfigError as err:

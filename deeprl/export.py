@@ -26,6 +26,7 @@ from typing import TYPE_CHECKING
 
 from deeprl.config import ConfigError
 from deeprl.config.arguments import OneLineParser, add_run_directory_flags
+from deeprl.config.files import run_config
 
 if TYPE_CHECKING:
     import torch
@@ -38,7 +39,6 @@ def exported_policy(run_dir: str | Path, trust_run_code: bool = False, load_unve
     """``(module, example observation)``: the run's greedy policy as a plain ``torch.nn.Module``
     (raw observation ``[batch, ...]`` -> action, on the CPU), and one observation batch from its env."""
     from deeprl.algos import catalogue
-    from deeprl.algos.experts import run_config
     from deeprl.config.validation import algorithm
     from deeprl.envs.mujoco import observation_normalizer
     from deeprl.evaluate import run_on_its_env
@@ -64,6 +64,14 @@ def exported_policy(run_dir: str | Path, trust_run_code: bool = False, load_unve
     return module.cpu().eval(), example.cpu()
 
 
+def check_format_installed(fmt: str) -> None:
+    """ONNX needs the export extra: said before anything is built (``importlib.util.find_spec`` imports nothing)."""
+    import importlib.util
+
+    if fmt == "onnx" and any(importlib.util.find_spec(name) is None for name in ("onnx", "onnxscript")):  # torch.onnx's exporter
+        raise ConfigError('--format: onnx needs the export extra (pip install -e ".[export]")')
+
+
 def export(module, example: torch.Tensor, path: Path, fmt: str) -> None:
     """Write ``module`` to ``path`` in ``fmt``, traced on ``example`` with the batch axis left free."""
     import logging
@@ -81,10 +89,7 @@ def export(module, example: torch.Tensor, path: Path, fmt: str) -> None:
         if fmt == "torchscript":
             torch.jit.trace(module, example, check_trace=False).save(str(path))
             return
-        try:
-            import onnxscript  # noqa: F401  (torch.onnx's exporter needs it)
-        except ImportError:
-            raise ConfigError('--format: onnx needs the export extra (pip install -e ".[export]")') from None
+        check_format_installed(fmt)
         batch = torch.export.Dim("batch", min=1)
         torch.onnx.export(module, (example,), str(path), input_names=["observation"], output_names=["action"],
                           dynamic_shapes={"observation": {0: batch}}, dynamo=True, verbose=False)
@@ -108,6 +113,8 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     path = Path(args.out) if args.out else Path(args.run_dir) / EXPORT_DIR / f"policy{FORMATS[args.format]}"
     try:
+        run_config(args.run_dir, trust_run_code=args.trust_run_code)  # the directory and its config, before torch loads
+        check_format_installed(args.format)
         module, example = exported_policy(args.run_dir, args.trust_run_code, args.load_unverified)
         export(module, example, path, args.format)
     except ConfigError as err:

@@ -35,7 +35,7 @@ from omegaconf.errors import OmegaConfBaseException
 
 from deeprl.algos import catalogue
 from deeprl.config import CONFIG_DIR, GROUPS, ConfigError, apply_threads, error_line, load_run_config
-from deeprl.config.composition import check_overrides, compose, default_network, one_line, register_configs
+from deeprl.config.composition import check_overrides, compose, default_network, one_line, register_configs, whole_numbers
 from deeprl.config.devices import keep_local_ray_local
 from deeprl.config.files import CHECKPOINT_DIR, CONFIG_FILE, LOG_FILE, Trust, check_run_dir
 from deeprl.config.validation import algorithm, validate
@@ -345,7 +345,7 @@ def _main(argv: list[str] | None) -> None:
     flags, overrides = _split_argv(argv)
     _check_flags(flags)
     _check_command_line(overrides)
-    overrides = default_network(overrides, catalogue())  # the same composition Hydra's app sees
+    overrides = default_network(whole_numbers(overrides, catalogue()), catalogue())  # the same composition Hydra's app sees
     if not ANSWERS_ITSELF & set(flags):  # --help and the like print and exit; everything else is validated
         multirun = bool({"-m", "--multirun"} & set(flags))
         try:

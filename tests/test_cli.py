@@ -6,6 +6,7 @@ from pathlib import Path
 import pytest
 import yaml
 from conftest import TINY, read_summary, run_cli, scalars, tiny_with
+from omegaconf import OmegaConf
 
 from deeprl.config import ConfigError
 from deeprl.train import resolve_config
@@ -79,8 +80,17 @@ def test_default_run_directory_layout(tmp_path):
         ("algo.double_dqn=maybe", "algo.double_dqn: expected true or false, got 'maybe' (str)"),
         ("algo.target_update=sometimes", "algo.target_update: expected one of soft, hard, got 'sometimes'"),
         ("seed=1.5", "seed: expected an integer in [0, 2147483647], got 1.5"),
-        ("nonsense=3", "nonsense: unknown config key"),
-        ("+algo.nonsense=3", "algo.nonsense: unknown config key; known keys here: algo.batch_size"),
+        ("nonsense=3", "nonsense: unknown config key; the top-level keys here: compile, cudagraphs, device"),
+        ("+algo.nonsense=3", "algo.nonsense: unknown config key; the algo.* keys here: algo.batch_size"),
+        # a near miss names the key it was probably meant to be, and no +key=value steer
+        ("env.max_steps=100", "env.max_steps: unknown config key; did you mean env.max_episode_steps?"),
+        ("lr=0.1", "lr: unknown config key; did you mean algo.lr?"),
+        ("algo.learning_rate=0.1", "algo.learning_rate: unknown config key; did you mean algo.lr?"),
+        ("algo.lrr=0.1", "algo.lrr: unknown config key; did you mean algo.lr?"),
+        ("algo=DQN", "algo: unknown algo 'DQN'; did you mean dqn? (names are lower case) allowed: a2c, active_adp"),
+        ("algo=dqnn", "algo: unknown algo 'dqnn'; did you mean dqn? allowed: a2c, active_adp"),
+        # the env is chosen with env=; an env.name no module registers is named, not its missing keys
+        ("env.name=Acrobot-v1", "env.name: expected a registered env (asterix, atari, bandit10, breakout, cartpole, "),
         ("algo.frames_per_batch=100", "algo.frames_per_batch: expected a multiple of env.num_envs (16), got 100"),
         ("device=tpu", "device: expected one of cpu, cuda, auto, got 'tpu'"),
     ],
@@ -89,7 +99,15 @@ def test_config_errors_name_key_and_allowed_values(override, message):
     with pytest.raises(ConfigError) as err:
         resolve_config([override])
     assert message in str(err.value)
-    assert "\n" not in str(err.value)
+    assert "\n" not in str(err.value) and "+key=value" not in str(err.value)
+
+
+@pytest.mark.parametrize("override, value", [("total_frames=1e5", 100_000), ("algo.batch_size=6.4e1", 64), ("total_frames=2000.0", 2000)])
+def test_an_integer_key_takes_a_float_that_is_a_whole_number(override, value):
+    key = override.split("=")[0]
+    assert OmegaConf.select(resolve_config([override]), key) == value
+    with pytest.raises(ConfigError, match=rf"^{key}: expected an integer >= 1, got 2.5$"):
+        resolve_config([f"{key}=2.5e0"])
 
 
 @pytest.mark.parametrize("override", ["algo=nope", "algo.lr=-1", "nonsense=3", "algo.batch_size=200000"])
@@ -252,11 +270,17 @@ def test_resume_of_a_solved_run_trains_on_and_keeps_its_first_solve(tmp_path):
 
 
 @pytest.mark.slow
+def test_hydras_own_composition_takes_a_whole_number_float_too(tmp_path):
+    proc = run_cli("deeprl.train", "--cfg", "job", "total_frames=1e5", cwd=tmp_path)  # Hydra's app composes it again
+    assert proc.returncode == 0 and "total_frames: 100000\n" in proc.stdout, proc.stderr
+
+
+@pytest.mark.slow
 @pytest.mark.parametrize("args, message", [
-    (["-m", "seed=0,1", "algo.lrr=1"], "algo.lrr: unknown config key"),
-    (["-m", "algo=dqn,ppo2"], "algo: unknown algo 'ppo2'; allowed: a2c"),
+    (["-m", "seed=0,1", "algo.lrr=1"], "algo.lrr: unknown config key; did you mean algo.lr?"),
+    (["-m", "algo=dqn,ppo2"], "algo: unknown algo 'ppo2'; did you mean ppo? allowed: a2c"),
     (["-m", "seed=0,1", "algo.lr=1e-3,-1"], "algo.lr: expected a number > 0, got -1"),
-    (["--cfg", "job", "algo.lrr=1"], "algo.lrr: unknown config key"),
+    (["--cfg", "job", "algo.lrr=1"], "algo.lrr: unknown config key; did you mean algo.lr?"),
     (["algo.lr=nan"], "algo.lr: expected a number > 0, got nan"),
     (["algo.lr=inf"], "algo.lr: expected a number > 0, got inf"),
     (["algo=qlearning", "env=gridworld", "env.start=(9,9)"], "env.start: cannot parse '(9,9)' as a value (lists are written [1,2]"),

@@ -109,8 +109,8 @@ def test_a_search_space_naming_a_missing_key_is_refused_before_any_trial(tmp_pat
     out = tmp_path / "study"
     proc = run_cli("deeprl.tune", *PPO_TINY, f"tune.space={space}", f"tune.dir={out}")
     assert proc.returncode == 2
-    assert proc.stderr.strip().splitlines() == [f"deeprl: error: {space}: algo.learning_rate: unknown config key "
-                                               "(add new keys with +key=value only where a config allows it)"]
+    assert proc.stderr.strip().splitlines() == [f"deeprl: error: {space}: algo.learning_rate: unknown config key; "
+                                               "did you mean algo.lr?"]
     assert not out.exists()  # no trial ran
 
 

@@ -23,28 +23,13 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from deeprl.config import ConfigError, error_line
+from deeprl.config.files import run_config
 
 if TYPE_CHECKING:
     from omegaconf import DictConfig
     from tensordict import TensorDictBase
 
 DEMONSTRATIONS = "demonstrations"  # the directory --record writes in a run directory
-
-
-def run_config(run_dir: str | Path, network=None, trust_run_code: bool = False, key: str = "run_dir") -> DictConfig:
-    """A finished run's config, checked before anything is built from it: it runs only the networks and
-    envs deeprl ships unless ``trust_run_code``, and a Python-API network must be given (``network``).
-    ``key`` is the config key or argument an error names."""
-    from deeprl.config import load_run_config
-    from deeprl.config.files import check_run_code
-
-    cfg = load_run_config(run_dir, key=key, trust_run_code=True)  # read only: checked below
-    if cfg.network.get("_python_api_") and network is None:
-        raise ConfigError(f"network: this run used a Python-API network ({cfg.network._target_}); "
-                          "evaluate it with deeprl.evaluate_run(run_dir, network=...)")
-    if not trust_run_code:
-        check_run_code(cfg, run_dir, key, networks_given=network is not None)
-    return cfg
 
 
 def run_policy(run_dir: str | Path, env, network=None, trust_run_code: bool = False, load_unverified: bool = False,

@@ -331,7 +331,7 @@ def sft_config(cfg: DictConfig) -> DictConfig:
     on this env and network."""
     from omegaconf import OmegaConf
 
-    from deeprl.algos.experts import run_config
+    from deeprl.config.files import run_config
 
     sft = run_config(cfg.algo.sft, key="algo.sft")
     if sft.algo.name not in POLICY_ALGORITHMS:

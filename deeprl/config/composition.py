@@ -13,6 +13,7 @@ the registry): this module imports none, as the rest of ``deeprl.config``.
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import re
 import typing
 from typing import Any, Iterable
@@ -84,7 +85,10 @@ def _check_group_choices(overrides: Iterable[str], catalogue: Catalogue) -> None
             if value in broken and value not in allowed:  # a package declares it, and it does not load
                 raise ConfigError(f"algo: {broken[value]}")
             if value not in allowed:
-                raise ConfigError(f"{key}: unknown {key} {value!r}; allowed: {', '.join(allowed)}")
+                close = [a for a in allowed if a == value.lower()] or difflib.get_close_matches(value, allowed, n=3)
+                case = " (names are lower case)" if value.lower() in close else ""
+                hint = f"did you mean {' or '.join(close)}?{case} " if close else ""
+                raise ConfigError(f"{key}: unknown {key} {value!r}; {hint}allowed: {', '.join(allowed)}")
 
 
 def one_line(err: BaseException) -> str:
@@ -153,7 +157,7 @@ def compose(overrides: list[str], catalogue: Catalogue) -> DictConfig:
     """Compose ``configs/config.yaml`` with command-line style ``overrides`` (no ``hydra.*`` keys)."""
     check_overrides(overrides)
     _check_group_choices(overrides, catalogue)
-    overrides = default_network(list(overrides), catalogue)
+    overrides = default_network(whole_numbers(list(overrides), catalogue), catalogue)
     register_configs(catalogue)
     GlobalHydra.instance().clear()
     try:
@@ -162,24 +166,57 @@ def compose(overrides: list[str], catalogue: Catalogue) -> DictConfig:
     except ConfigError:
         raise
     except Exception as err:  # Hydra's override/composition errors are multi-line; keep the gist
-        raise ConfigError(_wrong_type(err, overrides, catalogue) or one_line(err)) from None
+        raise ConfigError(_wrong_type(err, overrides, catalogue) or _unknown(err, overrides, catalogue) or one_line(err)) from None
     finally:
         GlobalHydra.instance().clear()
+
+
+def whole_numbers(overrides: list[str], catalogue: Catalogue) -> list[str]:
+    """``total_frames=1e5`` as ``total_frames=100000``: an integer key given a float that is a whole number, as
+    Hydra users write budgets (Hydra parses ``1e5`` as a float, which an integer key refuses)."""
+    rules = _rules_of(overrides, catalogue)
+    out = []
+    for item in overrides:
+        key, sep, value = item.partition("=")
+        rule = rules.get(key.lstrip("+~"))
+        if sep and rule is not None and rule.kind in ("int", "int_or_auto") and re.fullmatch(r"[+-]?\d+(\.\d*)?[eE][+-]?\d+|[+-]?\d+\.0*", value):
+            if float(value).is_integer():
+                item = f"{key}={int(float(value))}"
+        out.append(item)
+    return out
+
+
+def _rules_of(overrides: list[str], catalogue: Catalogue) -> dict:
+    """The rules of every key in the run ``overrides`` compose (the network's aside)."""
+    from deeprl.config.validation import config_rules
+
+    choice = _given(overrides)
+    algo = catalogue.found.get(choice.get("algo") or _default_choice("algo"))
+    if algo is None:  # an unknown algorithm, which the group check names
+        return {}
+    return config_rules(algo, choice.get("env") or _default_choice("env"), choice.get("logger") or _default_choice("logger"))
+
+
+def _unknown(err: BaseException, overrides: list[str], catalogue: Catalogue) -> str | None:
+    """A key no config has, with the keys it was probably meant to be; None for any other error. Only the
+    network's keys are open to new ones (``+network.hidden=128``: a custom network's own arguments)."""
+    from deeprl.config.validation import unknown_key
+
+    text = str(err)
+    found = re.search(r"Could not override '([^']+)'", text) or re.search(r"Key '([^']+)' is not in struct", text)
+    if found is None or found.group(1).startswith("network."):
+        return None
+    return unknown_key(found.group(1), list(_rules_of(overrides, catalogue)))
 
 
 def _wrong_type(err: BaseException, overrides: list[str], catalogue: Catalogue) -> str | None:
     """A value a structured config's typed field refused as it merged (OmegaConf's ValidationError,
     inside Hydra's composition error), as the line the key's rule writes; None for any other error."""
-    from deeprl.config.validation import config_rules
-
     cause = err
     while cause is not None and not isinstance(cause, ValidationError):
         cause = cause.__cause__ or cause.__context__
     if cause is None or not cause.full_key:
         return None
-    choice = _given(overrides)
-    algo = catalogue.found.get(choice.get("algo") or _default_choice("algo"))
-    rules = config_rules(algo, choice.get("env") or _default_choice("env"), choice.get("logger") or _default_choice("logger"))
-    rule = rules.get(cause.full_key)
+    rule = _rules_of(overrides, catalogue).get(cause.full_key)
     expected = rule.describe() if rule is not None else f"a {getattr(cause.ref_type, '__name__', cause.ref_type)}"
     return f"{cause.full_key}: expected {expected}, got {show_value(cause.value)}"

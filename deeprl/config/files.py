@@ -187,6 +187,19 @@ def load_run_config(run_dir: str | Path, key: str = "resume", trust_run_code: bo
     return cfg
 
 
+def run_config(run_dir: str | Path, network=None, trust_run_code: bool = False, key: str = "run_dir") -> DictConfig:
+    """A finished run's config, checked before anything is built from it: it runs only the networks and
+    envs deeprl ships unless ``trust_run_code``, and a Python-API network must be given (``network``).
+    ``key`` is the config key or argument an error names."""
+    cfg = load_run_config(run_dir, key=key, trust_run_code=True)  # read only: checked below
+    if cfg.network.get("_python_api_") and network is None:
+        raise ConfigError(f"network: this run used a Python-API network ({cfg.network._target_}); "
+                          "evaluate it with deeprl.evaluate_run(run_dir, network=...)")
+    if not trust_run_code:
+        check_run_code(cfg, run_dir, key, networks_given=network is not None)
+    return cfg
+
+
 def flat_keys(node: Any, prefix: str = "") -> dict[str, Any]:
     """A config container's leaves under dotted keys (``{"algo": {"lr": 1e-3}}`` -> ``{"algo.lr": 1e-3}``)."""
     if not isinstance(node, dict):

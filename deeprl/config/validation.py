@@ -8,6 +8,7 @@ except for the device checks, which come last: an env's kind of actions is known
 
 from __future__ import annotations
 
+import difflib
 import importlib.util
 from typing import Any
 
@@ -16,7 +17,7 @@ from omegaconf import DictConfig, OmegaConf
 from deeprl.config.catalogue import Catalogue
 from deeprl.config.course import check_course_env
 from deeprl.config.devices import resolve_device
-from deeprl.config.envs import COURSE_ENVS, action_kind, env_rules
+from deeprl.config.envs import COURSE_ENVS, ENVS, action_kind, env_rules
 from deeprl.config.keys import CHOICE, MLP_RULES, ConfigError, Rule, error_line, key_rules, show_value
 from deeprl.config.loggers import check_logger_installed, logger_rules
 from deeprl.config.run_keys import RunKeys
@@ -51,17 +52,56 @@ def config_rules(algo, env: Any, logger: Any) -> dict[str, Rule]:
             "algo.name": CHOICE(algo.name), **key_rules(algo.Config, "algo.")}
 
 
+# The names other libraries give deeprl's keys (Stable-Baselines3's, CleanRL's, Gymnasium's), for "did you mean"
+KEY_ALIASES = {"learning_rate": "lr", "n_envs": "num_envs", "total_timesteps": "total_frames", "max_steps": "max_episode_steps",
+               "ent_coef": "entropy_coef", "vf_coef": "value_coef", "clip_range": "clip_epsilon", "n_epochs": "epochs"}
+
+
+def closest_keys(key: str, known: list[str]) -> list[str]:
+    """The known keys ``key`` was probably meant to be: those of the same name in another group (``lr``:
+    ``algo.lr``) or of its alias (``algo.learning_rate``: ``algo.lr``), else the closest spellings."""
+    leaf = key.rpartition(".")[2]
+    leaves: dict[str, list[str]] = {}
+    for k in known:
+        leaves.setdefault(k.rpartition(".")[2], []).append(k)
+    named = leaves.get(KEY_ALIASES.get(leaf, leaf))
+    if named:
+        return named
+    return difflib.get_close_matches(key, known, n=3, cutoff=0.75) or [
+        k for close in difflib.get_close_matches(leaf, list(leaves), n=2, cutoff=0.75) for k in leaves[close]]
+
+
+def unknown_key(key: str, known: list[str]) -> str:
+    """The line for ``key``, which no rule has: the keys it was probably meant to be, or its group's."""
+    close = closest_keys(key, known)
+    if close:
+        return f"{key}: unknown config key; did you mean {' or '.join(close)}?"
+    group = key.split(".")[0] if "." in key else None
+    here = sorted(k for k in known if (k.split(".")[0] == group if group else "." not in k))
+    return f"{key}: unknown config key; the {f'{group}.*' if group and here else 'top-level'} keys here: " \
+           f"{', '.join(here or sorted(k for k in known if '.' not in k))}"
+
+
+def check_env_registered(name: Any, key: str = "env.name") -> None:
+    """An env name no module has registered (a run's env registered by the program that trained it, a typo)."""
+    known = sorted(ENVS)
+    if name in ENVS:
+        return
+    close = difflib.get_close_matches(str(name), known, n=3) or [k for k in known if k == str(name).lower()]
+    hint = f"; did you mean {' or '.join(close)}?" if close else ""
+    raise ConfigError(f"{key}: expected a registered env ({', '.join(known)}; env=NAME picks one), got {name!r}{hint}")
+
+
 def validate(cfg: DictConfig, catalogue: Catalogue) -> None:
     """Raise ConfigError on the first bad key, naming the key, the allowed values and the value."""
     algo = algorithm(cfg.algo.get("name"), catalogue)
+    check_env_registered(cfg.env.get("name"))  # before its keys: an unknown env has none
     rules = config_rules(algo, cfg.env.get("name"), cfg.logger.get("name"))
     values = {k: v for k, v in _flat(cfg).items() if not k.startswith(("network.", "hydra."))}
     for key, value in values.items():
         rule = rules.get(key)
         if rule is None:
-            group = key.split(".")[0] if "." in key else None
-            known = sorted(k for k in rules if (k.split(".")[0] == group if group else "." not in k))
-            raise ConfigError(f"{key}: unknown config key; known keys here: {', '.join(known)}")
+            raise ConfigError(unknown_key(key, list(rules)))
         if not rule.ok(value):
             raise ConfigError(f"{key}: expected {rule.describe()}, got {show_value(value, rule)}")
     for key in rules:
