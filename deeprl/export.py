@@ -7,7 +7,8 @@ what its config may build. The file holds the network and the greedy head (the m
 action, the squashed or clipped mean, the greedy Q action) and, where the run's env normalises its
 observations (``env.normalize_observations``), the statistics it had at that checkpoint, folded in
 as constants: the file takes the env's raw observations, ``[batch, *observation shape]``, and
-returns the actions the env takes (indices or one-hot, or the continuous action within its bounds).
+returns actions as Gymnasium's spaces take them: a discrete action's index ``[batch]`` (the torch
+CartPole's one-hot actions too), or the continuous action within its bounds ``[batch, *action shape]``.
 
 * ``torchscript``: ``torch.jit.trace`` of the policy; ``torch.jit.load(path)(observation)``.
 * ``onnx``: ``torch.onnx.export`` (its ``torch.export`` path) with a dynamic batch axis, input
@@ -38,6 +39,8 @@ EXPORT_DIR = "export"  # the default place in the run directory
 def exported_policy(run_dir: str | Path, trust_run_code: bool = False, load_unverified: bool = False):
     """``(module, example observation)``: the run's greedy policy as a plain ``torch.nn.Module``
     (raw observation ``[batch, ...]`` -> action, on the CPU), and one observation batch from its env."""
+    from torchrl.data import OneHot
+
     from deeprl.algos import catalogue
     from deeprl.config.validation import algorithm
     from deeprl.envs.mujoco import observation_normalizer
@@ -60,7 +63,7 @@ def exported_policy(run_dir: str | Path, trust_run_code: bool = False, load_unve
 
         example = normalizer.denorm(TensorDict(observation=example))["observation"]
     spec = env.observation_spec["observation"]
-    module = GreedyPolicy(policy, len(spec.shape) - env.batch_dims, normalizer)
+    module = GreedyPolicy(policy, len(spec.shape) - env.batch_dims, normalizer, index_actions=isinstance(env.action_spec, OneHot))
     return module.cpu().eval(), example.cpu()
 
 
@@ -95,12 +98,18 @@ def export(module, example: torch.Tensor, path: Path, fmt: str) -> None:
                           dynamic_shapes={"observation": {0: batch}}, dynamo=True, verbose=False)
 
 
-def how_to_load(path: Path, fmt: str, example: torch.Tensor) -> str:
+def how_to_load(path: Path, fmt: str, example: torch.Tensor, action: torch.Tensor) -> str:
+    """The line that loads the file and acts, with the shapes and dtypes of what goes in and comes out."""
     shape = ", ".join(["batch", *map(str, example.shape[1:])])
+    out = ", ".join(["batch", *map(str, action.shape[1:])])
+    kind = "indices, as gymnasium.spaces.Discrete takes them: env.step(int(action[0]))" if not action.is_floating_point() else \
+        "within the action bounds"
+    types = f"observation [{shape}] {str(example.dtype).replace('torch.', '')} -> action [{out}] " \
+            f"{str(action.dtype).replace('torch.', '')}, {kind}"
     if fmt == "torchscript":
-        return f'policy = torch.jit.load("{path}"); action = policy(observation)  # observation: [{shape}] {example.dtype}'
+        return f'policy = torch.jit.load("{path}"); action = policy(observation)  # {types}'
     return (f'session = onnxruntime.InferenceSession("{path}"); action = session.run(None, {{"observation": observation}})[0]'
-            f"  # observation: numpy [{shape}] {str(example.dtype).replace('torch.', '')}")
+            f"  # numpy: {types}")
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -120,8 +129,12 @@ def main(argv: list[str] | None = None) -> None:
     except ConfigError as err:
         print(f"deeprl: error: {err}", file=sys.stderr)
         sys.exit(2)
+    import torch  # loaded by now: the policy was built
+
+    with torch.no_grad():
+        action = module(example)
     print(f"exported: {path} (observation [batch, {', '.join(map(str, example.shape[1:]))}] -> action)")
-    print(f"load it: {how_to_load(path, args.format, example)}")
+    print(f"load it: {how_to_load(path, args.format, example, action)}")
 
 
 if __name__ == "__main__":

@@ -67,19 +67,30 @@ def _round_trip(run, env_name, fmt, tmp_path):
     assert f"exported: {path}" in proc.stdout and "load it: " in proc.stdout
     obs = _observations(env_name)
     expected, got = _greedy(run, env_name, obs), _exported_actions(path, fmt, obs)
+    if env_name == "cartpole":  # the torch CartPole's actions are one-hot; the file gives their index, as Gymnasium takes it
+        assert torch.equal(expected.sum(-1), torch.ones(1000, dtype=expected.dtype))
+        expected = expected.argmax(-1)
+        assert "-> action [batch] int64, indices, as gymnasium.spaces.Discrete takes them" in proc.stdout, proc.stdout
     assert got.shape == expected.shape and len(obs) == 1000
     if env_name == "pendulum":  # continuous: the same arithmetic, up to float rounding
         assert torch.allclose(got, expected, atol=1e-5)
     else:
         assert torch.equal(got.to(expected.dtype), expected)
+    return got
 
 
 FORMATS = ["torchscript", pytest.param("onnx", marks=needs("export"))]
 
 
 @pytest.mark.parametrize("fmt", FORMATS)
-def test_an_exported_ppo_policy_acts_as_deeprls_greedy_policy(tmp_path, fmt):
-    _round_trip(_train("ppo-cartpole", tmp_path), "cartpole", fmt, tmp_path)
+def test_an_exported_ppo_policy_acts_as_deeprls_greedy_policy_in_gymnasiums_cartpole(tmp_path, fmt):
+    import gymnasium as gym
+
+    actions = _round_trip(_train("ppo-cartpole", tmp_path), "cartpole", fmt, tmp_path)
+    env = gym.make("CartPole-v1")  # the file's actions step Gymnasium's own env as they come
+    env.reset(seed=0)
+    for action in actions[:5]:
+        env.step(action.item())
 
 
 @pytest.mark.slow
