@@ -5,7 +5,7 @@ and writes the summary through the run."""
 from __future__ import annotations
 
 import time
-from typing import Any
+from typing import Any, Callable
 
 import torch
 from omegaconf import DictConfig
@@ -13,7 +13,7 @@ from tensordict import TensorDictBase
 from torchrl.envs import EnvBase, ExplorationType, set_exploration_type
 
 from deeprl.envs import frame_function
-from deeprl.run import Run
+from deeprl.run import Interrupted, Run
 
 
 def episode_stats(data: TensorDictBase) -> tuple[torch.Tensor, torch.Tensor]:
@@ -34,29 +34,49 @@ def first_episode_returns(rollout: TensorDictBase) -> tuple[torch.Tensor, torch.
     return (reward * before_first_done).sum(-1), before_first_done
 
 
+class EvaluationStopped(Exception):
+    """A signal asked the run to stop while an evaluation was stepping: it stopped at its next step."""
+
+
+def _stop_when(stop_requested: Callable[[], bool] | None):
+    """A rollout callback (TorchRL calls it after every step) that ends the rollout once ``stop_requested()``."""
+    if stop_requested is None:
+        return None
+
+    def check(env, data) -> None:
+        if stop_requested():
+            raise EvaluationStopped
+
+    return check
+
+
 @torch.no_grad()
 def first_episodes(env: EnvBase, policy, max_steps: int,
-                   exploration: ExplorationType = ExplorationType.DETERMINISTIC
-                   ) -> tuple[TensorDictBase, torch.Tensor, torch.Tensor]:
+                   exploration: ExplorationType = ExplorationType.DETERMINISTIC,
+                   stop_requested: Callable[[], bool] | None = None) -> tuple[TensorDictBase, torch.Tensor, torch.Tensor]:
     """One rollout of ``env``'s copies under ``policy`` until each has finished its first episode (or
     ``max_steps``): the rollout ``[copies, T]``, each copy's first-episode return ``[copies]`` and the
     mask of its first-episode steps ``[copies, T]``. A stochastic policy samples its actions with
-    ``exploration=ExplorationType.RANDOM``."""
+    ``exploration=ExplorationType.RANDOM``. Once ``stop_requested()`` (a signal arrived), it raises
+    :class:`EvaluationStopped` at the next step: an evaluation of a young Atari agent plays each game
+    to ALE's 27,000-step limit, minutes that a scheduler's SIGKILL does not wait for."""
     with set_exploration_type(exploration):
-        rollout = env.rollout(max_steps, policy, break_when_any_done=False, break_when_all_done=True)
+        rollout = env.rollout(max_steps, policy, callback=_stop_when(stop_requested), break_when_any_done=False,
+                              break_when_all_done=True)
     return (rollout, *first_episode_returns(rollout))
 
 
 @torch.no_grad()
-def evaluate_policy(env: EnvBase, policy, max_steps: int, first_episode: bool = False):
+def evaluate_policy(env: EnvBase, policy, max_steps: int, first_episode: bool = False,
+                    stop_requested: Callable[[], bool] | None = None):
     """Greedy returns of the first episode of each of ``env``'s batched copies.
 
     One copy per evaluation episode, all stepped together: ``episodes`` episodes cost one
     rollout of at most ``max_steps`` steps. Exploration modules are off (deterministic mode).
     With ``first_episode``, also returns copy 0's observations over its episode ``[T + 1, ...]``
-    (from the reset to the last step), for a video.
+    (from the reset to the last step), for a video. ``stop_requested``: :func:`first_episodes`.
     """
-    rollout, returns, before_first_done = first_episodes(env, policy, max_steps)
+    rollout, returns, before_first_done = first_episodes(env, policy, max_steps, stop_requested=stop_requested)
     if not first_episode:
         return returns
     steps = int(before_first_done[0].sum())
@@ -95,7 +115,7 @@ class Evaluator:
 
     def _score(self, frames: int, video: bool = False) -> tuple[torch.Tensor, dict, bool]:
         video = video and self.frame is not None
-        returns = evaluate_policy(self.env, self.policy, self.max_steps, first_episode=video)
+        returns = evaluate_policy(self.env, self.policy, self.max_steps, first_episode=video, stop_requested=self._signalled)
         if video:
             returns, obs = returns
             obs = obs[:: -(-len(obs) // 150)].cpu()  # at most 150 frames drawn
@@ -107,6 +127,10 @@ class Evaluator:
         course = self.scorer(self.run, self.policy, frames, self.device)
         return returns, course, course["optimal_action_fraction"] == 1.0
 
+    def _signalled(self) -> bool:
+        """A SIGINT or SIGTERM has asked the run to stop (TorchRL's StopOnSignal, ``run.stop``)."""
+        return self.run.stop is not None and self.run.stop.requested
+
     def maybe_evaluate(self, frames: int) -> bool:
         """Evaluate if an interval has passed (logs ``eval/*``, records and prints the run's first
         confirmed solve); True when training should stop: this evaluation is the run's first solve,
@@ -116,7 +140,16 @@ class Evaluator:
         to pass is selected on its noise (20 episodes of a policy that solves on average half the time
         pass about half the time), so a run stopped there can score below the bar on its final fresh
         episodes. Both must pass; ``unconfirmed_solves`` counts the first ones that did not hold up.
-        A course MDP's solve (the greedy policy is optimal in every state) is exact and needs none."""
+        A course MDP's solve (the greedy policy is optimal in every state) is exact and needs none.
+
+        A signal during an evaluation stops it at its next step (what it had not finished is not logged), and the caller
+        sees the signal in ``run.stop``: it checkpoints the batch and stops."""
+        try:
+            return self._evaluate(frames)
+        except EvaluationStopped:
+            return False
+
+    def _evaluate(self, frames: int) -> bool:
         if frames < self.next:
             return False
         self.next += self.cfg.eval.interval_frames
@@ -142,8 +175,13 @@ class Evaluator:
         return bool(self.cfg.eval.stop_on_solve)
 
     def finish(self, frames: int, stopped_on_solve: bool, **extra: Any) -> dict:
-        """The final evaluation on fresh episodes, and ``summary.json``."""
-        returns, course, solved = self._score(frames, video=True)
+        """The final evaluation on fresh episodes, and ``summary.json``. A signal during it stops it at
+        its next step, with :class:`~deeprl.run.Interrupted`: the training is in the last checkpoint, and
+        ``resume=`` runs the final evaluation again."""
+        try:
+            returns, course, solved = self._score(frames, video=True)
+        except EvaluationStopped:
+            raise Interrupted(self.run.stop.signal_name, frames, self.run.dir) from None
         if self.scorer is not None:
             print(f"greedy policy: optimal in {100 * course['optimal_action_fraction']:.0f}% of states; "
                   f"return gap to value iteration {course['return_gap']}")

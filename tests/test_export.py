@@ -129,34 +129,43 @@ def test_the_observation_statistics_are_folded_into_the_exported_policy(tmp_path
     assert torch.allclose(_exported_actions(path, fmt, raw), expected, atol=1e-4)
 
 
-def test_a_tabular_run_a_recurrent_policy_and_a_damaged_checkpoint_are_refused_in_one_line(tmp_path):
+def _refused(capsys, *args: str) -> str:
+    """What ``python -m deeprl.export ARGS`` prints to stderr, run in this process (one start-up less), after
+    checking it exits 2 and prints nothing to stdout."""
+    from deeprl.export import main
+
+    capsys.readouterr()
+    with pytest.raises(SystemExit) as stop:
+        main(list(args))
+    out, err = capsys.readouterr()
+    assert stop.value.code == 2 and out == "", out + err
+    return err
+
+
+def test_a_tabular_run_a_recurrent_policy_and_a_damaged_checkpoint_are_refused_in_one_line(tmp_path, capsys):
+    from deeprl.config import ConfigError
+
     course = tmp_path / "qlearning"
     deeprl.learn("qlearning", "chain", run_dir=course, overrides=["total_frames=200", "logger=none"])
-    proc = run_cli("deeprl.export", str(course), "--format", "torchscript")
-    assert proc.returncode == 2
-    assert proc.stderr == ("deeprl: error: run_dir: expected a run whose policy is a network; algo=qlearning's is a "
-                           "table (summary.json's policy)\n")
+    assert _refused(capsys, str(course), "--format", "torchscript") == (
+        "deeprl: error: run_dir: expected a run whose policy is a network; algo=qlearning's is a table (summary.json's policy)\n")
     recurrent = tmp_path / "recurrent"
     deeprl.learn("ppo", "memory", run_dir=recurrent, overrides=[
         "algo.recurrent=gru", "algo.recurrent_size=8", "env.num_envs=4", "algo.frames_per_batch=72", "algo.minibatch_size=72",
         "total_frames=72", "eval.episodes=2", "logger=none", "eval.video=false"])
     for fmt in ("torchscript", "onnx"):
-        proc = run_cli("deeprl.export", str(recurrent), "--format", fmt)
-        assert proc.returncode == 2 and proc.stderr == (
+        assert _refused(capsys, str(recurrent), "--format", fmt) == (
             "deeprl: error: run_dir: expected a feed-forward policy (observation -> action); this run's is recurrent "
             "(algo.recurrent=gru: its action depends on a hidden state carried between steps, which the exported file "
             "has no input for)\n")
     # nor is it an expert to imitate: the expert labels observations one by one
-    proc = run_cli("deeprl.train", "algo=behaviour_cloning", "env=memory", f"algo.expert={recurrent}",
-                   f"hydra.run.dir={tmp_path / 'bc'}")
-    assert proc.returncode != 0 and "algo.expert: expected a run with a feed-forward policy" in proc.stderr, proc.stderr
-    assert "Traceback" not in proc.stderr
+    with pytest.raises(ConfigError, match="^algo.expert: expected a run with a feed-forward policy"):
+        deeprl.learn("behaviour_cloning", "memory", overrides=[f"algo.expert={recurrent}"], run_dir=tmp_path / "bc")
     run = _train("dqn-cartpole", tmp_path)
     for checkpoint in (run / "checkpoints").iterdir():  # every checkpoint damaged: none verifies
         weights = next(p for p in checkpoint.rglob("*") if p.is_file() and p.stat().st_size > 1000)
         weights.write_bytes(b"\0" * weights.stat().st_size)
-    proc = run_cli("deeprl.export", str(run), "--format", "torchscript")
-    assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1, proc.stderr
-    assert proc.stderr.startswith("deeprl: error: run_dir: ") and "Traceback" not in proc.stderr
+    refusal = _refused(capsys, str(run), "--format", "torchscript")
+    assert refusal.startswith("deeprl: error: run_dir: ") and refusal.count("\n") == 1, refusal
     assert not (run / "export").exists()
 

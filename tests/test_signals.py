@@ -88,3 +88,43 @@ def test_a_second_signal_after_a_checkpoint_is_one_line_and_the_run_resumes(tmp_
     resumed = run_cli("deeprl.train", f"resume={run_dir}", "total_frames=768", "--trust-run-code")  # its test network
     assert resumed.returncode == 0, resumed.stderr
     assert f"resumed {run_dir} at 256 frames" in resumed.stdout
+
+
+# SAC on a Pendulum whose episodes last 10^8 steps: an evaluation that would run for hours (a young
+# Atari agent's plays each game to ALE's 27,000-step limit, many minutes)
+ENDLESS_EVALUATION = ["algo=sac", "env=pendulum", "env.max_episode_steps=100000000", "eval.video=false",
+                      *tiny_with("total_frames=1000000", "checkpoint.interval_frames=128", "eval.interval_frames=256",
+                                 base=[o for o in tiny_with() if not o.startswith("algo.eps_anneal")])]
+
+
+@pytest.mark.parametrize("when, overrides, frames", [
+    ("during training", [], 256),  # the evaluation at 256 frames, after the checkpoint at 128
+    ("in the final evaluation", ["total_frames=256", "eval.interval_frames=1024"], 256),
+])
+def test_a_signal_stops_an_evaluation_at_its_next_step(tmp_path, when, overrides, frames):
+    """One SIGTERM stops an evaluation that would run for hours at its next step: the batch's checkpoint
+    (or the final one) is there, exit 143 and the resume line, well within a scheduler's SIGKILL."""
+    run_dir = tmp_path / "run"
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONPATH": f"{REPO}:{REPO / 'tests'}"}
+    proc = subprocess.Popen([sys.executable, "-m", "deeprl.train", f"hydra.run.dir={run_dir}",
+                             *tiny_with(*overrides, base=ENDLESS_EVALUATION)],
+                            cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 120
+        first = run_dir / "checkpoints" / f"checkpoint-{frames if overrides else 128:012d}"
+        while not first.is_dir() and time.monotonic() < deadline:
+            time.sleep(0.2)
+        assert first.is_dir(), "no checkpoint within 120 s"
+        time.sleep(3)  # the batches to 256 frames take a fraction of that: the evaluation is stepping
+        assert proc.poll() is None
+        sent = time.monotonic()
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        proc.kill()
+    assert proc.returncode == 143, (when, err)
+    assert time.monotonic() - sent < 30, when  # Slurm's default KillWait
+    assert err == f"deeprl: interrupted at {frames} frames; resume with: python -m deeprl.train resume={run_dir}\n", (when, err)
+    assert (run_dir / "checkpoints" / f"checkpoint-{frames:012d}").is_dir()
+    assert not (run_dir / "summary.json").exists()
+    assert "eval/episode_return" not in scalars(run_dir)  # the stopped evaluation logged nothing
