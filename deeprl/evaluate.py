@@ -45,17 +45,19 @@ def run_on_its_env(run_dir, episodes, network, seed, trust_run_code, load_unveri
 
 def evaluate_run(run_dir: str | Path, episodes: int = 20, network=None, seed: int | None = None, *,
                  trust_run_code: bool = False, load_unverified: bool = False) -> torch.Tensor:
-    """Greedy returns of ``episodes`` episodes of the latest checkpoint in ``run_dir``.
+    """Greedy returns of ``episodes`` episodes of the latest checkpoint in ``run_dir`` (ε-greedy where the
+    run's ``eval.epsilon`` is above 0, as its own evaluations were).
 
     ``network`` is needed only for runs trained with a Python-API network (as given to ``learn``).
     A run directory may come from anyone: its config runs only the networks deeprl ships unless
     ``trust_run_code``, and a checkpoint without file digests loads only with ``load_unverified``.
     """
     # torch and torchrl in the functions called, not at the top: --help and a bad argument answer without them
-    from deeprl.evaluation import evaluate_policy
+    from deeprl.evaluation import evaluate_policy, evaluation_policy
 
     cfg, env, policy = run_on_its_env(run_dir, episodes, network, seed, trust_run_code, load_unverified)
-    return evaluate_policy(env, policy, int(cfg.env.get("max_episode_steps", 10_000)))
+    acting = evaluation_policy(policy, env, cfg.eval.get("epsilon", 0.0))  # as the run's evaluations acted
+    return evaluate_policy(env, acting, int(cfg.env.get("max_episode_steps", 10_000)))
 
 
 def record_run(run_dir: str | Path, episodes: int = 20, network=None, seed: int | None = None, *,

@@ -10,7 +10,9 @@ from typing import Any, Callable
 import torch
 from omegaconf import DictConfig
 from tensordict import TensorDictBase
+from tensordict.nn import TensorDictModuleBase
 from torchrl.envs import EnvBase, ExplorationType, set_exploration_type
+from torchrl.modules import EGreedyModule
 
 from deeprl.envs import frame_function
 from deeprl.run import Interrupted, Run
@@ -32,6 +34,29 @@ def first_episode_returns(rollout: TensorDictBase) -> tuple[torch.Tensor, torch.
     reward = rollout["next", "reward"].squeeze(-1)
     before_first_done = (done.cumsum(-1) - done.long()) == 0
     return (reward * before_first_done).sum(-1), before_first_done
+
+
+class EvaluationEpsilon(TensorDictModuleBase):
+    """``policy``'s action, replaced with probability ``epsilon`` at each step and copy by a uniformly random
+    one from ``action_spec`` (``eval.epsilon``): Mnih et al. (2015) evaluate Atari agents so, with 0.05, as a
+    greedy policy can stall a game for its whole time limit. TorchRL's ``EGreedyModule`` draws the random
+    actions; it acts only under ``ExplorationType.RANDOM``, which is set around it alone, so that ``policy``
+    itself still acts greedily."""
+
+    def __init__(self, policy, action_spec, epsilon: float):
+        super().__init__()
+        self.policy, self.in_keys, self.out_keys = policy, policy.in_keys, policy.out_keys
+        self.random_actions = EGreedyModule(action_spec, eps_init=epsilon, eps_end=epsilon, annealing_num_steps=1)
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        tensordict = self.policy(tensordict)
+        with set_exploration_type(ExplorationType.RANDOM):
+            return self.random_actions(tensordict)
+
+
+def evaluation_policy(policy, env: EnvBase, epsilon: float):
+    """``policy`` as it acts in an evaluation: greedy, or with ``epsilon`` > 0, :class:`EvaluationEpsilon`."""
+    return EvaluationEpsilon(policy, env.action_spec, epsilon) if epsilon > 0 else policy
 
 
 class EvaluationStopped(Exception):
@@ -99,6 +124,7 @@ class Evaluator:
     def __init__(self, cfg: DictConfig, run: "Run", eval_env: EnvBase, policy, state: dict, device="cpu",
                  scorer=None, video: bool = True):
         self.cfg, self.run, self.env, self.policy, self.state, self.device = cfg, run, eval_env, policy, state, device
+        self.acting = evaluation_policy(policy, eval_env, cfg.eval.get("epsilon", 0.0))  # what plays the episodes
         self.scorer = scorer  # scorer(run, policy, frames, device) -> {optimal_action_fraction, ...}: logs and returns
         for key, value in (("eval_seconds", 0.0), ("solve_seconds", None), ("solve_frames", None), ("unconfirmed_solves", 0)):
             state.setdefault(key, value)
@@ -115,7 +141,7 @@ class Evaluator:
 
     def _score(self, frames: int, video: bool = False) -> tuple[torch.Tensor, dict, bool]:
         video = video and self.frame is not None
-        returns = evaluate_policy(self.env, self.policy, self.max_steps, first_episode=video, stop_requested=self._signalled)
+        returns = evaluate_policy(self.env, self.acting, self.max_steps, first_episode=video, stop_requested=self._signalled)
         if video:
             returns, obs = returns
             obs = obs[:: -(-len(obs) // 150)].cpu()  # at most 150 frames drawn

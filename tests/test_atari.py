@@ -48,6 +48,18 @@ def test_preprocessing_gives_stacked_84x84_frames_clipped_rewards_and_life_loss_
     assert eval_env.rollout(200, break_when_any_done=False)["next", "terminated"].sum() <= 1  # five lives, one game
 
 
+def test_a_game_that_needs_fire_starts_with_it_after_no_op_starts():
+    """A policy that never presses FIRE: where the env presses it as the game starts, Breakout's ball is in
+    play and the first life (a training episode) is lost; where it does not, the ball never comes, and no
+    action of the env's own (the no-op starts: TorchRL's NoopResetEnv stepped random actions) launches it.
+    EnvPool's backend passes env.fire_reset to its own use_fire_reset (docs/environments.md: how reliable)."""
+    for fire_reset, a_life_lost in ((True, True), (False, False)):
+        env = make_env("atari", 4, seed=0, id="ALE/Breakout-v5", life_loss_terminal=True, fire_reset=fire_reset,
+                       max_episode_steps=1000)
+        rollout = env.rollout(150, press(env, 0), break_when_any_done=False)  # NOOP only
+        assert rollout["next", "terminated"].any(-2).flatten().tolist() == [a_life_lost] * 4, fire_reset
+
+
 @pytest.mark.slow
 def test_dqn_smoke_on_atari_with_the_nature_cnn(tmp_path):
     run_dir = tmp_path / "run"
@@ -95,7 +107,6 @@ def test_dqn_smoke_on_atari_with_parallel_copies(tmp_path):
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_a_lost_life_ends_the_training_episode_and_the_game_goes_on_until_its_time_limit(backend):
     limit = 60  # agent steps per game; a Breakout life with the paddle still lasts ~20
-    torch.manual_seed(0)  # NoopResetEnv's no-ops
     env = make_env("atari", 2, seed=0, id="ALE/Breakout-v5", backend=backend, life_loss_terminal=True,
                    max_episode_steps=limit)
     rollout = env.rollout(300, press(env, FIRE), break_when_any_done=False)

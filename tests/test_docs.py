@@ -276,3 +276,67 @@ def test_each_algorithm_has_its_page_with_its_keys_and_its_module():
         text = PAGES[f"docs/algorithms/{page[1]}"]
         assert f"<!-- keys {cls.__module__}:{cls.Config.__name__} algo -->" in text, (name, page[1])
         assert f"```{{automodule}} {cls.__module__}" in text, (name, page[1])  # its API reference, generated from the module
+
+
+def _course_rows() -> list[list[str]]:
+    """The cells of each row of docs/course.md's table of worked examples."""
+    text = PAGES["docs/course.md"]
+    table = text[text.index("| deck | example |"):]
+    table = table[:table.index("\n\n")]
+    return [[cell.strip() for cell in row.strip("|").split(" | ")] for row in table.splitlines()[2:]]
+
+
+def _test_functions(module: str) -> tuple[dict[str, str], dict[str, str]]:
+    """A test module's functions and its top-level assignments, each name to its source."""
+    import ast
+
+    source = (REPO / module).read_text()
+    functions, constants = {}, {}
+    for node in ast.parse(source).body:
+        if isinstance(node, ast.FunctionDef):
+            functions[node.name] = ast.get_source_segment(source, node)
+        elif isinstance(node, ast.Assign):
+            constants.update({t.id: ast.get_source_segment(source, node) for t in node.targets if isinstance(t, ast.Name)})
+    return functions, constants
+
+
+@pytest.mark.parametrize("row", _course_rows(), ids=lambda row: row[1][:60])
+def test_each_worked_example_s_numbers_are_in_the_test_the_course_page_names(row):
+    """Every decimal the course page prints for a worked example appears in the test (or a constant it
+    reads) that the row names: a number credited to a test that does not assert it is caught."""
+    names = re.findall(r"`(?:(tests/[\w/]+\.py))?::(\w+)`", row[3])
+    module = names[0][0]
+    functions, constants = _test_functions(module)
+    assert module and all(name in functions for _, name in names), row[3]
+    body = "".join(functions[name] for _, name in names)
+    body += "".join(source for constant, source in constants.items() if re.search(rf"\b{constant}\b", body))
+    decimals = re.findall(r"\d*\.\d+", row[2].replace("−", "-"))
+    assert [d for d in decimals if d not in body and d.lstrip("0") not in body] == [], row
+
+
+# Which deck teaches what, read off the decks (../shared/course/): a page credits the deck whose slides
+# hold the method, and says "beyond the decks" for what none of them teaches
+DECK_CREDITS = [
+    ("docs/algorithms/rlhf.md", "*CSE 478 Robot Autonomy* draws", "001", "A labeler ranks the outputs from best to worst"),
+    ("deeprl/algos/rlhf.py", "*CSE 478 Robot Autonomy* draws", "001", "Optimize a policy against the reward model using the PPO"),
+    ("docs/algorithms/active-adp.md", "*INFOB2KI*'s model-based learning", "003", "Learn an approximate model based on experiences"),
+    ("deeprl/algos/active_adp.py", "*INFOB2KI*'s model-based", "003", "Solve for values, as if the learned model were correct"),
+]
+BEYOND_THE_DECKS = [("docs/algorithms/imitation.md", "`dagger`"), ("deeprl/algos/imitation.py", "``dagger``"),
+                    ("docs/algorithms/gail.md", "`gail`"), ("docs/algorithms/irl.md", "`maxent_irl`")]
+
+
+@pytest.mark.parametrize("path, credit, deck, slide", DECK_CREDITS, ids=lambda v: str(v)[:40])
+def test_a_method_is_credited_to_the_deck_that_draws_it(path, credit, deck, slide):
+    decks = {p.name[:3]: p.read_text() for p in (REPO.parent / "shared" / "course").glob("*.txt")}
+    text = " ".join((REPO / path).read_text().split())
+    assert credit in text, path
+    if decks:  # the decks beside the checkout (a developer's; CI's clean checkout has none)
+        assert slide in " ".join(decks[deck].split()), (deck, slide)
+
+
+@pytest.mark.parametrize("path, method", BEYOND_THE_DECKS)
+def test_a_method_no_deck_teaches_says_it_is_beyond_the_decks(path, method):
+    text = " ".join((REPO / path).read_text().split())
+    sentence = text[text.index(method):][:300]
+    assert "beyond the decks" in sentence, (path, sentence)

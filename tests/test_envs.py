@@ -7,7 +7,7 @@ from conftest import needs
 from torchrl.envs.utils import check_env_specs
 
 from deeprl.envs import make_env
-from deeprl.evaluation import episode_stats, evaluate_policy
+from deeprl.evaluation import episode_stats, evaluate_policy, evaluation_policy
 
 
 @pytest.mark.parametrize("num_envs", [1, 3])
@@ -37,6 +37,27 @@ def test_same_seed_same_episodes_and_different_seed_differs():
     c = make_env("cartpole", num_envs=2, seed=8).rollout(30, break_when_any_done=False)
     assert torch.equal(a["observation"][:, 0], b["observation"][:, 0])
     assert not torch.equal(a["observation"][:, 0], c["observation"][:, 0])
+
+
+@pytest.mark.parametrize("env_name", ["cartpole", "breakout"])  # one-hot and index actions
+def test_an_evaluation_epsilon_replaces_that_share_of_the_greedy_actions_with_random_ones(env_name):
+    from tensordict.nn import TensorDictModule
+
+    env = make_env(env_name, num_envs=2000, seed=0)
+    zero = env.action_spec.zero()
+    if zero.ndim > 1:  # one-hot: action 0
+        zero[..., 0] = 1
+    greedy = TensorDictModule(lambda obs: zero, in_keys=["observation"], out_keys=["action"])  # always action 0
+    td = env.reset()
+    assert evaluation_policy(greedy, env, 0.0) is greedy
+    torch.manual_seed(0)
+    actions = evaluation_policy(greedy, env, 0.3)(td.clone())["action"]
+    assert env.action_spec.is_in(actions)
+    index = actions.argmax(-1) if actions.ndim > 1 else actions
+    n = env.action_spec.space.n
+    # replaced with probability 0.3, by an action uniform over n, action 0 among them
+    assert abs((index != 0).float().mean().item() - 0.3 * (n - 1) / n) < 0.03, (index != 0).float().mean()
+    assert torch.equal(greedy(td.clone())["action"], zero)  # the greedy policy itself is unchanged
 
 
 def test_evaluate_policy_returns_each_copys_first_episode():

@@ -66,6 +66,17 @@ def test_demonstrations_keep_each_copys_first_episode_and_round_trip(tmp_path):
         load_demonstrations(tmp_path / "foreign")
 
 
+def test_the_expert_is_scored_on_the_clones_final_evaluation_episodes(tmp_path):
+    """A clone of value iteration's policy that is optimal in every state scores exactly the expert's
+    return: both play the same episodes (once the expert played later ones: 0.52 against 0.76)."""
+    import deeprl
+
+    summary = deeprl.learn("behaviour_cloning", "gridworld", run_dir=tmp_path / "run",
+                           overrides=["algo.expert_episodes=200", "logger=none"])
+    assert summary["optimal_action_fraction"] == 1.0
+    assert summary["eval_return_mean"] == summary["expert_return_mean"] and len(summary["eval_returns"]) == 20
+
+
 @pytest.mark.slow
 def test_cloning_an_optimal_expert_reaches_its_return_and_dagger_closes_the_gap_cloning_leaves(tmp_path):
     """With 200 expert episodes the clone has seen every state the expert can slip into, and its policy
@@ -82,6 +93,8 @@ def test_cloning_an_optimal_expert_reaches_its_return_and_dagger_closes_the_gap_
     assert many["return_gap"] == 0.0 and many["optimal_action_fraction"] == 1.0
     assert one["return_gap"] > 0.05 and one["optimal_action_fraction"] < 0.8
     assert dagger["return_gap"] == 0.0 and dagger["dataset_size"] > one["dataset_size"]
+    for optimal in (many, dagger):  # a clone that acts as the expert, scored on the expert's own episodes
+        assert optimal["eval_return_mean"] == optimal["expert_return_mean"], optimal
     tags = scalars(runs["dagger"])
     assert [step for step, _ in tags["train/loss"]] == list(range(11))  # the first fit, then 10 iterations
     assert tags["train/expert_agreement"][-1][1] > tags["train/expert_agreement"][0][1]

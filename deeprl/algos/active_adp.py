@@ -1,5 +1,6 @@
-"""Active ADP: learn the model from experience, plan on it, and explore (*Module 4: Reinforcement
-Learning*, 4.3-4.4; R&N's active ADP agent with an exploration function).
+"""Active ADP: learn the model from experience, plan on it, and explore (*INFOB2KI*'s model-based
+learning, made active with R&N's exploration function, R+ and N_e, which is beyond the decks; *Module
+4: Reinforcement Learning* teaches passive ADP only).
 
 The agent knows the states and each state's actions, not P or R. It learns both from counts. The
 estimates are P^(s' | s, a) = N(s, a, s') / N(s, a) and R^(s, a, s'), the mean reward seen on that

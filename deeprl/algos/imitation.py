@@ -10,7 +10,7 @@ and "cannot adapt to new situations").
 
   and it acts greedily, argmax_a pi_theta(a | o). It learns what the expert did where the expert went.
   Where its own mistakes take it, it has no data, and the mistakes compound.
-* ``dagger`` (Ross, Gordon & Bagnell, 2011, Dataset Aggregation) answers the deck's "cannot adapt".
+* ``dagger`` (Ross, Gordon & Bagnell, 2011, Dataset Aggregation), beyond the decks: one answer to their "cannot adapt".
   Iteration i runs the mixture policy for ``algo.episodes`` episodes: the expert's action with
   probability beta_i = beta^i, the clone's otherwise. It labels every state visited with the expert's
   action, adds the labels to D and fits the clone on all of D again. The states the clone reaches
@@ -26,7 +26,8 @@ TensorBoard, per fit (``behaviour_cloning``: its one fit; ``dagger``: one per it
 being behaviour cloning): ``train/loss`` and ``train/accuracy`` on D, ``train/dataset_size``, and
 (dagger) ``train/expert_agreement``, the share of the states the mixture visited where the clone
 already acts as the expert would. The clone's ``eval/episode_return`` is on the frames axis;
-``summary.json`` has the expert's return on the same evaluation episodes (``expert_return_mean``).
+``summary.json`` has the expert's return on the final evaluation's episodes (``expert_return_mean``): the
+eval env is seeded alike for the expert and for the clone's final evaluation.
 """
 
 from __future__ import annotations
@@ -197,8 +198,13 @@ class BehaviourCloning(OwnLoopAlgorithm):
             run.save_checkpoint(state, force=True)
         dataset = self.iterate(run, env, expert, dataset, state, evaluator, generator)
         run.save_checkpoint(state, force=True)
+        # The expert and the clone's final evaluation play the same episodes: the eval env seeded alike for
+        # each (the same starts and the same random draws, so a clone that acts as the expert scores as it)
+        final_seed = cfg.seed + cfg.eval.seed_offset + cfg.eval.episodes  # past the seeds of the copies' first episodes
+        eval_env.set_seed(final_seed)
         expert_returns = evaluate_policy(eval_env, expert, int(cfg.env.max_episode_steps))
         print(f"expert: mean return {expert_returns.double().mean():.2f} over {expert_returns.numel()} episodes")
+        eval_env.set_seed(final_seed)
         return evaluator.finish(state["frames"], stopped_on_solve=False, dataset_size=int(dataset.shape[0]),
                                 expert_return_mean=float(expert_returns.double().mean()))
 

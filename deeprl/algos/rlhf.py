@@ -1,5 +1,5 @@
-"""RLHF, reinforcement learning from human feedback, in the decks' three steps (*Module 4:
-Reinforcement Learning*, "RLHF"; Christiano et al., 2017; Ouyang et al., 2022):
+"""RLHF, reinforcement learning from human feedback, in the three steps *CSE 478 Robot Autonomy* draws
+(Christiano et al., 2017; Ouyang et al., 2022; *Module 4: Reinforcement Learning* only names it, 4.8):
 
 1. **A supervised policy** pi_sft from demonstrations: a ``behaviour_cloning`` run (``algo.sft``).
 2. **A reward model** r_hat(s, a) from ranked comparisons. Segments of ``algo.segment_length`` steps

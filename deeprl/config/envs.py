@@ -225,6 +225,9 @@ class AtariKeys:
     screen_size: int = key(84, INT(36), "the square observation's side, in pixels")
     sticky: float = key(0.25, UNIT, "ALE v5's repeat_action_probability (Machado et al. 2018)")
     life_loss_terminal: bool = key(True, BOOL, "a lost life ends the training episode, the game goes on (training env only)")
+    fire_reset: bool = key(True, BOOL, "press FIRE as a game starts where the game's action 1 is FIRE (Breakout, Pong, ...): "
+                                       "SB3's FireResetEnv, EnvPool's use_fire_reset; else a young greedy policy that never "
+                                       "fires plays the whole time limit without a ball")
     parallel: bool = key(False, BOOL, "true: the training copies step in a TorchRL ParallelEnv, one process each; "
                                       "false: a SerialEnv, one after another in the run's process")
 

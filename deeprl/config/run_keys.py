@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from deeprl.config.keys import BOOL, CHOICE, FLOAT, INT, Rule, key
+from deeprl.config.keys import BOOL, CHOICE, FLOAT, INT, UNIT, Rule, key
 
 
 @dataclass
@@ -14,6 +14,9 @@ class EvalKeys:
     interval_frames: int = key(10_000, INT(1), "frames between periodic evaluations")
     # at most 2**30, so that seed + seed_offset + the copy's index stays below NumPy's 2**32
     seed_offset: int = key(1_000_000, INT(0, 2**30), "eval env seed = seed + seed_offset, away from the training env's seeds")
+    epsilon: float = key(0.0, UNIT, "the probability of a uniformly random action at each evaluation step (0: greedy; "
+                                    "Mnih et al. 2015 evaluate Atari with 0.05, and tuned/*-atari.yaml do: a greedy "
+                                    "policy can stall a game for its whole time limit)")
     stop_on_solve: bool = key(False, BOOL, ("stop training once a periodic evaluation reaches env.solved_return "
                                                 "and a second one on fresh episodes confirms it"))
     video: bool = key(True, BOOL, "eval/video (and videos/*.gif): one evaluation episode, for pixel envs and CartPole")

@@ -2,8 +2,9 @@
 ale-py ships the ROMs), with the standard DQN preprocessing built from TorchRL transforms.
 
 Per game (each copy is its own ``GymWrapper`` inside a ``SerialEnv``, so per-game transforms see
-one game): for the training env only, :class:`EpisodicLife` (a lost life ends the episode, the
-game goes on), ``NoopResetEnv`` (up to 30 random no-ops after a reset), ``TimeMaxPool`` over the
+one game): :class:`NoopStarts` (up to 30 no-ops as a game starts), :class:`FireOnReset` (then FIRE,
+where the game has it; ``env.fire_reset``), for the training env only :class:`EpisodicLife` (a lost
+life ends the episode, the game goes on), ``TimeMaxPool`` over the
 last two raw frames placed before ``FrameSkipTransform`` (each agent step repeats the action for 4
 frames and sees the pixel-wise max of the last two, which removes Atari's sprite flicker), then
 :class:`GrayResize` (luminance, area-averaged to 84x84, uint8). On the batch: ``CatFrames`` (the
@@ -30,7 +31,6 @@ from torchrl.envs import (
     Compose,
     FrameSkipTransform,
     GymWrapper,
-    NoopResetEnv,
     ObservationTransform,
     ParallelEnv,
     SerialEnv,
@@ -105,6 +105,53 @@ class EpisodicLife(gym.Wrapper):
         return observation, info
 
 
+class NoopStarts(gym.Wrapper):
+    """Up to ``noop_max`` no-op actions (action 0) as a game starts, their number drawn uniformly from 1 to
+    ``noop_max`` (Mnih et al. 2015's no-op starts; SB3's ``NoopResetEnv``, EnvPool's ``noop_max``), so
+    that a game does not always start from the same frame. Written here because TorchRL's
+    ``NoopResetEnv`` steps random actions (its parent's ``rand_step``), not no-ops, and Gymnasium's
+    ``AtariPreprocessing`` bundles its no-ops with the frame skip and the resize."""
+
+    def __init__(self, env: gym.Env, noop_max: int = 30):
+        super().__init__(env)
+        self.noop_max = noop_max
+
+    def reset(self, **kwargs):
+        observation, info = self.env.reset(**kwargs)
+        for _ in range(int(self.unwrapped.np_random.integers(1, self.noop_max + 1))):
+            observation, _, terminated, truncated, info = self.env.step(0)
+            if terminated or truncated:
+                observation, info = self.env.reset(**kwargs)
+        return observation, info
+
+
+class FireOnReset(gym.Wrapper):
+    """Press FIRE (action 1) as a game starts, then action 2, each for ``frames`` frames (an agent
+    step's worth), in games whose action 1 is FIRE (Breakout, Pong, ...): SB3's ``FireResetEnv``,
+    EnvPool's ``use_fire_reset``. Without it, a young greedy policy that never presses FIRE plays
+    the whole time limit (27,000 steps) with no ball in play. It wraps the game under
+    :class:`EpisodicLife`, so it fires when a game starts, as EnvPool does, not after each lost life:
+    there the agent presses FIRE itself (in evaluation, ``eval.epsilon``'s random actions do)."""
+
+    def __init__(self, env: gym.Env, frames: int = 4):
+        super().__init__(env)
+        self.frames = frames
+
+    @staticmethod
+    def needed(env: gym.Env) -> bool:
+        meanings = env.unwrapped.get_action_meanings()
+        return len(meanings) >= 3 and meanings[1] == "FIRE"
+
+    def reset(self, **kwargs):
+        observation, info = self.env.reset(**kwargs)
+        for action in (1, 2):
+            for _ in range(self.frames):
+                observation, _, terminated, truncated, info = self.env.step(action)
+                if terminated or truncated:  # a game over while firing: start again, without firing
+                    return self.env.reset(**kwargs)
+        return observation, info
+
+
 def make_atari(
     num_envs: int,
     device: str,
@@ -117,13 +164,14 @@ def make_atari(
     sticky: float = 0.25,
     life_loss_terminal: bool = False,
     parallel: bool = False,
+    fire_reset: bool = False,
 ) -> TransformedEnv:
     try:
         import ale_py  # noqa: F401
     except ImportError:
         raise ConfigError("env: atari needs ale-py, which is not installed: pip install -e '.[atari]'") from None
     one_game = functools.partial(_one_game, id, device, max_episode_steps, frame_skip, noop_max, screen_size, sticky,
-                                 life_loss_terminal)
+                                 life_loss_terminal, fire_reset)
     # ParallelEnv: one process per copy, built there from one_game (a partial of a module-level
     # function, so it pickles); SerialEnv: the copies one after another in this process
     copies = ParallelEnv(num_envs, one_game, device=device) if parallel else SerialEnv(num_envs, one_game, device=device)
@@ -137,7 +185,7 @@ def make_atari(
 
 
 def _one_game(id: str, device: str, max_episode_steps: int, frame_skip: int, noop_max: int, screen_size: int,
-              sticky: float, life_loss_terminal: bool):
+              sticky: float, life_loss_terminal: bool, fire_reset: bool = False):
     """One emulator with the per-game transforms (each copy its own no-ops, max-pool and life count)."""
     import ale_py
 
@@ -146,10 +194,13 @@ def _one_game(id: str, device: str, max_episode_steps: int, frame_skip: int, noo
     # the time limit (a truncation): it counts a whole game, across the lives EpisodicLife makes episodes of.
     game = gym.make(id, frameskip=1, repeat_action_probability=sticky,
                     max_num_frames_per_episode=max_episode_steps * frame_skip)
+    if noop_max > 0:  # no-ops first, then FIRE (SB3's AtariWrapper's order): each as a game starts
+        game = NoopStarts(game, noop_max)
+    if fire_reset and FireOnReset.needed(game):
+        game = FireOnReset(game, frames=frame_skip)
     game = GymWrapper(EpisodicLife(game) if life_loss_terminal else game, device=device)
-    transforms = [NoopResetEnv(noops=noop_max, random=True), TimeMaxPool(in_keys=["pixels"], T=2),
-                  FrameSkipTransform(frame_skip), GrayResize(screen_size)]
+    transforms = [TimeMaxPool(in_keys=["pixels"], T=2), FrameSkipTransform(frame_skip), GrayResize(screen_size)]
     return TransformedEnv(game, Compose(*transforms))
 
 
-__all__ = ["EpisodicLife", "GrayResize", "make_atari"]
+__all__ = ["EpisodicLife", "FireOnReset", "GrayResize", "NoopStarts", "make_atari"]

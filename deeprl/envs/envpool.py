@@ -9,8 +9,8 @@ pipeline's :class:`~deeprl.envs.atari.EpisodicLife`). ``tests/test_atari.py`` co
 pipelines.
 
 Two differences remain after a lost life, where the next episode begins inside a game: EnvPool
-goes on at once with the frame stack as it was, while the ale-py pipeline plays one no-op and
-``NoopResetEnv``'s random no-ops, and ``CatFrames`` starts the stack over from one frame.
+goes on at once with the frame stack as it was, while the ale-py pipeline plays one no-op, and
+``CatFrames`` starts the stack over from one frame.
 """
 
 from __future__ import annotations
@@ -104,7 +104,8 @@ class EnvPoolAtari(MultiThreadedEnv):
 
 
 def make_envpool_atari(num_envs: int, device: str, id: str, frame_skip: int, noop_max: int, frame_stack: int,
-                       screen_size: int, sticky: float, life_loss_terminal: bool, max_episode_steps: int) -> EnvBase:
+                       screen_size: int, sticky: float, life_loss_terminal: bool, max_episode_steps: int,
+                       fire_reset: bool = False) -> EnvBase:
     try:
         import envpool  # noqa: F401
     except ImportError:
@@ -114,7 +115,7 @@ def make_envpool_atari(num_envs: int, device: str, id: str, frame_skip: int, noo
         episodic_life=False,  # whole games: EnvPoolAtari ends the training episodes at a lost life
         img_height=screen_size, img_width=screen_size, gray_scale=True, use_inter_area_resize=True,
         reward_clip=True, max_episode_steps=max_episode_steps,
-        use_fire_reset=False,  # the ale-py pipeline presses no FIRE at a reset: the agent learns to press it
+        use_fire_reset=fire_reset,  # FIRE as a game starts, where the game has it (the ale-py pipeline's FireOnReset)
         full_action_space=False,  # ALE v5's default: the game's minimal action set
         max_num_players=1,
     )
