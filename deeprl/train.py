@@ -57,11 +57,7 @@ def resume_config(run_dir: str, overrides: Iterable[str], composed: DictConfig, 
     ships unless ``trust.run_code`` (:func:`deeprl.config.files.check_run_code`).
     """
     cfg = load_run_config(run_dir, trust_run_code=trust.run_code, networks_given=networks_given)
-    with open_dict(cfg):  # the keys a run from before them lacks, at the values it ran with
-        cfg.setdefault("threads", "auto")
-        cfg.eval.setdefault("epsilon", 0.0)
-        if cfg.env.get("name") == "atari":
-            cfg.env.setdefault("fire_reset", False)
+    _add_keys_it_predates(cfg)
     for item in overrides:
         key, value = _split(item)
         if key == "resume" or key.startswith("hydra."):
@@ -85,6 +81,17 @@ def resume_config(run_dir: str, overrides: Iterable[str], composed: DictConfig, 
     with open_dict(cfg):
         cfg.resume = str(run_dir)
     return cfg
+
+
+def _add_keys_it_predates(cfg: DictConfig) -> None:
+    """The keys a run from before them lacks, at the values it ran with."""
+    with open_dict(cfg):
+        cfg.setdefault("threads", "auto")
+        cfg.eval.setdefault("epsilon", 0.0)
+        if cfg.env.get("name") == "atari":
+            cfg.env.setdefault("fire_reset", False)
+        if cfg.algo.get("name") == "dagger":
+            cfg.algo.setdefault("refit", False)
 
 
 def _plain(value):

@@ -76,6 +76,19 @@ def test_chain_five_state_and_recycling_definitions():
     assert not r.terminal.any()
 
 
+def test_the_five_state_mdp_offers_exit_alone_in_its_exit_states_and_the_policy_says_exit(tmp_path):
+    """INFOB2KI's episodes: "D, exit, +10", "A, exit, -10"; the moves elsewhere. The printed policy
+    said "north" at A and D (every action exited there, and a tie picks the first)."""
+    import deeprl
+
+    m = five_state()
+    exit_ = m.action_index("exit")
+    assert [m.available[m.state_index(s)].nonzero().flatten().tolist() for s in "AD"] == [[exit_], [exit_]]
+    assert not m.available[[m.state_index(s) for s in "BCE"], exit_].any()
+    summary = deeprl.learn("value_iteration", "five_state", run_dir=tmp_path / "run", overrides=["logger=none"])
+    assert summary["policy"] == {s: a for s, a in FIVE_STATE_POLICY.items() if s != "x"}  # the deck's policy
+
+
 def test_the_recycling_robot_offers_the_decks_action_sets():
     """INFOB2KI, slide 13: A(high) = {search, wait}, A(low) = {search, wait, recharge}. No planner,
     tabular learner or random policy recharges a full battery."""

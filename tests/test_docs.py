@@ -340,3 +340,15 @@ def test_a_method_no_deck_teaches_says_it_is_beyond_the_decks(path, method):
     text = " ".join((REPO / path).read_text().split())
     sentence = text[text.index(method):][:300]
     assert "beyond the decks" in sentence, (path, sentence)
+
+
+# The decks' worked examples that once had neither a test nor a "Left out" line (INFOB2KI's Q-value grid is
+# the converged grid Q-learning reaches)
+PLACED = ["V* = 21.3", "Q-learning to crawl", "−0.01 per move", "| Q-learning reaches the converged grid (living reward 0)"]
+
+
+@pytest.mark.parametrize("example", PLACED)
+def test_the_course_page_places_each_worked_example_of_the_decks(example):
+    """Each deck example is in the table of tests or under "Left out" with its reason."""
+    course = PAGES["docs/course.md"]
+    assert example in course, example

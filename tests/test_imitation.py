@@ -78,6 +78,25 @@ def test_the_expert_is_scored_on_the_clones_final_evaluation_episodes(tmp_path):
 
 
 @pytest.mark.slow
+def test_dagger_refitting_from_scratch_each_iteration_as_ross_et_al_do_reaches_the_optimum(tmp_path, monkeypatch):
+    import deeprl
+    from deeprl.algos.imitation import DAgger
+
+    fresh = []
+    start_afresh = DAgger.start_afresh
+
+    def spy(self):  # each iteration's fit starts from new weights
+        before = [p.detach().clone() for p in self.net.parameters()]
+        start_afresh(self)
+        fresh.append(all(not torch.equal(a, b) for a, b in zip(before, self.net.parameters())) and not self.optimizer.state)
+
+    monkeypatch.setattr(DAgger, "start_afresh", spy)
+    summary = deeprl.learn("dagger", "gridworld", run_dir=tmp_path / "run",
+                           overrides=["algo.expert_episodes=1", "algo.refit=true", "logger=none"])
+    assert fresh == [True] * 10 and summary["return_gap"] == 0.0
+
+
+@pytest.mark.slow
 def test_cloning_an_optimal_expert_reaches_its_return_and_dagger_closes_the_gap_cloning_leaves(tmp_path):
     """With 200 expert episodes the clone has seen every state the expert can slip into, and its policy
     is optimal. With one, its own slips take it where it has no data; DAgger labels those states."""

@@ -132,3 +132,23 @@ def test_q_learning_reaches_the_grids_asymptotic_q_values():
                        explorer=Explorer("epsilon_greedy", "constant", eps_start=1.0))
     live = ~mdp.terminal
     assert torch.allclose(state["Q"][live], Q_star[live], atol=1e-9)
+
+
+@pytest.mark.slow
+def test_q_learning_reaches_the_decks_converged_gridworld_with_the_deck_config(tmp_path):
+    """CSE 478 Robot Autonomy's converged grid (living reward 0, noise 0.2, gamma 0.9) and its policy, by
+    Q-learning from the command line the course page shows (configs/deck/qlearning-gridworld.yaml: why
+    the default ends short of it, and the seeds it was chosen and checked on)."""
+    from conftest import read_summary, run_cli
+
+    deck = {(1, 3): 0.64, (2, 3): 0.74, (3, 3): 0.85, (1, 2): 0.57, (3, 2): 0.57,
+            (1, 1): 0.49, (2, 1): 0.43, (3, 1): 0.48, (4, 1): 0.28}
+    run = tmp_path / "run"
+    proc = run_cli("deeprl.train", "algo=qlearning", "env=gridworld", "+deck=qlearning-gridworld", "seed=3",
+                   f"hydra.run.dir={run}")
+    assert proc.returncode == 0, proc.stderr
+    assert "greedy policy: optimal in 100% of states; return gap to value iteration 0.0" in proc.stdout
+    summary = read_summary(run)
+    assert summary["policy"] == {"(1, 3)": "right", "(2, 3)": "right", "(3, 3)": "right", "(1, 2)": "up", "(3, 2)": "up",
+                                 "(1, 1)": "up", "(2, 1)": "left", "(3, 1)": "up", "(4, 1)": "left"}
+    assert {cell: round(summary["utilities"][str(cell)], 2) for cell in deck} == pytest.approx(deck, abs=0.01)

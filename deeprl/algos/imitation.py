@@ -36,7 +36,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, ClassVar
 
 from deeprl.algos.contract import OwnLoopAlgorithm
-from deeprl.config import FLOAT, INT, UNIT, Rule, key
+from deeprl.config import BOOL, FLOAT, INT, UNIT, Rule, key
 
 if TYPE_CHECKING:
     import torch
@@ -109,6 +109,8 @@ class DAggerConfig(BehaviourCloningConfig):
     iterations: int = key(10, INT(1), "rounds of run the mixture, label with the expert, fit on all of D")
     episodes: int = key(10, INT(1), "episodes of the mixture per iteration (env copies)")
     beta: float = key(0.5, UNIT, "beta_i = beta^i: how often iteration i takes the expert's action (0: the clone's only)")
+    refit: bool = key(False, BOOL, "true: each iteration fits a freshly initialised clone on all of D, as Ross et al. "
+                                   "train a new classifier; false: the fit goes on from the last iteration's weights")
 
 
 class BehaviourCloning(OwnLoopAlgorithm):
@@ -222,6 +224,14 @@ class DAgger(BehaviourCloning):
         """One copy per episode of an iteration: the mixture's episodes run in one rollout."""
         return super().make_train_env(cfg, num_envs or cfg.algo.episodes, seed)
 
+    def start_afresh(self) -> None:
+        """The clone's weights initialised anew (each layer's own ``reset_parameters``, from the seeded
+        torch generator) and its optimizer's moments cleared, in place: the checkpoint holds the same objects."""
+        for module in self.net.modules():
+            if module is not self.net and hasattr(module, "reset_parameters"):
+                module.reset_parameters()
+        self.optimizer.state.clear()
+
     def iterate(self, run, env, expert, dataset, state, evaluator, generator) -> TensorDictBase:
         import torch
         from tensordict import TensorDict
@@ -243,6 +253,8 @@ class DAgger(BehaviourCloning):
             state["frames"] += rollout.numel()
             state["episodes"] += algo.episodes
             state["updates"] = i
+            if algo.get("refit", False):  # a run from before the key went on from its weights
+                self.start_afresh()
             self.fit(run, dataset, i, generator, **{"train/expert_agreement": agreement.double().mean()})
             save_demonstrations(dataset, run.dir / DATASET)
             evaluator.maybe_evaluate(state["frames"])

@@ -128,8 +128,8 @@ def five_state(
             E
 
     Moves north/south/east/west along the cross (off the cross: stay put) cost ``step_reward``;
-    in the exit states A and D every action is "exit": the episode ends (terminal ``x``) with
-    ``exit_a`` / ``exit_d``. East from C slips north to A with ``slip_to_a`` (the episodes show
+    the exit states A and D offer "exit" alone (the deck's action sets, ``allowed``): the episode ends
+    (terminal ``x``) with ``exit_a`` / ``exit_d``. East from C slips north to A with ``slip_to_a`` (the episodes show
     C -> D three times and C -> A once). The deck's policy: B east, C east, E north, A/D exit.
     """
     check_probability("slip_to_a", slip_to_a)
@@ -159,7 +159,11 @@ def five_state(
     P[idx["x"], :, idx["x"]] = 1.0
     terminal = torch.tensor([name == "x" for name in states])
     start = torch.tensor([0.0, 0.5, 0.0, 0.0, 0.5, 0.0], dtype=torch.float64)  # episodes start at B or E
-    return tabular_mdp(states, actions, P, R, terminal, start, reward_convention="transition", name="five_state")
+    # the deck's action sets: "exit" alone in A and D (and the terminal), the four moves elsewhere
+    allowed = torch.tensor([[name in ("A", "D", "x")] * 4 for name in states]) ^ True
+    allowed = torch.cat([allowed, ~allowed[:, :1]], -1)
+    return tabular_mdp(states, actions, P, R, terminal, start, reward_convention="transition", name="five_state",
+                       allowed=allowed)
 
 
 def goal_grid(goal_reward: float = 100.0) -> TabularMDP:
