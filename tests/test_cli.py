@@ -376,3 +376,14 @@ def test_a_resumed_run_s_algorithm_keys_are_its_own_without_naming_its_groups_ag
         resolve_config([f"resume={run_dir}", "algo=dqn"])
     with pytest.raises(ConfigError, match="resume: expected a run directory, got 'null'"):
         resolve_config(["resume=null"])
+
+
+def test_a_run_from_before_the_evaluation_epsilon_key_resumes_with_greedy_evaluations(checkpointed_dqn, tmp_path):
+    from conftest import copy_run
+
+    run = copy_run(checkpointed_dqn, tmp_path)
+    config = yaml.safe_load((run / "config.yaml").read_text())
+    del config["eval"]["epsilon"]  # written before the key existed
+    (run / "config.yaml").write_text(yaml.safe_dump(config))
+    cfg = resolve_config([f"resume={run}", "total_frames=768"])
+    assert cfg.eval.epsilon == 0.0 and cfg.total_frames == 768

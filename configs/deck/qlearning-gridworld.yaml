@@ -11,8 +11,8 @@
 # Here: exploring starts (every episode starts in a cell drawn at random), a constant epsilon of 0.5
 # (Q-learning is off-policy: its estimates do not depend on how it explores), alpha = 1 / N(s,a)^0.85
 # (closer to the sample average than the default 0.7: less noise late, yet the first wrong targets are
-# forgotten), and 2M frames (about 25 s). Chosen on seeds 0-2; on seeds 3-7 (docs/course.md) every run is
-# optimal in all nine states, with every utility within 0.01 of the deck's.
+# forgotten), and 2M frames (about half a minute). Chosen on seeds 0-2; on seeds 3-7 every run is optimal
+# in all nine states, with every utility within 0.01 of the deck's (benchmarks/results/deck-gridworld-2026-12-22.md).
 total_frames: 2000000
 env:
   living_reward: 0.0
