@@ -43,7 +43,7 @@ def test_a_solve_stops_the_run_only_once_a_second_evaluation_confirms_it(monkeyp
     cfg = resolve_config(["eval.stop_on_solve=true", "eval.video=false", "eval.interval_frames=100"])
     means = iter([480.0, 460.0, 100.0, 490.0, 476.0])  # CartPole's bar is 475
 
-    def evaluate_policy(env, policy, max_steps, first_episode=False):
+    def evaluate_policy(env, policy, max_steps, first_episode=False, stop_requested=None):
         return torch.full((4,), next(means))
 
     class Run:

@@ -4,7 +4,7 @@ runs it refuses."""
 
 import pytest
 import torch
-from conftest import needs, run_cli, tiny_with
+from conftest import installed, needs, run_cli, tiny_with
 from tensordict import TensorDict
 
 import deeprl
@@ -154,10 +154,12 @@ def test_a_tabular_run_a_recurrent_policy_and_a_damaged_checkpoint_are_refused_i
         "algo.recurrent=gru", "algo.recurrent_size=8", "env.num_envs=4", "algo.frames_per_batch=72", "algo.minibatch_size=72",
         "total_frames=72", "eval.episodes=2", "logger=none", "eval.video=false"])
     for fmt in ("torchscript", "onnx"):
-        assert _refused(capsys, str(recurrent), "--format", fmt) == (
-            "deeprl: error: run_dir: expected a feed-forward policy (observation -> action); this run's is recurrent "
-            "(algo.recurrent=gru: its action depends on a hidden state carried between steps, which the exported file "
-            "has no input for)\n")
+        expected = ("deeprl: error: run_dir: expected a feed-forward policy (observation -> action); this run's is recurrent "
+                    "(algo.recurrent=gru: its action depends on a hidden state carried between steps, which the exported file "
+                    "has no input for)\n")
+        if fmt == "onnx" and not installed("export"):  # the missing extra is said first, before torch loads
+            expected = 'deeprl: error: --format: onnx needs the export extra (pip install -e ".[export]")\n'
+        assert _refused(capsys, str(recurrent), "--format", fmt) == expected
     # nor is it an expert to imitate: the expert labels observations one by one
     with pytest.raises(ConfigError, match="^algo.expert: expected a run with a feed-forward policy"):
         deeprl.learn("behaviour_cloning", "memory", overrides=[f"algo.expert={recurrent}"], run_dir=tmp_path / "bc")
