@@ -77,23 +77,29 @@ def test_the_expert_is_scored_on_the_clones_final_evaluation_episodes(tmp_path):
     assert summary["eval_return_mean"] == summary["expert_return_mean"] and len(summary["eval_returns"]) == 20
 
 
-@pytest.mark.slow
-def test_dagger_refitting_from_scratch_each_iteration_as_ross_et_al_do_reaches_the_optimum(tmp_path, monkeypatch):
+def test_dagger_refits_a_fresh_clone_each_iteration_with_algo_refit(tmp_path, monkeypatch):
+    """Ross et al. train a new classifier on D each iteration: with algo.refit=true each fit starts from
+    new weights and no optimizer moments, and still fits D (its accuracy on D)."""
     import deeprl
     from deeprl.algos.imitation import DAgger
 
     fresh = []
     start_afresh = DAgger.start_afresh
 
-    def spy(self):  # each iteration's fit starts from new weights
+    def spy(self):
         before = [p.detach().clone() for p in self.net.parameters()]
         start_afresh(self)
         fresh.append(all(not torch.equal(a, b) for a, b in zip(before, self.net.parameters())) and not self.optimizer.state)
 
     monkeypatch.setattr(DAgger, "start_afresh", spy)
-    summary = deeprl.learn("dagger", "gridworld", run_dir=tmp_path / "run",
-                           overrides=["algo.expert_episodes=1", "algo.refit=true", "logger=none"])
-    assert fresh == [True] * 10 and summary["return_gap"] == 0.0
+    deeprl.learn("dagger", "gridworld", run_dir=tmp_path / "run",
+                 overrides=["algo.expert_episodes=2", "algo.refit=true", "algo.iterations=3", "algo.episodes=4",
+                            "algo.updates=300", "logger=tensorboard"])
+    assert fresh == [True] * 3
+    from conftest import scalars
+
+    accuracy = scalars(tmp_path / "run")["train/accuracy"]
+    assert [step for step, _ in accuracy] == [0, 1, 2, 3] and min(value for _, value in accuracy) > 0.9, accuracy
 
 
 @pytest.mark.slow

@@ -151,4 +151,5 @@ def test_q_learning_reaches_the_decks_converged_gridworld_with_the_deck_config(t
     summary = read_summary(run)
     assert summary["policy"] == {"(1, 3)": "right", "(2, 3)": "right", "(3, 3)": "right", "(1, 2)": "up", "(3, 2)": "up",
                                  "(1, 1)": "up", "(2, 1)": "left", "(3, 1)": "up", "(4, 1)": "left"}
-    assert {cell: round(summary["utilities"][str(cell)], 2) for cell in deck} == pytest.approx(deck, abs=0.01)
+    gaps = {cell: abs(summary["utilities"][str(cell)] - value) for cell, value in deck.items()}
+    assert max(gaps.values()) < 0.01, gaps  # within a hundredth of each printed value
