@@ -170,16 +170,21 @@ def resume_past_the_last_checkpoint(run_dir: Path, frames: int = 512) -> None:
 # The files whose tests start Ray: ray.init joins a cluster another test left running on this machine,
 # so under pytest-xdist they run one after another on one worker
 RAY_FILES = {"test_ray.py", "test_sweeps.py"}
+# The files whose module fixture costs more than spreading their tests would save: a pip install of the
+# plugin example, RLHF's supervised run
+SHARED_FIXTURE_FILES = {"test_plugins.py", "test_rlhf.py"}
 
 
 def pytest_collection_modifyitems(config, items):
-    """Under ``pytest -n 2 --dist loadgroup`` (.ci/run's slow tier) a file's tests share a worker, so its
-    module fixtures are built once, and the files that start Ray share one."""
+    """Under ``pytest -m slow --dist loadgroup`` (.ci/run's slow tier) the files that start Ray share one
+    worker, and so does each file whose module fixture is worth building once; every other test goes to
+    whichever worker is free, so that no long file holds one worker while the other idles."""
     if not config.pluginmanager.hasplugin("xdist"):
         return
     for item in items:
         name = item.path.name
-        item.add_marker(pytest.mark.xdist_group("ray" if name in RAY_FILES else name))
+        if name in RAY_FILES or name in SHARED_FIXTURE_FILES:
+            item.add_marker(pytest.mark.xdist_group("ray" if name in RAY_FILES else name))
 
 
 
