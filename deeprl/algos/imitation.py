@@ -253,7 +253,7 @@ class DAgger(BehaviourCloning):
             state["frames"] += rollout.numel()
             state["episodes"] += algo.episodes
             state["updates"] = i
-            if algo.get("refit", False):  # a run from before the key went on from its weights
+            if algo.refit:  # a resumed run from before the key has it false (deeprl.train fills it in)
                 self.start_afresh()
             self.fit(run, dataset, i, generator, **{"train/expert_agreement": agreement.double().mean()})
             save_demonstrations(dataset, run.dir / DATASET)
