@@ -15,48 +15,32 @@ the component saved first; it estimates what the others will write and raises :c
 before any tensor is written (TorchRL's save then removes its staging directory).
 
 A checkpoint directory may come from someone else, so what loads is only what the digests list,
-and nothing in it runs code: its tensors are raw memory-mapped files, its metadata JSON, and the
-one pickle TorchRL writes (a replay buffer's ``prefetch.pkl``, plain dicts and tuples) must
-unpickle without importing anything (:func:`pickle_imports`). TorchRL's replay-buffer load
-unpickles with ``allow_pickle=True`` and tensordict's default only warns, so the refusal is here,
-before either reads a file.
+from inside the checkpoint, and nothing in it runs code: its tensors are raw memory-mapped files,
+its metadata JSON, and the one pickle TorchRL writes (a replay buffer's ``prefetch.pkl``, plain
+dicts and tuples) must unpickle without importing anything. TorchRL's replay-buffer load unpickles
+with ``allow_pickle=True`` and tensordict's default only warns, so the refusal comes first, from
+the rule every loader of deeprl follows (:mod:`deeprl.untrusted`).
 """
 
 from __future__ import annotations
 
 import errno
-import hashlib
-import io
 import json
-import pickle
 import shutil
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Collection, Mapping
 
 import torch
 from torchrl.checkpoint import Checkpoint, CheckpointAdapter, CheckpointError
 
-from deeprl.config import ConfigError
+from deeprl.config import ConfigError, error_line
 from deeprl.config.files import CHECKPOINT_DIR, UNVERIFIED_FLAG
+from deeprl.untrusted import DIGEST_FILE, NO_DIGESTS, checkpoint_failure, file_digests
 
 DIGESTS = "zz_file_digests"  # sorts after every other component name, so it is saved last
 FREE_SPACE = "00_free_space"  # sorts before every other component name, so it is checked first
-DIGEST_FILE = "files.json"
-MANIFEST = "manifest.json"  # torchrl.checkpoint's, at a checkpoint's root
 PREFIX = "checkpoint"  # TorchRL's rotation names: checkpoint-<step>
 REJECTED = "rejected-"  # a checkpoint that failed verification on resume is renamed out of the rotation
-# A checkpoint without its digests entry: from a build before them, or one whose entry was removed. It
-# can't be verified; it loads only when the user says so (``--load-unverified``), with a note.
-NO_DIGESTS = "no file digests (written before deeprl recorded them, or its entry was removed from the manifest)"
-PICKLES = (".pkl", ".pickle")  # tensordict's non-tensor leaves (other.pickle), TorchRL's prefetch.pkl
-
-
-def _sha256(path: Path) -> str:
-    digest = hashlib.sha256()
-    with path.open("rb") as file:
-        for block in iter(lambda: file.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
 
 
 class FileDigests(CheckpointAdapter):
@@ -66,12 +50,7 @@ class FileDigests(CheckpointAdapter):
     adapter_id = "deeprl.file_digests"
 
     def save(self, component: Any, path: Path, *, args: tuple, kwargs: Mapping[str, Any]) -> None:
-        components = path.parent
-        digests = {
-            file.relative_to(components).as_posix(): {"size": file.stat().st_size, "sha256": _sha256(file)}
-            for file in sorted(components.rglob("*"))
-            if file.is_file() and path not in file.parents
-        }
+        digests = file_digests(path.parent, skip=path)
         path.mkdir(parents=True, exist_ok=True)
         (path / DIGEST_FILE).write_text(json.dumps(digests, indent=1) + "\n")
 
@@ -153,97 +132,47 @@ class FreeSpaceCheck(CheckpointAdapter):
         return None
 
 
-class _NoImports(pickle.Unpickler):
-    """An unpickler that builds only what pickle builds by itself (dicts, lists, tuples, numbers,
-    strings, bytes): every class or function a pickle names goes through ``find_class``, refused here,
-    so nothing is imported or called (the "restricting globals" recipe of Python's pickle docs)."""
-
-    def find_class(self, module: str, name: str):
-        raise pickle.UnpicklingError(f"{module}.{name}")
+def verification_failure(path: Path, load_unverified: bool = False, required: Collection[str] = ()) -> str | None:
+    """Why checkpoint ``path`` must not be loaded, or None: the rule of every loader
+    (:func:`deeprl.untrusted.checkpoint_failure`), and a manifest that names each component in
+    ``required`` (what the caller loads)."""
+    return checkpoint_failure(path, DIGESTS, load_unverified) or _missing_component(path, required)
 
 
-def pickle_imports(path: Path) -> str | None:
-    """What ``path``'s pickle would import (``posix.system``), or None when it needs nothing."""
+def _missing_component(path: Path, required: Collection[str]) -> str | None:
+    missing = sorted(set(required) - set(Checkpoint.manifest(path)["components"])) if required else []
+    return f"the manifest has no component {missing[0]!r}, which this run loads (it was removed)" if missing else None
+
+
+def load_verified(checkpoint: Checkpoint, path: Path, key: str, **kwargs: Any) -> Any:
+    """``checkpoint.load(path, **kwargs)`` of the verified checkpoint ``path``: a component the run
+    needs and the manifest lacks (digests that verify, a component taken out with its files) is a
+    ConfigError for ``key``, in one line."""
     try:
-        _NoImports(io.BytesIO(path.read_bytes())).load()
-    except pickle.UnpicklingError as err:
-        return str(err)
-    except Exception as err:  # truncated or not a pickle: nothing of it is safe to hand to pickle.load
-        return f"an unreadable pickle ({type(err).__name__})"
-    return None
+        return checkpoint.load(path, **kwargs)
+    except CheckpointError as err:
+        raise ConfigError(f"{key}: {path.name} does not hold what this run loads ({error_line(err)})") from None
 
 
-def verification_failure(path: Path, load_unverified: bool = False) -> str | None:
-    """Why checkpoint ``path`` must not be loaded, or None when every file it lists is there with
-    the size and SHA-256 recorded when it was written, it holds no file the digests do not list,
-    and no pickle in it would import anything. A checkpoint without digests loads only with
-    ``load_unverified`` (and then only the pickle check applies)."""
-    if path.is_dir() and not (path / MANIFEST).is_file():
-        return f"no {MANIFEST}"
-    try:
-        manifest = Checkpoint.manifest(path)
-    except (CheckpointError, OSError, ValueError) as err:
-        return f"unreadable manifest ({type(err).__name__})"
-    record = manifest["components"].get(DIGESTS)
-    components = path / "components"
-    if record is None:
-        return _code_in(components, sorted(components.rglob("*"))) if load_unverified else NO_DIGESTS
-    try:
-        digests = json.loads((path / record["path"] / DIGEST_FILE).read_text())
-    except (OSError, ValueError) as err:
-        return f"unreadable file digests ({type(err).__name__})"
-    listed = {f"{Path(r['path']).name}/{f}" for name, r in manifest["components"].items() if name != DIGESTS for f in r["files"]}
-    missing = sorted(listed - set(digests))
-    if missing:
-        return f"{missing[0]} is in the manifest but has no digest"
-    mismatch = _mismatch(components, digests)
-    if mismatch:
-        return mismatch
-    digests_dir = (path / record["path"]).relative_to(components).as_posix()
-    for file in sorted(components.rglob("*")):
-        name = file.relative_to(components).as_posix()
-        if (file.is_file() or file.is_symlink()) and name not in digests and not name.startswith(digests_dir + "/"):
-            return f"{name} is not in the file digests (added after the checkpoint was written)"
-    return _code_in(components, [components / name for name in digests])
-
-
-def _mismatch(components: Path, digests: dict) -> str | None:
-    """The first file whose size or SHA-256 is not the one recorded when it was written."""
-    for name, want in digests.items():
-        file = components / name
-        if not file.is_file():
-            return f"{name} is missing"
-        size = file.stat().st_size
-        if size != want["size"]:
-            return f"{name} has {size} bytes, {want['size']} were written"
-        if _sha256(file) != want["sha256"]:
-            return f"{name} does not match the SHA-256 recorded when it was written"
-    return None
-
-
-def _code_in(components: Path, files: list[Path]) -> str | None:
-    """Why one of ``files`` would run code on load: a pickle that imports, or a symbolic link."""
-    for file in files:
-        name = file.relative_to(components).as_posix()
-        if file.is_symlink():
-            return f"{name} is a symbolic link (a checkpoint holds its own files)"
-        if file.suffix in PICKLES and file.is_file():
-            imports = pickle_imports(file)
-            if imports is not None:
-                return f"{name} is a pickle that imports {imports} (a checkpoint loads tensors and JSON, no code)"
-    return None
-
-
-def newest_verified(directory: Path, key: str, reject: bool = False, load_unverified: bool = False) -> Path:
-    """The newest checkpoint under ``directory`` that verifies. Each newer one that does not is named
-    in one line (and with ``reject``, renamed ``rejected-checkpoint-...`` so that the rotation leaves
-    it alone); when none verifies, a ConfigError for ``key`` (resume, run_dir) naming each one.
-    ``load_unverified`` (the user's ``--load-unverified``) lets one without digests load, with a note."""
+def newest_verified(directory: Path, key: str, reject: bool = False, load_unverified: bool = False,
+                    required: Collection[str] = (), known: dict | None = None, quiet: bool = False) -> Path:
+    """The newest checkpoint under ``directory`` that verifies (:func:`verification_failure`, with the
+    components ``required``). Each newer one that does not is named in one line (and with ``reject``,
+    renamed ``rejected-checkpoint-...`` so that the rotation leaves it alone); when none verifies, a
+    ConfigError for ``key`` (resume, run_dir) naming each one. ``load_unverified`` (the user's
+    ``--load-unverified``) lets one without digests load, with a note. ``known``: a dict the caller
+    keeps between calls, so that a checkpoint is hashed once (a resume checks before it writes anything,
+    then again as it restores); ``quiet``: a check only, nothing printed or renamed."""
+    known = {} if known is None else known
     candidates = sorted(directory.glob(f"{PREFIX}-*"), key=lambda p: p.name, reverse=True)
     failed = []
     for path in candidates:
-        failure = verification_failure(path, load_unverified)
-        if failure is None and load_unverified and verification_failure(path) == NO_DIGESTS:
+        if (path, load_unverified) not in known:
+            known[path, load_unverified] = checkpoint_failure(path, DIGESTS, load_unverified)
+        failure = known[path, load_unverified] or _missing_component(path, required)
+        if failure is None and quiet:
+            return path
+        if failure is None and load_unverified and DIGESTS not in Checkpoint.manifest(path)["components"]:
             print(f"deeprl: note: {path.name} has {NO_DIGESTS}; loading it unverified ({UNVERIFIED_FLAG})", flush=True)
         if failure is None:
             for bad, why in failed:  # renamed only once a fallback is found: a refused resume changes nothing
@@ -278,4 +207,4 @@ def remove_stale_staging(directory: Path) -> list[Path]:
 
 
 __all__ = ["DIGESTS", "FREE_SPACE", "FileDigests", "FreeSpaceCheck", "NoSpace", "checkpoint_bytes",
-           "add_file_digests", "is_disk_full", "newest_verified", "pickle_imports", "remove_stale_staging", "verification_failure"]
+           "add_file_digests", "is_disk_full", "load_verified", "newest_verified", "remove_stale_staging", "verification_failure"]

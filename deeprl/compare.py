@@ -48,8 +48,8 @@ import numpy as np
 from deeprl.config import ConfigError, flat_keys, load_run_config
 from deeprl.config.arguments import OneLineParser
 from deeprl.config.files import SUMMARY_FILE, check_no_links, run_dir_holder
-from deeprl.config.keys import error_line
 from deeprl.config.loggers import CSV_DIR, TB_DIR
+from deeprl.untrusted import read_summary
 
 IGNORED_KEYS = ("seed", "resume", "progress", "threads", "checkpoint.", "eval.video", "hydra.", "logger.")
 REPS = 2000  # bootstrap replications: the intervals' second digit is stable at this count for 3-20 seeds
@@ -72,9 +72,9 @@ class RunRecord:
 
 
 def find_runs(dirs: list[Path]) -> list[RunRecord]:
-    """Every deeprl run directory at or below ``dirs`` (one holding ``config.yaml`` and ``train.log``)."""
-    from omegaconf import OmegaConf
-
+    """Every deeprl run directory at or below ``dirs`` (one holding ``config.yaml`` and ``train.log``).
+    A run whose config or summary deeprl did not write as it stands (:func:`deeprl.untrusted.read_summary`)
+    is skipped, in one line naming the file and the key."""
     seen, runs = set(), []
     for root in dirs:
         for config_file in sorted(Path(root).rglob("config.yaml")):
@@ -82,31 +82,30 @@ def find_runs(dirs: list[Path]) -> list[RunRecord]:
             if run_dir in seen or not (run_dir / "train.log").is_file():
                 continue
             seen.add(run_dir)
-            # compare reads a run directory's files and runs none of its code: its config is only labels
-            loaded = load_run_config(run_dir, key="directories", trust_run_code=True)
-            config = {k: tuple(v) if isinstance(v, list) else v  # hashable: groups are keyed by config
-                      for k, v in flat_keys(OmegaConf.to_container(loaded, resolve=False)).items()}
-            summary = _read_summary(run_dir / SUMMARY_FILE)
-            if summary is not None:
-                status = "crashed" if summary.get("crashed") else "diverged" if summary.get("diverged") else "finished"
-            else:
-                status = "running" if run_dir_holder(run_dir) is not None else "crashed"
-            runs.append(RunRecord(run_dir, config, summary, status))
+            try:
+                runs.append(_read_run(run_dir))
+            except ConfigError as err:
+                print(f"deeprl.compare: skipped {run_dir}: {str(err).removeprefix('directories: ')}", file=sys.stderr)
     return runs
 
 
-def _read_summary(path: Path) -> dict | None:
-    """A run's ``summary.json``, None before it ends; one that is not a JSON object is refused."""
-    if not path.is_file():
-        return None
-    try:
-        summary = json.loads(path.read_text())
-    except (OSError, ValueError) as err:
-        raise ConfigError(f"directories: {path} is not a run's summary ({error_line(err)})") from None
-    if not isinstance(summary, dict):
-        raise ConfigError(f"directories: {path} is not a run's summary (expected a JSON object, "
-                          f"got {type(summary).__name__})")
-    return summary
+def _read_run(run_dir: Path) -> RunRecord:
+    from omegaconf import OmegaConf
+
+    # compare reads a run directory's files and runs none of its code: its config is only labels,
+    # read as written (resolve=False: an interpolation is a string here, never expanded)
+    loaded = load_run_config(run_dir, key="directories", trust_run_code=True)
+    config = {k: tuple(v) if isinstance(v, list) else v  # hashable: groups are keyed by config
+              for k, v in flat_keys(OmegaConf.to_container(loaded, resolve=False)).items()}
+    seed = config.get("seed", 0)
+    if isinstance(seed, bool) or not isinstance(seed, int):
+        raise ConfigError(f"directories: {run_dir / 'config.yaml'}: seed: expected an integer, got {_show(seed)}")
+    summary = read_summary(run_dir / SUMMARY_FILE, "directories") if (run_dir / SUMMARY_FILE).exists() else None
+    if summary is not None:
+        status = "crashed" if summary.get("crashed") else "diverged" if summary.get("diverged") else "finished"
+    else:
+        status = "running" if run_dir_holder(run_dir) is not None else "crashed"
+    return RunRecord(run_dir, config, summary, status)
 
 
 def _group_key(config: dict[str, Any]) -> tuple:
@@ -149,14 +148,28 @@ def _show(value: Any) -> str:
     return "[" + ",".join(map(str, value)) + "]" if isinstance(value, tuple) else str(value)
 
 
+def _csv_scalars(path: Path) -> list[tuple[int, float]]:
+    """``(step, value)`` rows of a CSV logger's scalar file; a row that is not two numbers is a
+    ConfigError naming the file and the row."""
+    rows = []
+    for number, row in enumerate(path.read_text().splitlines(), 1):
+        if not row:
+            continue
+        try:
+            step, value = row.split(",")
+            rows.append((int(float(step)), float(value)))
+        except ValueError:
+            raise ConfigError(f"directories: {path}: row {number}: expected step,value (two numbers), "
+                              f"got {row[:60]!r}") from None
+    return rows
+
+
 def _logged_scalars(run_dir: Path) -> dict[str, list[tuple[int, float]]]:
     """A run's scalars by tag: from its TensorBoard events (``tb/``) or its CSV files
     (``csv/scalars/<tag>.csv``, logger=csv). W&B and MLflow keep theirs outside the run directory."""
     scalars_dir = run_dir / CSV_DIR / "scalars"
     if scalars_dir.is_dir():
-        return {str(path.relative_to(scalars_dir).with_suffix("")): [
-                    (int(float(step)), float(value)) for step, value in
-                    (row.split(",") for row in path.read_text().splitlines() if row)]
+        return {str(path.relative_to(scalars_dir).with_suffix("")): _csv_scalars(path)
                 for path in sorted(scalars_dir.rglob("*.csv"))}
     if not (run_dir / TB_DIR).is_dir():
         return {}
@@ -169,10 +182,16 @@ def _logged_scalars(run_dir: Path) -> dict[str, list[tuple[int, float]]]:
 
 def read_curves(runs: list[RunRecord], tag: str) -> bool:
     """Each run's ``tag`` as (frames, value) pairs; one line if no run logged it. False (and a
-    warning) when no run has scalars here at all (logger=none, wandb or mlflow): scores only."""
+    warning) when no run has scalars here at all (logger=none, wandb or mlflow): scores only. A run
+    whose scalars are not numbers is dropped from ``runs``, in one line."""
     tags: set[str] = set()
-    for run in runs:
-        logged = _logged_scalars(run.path)
+    for run in list(runs):
+        try:
+            logged = _logged_scalars(run.path)
+        except ConfigError as err:
+            print(f"deeprl.compare: skipped {run.path}: {str(err).removeprefix('directories: ')}", file=sys.stderr)
+            runs.remove(run)
+            continue
         tags.update(logged)
         run.curve = logged.get(tag, [])
     if not tags:
@@ -559,6 +578,7 @@ def compare(dirs: list[Path], tag: str = "eval/episode_return", stat: str = "iqm
     if missing:
         raise ConfigError(f"directories: expected run or sweep directories, got {', '.join(missing)} (not found)")
     runs = find_runs(dirs)
+    curves = read_curves(runs, tag) if runs else False  # first: a run whose scalars are not numbers is skipped
     if not runs:
         raise ConfigError(f"directories: no deeprl runs (config.yaml and train.log) below {', '.join(map(str, dirs))}")
     groups = group_runs(runs)
@@ -566,7 +586,6 @@ def compare(dirs: list[Path], tag: str = "eval/episode_return", stat: str = "iqm
     if len(envs) > 1 and normalize is None:
         print(f"deeprl.compare: warning: the groups train on different envs ({', '.join(sorted(map(str, envs)))}) "
               "and their returns are not normalised: one table per env, pairs within an env", file=sys.stderr)
-    curves = read_curves(runs, tag)
     normalized = normalize_runs(runs, tag) if normalize else None
     return write_outputs(Path(out) if out else Path(dirs[0]) / "compare", groups, runs, tag, stat, normalized, curves)
 

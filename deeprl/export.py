@@ -21,12 +21,13 @@ policy's action depends on a hidden state the file has no input for: such runs a
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from deeprl.config import ConfigError
-from deeprl.config.arguments import OneLineParser, add_run_directory_flags
+from deeprl.config.arguments import Once, OneLineParser, add_run_directory_flags
 from deeprl.config.files import run_config
 
 if TYPE_CHECKING:
@@ -75,9 +76,44 @@ def check_format_installed(fmt: str) -> None:
         raise ConfigError('--format: onnx needs the export extra (pip install -e ".[export]")')
 
 
+def links_on(path: Path) -> Path | None:
+    """The first symbolic link on ``path`` as written, from the file up: each component of a relative
+    path (the working directory is the user's), each of an absolute one below the filesystem's top
+    level (``/tmp`` is a link on macOS)."""
+    parts = path.parts
+    start = 2 if path.is_absolute() else 1
+    for end in range(len(parts), start - 1, -1):
+        where = Path(*parts[:end])
+        if where.is_symlink():
+            return where
+    return None
+
+
+def check_output(path: Path, force: bool = False) -> None:
+    """Refuse to write ``path`` where the file would land elsewhere or replace something: a link on
+    the way (a planted ``RUN_DIR/export/policy.pt`` link would have the run's author choose what the
+    export overwrites), a directory, an existing file unless ``force``, a place that cannot be written.
+    One line for ``--out``."""
+    linked = links_on(path)
+    if linked is not None:
+        raise ConfigError(f"--out: {linked} is a symbolic link (to {os.readlink(linked)}); the export writes a "
+                          "file of its own, never through a link")
+    if path.is_dir():
+        raise ConfigError(f"--out: expected a file to write, got a directory ({path})")
+    if path.exists() and not force:
+        raise ConfigError(f"--out: {path} exists; give another --out, or --force to replace it")
+    absolute = Path(os.path.abspath(path))
+    parent = next(p for p in absolute.parents if p.exists())
+    if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
+        raise ConfigError(f"--out: cannot write {path} ({parent} is not a directory this user can write in)")
+
+
 def export(module, example: torch.Tensor, path: Path, fmt: str) -> None:
-    """Write ``module`` to ``path`` in ``fmt``, traced on ``example`` with the batch axis left free."""
+    """Write ``module`` to ``path`` in ``fmt``, traced on ``example`` with the batch axis left free.
+    The file is written beside ``path`` and renamed into place: ``path`` is replaced, never written
+    through (a link that appeared since :func:`check_output` is replaced, its target left alone)."""
     import logging
+    import tempfile
     import warnings
 
     import torch
@@ -85,17 +121,24 @@ def export(module, example: torch.Tensor, path: Path, fmt: str) -> None:
     logging.getLogger("torch.onnx").setLevel(logging.ERROR)  # notes on torchvision's operators, which no policy uses
 
     path.parent.mkdir(parents=True, exist_ok=True)
-    # the trace passes through TensorDict's Python-side shape checks, which it warns it cannot record:
-    # they check the batch size the trace leaves free, not data
-    with torch.no_grad(), warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        if fmt == "torchscript":
-            torch.jit.trace(module, example, check_trace=False).save(str(path))
-            return
-        check_format_installed(fmt)
-        batch = torch.export.Dim("batch", min=1)
-        torch.onnx.export(module, (example,), str(path), input_names=["observation"], output_names=["action"],
-                          dynamic_shapes={"observation": {0: batch}}, dynamo=True, verbose=False)
+    handle, staged = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    os.close(handle)
+    try:
+        # the trace passes through TensorDict's Python-side shape checks, which it warns it cannot record:
+        # they check the batch size the trace leaves free, not data
+        with torch.no_grad(), warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            if fmt == "torchscript":
+                torch.jit.trace(module, example, check_trace=False).save(staged)
+            else:
+                check_format_installed(fmt)
+                batch = torch.export.Dim("batch", min=1)
+                torch.onnx.export(module, (example,), staged, input_names=["observation"], output_names=["action"],
+                                  dynamic_shapes={"observation": {0: batch}}, dynamo=True, verbose=False)
+        os.replace(staged, path)
+    finally:
+        if os.path.exists(staged):
+            os.unlink(staged)
 
 
 def how_to_load(path: Path, fmt: str, example: torch.Tensor, action: torch.Tensor) -> str:
@@ -116,16 +159,23 @@ def main(argv: list[str] | None = None) -> None:
     parser = OneLineParser(prog="python -m deeprl.export",
                            description="Write a run's greedy policy (observation -> action) as one ONNX or TorchScript file.")
     parser.add_argument("run_dir", help="a run directory written by deeprl.train")
-    parser.add_argument("--format", choices=sorted(FORMATS), required=True, help="onnx or torchscript")
-    parser.add_argument("--out", default=None, help="the file (default: RUN_DIR/export/policy.onnx or policy.pt)")
+    parser.add_argument("--format", choices=sorted(FORMATS), required=True, action=Once, help="onnx or torchscript")
+    parser.add_argument("--out", default=None, action=Once,
+                        help="the file (default: RUN_DIR/export/policy.onnx or policy.pt); never an existing one "
+                             "unless --force, never through a link")
+    parser.add_argument("--force", action="store_true", help="replace the file --out names if it exists")
     add_run_directory_flags(parser)
     args = parser.parse_args(argv)
     path = Path(args.out) if args.out else Path(args.run_dir) / EXPORT_DIR / f"policy{FORMATS[args.format]}"
     try:
+        check_output(path, args.force)  # before anything is built: a refusal writes nothing
         run_config(args.run_dir, trust_run_code=args.trust_run_code)  # the directory and its config, before torch loads
         check_format_installed(args.format)
         module, example = exported_policy(args.run_dir, args.trust_run_code, args.load_unverified)
         export(module, example, path, args.format)
+    except OSError as err:  # the disk, or a directory that changed since the check: one line
+        print(f"deeprl: error: --out: cannot write {path} ({err.strerror or err})", file=sys.stderr)
+        sys.exit(2)
     except ConfigError as err:
         print(f"deeprl: error: {err}", file=sys.stderr)
         sys.exit(2)

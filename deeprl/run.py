@@ -19,7 +19,7 @@ from typing import Any, Mapping
 import numpy as np
 import torch
 from omegaconf import DictConfig, OmegaConf
-from torchrl.checkpoint import Checkpoint, GlobalRNGState, RunCheckpointer, StopOnSignal
+from torchrl.checkpoint import Checkpoint, CheckpointError, GlobalRNGState, RunCheckpointer, StopOnSignal
 
 from deeprl.checkpoints import DIGESTS, FREE_SPACE, NoSpace, add_file_digests, is_disk_full, newest_verified, remove_stale_staging
 from deeprl.config import CONFIG_FILE, ConfigError, error_line
@@ -129,6 +129,10 @@ class Run:
         check_run_dir(run_dir, cfg.get("resume"))  # before anything is written: a run's directory is its own
         self.dir = Path(run_dir).absolute()  # summary.json's run_dir, the same from the CLI and the API
         self.resuming = bool(cfg.get("resume"))
+        self.verified: dict = {}  # checkpoints hashed once: checked here, chosen again as the run restores
+        if self.resuming:  # a resume with no checkpoint to load is refused before anything is written
+            newest_verified(self.dir / CHECKPOINT_DIR, "resume", load_unverified=trust.unverified, known=self.verified,
+                            quiet=True)
         self.dir.mkdir(parents=True, exist_ok=True)
         check_no_links(self.dir, "run directory", others=(WANDB_DIR,))  # deeprl writes and prunes in it: never through a link
         self.lock = None
@@ -294,17 +298,23 @@ class Run:
         for stale in remove_stale_staging(ckpt_dir) if ckpt_dir.is_dir() else ():
             killed = "a pruning" if ".delete-" in stale.name else "a save"
             print(f"deeprl: removed {stale.name}, left by {killed} that was killed", flush=True)
+        optional = ("replay_buffer", DIGESTS, FREE_SPACE)  # a checkpoint from before them still resumes
+        required = set(checkpoint.components) - {*optional, "config", "rng"}
         self.checkpointer = RunCheckpointer(
             checkpoint,
             directory=ckpt_dir,
             interval=cfg.interval_frames,
             keep_last=cfg.keep_last,
-            optional=("replay_buffer", DIGESTS, FREE_SPACE),  # a checkpoint from before them still resumes
-            resume_path=newest_verified(ckpt_dir, "resume", reject=True, load_unverified=self.trust.unverified)
-            if self.resuming else None,
+            optional=optional,
+            resume_path=newest_verified(ckpt_dir, "resume", reject=True, load_unverified=self.trust.unverified,
+                                        required=required, known=self.verified) if self.resuming else None,
         )
         if self.resuming:
-            self.checkpointer.restore()
+            try:
+                self.checkpointer.restore()
+            except CheckpointError as err:  # a component that does not fit this run: one line, not a traceback
+                raise ConfigError(f"resume: {self.checkpointer.resume_path.name} does not hold what this run loads "
+                                  f"({error_line(err)})") from None
             # the checkpoint's run_state dict is updated in place by the JSON adapter
             self.wall_before = float(run_state.get("wall_seconds", 0.0))
             print(f"deeprl: resumed {self.dir} at {run_state['frames']} frames", flush=True)

@@ -136,8 +136,9 @@ def run_training(cfg: DictConfig, run_dir: str | Path, network=None, command: st
     """Train ``cfg.algo`` in ``run_dir``; returns the summary dict (also in summary.json). ``trust``
     is what the user's flags let a resumed run's directory do (a checkpoint without digests).
 
-    The envs and the algorithm's modules are built before the run directory is touched: a network
-    that does not fit the env is refused in one line and leaves nothing behind."""
+    The envs and the algorithm's modules are built, and what the config names from outside the run
+    read (:meth:`~deeprl.algos.contract.Algorithm.read_inputs`), before the run directory is touched:
+    a network or demonstrations that do not fit the env are refused in one line and leave nothing behind."""
     validate(cfg, catalogue())
     asked = cfg.threads
     with open_dict(cfg):
@@ -152,6 +153,7 @@ def run_training(cfg: DictConfig, run_dir: str | Path, network=None, command: st
         with contextlib.redirect_stdout(notes):
             env, eval_env = algo.make_envs(cfg)
             agent = algo(cfg, env, network)
+            agent.read_inputs(trust)  # an expert, demonstrations: read and checked before the run directory
     except BaseException:
         print(notes.getvalue(), end="", flush=True)
         raise

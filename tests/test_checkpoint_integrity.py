@@ -74,7 +74,7 @@ def test_no_verified_checkpoint_is_one_line_and_exit_2(trained, tmp_path):
         key = "run_dir" if args[0] == "deeprl.evaluate" else "resume"
         assert proc.stderr.strip().splitlines()[-1] == (
             f"deeprl: error: {key}: no checkpoint under {run_dir / 'checkpoints'} verifies "
-            f"(checkpoint-000000000768: unreadable manifest (CheckpointError); {NEWEST}: no manifest.json)")
+            f"(checkpoint-000000000768: unreadable manifest (not JSON); {NEWEST}: no manifest.json)")
 
 
 def test_staging_directories_left_by_killed_saves_are_removed_at_the_next_start(trained, tmp_path):
@@ -133,7 +133,7 @@ def test_a_checkpoint_without_digests_is_damage_unless_the_user_loads_it_unverif
     proc = run_cli("deeprl.evaluate", str(run_dir), "--episodes", "2")
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.splitlines()[0] == (f"deeprl: skipped {NEWEST}: no file digests (written before deeprl recorded "
-                                           "them, or its entry was removed from the manifest)")
+                                           "them, or they were removed)")
     resumed = run_cli("deeprl.train", f"resume={run_dir}", "total_frames=768")
     assert resumed.returncode == 0 and f"resumed {run_dir} at 256 frames" in resumed.stdout, resumed.stderr
 
@@ -145,14 +145,14 @@ def test_a_checkpoint_from_before_the_digests_loads_with_the_flag_and_a_note(tra
     proc = run_cli("deeprl.evaluate", str(run_dir), "--episodes", "2")
     assert proc.returncode == 2
     assert proc.stderr == (f"deeprl: error: run_dir: no checkpoint under {run_dir / 'checkpoints'} verifies ({NEWEST}: "
-                           "no file digests (written before deeprl recorded them, or its entry was removed from the "
-                           f"manifest); {OLDER}: no file digests (written before deeprl recorded them, or its entry was "
-                           "removed from the manifest)); load one without digests only if you trust it: "
+                           "no file digests (written before deeprl recorded them, or they were removed); "
+                           f"{OLDER}: no file digests (written before deeprl recorded them, or they were removed)); "
+                           "load one without digests only if you trust it: "
                            "--load-unverified\n")
     proc = run_cli("deeprl.evaluate", str(run_dir), "--episodes", "2", "--load-unverified")
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.startswith(f"deeprl: note: {NEWEST} has no file digests (written before deeprl recorded them, "
-                                  "or its entry was removed from the manifest); loading it unverified "
+                                  "or they were removed); loading it unverified "
                                   "(--load-unverified)\n")
     resumed = run_cli("deeprl.train", f"resume={run_dir}", "total_frames=768", "--load-unverified")
     assert resumed.returncode == 0 and f"resumed {run_dir} at 512 frames" in resumed.stdout, resumed.stderr

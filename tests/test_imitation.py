@@ -62,8 +62,12 @@ def test_demonstrations_keep_each_copys_first_episode_and_round_trip(tmp_path):
     back = load_demonstrations(save_demonstrations(demonstrations, tmp_path / "demos"))
     assert (back == demonstrations).all()
     (tmp_path / "foreign").mkdir()
-    with pytest.raises(ConfigError, match=r"^algo.demonstrations: expected a directory of demonstrations"):
+    with pytest.raises(ConfigError, match=r"^algo.demonstrations: .*foreign was refused: no file digests"):
         load_demonstrations(tmp_path / "foreign")
+    with pytest.raises(ConfigError, match=r"^algo.demonstrations: .*foreign is not a directory of tensors TensorDict"):
+        load_demonstrations(tmp_path / "foreign", load_unverified=True)
+    with pytest.raises(ConfigError, match=r"^algo.demonstrations: expected observations of shape \(4,\) \(this run's env\)"):
+        load_demonstrations(tmp_path / "demos", make_env("cartpole", num_envs=1))
 
 
 def test_the_expert_is_scored_on_the_clones_final_evaluation_episodes(tmp_path):

@@ -154,10 +154,9 @@ def test_a_ray_instance_the_run_starts_listens_on_loopback_only(tmp_path):
                    f"+network.path={seen}")  # no ray.address: a Ray instance on this machine, for this run
     assert proc.returncode == 0, proc.stderr
     recorded = json.loads(seen.read_text())
-    # Ray's servers (GCS, raylet, its workers); the run's own process also holds TorchRL's weight-sync
-    # TCPStore, which torch binds to every interface whatever Ray does (docs: "Scaling out")
-    ray_opened = {s: pid for s, pid in recorded["listening"].items()  # the processes the run started: Ray's
-                  if s not in before and pid in recorded["family"] and pid != recorded["run"]}
-    assert ray_opened, "the run's Ray instance opened no listening socket"
-    exposed = sorted(s for s in ray_opened if s.rpartition(":")[0] not in LOOPBACK)
-    assert not exposed, f"Ray listens beyond loopback: {exposed}"  # its default: the primary interface, or all
+    # the run's process and those it started: Ray's servers (GCS, raylet, its workers), and the weights'
+    # way to the actors (TorchRL's default opens a torch TCPStore, which torch binds to every interface)
+    opened = {s: pid for s, pid in recorded["listening"].items() if s not in before and pid in recorded["family"]}
+    assert any(pid != recorded["run"] for pid in opened.values()), "the run's Ray instance opened no listening socket"
+    exposed = sorted(s for s in opened if s.rpartition(":")[0] not in LOOPBACK)
+    assert not exposed, f"the run listens beyond loopback: {exposed}"  # Ray's default: the primary interface, or all

@@ -37,6 +37,8 @@ if TYPE_CHECKING:
     from omegaconf import DictConfig
     from tensordict import TensorDictBase
 
+    from deeprl.config.files import Trust
+
 
 class Algorithm(ABC):
     """The contract every algorithm keeps.
@@ -95,6 +97,13 @@ class Algorithm(ABC):
         ``cfg.network``); a network that does not fit raises ConfigError. Subclasses build their
         modules after calling this."""
         self.cfg = cfg
+
+    def read_inputs(self, trust: Trust) -> None:
+        """Read what the config names from outside this run (an expert's run, demonstrations, a
+        supervised policy), each checked against the env. ``deeprl.train`` calls it after the modules
+        are built and before the run directory is taken, so that one that does not fit is one line and
+        leaves nothing; ``trust`` is the user's flags, which these inputs obey as a resumed run's
+        directory does. Most algorithms read nothing."""
 
     @abstractmethod
     def checkpoint_components(self) -> dict[str, Any]:

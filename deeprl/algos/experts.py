@@ -5,8 +5,10 @@ An expert is a policy that acts greedily: value iteration's on a course MDP, or 
 run's (its newest verified checkpoint, loaded as ``deeprl.evaluate`` loads it).
 
 **The demonstrations' format.** A directory written by TensorDict's ``memmap`` (plain tensors and a
-JSON index, read back by ``TensorDict.load_memmap``; nothing is unpickled). Each row is one step of
-one expert episode, rows in order, ``[steps]``:
+JSON index), with the size and SHA-256 of each file (``deeprl-digests.json``). It is read as every
+directory from outside is (:func:`deeprl.untrusted.load_tensors`): tensors and JSON only, nothing
+unpickled, no link, every file as recorded; one recorded before deeprl wrote digests loads with
+``--load-unverified``. Each row is one step of one expert episode, rows in order, ``[steps]``:
 
 - ``observation``: what the expert saw; ``state`` and ``("next", "state")`` too on a course MDP (the
   states' indices);
@@ -22,8 +24,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from deeprl.config import ConfigError, error_line
-from deeprl.config.files import run_config
+from deeprl.config import ConfigError
+from deeprl.config.files import Trust, run_config
+from deeprl.untrusted import load_tensors, write_digests
 
 if TYPE_CHECKING:
     from omegaconf import DictConfig
@@ -40,7 +43,7 @@ def run_policy(run_dir: str | Path, env, network=None, trust_run_code: bool = Fa
     from torchrl.checkpoint import Checkpoint
 
     from deeprl.algos import catalogue
-    from deeprl.checkpoints import newest_verified
+    from deeprl.checkpoints import load_verified, newest_verified
     from deeprl.config.files import CHECKPOINT_DIR
     from deeprl.config.validation import algorithm
     from deeprl.envs import env_checkpoint_components
@@ -50,13 +53,14 @@ def run_policy(run_dir: str | Path, env, network=None, trust_run_code: bool = Fa
     agent = algorithm(cfg.algo.name, catalogue())(cfg, env, network)
     # the env's own state too: a normalising env's observation statistics
     policy, components = agent.eval_policy(), {**agent.eval_components(), **env_checkpoint_components(env)}
-    Checkpoint(**components).load(path, components=set(components), map_location=env.device)
+    load_verified(Checkpoint(**components), path, key, components=set(components), map_location=env.device)
     return policy, cfg
 
 
-def expert_policy(cfg: DictConfig, env, expert: str):
+def expert_policy(cfg: DictConfig, env, expert: str, trust: Trust = Trust()):
     """The expert ``algo.expert`` names, on ``env``: ``optimal`` (value iteration's policy, on a course
-    MDP) or a finished run's directory (trained on the same env)."""
+    MDP) or a finished run's directory (trained on the same env), loaded as ``trust`` lets a run
+    directory load."""
     from deeprl.config.envs import env_family
 
     if expert == "optimal":
@@ -67,14 +71,14 @@ def expert_policy(cfg: DictConfig, env, expert: str):
         from deeprl.tabular.runs import run_mdp, table_policy
 
         return table_policy(value_iteration(run_mdp(cfg), cfg.algo.gamma)[1])
-    expert_cfg = run_config(expert, key="algo.expert")  # checked before anything is built from it
+    expert_cfg = run_config(expert, trust_run_code=trust.run_code, key="algo.expert")  # checked before it is built
     if expert_cfg.env.name != cfg.env.name:
         raise ConfigError(f"algo.expert: expected a run on env={cfg.env.name}, got a run on env={expert_cfg.env.name} "
                           f"({expert})")
     if expert_cfg.algo.get("recurrent", "none") != "none":
         raise ConfigError(f"algo.expert: expected a run with a feed-forward policy; {expert}'s is recurrent (algo.recurrent="
                           f"{expert_cfg.algo.recurrent}), and the expert here labels observations one by one")
-    return run_policy(expert, env, key="algo.expert")[0]
+    return run_policy(expert, env, trust_run_code=trust.run_code, load_unverified=trust.unverified, key="algo.expert")[0]
 
 
 def record(env, policy, max_steps: int) -> TensorDictBase:
@@ -93,27 +97,39 @@ def record(env, policy, max_steps: int) -> TensorDictBase:
 
 
 def save_demonstrations(demonstrations: TensorDictBase, path: str | Path) -> Path:
-    """Write ``demonstrations`` to the directory ``path`` (replacing one there)."""
+    """Write ``demonstrations`` to the directory ``path`` (replacing one there), with its files' digests."""
     import shutil
 
     path = Path(path)
     if path.exists():
         shutil.rmtree(path)
     demonstrations.memmap(prefix=path)
+    write_digests(path)
     return path
 
 
-def load_demonstrations(path: str | Path, key: str = "algo.demonstrations") -> TensorDictBase:
-    """Read demonstrations written by :func:`save_demonstrations`; a directory that is not such is one line."""
-    from tensordict import TensorDict
-
-    try:
-        demonstrations = TensorDict.load_memmap(Path(path)).to_tensordict()
-    except Exception as err:  # a missing or foreign directory: which, and why, in one line
-        raise ConfigError(f"{key}: expected a directory of demonstrations (deeprl.evaluate --record), got "
-                          f"{str(path)!r} ({error_line(err)})") from None
+def load_demonstrations(path: str | Path, env=None, key: str = "algo.demonstrations",
+                        load_unverified: bool = False) -> TensorDictBase:
+    """Read demonstrations written by :func:`save_demonstrations` through the one loader of data from
+    outside (:func:`deeprl.untrusted.load_tensors`), and check that they are ``env``'s (when given): its
+    observations' shape, its actions' shape and range. Anything else is one line for ``key``."""
+    if not isinstance(path, (str, Path)) or not str(path):
+        raise ConfigError(f"{key}: expected a directory of demonstrations (deeprl.evaluate --record), got {path!r}")
+    demonstrations = load_tensors(path, key, load_unverified)
     missing = [k for k in ("observation", "action", "episode") if k not in demonstrations.keys()]
-    if missing or demonstrations.batch_dims != 1:
+    if missing or demonstrations.batch_dims != 1 or not demonstrations.shape[0]:
         raise ConfigError(f"{key}: expected demonstrations with observation, action and episode per step, got "
-                          f"{str(path)!r} (keys {sorted(map(str, demonstrations.keys()))})")
+                          f"{str(path)!r} (keys {sorted(map(str, demonstrations.keys()))}, shape {tuple(demonstrations.shape)})")
+    if env is None:
+        return demonstrations
+    for name, spec in (("observation", env.observation_spec["observation"]), ("action", env.action_spec)):
+        want, got = tuple(spec.shape[env.batch_dims:]), tuple(demonstrations[name].shape[1:])
+        if want != got:
+            raise ConfigError(f"{key}: expected {name}s of shape {want} (this run's env), got {got} in {path}")
+    action = demonstrations["action"]
+    space = getattr(env.action_spec, "space", None)
+    n = getattr(space, "n", None)
+    if n is not None and not action.is_floating_point() and action.ndim == 1 and ((action < 0) | (action >= n)).any():
+        raise ConfigError(f"{key}: expected action indices in [0, {n}) (this run's env), got {int(action.min())}.."
+                          f"{int(action.max())} in {path}")
     return demonstrations

@@ -35,6 +35,7 @@ vector observations only.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 from deeprl.algos.ppo import PPO, PPOConfig
@@ -44,6 +45,8 @@ if TYPE_CHECKING:
     import torch
     from omegaconf import DictConfig
     from tensordict import TensorDictBase
+
+    from deeprl.config.files import Trust
 
 
 @dataclass
@@ -101,27 +104,32 @@ class GAIL(PPO):
                             "discriminator")
         self.discriminator = OneBatchDim(net, 1).to(next(self.actor.parameters()).device)
         self.discriminator_optimizer = torch.optim.Adam(self.discriminator.parameters(), lr=cfg.algo.discriminator_lr)
+        self.env = env
+        self.demonstrations: TensorDictBase | None = None  # read_inputs
         self.expert: TensorDictBase | None = None
         self.scalars: dict = {}
+
+    def read_inputs(self, trust: Trust) -> None:
+        """The demonstrations, checked against the env: those ``algo.demonstrations`` names, or on
+        resume the run's own copy."""
+        from deeprl.algos.experts import DEMONSTRATIONS, load_demonstrations
+
+        resume = self.cfg.get("resume")
+        path, key = (Path(resume) / DEMONSTRATIONS, "resume") if resume else (self.cfg.algo.demonstrations, "algo.demonstrations")
+        self.demonstrations = load_demonstrations(path, self.env, key=key, load_unverified=trust.unverified)
 
     def checkpoint_components(self) -> dict:
         return {**super().checkpoint_components(), "discriminator": self.discriminator,
                 "discriminator_optimizer": self.discriminator_optimizer}
 
     def prepare(self, run, env, state: dict) -> None:
-        """The demonstrations: copied into the run directory at the start, read back from it on resume."""
-        from deeprl.algos.experts import DEMONSTRATIONS, load_demonstrations, save_demonstrations
+        """The demonstrations (read by :meth:`read_inputs`): copied into the run directory at the start,
+        so that a resumed run reads them from there."""
+        from deeprl.algos.experts import DEMONSTRATIONS, save_demonstrations
 
-        if run.resuming:
-            demonstrations = load_demonstrations(run.dir / DEMONSTRATIONS, key="resume")
-        else:
-            demonstrations = load_demonstrations(self.cfg.algo.demonstrations)
-            save_demonstrations(demonstrations, run.dir / DEMONSTRATIONS)
-        expected = env.observation_spec["observation"].shape[env.batch_dims:]
-        if demonstrations["observation"].shape[1:] != expected:
-            raise ConfigError(f"algo.demonstrations: expected observations of shape {tuple(expected)} ({self.cfg.env.name}), "
-                              f"got {tuple(demonstrations['observation'].shape[1:])}")
-        self.expert = demonstrations.select("observation", "action").to(next(self.actor.parameters()).device)
+        if not run.resuming:
+            save_demonstrations(self.demonstrations, run.dir / DEMONSTRATIONS)
+        self.expert = self.demonstrations.select("observation", "action").to(next(self.actor.parameters()).device)
 
     def logits(self, observation: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         """f_psi(s, a) ``[...]``, D = sigmoid(f): the observation and the action side by side."""

@@ -43,6 +43,8 @@ if TYPE_CHECKING:
     from omegaconf import DictConfig
     from tensordict import TensorDictBase
 
+    from deeprl.config.files import Trust
+
 DATASET = "dataset"  # D, in the run directory
 
 
@@ -123,7 +125,6 @@ class BehaviourCloning(OwnLoopAlgorithm):
         from tensordict.nn import TensorDictModule
         from torchrl.modules import ProbabilisticActor
 
-        from deeprl.algos.experts import expert_policy
         from deeprl.config import resolve_device
         from deeprl.nets import build_network
         from deeprl.nets.actor_critic import categorical, greedy_policy
@@ -137,7 +138,18 @@ class BehaviourCloning(OwnLoopAlgorithm):
                                    in_keys=["logits"], distribution_class=categorical("auto", spec), spec=spec)
         self.clone = greedy_policy(actor, spec)
         self.optimizer = torch.optim.Adam(self.net.parameters(), lr=cfg.algo.lr)
-        self.expert = expert_policy(cfg, env, cfg.algo.expert)  # before the run directory: a bad one is one line
+        self.env = env
+        self.expert = None  # read_inputs: the expert (on the training env) and D0 when the config names it
+        self.given: TensorDictBase | None = None
+
+    def read_inputs(self, trust: Trust) -> None:
+        """The expert, and the demonstrations ``algo.demonstrations`` names, each checked against the env."""
+        from deeprl.algos.experts import expert_policy, load_demonstrations
+
+        algo = self.cfg.algo
+        self.expert = expert_policy(self.cfg, self.env, algo.expert, trust)
+        if algo.demonstrations is not None and not self.cfg.get("resume"):  # a resumed run has D in its dataset/
+            self.given = load_demonstrations(algo.demonstrations, self.env, load_unverified=trust.unverified)
 
     def checkpoint_components(self) -> dict:
         return {"policy_network": self.net, "optimizer": self.optimizer}
@@ -150,12 +162,12 @@ class BehaviourCloning(OwnLoopAlgorithm):
 
     def demonstrations(self, run, env, expert) -> TensorDictBase:
         """D0: the demonstrations given, or those recorded from the expert now (saved in the run directory)."""
-        from deeprl.algos.experts import DEMONSTRATIONS, load_demonstrations, record, save_demonstrations
+        from deeprl.algos.experts import DEMONSTRATIONS, record, save_demonstrations
         from deeprl.envs import env_kwargs, make_env
 
         cfg, algo = self.cfg, self.cfg.algo
-        if algo.demonstrations is not None:
-            return load_demonstrations(algo.demonstrations)
+        if self.given is not None:
+            return self.given
         recorder = make_env(cfg.env.name, algo.expert_episodes, env.device, seed=cfg.seed + 1, **env_kwargs(cfg.env))
         demonstrations = record(recorder, expert, int(cfg.env.max_episode_steps))
         save_demonstrations(demonstrations, run.dir / DEMONSTRATIONS)
@@ -190,7 +202,7 @@ class BehaviourCloning(OwnLoopAlgorithm):
         if run.resuming and (run.dir / DATASET).is_dir():
             from deeprl.algos.experts import load_demonstrations
 
-            dataset = load_demonstrations(run.dir / DATASET, key="resume")
+            dataset = load_demonstrations(run.dir / DATASET, env, key="resume", load_unverified=run.trust.unverified)
         else:
             dataset = self.demonstrations(run, env, expert).select("observation", "action", "episode")
             state["episodes"] += int(dataset["episode"].max()) + 1

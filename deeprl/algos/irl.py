@@ -41,6 +41,8 @@ if TYPE_CHECKING:
     import torch
     from omegaconf import DictConfig
 
+    from deeprl.config.files import Trust
+
 
 # ---- the math, in plain torch: the lesson ----------------------------------------------------------
 
@@ -119,13 +121,17 @@ class MaxEntIRL(TabularAlgorithm):
     def __init__(self, cfg: DictConfig, env, network=None):
         import torch
 
-        from deeprl.algos.experts import expert_policy
         from deeprl.tabular.runs import Tables, run_mdp
 
         super().__init__(cfg, env, network)
-        self.mdp = run_mdp(cfg)
-        self.expert = expert_policy(cfg, env, cfg.algo.expert)  # before the run directory: a bad one is one line
+        self.mdp, self.env = run_mdp(cfg), env
+        self.expert = None  # read_inputs
         self.tables = Tables(theta=torch.zeros(self.mdp.num_states, dtype=torch.float64))
+
+    def read_inputs(self, trust: Trust) -> None:
+        from deeprl.algos.experts import expert_policy
+
+        self.expert = expert_policy(self.cfg, self.env, self.cfg.algo.expert, trust)
 
     def checkpoint_components(self) -> dict:
         return {"tables": self.tables}
@@ -152,7 +158,7 @@ class MaxEntIRL(TabularAlgorithm):
 
         return start_value(self.mdp, policy, 1.0)
 
-    def demonstrations(self, run):
+    def demonstrations(self, run, env):
         """The noisy expert's episodes (recorded and saved in the run directory; a resumed run reads
         them back), and its policy [S, A]."""
         import torch
@@ -170,7 +176,8 @@ class MaxEntIRL(TabularAlgorithm):
         randomly = TensorDictModule(UniformRandom(uniform, generator), in_keys=["state"], out_keys=["action"])
         noisy = Mixture(randomly, self.expert, algo.expert_noise, generator)  # the random action with prob. noise
         if run.resuming and (run.dir / DEMONSTRATIONS).is_dir():
-            demonstrations = load_demonstrations(run.dir / DEMONSTRATIONS, key="resume")
+            demonstrations = load_demonstrations(run.dir / DEMONSTRATIONS, env, key="resume",
+                                                 load_unverified=run.trust.unverified)
         else:
             recorder = make_env(cfg.env.name, algo.expert_episodes, "cpu", seed=cfg.seed + 1, **env_kwargs(cfg.env))
             demonstrations = record(recorder, noisy, int(cfg.env.max_episode_steps))
@@ -186,7 +193,7 @@ class MaxEntIRL(TabularAlgorithm):
         cfg, algo, mdp = self.cfg, self.cfg.algo, self.mdp
         state = run.register_and_restore({"frames": 0, "iterations": 0}, tables=self.tables)  # resume: theta, the count
         run.open_logger(state["iterations"])
-        demonstrations, expert = self.demonstrations(run)
+        demonstrations, expert = self.demonstrations(run, env)
         state["frames"] = int(demonstrations.shape[0])
         states, actions = demonstrations["state"].long(), demonstrations["action"].long()
         f = demonstrated_visits(states, demonstrations["next", "state"].long(), demonstrations["episode"], mdp.terminal,

@@ -48,6 +48,8 @@ if TYPE_CHECKING:
     from omegaconf import DictConfig
     from tensordict import TensorDictBase
 
+    from deeprl.config.files import Trust
+
 POLICY_ALGORITHMS = ("behaviour_cloning", "dagger", "ppo", "a2c", "reinforce", "rlhf")  # their policies give logits
 
 
@@ -193,8 +195,6 @@ class RLHF(PPO):
         if cfg.algo.sft is None:
             raise ConfigError("algo.sft: expected a finished run's directory (the supervised policy: "
                               "python -m deeprl.train algo=behaviour_cloning ...), got null")
-        if not cfg.get("resume"):  # a resumed run has the supervised policy in its own checkpoints
-            sft_config(cfg)
 
     def __init__(self, cfg: DictConfig, env, network=None):
         import copy
@@ -209,27 +209,34 @@ class RLHF(PPO):
                             "reward model")
         self.reward_net = OneBatchDim(net, len(obs_shape)).to(device)
         self.reward_model = RewardModel(self.reward_net)
+        self.env = env
         self.fit: dict = {}
         self.running: torch.Tensor | None = None  # each copy's r_hat summed over its episode so far
 
     def checkpoint_components(self) -> dict:
         return {**super().checkpoint_components(), "sft_policy": self.sft, "reward_model": self.reward_net}
 
+    def read_inputs(self, trust: Trust) -> None:
+        """Step 1's policy into the actor and pi_sft (a resumed run has both in its own checkpoints)."""
+        if not self.cfg.get("resume"):
+            self.load_sft(self.env, trust)
+
     def prepare(self, run, env, state: dict) -> None:
-        """Step 1's policy into the actor and pi_sft; step 2: the reward model, fitted and scored."""
+        """Step 2: the reward model, fitted and scored."""
         if run.resuming:
             self.fit = state["reward_model"]
             return
-        self.load_sft(env)
         self.fit = state["reward_model"] = self.fit_reward_model(env)
         run.log({f"reward_model/{k}": v for k, v in self.fit.items()}, 0)
         print("reward model: " + ", ".join(f"{k} {v:.3f}" if isinstance(v, float) else f"{k} {v}"
                                            for k, v in self.fit.items()), flush=True)
 
-    def load_sft(self, env) -> None:
+    def load_sft(self, env, trust: Trust) -> None:
         from deeprl.algos.experts import run_policy
 
-        policy, sft_cfg = run_policy(self.cfg.algo.sft, env, key="algo.sft")
+        sft_config(self.cfg, trust)
+        policy, sft_cfg = run_policy(self.cfg.algo.sft, env, trust_run_code=trust.run_code,
+                                     load_unverified=trust.unverified, key="algo.sft")
         try:
             for target in (self.actor[0], self.sft):
                 network_of(target).load_state_dict(network_of(policy[0]).state_dict())
@@ -326,19 +333,22 @@ class RLHF(PPO):
         return {f"reward_model_{k}": v for k, v in self.fit.items()}
 
 
-def sft_config(cfg: DictConfig) -> DictConfig:
-    """The supervised run's config, checked before anything is written: a run of a policy with logits,
-    on this env and network."""
+def sft_config(cfg: DictConfig, trust: Trust) -> DictConfig:
+    """The supervised run's config, checked before anything is written: a run of a feed-forward
+    policy with logits, on this env and network."""
     from omegaconf import OmegaConf
 
     from deeprl.config.files import run_config
 
-    sft = run_config(cfg.algo.sft, key="algo.sft")
+    sft = run_config(cfg.algo.sft, trust_run_code=trust.run_code, key="algo.sft")
     if sft.algo.name not in POLICY_ALGORITHMS:
         raise ConfigError(f"algo.sft: expected a run of a policy with logits ({', '.join(POLICY_ALGORITHMS)}), "
                           f"got a run of algo={sft.algo.name}")
     if sft.env.name != cfg.env.name:
         raise ConfigError(f"algo.sft: expected a run on env={cfg.env.name}, got a run on env={sft.env.name}")
+    if sft.algo.get("recurrent", "none") != "none":
+        raise ConfigError(f"algo.sft: expected a run of a feed-forward policy, got a recurrent one (algo.recurrent="
+                          f"{sft.algo.recurrent}): rlhf pays the KL to pi_sft step by step, with no memory")
     ours, theirs = (OmegaConf.to_container(c.network, resolve=True) for c in (cfg, sft))
     if ours != theirs:
         raise ConfigError(f"network: expected the supervised run's network {theirs} (algo.sft), got {ours}")

@@ -24,6 +24,17 @@ class OneLineParser(argparse.ArgumentParser):
         sys.exit(2)
 
 
+class Once(argparse.Action):
+    """An option given at most once: a second ``--format`` is an error, not "the last one wins"."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        if getattr(namespace, f"_{self.dest}_given", False):
+            parser.error(f"argument {option_string}: expected once, got a second value ({values!r} after "
+                         f"{getattr(namespace, self.dest)!r})")
+        setattr(namespace, f"_{self.dest}_given", True)
+        setattr(namespace, self.dest, values)
+
+
 def add_run_directory_flags(parser: argparse.ArgumentParser) -> None:
     """The two flags of a command that loads someone's run directory (``deeprl.evaluate``, ``deeprl.export``)."""
     from deeprl.config.files import TRUST_FLAG, UNVERIFIED_FLAG
@@ -51,4 +62,4 @@ def integer(low: int, high: int | None = None):
     return parse
 
 
-__all__ = ["OneLineParser", "integer"]
+__all__ = ["Once", "OneLineParser", "integer"]

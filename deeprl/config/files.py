@@ -2,15 +2,15 @@
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 
-from deeprl.config.keys import ConfigError, error_line
+from deeprl.config.keys import ConfigError
 from deeprl.config.loggers import CSV_DIR, TB_DIR
+from deeprl.untrusted import TRUST_FLAG, UNVERIFIED_FLAG, check_no_interpolations, links_under, read_yaml
 
 CONFIG_DIR = Path(__file__).resolve().parent.parent.parent / "configs"
 CONFIG_FILE = "config.yaml"  # the resolved config in a run directory
@@ -101,26 +101,22 @@ def check_run_dir(run_dir: str | Path, resume: str | Path | None) -> None:
 
 
 def check_no_links(root: Path, key: str, others: tuple[str, ...] = ()) -> None:
-    """Refuse a symbolic link anywhere under ``root`` (a directory a deeprl command writes into and
-    prunes): ``tb/hparams`` linked elsewhere would have its target emptied, a linked ``compare/``
-    written into. ``root`` itself may be a link (a run directory on another disk); what it holds may
-    not, except in ``others``: its entries that another program writes and deeprl never writes into
-    (W&B's ``wandb/`` holds W&B's own links). Raises ConfigError for ``key`` naming the link."""
-    for parent, dirs, files in os.walk(root):  # links to directories are listed in dirs, never entered
-        if Path(parent) == Path(root):
-            dirs[:] = [d for d in dirs if d not in others]
-        for name in sorted(dirs + files):
-            path = Path(parent, name)
-            if path.is_symlink():
-                raise ConfigError(f"{key}: {path} is a symbolic link (to {os.readlink(path)}); deeprl writes and "
-                                  f"deletes only inside {root}, never through a link: remove it")
+    """Refuse a symbolic link, or a file with a second hard link, anywhere under ``root`` (a
+    directory a deeprl command writes into and prunes): ``tb/hparams`` linked elsewhere would have
+    its target emptied, a linked ``compare/`` written into, a hard-linked ``train.log`` appended to
+    under its other name. ``root`` itself may be a link (a run directory on another disk); what it
+    holds may not, except in ``others``: its entries that another program writes and deeprl never
+    writes into (W&B's ``wandb/`` holds W&B's own links). Raises ConfigError for ``key`` naming the link."""
+    linked = links_under(root, skip=others)
+    if linked:
+        raise ConfigError(f"{key}: {linked}; deeprl writes and deletes only inside {root}, never through a link: "
+                          "remove it")
 
 
 # A run directory may come from someone else: what its config.yaml names is code (a network's
 # ``_target_`` is imported and called, Gymnasium imports the module of an ``env.id`` like
 # ``pkg:Env-v0``), so a loaded config runs only what deeprl ships unless the user trusts it.
-TRUST_FLAG = "--trust-run-code"
-UNVERIFIED_FLAG = "--load-unverified"  # a checkpoint without file digests (deeprl.checkpoints) loads only with it
+# ``--load-unverified``: a checkpoint or demonstrations without file digests load only with it.
 
 
 @dataclass(frozen=True)
@@ -151,6 +147,7 @@ def check_run_code(cfg: DictConfig, run_dir: str | Path, key: str, networks_give
     outside :func:`shipped_networks`, an ``env.id`` naming a module. With ``networks_given`` (the
     caller passes its own network, as ``learn`` and ``evaluate_run`` take one), the records of
     Python-API networks are not built from the config and are let through."""
+    check_no_interpolations(cfg, Path(run_dir) / CONFIG_FILE, key)  # the config is then used as it is checked
     flat = flat_keys(OmegaConf.to_container(cfg, resolve=False))
     shipped = shipped_networks()
     for name, value in flat.items():
@@ -170,16 +167,15 @@ def check_run_code(cfg: DictConfig, run_dir: str | Path, key: str, networks_give
 def load_run_config(run_dir: str | Path, key: str = "resume", trust_run_code: bool = False,
                     networks_given: bool = False) -> DictConfig:
     """A run directory's resolved config; ``key`` names the argument in the error (resume, run_dir).
-    Unless ``trust_run_code``, a config that names code deeprl does not ship is refused
-    (:func:`check_run_code`)."""
+    It is read by :func:`deeprl.untrusted.read_yaml` (no aliases, no file beyond a config's size);
+    unless ``trust_run_code``, one holding an interpolation, or naming code deeprl does not ship, is
+    refused (:func:`check_run_code`)."""
     path = Path(run_dir) / CONFIG_FILE
     if not path.is_file():
         raise ConfigError(f"{key}: expected a run directory holding {CONFIG_FILE}, got {str(run_dir)!r}")
-    try:
-        cfg = OmegaConf.load(path)
-    except Exception as err:  # YAML's and OmegaConf's errors: a damaged or foreign file
-        raise ConfigError(f"{key}: {path} is not a run's config ({error_line(err)})") from None
-    if not isinstance(cfg, DictConfig) or not all(isinstance(cfg.get(group), DictConfig) for group in ("algo", "env")):
+    cfg = read_yaml(path, key)
+    if not isinstance(cfg, DictConfig) or not all(not OmegaConf.is_interpolation(cfg, group)
+                                                  and isinstance(cfg.get(group), DictConfig) for group in ("algo", "env")):
         got = f"keys {', '.join(map(str, list(cfg)[:4])) or 'none'}" if isinstance(cfg, DictConfig) else "a list"
         raise ConfigError(f"{key}: {path} is not a run's config (expected a mapping with algo and env, got {got})")
     if not trust_run_code:

@@ -17,7 +17,9 @@ import socket
 import subprocess
 import sys
 
-from torchrl.collectors import Collector
+import torch
+from tensordict import TensorDict
+from torchrl.collectors import Collector, RayWeightUpdater
 
 from deeprl.config import ConfigError
 from deeprl.config.devices import LOCAL_ONLY
@@ -84,6 +86,33 @@ def learner_batch(batch, device, sync: bool):
 INNER_COLLECTOR_KEYS = ("auto_register_policy_transforms", "compile_policy", "cudagraph_policy")
 
 
+class ObjectStoreWeights(RayWeightUpdater):
+    """TorchRL's Ray weight updater, bound to the collector it registers with: the learner's weights
+    go to the actors through Ray's object store (``ray.put``) and an actor call, on Ray's own channels.
+
+    Used when the run starts Ray on this machine. TorchRL's default for Ray (``RayWeightSyncScheme``)
+    opens a torch.distributed ``TCPStore`` in the learner for the actors to meet at, and torch binds
+    its server to every interface (no host argument; TorchRL builds it, so its ``master_listen_fd``
+    can't be given), without authentication. Ray's own servers keep to 127.0.0.1 here
+    (:func:`deeprl.config.devices.keep_local_ray_local`), so this way nothing listens beyond it. On
+    a cluster (``ray.address``) the default scheme stays: the nodes must reach the learner."""
+
+    def __init__(self):  # the collector calls the class with no arguments, then registers itself
+        pass
+
+    def register_collector(self, collector) -> None:
+        super().register_collector(collector)
+        RayWeightUpdater.__init__(self, collector.policy_weights, collector.remote_collectors,
+                                  collector.max_weight_update_interval)
+
+    def _maybe_map_weights(self, server_weights):
+        if isinstance(server_weights, torch.nn.Module):  # update_policy_weights_(policy): its weights, once in the store
+            import ray
+
+            return ray.put(TensorDict.from_module(server_weights).data)
+        return server_weights
+
+
 def ray_collector(cfg, worker_envs: list, policy, collector_keys: dict):
     """TorchRL's Ray collector: one actor per entry of ``worker_envs``, each reserving ``ray.num_cpus``
     CPUs and ``ray.num_gpus`` GPUs. ``collector_keys`` are the local collector's own arguments; those
@@ -98,6 +127,7 @@ def ray_collector(cfg, worker_envs: list, policy, collector_keys: dict):
             # Ray gives an actor OMP_NUM_THREADS = its CPUs, so the workers' torch threads fit their reservation
             "remote_configs": {"num_cpus": cfg.ray.num_cpus, "num_gpus": cfg.ray.num_gpus},
             "postproc": functools.partial(learner_batch, device=collector_keys["device"], sync=cfg.collector.sync),
+            **({"weight_updater": ObjectStoreWeights} if cfg.ray.address is None else {}),
         },
         **keys,
     )
@@ -105,4 +135,4 @@ def ray_collector(cfg, worker_envs: list, policy, collector_keys: dict):
     return collector
 
 
-__all__ = ["connect_ray", "learner_batch", "ray_collector"]
+__all__ = ["ObjectStoreWeights", "connect_ray", "learner_batch", "ray_collector"]
