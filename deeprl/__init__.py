@@ -9,8 +9,14 @@ the modules of those names shadow attributes, hence ``learn`` and ``evaluate_run
 """
 
 import logging
+import sys
 
-from deeprl.config import ConfigError
+if sys.argv[:1] == ["-m"]:  # ``python -m deeprl.<command>`` while Python finds the module: a signal from here is one line
+    from deeprl.signals import exit_quietly_while_starting
+
+    exit_quietly_while_starting()
+
+from deeprl.config import ConfigError  # noqa: E402
 
 # TorchRL's env libraries import PyOpenGL when MUJOCO_GL is set (deeprl sets it for MuJoCo's videos),
 # and PyOpenGL says at INFO level that its optional C accelerator is missing: under Hydra's logging

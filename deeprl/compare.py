@@ -71,10 +71,11 @@ class RunRecord:
         return int(self.config.get("seed", 0))
 
 
-def find_runs(dirs: list[Path]) -> list[RunRecord]:
+def find_runs(dirs: list[Path], skipped: list[str] | None = None) -> list[RunRecord]:
     """Every deeprl run directory at or below ``dirs`` (one holding ``config.yaml`` and ``train.log``).
     A run whose config or summary deeprl did not write as it stands (:func:`deeprl.untrusted.read_summary`)
-    is skipped, in one line naming the file and the key."""
+    is left out, and why (naming the file and the key) appended to ``skipped``."""
+    skipped = [] if skipped is None else skipped
     seen, runs = set(), []
     for root in dirs:
         for config_file in sorted(Path(root).rglob("config.yaml")):
@@ -85,7 +86,7 @@ def find_runs(dirs: list[Path]) -> list[RunRecord]:
             try:
                 runs.append(_read_run(run_dir))
             except ConfigError as err:
-                print(f"deeprl.compare: skipped {run_dir}: {str(err).removeprefix('directories: ')}", file=sys.stderr)
+                skipped.append(f"{run_dir}: {str(err).removeprefix('directories: ')}")
     return runs
 
 
@@ -180,16 +181,16 @@ def _logged_scalars(run_dir: Path) -> dict[str, list[tuple[int, float]]]:
     return {tag: [(e.step, e.value) for e in accumulator.Scalars(tag)] for tag in accumulator.Tags().get("scalars", [])}
 
 
-def read_curves(runs: list[RunRecord], tag: str) -> bool:
+def read_curves(runs: list[RunRecord], tag: str, skipped: list[str] | None = None) -> bool:
     """Each run's ``tag`` as (frames, value) pairs; one line if no run logged it. False (and a
     warning) when no run has scalars here at all (logger=none, wandb or mlflow): scores only. A run
-    whose scalars are not numbers is dropped from ``runs``, in one line."""
+    whose scalars are not numbers is dropped from ``runs``, and why appended to ``skipped``."""
     tags: set[str] = set()
     for run in list(runs):
         try:
             logged = _logged_scalars(run.path)
         except ConfigError as err:
-            print(f"deeprl.compare: skipped {run.path}: {str(err).removeprefix('directories: ')}", file=sys.stderr)
+            (skipped if skipped is not None else []).append(f"{run.path}: {str(err).removeprefix('directories: ')}")
             runs.remove(run)
             continue
         tags.update(logged)
@@ -577,10 +578,17 @@ def compare(dirs: list[Path], tag: str = "eval/episode_return", stat: str = "iqm
     missing = [str(d) for d in dirs if not Path(d).is_dir()]
     if missing:
         raise ConfigError(f"directories: expected run or sweep directories, got {', '.join(missing)} (not found)")
-    runs = find_runs(dirs)
-    curves = read_curves(runs, tag) if runs else False  # first: a run whose scalars are not numbers is skipped
+    skipped: list[str] = []
+    runs = find_runs(dirs, skipped)
+    curves = read_curves(runs, tag, skipped) if runs else False  # first: a run whose scalars are not numbers is skipped
+    below = ", ".join(map(str, dirs))
+    if not runs and skipped:  # one line: the first reason, and how many more
+        more = f" (and {len(skipped) - 1} more runs)" if len(skipped) > 1 else ""
+        raise ConfigError(f"directories: no run below {below} reads as deeprl wrote it: {skipped[0]}{more}")
     if not runs:
-        raise ConfigError(f"directories: no deeprl runs (config.yaml and train.log) below {', '.join(map(str, dirs))}")
+        raise ConfigError(f"directories: no deeprl runs (config.yaml and train.log) below {below}")
+    for why in skipped:
+        print(f"deeprl.compare: skipped {why}", file=sys.stderr)
     groups = group_runs(runs)
     envs = {r.config.get("env.name") for r in runs}
     if len(envs) > 1 and normalize is None:

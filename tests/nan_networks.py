@@ -174,3 +174,18 @@ class ListensAt(nn.Module):
                            "listening": listening_sockets()}, handle)
             self.written = True
         return self.layer(obs.float())
+
+
+class MakesMarker(nn.Module):
+    """A linear network that makes the directory ``marker`` as it is built: code a run directory's
+    config would run if deeprl built it."""
+
+    def __init__(self, obs_shape, num_outputs, marker: str = ""):
+        super().__init__()
+        import os
+
+        os.makedirs(marker, exist_ok=True)
+        self.layer = nn.Linear(obs_shape[0], num_outputs)
+
+    def forward(self, obs):
+        return self.layer(obs)

@@ -70,8 +70,8 @@ BAD = {
     "evaluate non-run": (["deeprl.evaluate", "{inputs}/plain"],
                          "deeprl: error: run_dir: expected a run directory holding config.yaml, got '{inputs}/plain'"),
     "compare garbage": (["deeprl.compare", "{inputs}/garbage"],
-                        "deeprl.compare: error: directories: {inputs}/garbage/config.yaml is not a run's config "
-                        "(ParserError: "),
+                        "deeprl.compare: error: directories: no run below {inputs}/garbage reads as deeprl wrote it: "
+                        "{inputs}/garbage: {inputs}/garbage/config.yaml is not a run's config (ParserError: "),
     "compare --stat median": (["deeprl.compare", "{inputs}/plain", "--stat", "median"],
                               "deeprl.compare: error: --stat: invalid choice: 'median' (choose from 'iqm', 'mean')"),
     "compare non-run": (["deeprl.compare", "{inputs}/plain"],
@@ -106,8 +106,9 @@ def test_a_bad_summary_is_one_line(tmp_path, inputs):
     sweep = _summary_run(inputs, "{not json")
     proc = run_cli("deeprl.compare", str(sweep), cwd=tmp_path)
     assert proc.returncode == 2
-    assert proc.stderr.startswith(f"deeprl.compare: error: directories: {sweep / 'run' / 'summary.json'} is not a "
-                                  "run's summary (JSONDecodeError: ") and proc.stderr.count("\n") == 1
+    assert proc.stderr.startswith(f"deeprl.compare: error: directories: no run below {sweep} reads as deeprl wrote it: "
+                                  f"{sweep / 'run'}: {sweep / 'run' / 'summary.json'} is not valid JSON (JSONDecodeError: ")
+    assert proc.stderr.count("\n") == 1
     assert not (sweep / "compare").exists()
 
 

@@ -3,6 +3,7 @@ returns, failed and running runs shown as such, the one-line refusals, and a rea
 
 import fcntl
 import json
+import shutil
 import subprocess
 import sys
 
@@ -273,3 +274,55 @@ def test_a_symlinked_compare_directory_is_refused_and_nothing_is_written_through
                            "deeprl.compare writes only into a directory of its own, never through a link: remove it "
                            "or give --out\n")
     assert list(elsewhere.iterdir()) == []
+
+
+BAD_SUMMARIES = {  # what a summary.json from elsewhere may hold, and the line that skips its run
+    "a string": ({"eval_return_mean": "abc"}, "eval_return_mean: expected a finite number within ±1e+150, or null, "
+                                              'got "abc"'),
+    "null, not crashed": ({"eval_return_mean": None}, "eval_return_mean: expected a number for a run that neither "
+                                                      "crashed nor diverged, got null"),
+    "missing": ({"eval_return_mean": ...}, "eval_return_mean: expected a finite number within ±1e+150, or null, got "
+                                           "nothing (the key is missing)"),
+    "huge": ({"eval_return_mean": 1.7e308}, "eval_return_mean: expected a finite number within ±1e+150, or null, got "
+                                            "1.7e+308"),
+    "no wall-clock": ({"wall_seconds": ...}, "wall_seconds: expected a number >= 0, got nothing (the key is missing)"),
+    "crashed as a string": ({"crashed": "no"}, 'crashed: expected true or false, got "no"'),
+}
+
+
+@pytest.mark.parametrize("case", BAD_SUMMARIES)
+def test_a_run_whose_summary_is_not_what_deeprl_writes_is_skipped_in_one_line(sweep, tmp_path, case):
+    change, why = BAD_SUMMARIES[case]
+    bad = sweep / "ppo-s0" / "summary.json"
+    summary = {**json.loads(bad.read_text()), **change}
+    bad.write_text(json.dumps({k: v for k, v in summary.items() if v is not ...}))
+    proc = _compare_cli(sweep, "--out", tmp_path / "out")
+    assert proc.returncode == 0, proc.stderr
+    assert f"deeprl.compare: skipped {sweep / 'ppo-s0'}: {bad}: {why}\n" in proc.stderr
+    result = json.loads((tmp_path / "out" / "scores.json").read_text())
+    assert next(row for row in result["groups"] if row["group"] == "ppo")["runs"] == len(FINALS["ppo"]) - 1
+
+
+def test_nan_infinity_a_list_seed_and_a_bad_csv_row_skip_their_runs(sweep, tmp_path):
+    (sweep / "ppo-s0" / "summary.json").write_text('{"eval_return_mean": NaN, "wall_seconds": 1.0}')
+    (sweep / "ppo-s1" / "summary.json").write_text('{"eval_return_mean": 1e400, "wall_seconds": 1.0}')
+    config = OmegaConf.load(sweep / "ppo-s2" / "config.yaml")
+    config.seed = [1, 2]
+    OmegaConf.save(config, sweep / "ppo-s2" / "config.yaml")
+    csv_run = sweep / "ppo-s3"
+    shutil.rmtree(csv_run / "tb")
+    (csv_run / "csv" / "scalars" / "eval").mkdir(parents=True)
+    (csv_run / "csv" / "scalars" / "eval" / "episode_return.csv").write_text("1000,20.0\nabc,def\n")
+    proc = _compare_cli(sweep, "--out", tmp_path / "out")
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stderr.splitlines()
+    for expected in (f"skipped {sweep / 'ppo-s0'}: {sweep / 'ppo-s0' / 'summary.json'} is not valid JSON (ValueError: "
+                     "NaN is not a number JSON has",
+                     f"skipped {sweep / 'ppo-s1'}: {sweep / 'ppo-s1' / 'summary.json'} is not valid JSON (ValueError: "
+                     "1e400 is not a finite number",
+                     f"skipped {sweep / 'ppo-s2'}: {sweep / 'ppo-s2' / 'config.yaml'}: seed: expected an integer, got [1,2]",
+                     f"skipped {csv_run}: {csv_run / 'csv/scalars/eval/episode_return.csv'}: row 2: expected step,value "
+                     "(two numbers), got 'abc,def'"):
+        assert any(line.startswith(f"deeprl.compare: {expected}") for line in lines), (expected, lines)
+    result = json.loads((tmp_path / "out" / "scores.json").read_text())
+    assert next(row for row in result["groups"] if row["group"] == "ppo")["runs"] == len(FINALS["ppo"]) - 4

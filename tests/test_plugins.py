@@ -83,3 +83,18 @@ def test_without_the_package_the_algorithm_is_unknown_and_a_broken_entry_point_i
     assert list(tmp_path.iterdir()) == [site]  # nothing written
     proc = _outside(site, tmp_path, "deeprl.train", "algo=myq", "--cfg", "job")  # the others still answer
     assert proc.returncode == 2 and proc.stderr.startswith("deeprl: error: algo: unknown algo 'myq'; allowed: a2c, active_adp, adp")
+
+
+def test_an_entry_point_whose_import_exits_stops_only_the_commands_that_name_it(tmp_path):
+    site = tmp_path / "site"
+    dist = site / "exits-0.1.dist-info"
+    dist.mkdir(parents=True)
+    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: exits\nVersion: 0.1\n")
+    (dist / "entry_points.txt").write_text("[deeprl.algorithms]\nexits_q = exits_on_import:ExitsQ\n")
+    (site / "exits_on_import.py").write_text("raise SystemExit(7)\n")
+    proc = _outside(site, tmp_path, "deeprl.train", "algo=dqn", "--cfg", "job")  # every command loads the entry points
+    assert proc.returncode == 0 and "algo:" in proc.stdout, proc.stderr
+    proc = _outside(site, tmp_path, "deeprl.train", "algo=exits_q")
+    assert proc.returncode == 2
+    assert proc.stderr == ("deeprl: error: algo: the deeprl.algorithms entry point exits_q = 'exits_on_import:ExitsQ' "
+                           "does not load (SystemExit: 7)\n")

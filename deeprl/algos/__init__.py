@@ -75,7 +75,8 @@ def installed() -> tuple[dict[str, type[Algorithm]], dict[str, str]]:
         where = f"the {ENTRY_POINTS} entry point {entry.name} = {entry.value!r}"
         try:
             cls = entry.load()
-        except Exception as err:  # the package's own import fails: say which and why, in one line
+        except (Exception, SystemExit) as err:  # the package's import fails, or exits: say which and why, in one
+            # line (a SystemExit would stop every command, algo=dqn included); a signal still stops the command
             broken[entry.name] = f"{where} does not load ({error_line(err)})"
             continue
         gaps = contract_gaps(cls)

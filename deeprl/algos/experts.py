@@ -35,6 +35,20 @@ if TYPE_CHECKING:
 DEMONSTRATIONS = "demonstrations"  # the directory --record writes in a run directory
 
 
+def absolute_path(cfg: DictConfig, key: str) -> str:
+    """The path ``cfg``'s ``key`` (``algo.expert``) names, made absolute in ``cfg`` too: the run's
+    config.yaml then names it from any working directory (a resume, an evaluation from elsewhere)."""
+    from omegaconf import OmegaConf, open_dict
+
+    given = OmegaConf.select(cfg, key)
+    if not isinstance(given, str) or not given:
+        return given  # the loader's own line names what is wrong with it
+    path = str(Path(given).absolute())
+    with open_dict(cfg):
+        OmegaConf.update(cfg, key, path)
+    return path
+
+
 def run_policy(run_dir: str | Path, env, network=None, trust_run_code: bool = False, load_unverified: bool = False,
                key: str = "run_dir"):
     """``(greedy policy, run config)`` of the finished run ``run_dir``, built on ``env`` (the run's env,
@@ -49,18 +63,18 @@ def run_policy(run_dir: str | Path, env, network=None, trust_run_code: bool = Fa
     from deeprl.envs import env_checkpoint_components
 
     cfg = run_config(run_dir, network, trust_run_code, key)
-    path = newest_verified(Path(run_dir) / CHECKPOINT_DIR, key, load_unverified=load_unverified)
     agent = algorithm(cfg.algo.name, catalogue())(cfg, env, network)
     # the env's own state too: a normalising env's observation statistics
     policy, components = agent.eval_policy(), {**agent.eval_components(), **env_checkpoint_components(env)}
+    path = newest_verified(Path(run_dir) / CHECKPOINT_DIR, key, load_unverified=load_unverified, required=set(components))
     load_verified(Checkpoint(**components), path, key, components=set(components), map_location=env.device)
     return policy, cfg
 
 
 def expert_policy(cfg: DictConfig, env, expert: str, trust: Trust = Trust()):
     """The expert ``algo.expert`` names, on ``env``: ``optimal`` (value iteration's policy, on a course
-    MDP) or a finished run's directory (trained on the same env), loaded as ``trust`` lets a run
-    directory load."""
+    MDP) or a finished run's directory (trained on the same env; kept absolute in ``cfg``), loaded as
+    ``trust`` lets a run directory load."""
     from deeprl.config.envs import env_family
 
     if expert == "optimal":
@@ -71,6 +85,7 @@ def expert_policy(cfg: DictConfig, env, expert: str, trust: Trust = Trust()):
         from deeprl.tabular.runs import run_mdp, table_policy
 
         return table_policy(value_iteration(run_mdp(cfg), cfg.algo.gamma)[1])
+    expert = absolute_path(cfg, "algo.expert")
     expert_cfg = run_config(expert, trust_run_code=trust.run_code, key="algo.expert")  # checked before it is built
     if expert_cfg.env.name != cfg.env.name:
         raise ConfigError(f"algo.expert: expected a run on env={cfg.env.name}, got a run on env={expert_cfg.env.name} "

@@ -112,10 +112,11 @@ class GAIL(PPO):
     def read_inputs(self, trust: Trust) -> None:
         """The demonstrations, checked against the env: those ``algo.demonstrations`` names, or on
         resume the run's own copy."""
-        from deeprl.algos.experts import DEMONSTRATIONS, load_demonstrations
+        from deeprl.algos.experts import DEMONSTRATIONS, absolute_path, load_demonstrations
 
         resume = self.cfg.get("resume")
-        path, key = (Path(resume) / DEMONSTRATIONS, "resume") if resume else (self.cfg.algo.demonstrations, "algo.demonstrations")
+        path, key = (Path(resume) / DEMONSTRATIONS, "resume") if resume else \
+            (absolute_path(self.cfg, "algo.demonstrations"), "algo.demonstrations")
         self.demonstrations = load_demonstrations(path, self.env, key=key, load_unverified=trust.unverified)
 
     def checkpoint_components(self) -> dict:

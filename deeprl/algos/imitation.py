@@ -144,12 +144,13 @@ class BehaviourCloning(OwnLoopAlgorithm):
 
     def read_inputs(self, trust: Trust) -> None:
         """The expert, and the demonstrations ``algo.demonstrations`` names, each checked against the env."""
-        from deeprl.algos.experts import expert_policy, load_demonstrations
+        from deeprl.algos.experts import absolute_path, expert_policy, load_demonstrations
 
         algo = self.cfg.algo
         self.expert = expert_policy(self.cfg, self.env, algo.expert, trust)
         if algo.demonstrations is not None and not self.cfg.get("resume"):  # a resumed run has D in its dataset/
-            self.given = load_demonstrations(algo.demonstrations, self.env, load_unverified=trust.unverified)
+            self.given = load_demonstrations(absolute_path(self.cfg, "algo.demonstrations"), self.env,
+                                             load_unverified=trust.unverified)
 
     def checkpoint_components(self) -> dict:
         return {"policy_network": self.net, "optimizer": self.optimizer}

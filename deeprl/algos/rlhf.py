@@ -232,8 +232,9 @@ class RLHF(PPO):
                                            for k, v in self.fit.items()), flush=True)
 
     def load_sft(self, env, trust: Trust) -> None:
-        from deeprl.algos.experts import run_policy
+        from deeprl.algos.experts import absolute_path, run_policy
 
+        absolute_path(self.cfg, "algo.sft")
         sft_config(self.cfg, trust)
         policy, sft_cfg = run_policy(self.cfg.algo.sft, env, trust_run_code=trust.run_code,
                                      load_unverified=trust.unverified, key="algo.sft")
