@@ -49,7 +49,7 @@ from deeprl.config import ConfigError, flat_keys, load_run_config
 from deeprl.config.arguments import OneLineParser
 from deeprl.config.files import SUMMARY_FILE, check_no_links, run_dir_holder
 from deeprl.config.loggers import CSV_DIR, TB_DIR
-from deeprl.untrusted import read_summary
+from deeprl.untrusted import read_scalars, read_summary
 
 IGNORED_KEYS = ("seed", "resume", "progress", "threads", "checkpoint.", "eval.video", "hydra.", "logger.")
 REPS = 2000  # bootstrap replications: the intervals' second digit is stable at this count for 3-20 seeds
@@ -149,28 +149,13 @@ def _show(value: Any) -> str:
     return "[" + ",".join(map(str, value)) + "]" if isinstance(value, tuple) else str(value)
 
 
-def _csv_scalars(path: Path) -> list[tuple[int, float]]:
-    """``(step, value)`` rows of a CSV logger's scalar file; a row that is not two numbers is a
-    ConfigError naming the file and the row."""
-    rows = []
-    for number, row in enumerate(path.read_text().splitlines(), 1):
-        if not row:
-            continue
-        try:
-            step, value = row.split(",")
-            rows.append((int(float(step)), float(value)))
-        except ValueError:
-            raise ConfigError(f"directories: {path}: row {number}: expected step,value (two numbers), "
-                              f"got {row[:60]!r}") from None
-    return rows
-
-
 def _logged_scalars(run_dir: Path) -> dict[str, list[tuple[int, float]]]:
     """A run's scalars by tag: from its TensorBoard events (``tb/``) or its CSV files
     (``csv/scalars/<tag>.csv``, logger=csv). W&B and MLflow keep theirs outside the run directory."""
     scalars_dir = run_dir / CSV_DIR / "scalars"
     if scalars_dir.is_dir():
-        return {str(path.relative_to(scalars_dir).with_suffix("")): _csv_scalars(path)
+        return {str(path.relative_to(scalars_dir).with_suffix("")): [(step, value) for step, value, _ in
+                                                                     read_scalars(path, "directories")]
                 for path in sorted(scalars_dir.rglob("*.csv"))}
     if not (run_dir / TB_DIR).is_dir():
         return {}

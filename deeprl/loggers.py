@@ -20,9 +20,10 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 from torchrl.record.loggers import CSVLogger, Logger, TensorboardLogger
 
-from deeprl.config import flat_keys
+from deeprl.config import ConfigError, flat_keys
 from deeprl.config.files import LOGGER_ID_FILE, WANDB_DIR, check_no_links
 from deeprl.config.loggers import CSV_DIR, TB_DIR
+from deeprl.untrusted import read_json, read_scalars
 
 HPARAMS_DIR = "hparams"  # under tb/: TensorBoard's HParams dashboard reads the run's keys and metrics there
 
@@ -46,7 +47,7 @@ def purge_csv_rows(scalars_dir: Path, purge_from: int) -> None:
     """Drop the rows at or past frame ``purge_from`` from every ``<tag>.csv`` (TorchRL's CSVLogger
     appends and has no purge step): what TensorBoard's ``purge_step`` does for a resumed run."""
     for path in scalars_dir.rglob("*.csv"):
-        rows = [row for row in path.read_text().splitlines() if row and int(float(row.split(",")[0])) < purge_from]
+        rows = [row for step, _, row in read_scalars(path, "resume") if step < purge_from]
         tmp = path.with_name(f".{path.name}.tmp")
         tmp.write_text("".join(f"{row}\n" for row in rows))
         os.replace(tmp, path)
@@ -55,7 +56,9 @@ def purge_csv_rows(scalars_dir: Path, purge_from: int) -> None:
 def saved_logger_id(run_dir: Path, backend: str) -> str | None:
     """The id of the run's W&B or MLflow run from ``logger.json`` (None before its first session)."""
     path = run_dir / LOGGER_ID_FILE
-    saved = json.loads(path.read_text()) if path.is_file() else {}
+    saved = read_json(path, "resume") if path.exists() else {}
+    if not isinstance(saved, dict) or not isinstance(saved.get("id", ""), str):
+        raise ConfigError(f"resume: {path} is not a logger's id (expected {{\"backend\": ..., \"id\": \"...\"}})")
     return saved.get("id") if saved.get("backend") == backend else None
 
 

@@ -252,6 +252,21 @@ def read_json(path: Path, key: str, limit: int = MAX_JSON_BYTES) -> Any:
         raise ConfigError(f"{key}: {path} is not valid JSON ({error_line(err)})") from None
 
 
+def read_scalars(path: Path, key: str) -> list[tuple[int, float, str]]:
+    """The rows of a CSV logger's scalar file (``step,value``) as ``(step, value, the row as written)``;
+    a row that is not two numbers is a ConfigError naming the file and the row."""
+    rows = []
+    for number, row in enumerate(_text(path, key, MAX_JSON_BYTES).splitlines(), 1):
+        if not row:
+            continue
+        try:
+            step, value = row.split(",")
+            rows.append((int(float(step)), float(value), row))
+        except ValueError:
+            raise ConfigError(f"{key}: {path}: row {number}: expected step,value (two numbers), got {row[:60]!r}") from None
+    return rows
+
+
 # ---- summaries -----------------------------------------------------------------------------------
 # Beyond this a score is no return an env gave: and the statistics compare takes (the squares of
 # differences, summed over thousands of runs) stay finite.
@@ -400,4 +415,4 @@ def checkpoint_failure(path: Path, digests_component: str, load_unverified: bool
 
 __all__ = ["DATA_DIGESTS", "DIGEST_FILE", "NO_DIGESTS", "checkpoint_failure", "check_no_interpolations", "code_failure",
            "data_failure", "digest_failure", "file_digests", "inside", "interpolations", "link_failure", "links_under",
-           "load_tensors", "pickle_imports", "read_json", "read_summary", "read_yaml", "sha256", "write_digests"]
+           "load_tensors", "pickle_imports", "read_json", "read_scalars", "read_summary", "read_yaml", "sha256", "write_digests"]

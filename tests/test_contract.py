@@ -264,6 +264,9 @@ def _imports(path) -> set[str]:
 TOOLS = ("deeprl.compare", "deeprl.bench", "deeprl.tune")
 LAYERS = {  # each layer, and what it must not import: nothing above it
     "deeprl/config": ("deeprl.algos", "deeprl.loops", "deeprl.run", "deeprl.train", "deeprl.evaluate", *TOOLS),
+    # the one door for bytes from outside: below the config layer's readers, above nothing but its keys
+    "deeprl/untrusted.py": ("deeprl.algos", "deeprl.loops", "deeprl.run", "deeprl.session", "deeprl.evaluation",
+                            "deeprl.checkpoints", "deeprl.envs", "deeprl.nets", "deeprl.train", "deeprl.evaluate", *TOOLS),
     "deeprl/loops": ("deeprl.algos", "deeprl.train", *TOOLS),
     "deeprl/run.py": ("deeprl.algos", "deeprl.loops", "deeprl.session", "deeprl.evaluation", "deeprl.train", *TOOLS),
     "deeprl/session.py": ("deeprl.algos", "deeprl.loops", "deeprl.train", *TOOLS),

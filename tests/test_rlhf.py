@@ -9,6 +9,7 @@ import pytest
 import torch
 from conftest import read_summary, run_cli, scalars
 from omegaconf import OmegaConf
+from payloads import redirect
 from tensordict import TensorDict
 
 from deeprl.algos.rlhf import RewardModel, bradley_terry_loss, correlation, fit_reward_model, preferences, segments
@@ -238,3 +239,19 @@ def test_rlhf_lifts_a_weak_clone_to_solve_cartpole_on_the_true_reward(tmp_path):
     assert clone["eval_return_mean"] < 300
     assert rlhf["eval_return_mean"] >= 475
     assert rlhf["reward_model_test_accuracy"] > 0.9
+
+
+def test_a_supervised_run_whose_manifest_points_outside_its_checkpoint_runs_no_code(tmp_path, sft):
+    """algo.sft= loads through the trust rule (tests/test_untrusted.py): a component redirected outside
+    ``components/``, to a pickle that would make a marker, is damage."""
+    planted = tmp_path / "sft"
+    shutil.copytree(sft, planted, ignore=shutil.ignore_patterns("run.lock"))
+    marker = tmp_path / "ran"
+    for checkpoint in (planted / "checkpoints").glob("checkpoint-*"):
+        redirect(checkpoint, "policy_network", marker)
+    proc = run_cli("deeprl.train", "algo=rlhf", "env=cartpole", f"algo.sft={planted}", *RLHF_TINY, *SMALL_NET,
+                   f"hydra.run.dir={tmp_path / 'rlhf'}")
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1, proc.stderr
+    assert proc.stderr.startswith(f"deeprl: error: algo.sft: no checkpoint under {planted / 'checkpoints'} verifies")
+    assert "the manifest puts component 'policy_network' at 'evil/" in proc.stderr
+    assert not marker.exists() and not (tmp_path / "rlhf").exists()

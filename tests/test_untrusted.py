@@ -14,6 +14,7 @@ import shutil
 import pytest
 from conftest import REPO, copy_run, run_cli
 from omegaconf import OmegaConf
+from payloads import Payload, plant_pickled_leaf, read_manifest, redirect, write_manifest
 
 import deeprl
 from deeprl.checkpoints import DIGESTS, FileDigests
@@ -28,16 +29,6 @@ def run_dir(checkpointed_dqn, tmp_path):
     return copy_run(checkpointed_dqn, tmp_path)
 
 
-class Payload:
-    """Unpickled, it makes ``marker`` (``os.mkdir``): what a malicious pickle would run."""
-
-    def __init__(self, marker):
-        self.marker = str(marker)
-
-    def __reduce__(self):
-        return os.mkdir, (self.marker,)
-
-
 def redigest(checkpoint):
     """Record every file of ``checkpoint`` anew, as whoever planted a file would: the digests then
     verify, and only deeprl's rule about what may load stands between the file and the loader."""
@@ -45,26 +36,6 @@ def redigest(checkpoint):
     digests = next(components.glob(f"*-{DIGESTS}"))
     shutil.rmtree(digests)
     FileDigests().save(None, digests, args=(), kwargs={})
-
-
-def plant_pickled_leaf(directory, marker):
-    """Give the tensordict saved in ``directory`` a non-tensor leaf, ``planted``, whose
-    ``other.pickle`` makes ``marker`` when tensordict unpickles it (as its loader does by default)."""
-    meta = json.loads((directory / "meta.json").read_text())
-    meta["planted"] = {"type": "NonTensorData"}
-    (directory / "meta.json").write_text(json.dumps(meta))
-    (directory / "planted").mkdir()
-    (directory / "planted" / "meta.json").write_text(json.dumps(
-        {"_type": "<class 'tensordict.tensorclass.NonTensorData'>", "_metadata": None, "_is_non_tensor": True}))
-    (directory / "planted" / "other.pickle").write_bytes(pickle.dumps({"data": Payload(marker)}))
-
-
-def _manifest(checkpoint):
-    return json.loads((checkpoint / "manifest.json").read_text())
-
-
-def _set_manifest(checkpoint, manifest):
-    (checkpoint / "manifest.json").write_text(json.dumps(manifest))
 
 
 def _set_network(run_dir, network):
@@ -119,9 +90,9 @@ def test_a_pickled_non_tensor_leaf_in_a_component_is_refused(run_dir, tmp_path):
     (state / "planted" / "meta.json").write_text(json.dumps(
         {"_type": "<class 'tensordict.tensorclass.NonTensorData'>", "_metadata": None, "_is_non_tensor": True}))
     (state / "planted" / "other.pickle").write_bytes(pickle.dumps({"data": Payload(marker)}))
-    manifest = _manifest(run_dir / "checkpoints" / NEWEST)  # listed too: only the pickle rule is left to refuse it
+    manifest = read_manifest(run_dir / "checkpoints" / NEWEST)  # listed too: only the pickle rule is left to refuse it
     manifest["components"]["q_network"]["files"] += ["state/planted/meta.json", "state/planted/other.pickle"]
-    _set_manifest(run_dir / "checkpoints" / NEWEST, manifest)
+    write_manifest(run_dir / "checkpoints" / NEWEST, manifest)
     redigest(run_dir / "checkpoints" / NEWEST)
     proc = run_cli("deeprl.evaluate", str(run_dir), "--episodes", "2")
     assert proc.returncode == 0, proc.stderr
@@ -159,22 +130,6 @@ def test_hydra_s_experimental_rerun_which_unpickles_its_file_is_refused(tmp_path
 
 
 # ---- 1. a manifest's paths, and what it lists --------------------------------------------------------
-def _redirect(checkpoint, component, marker):
-    """Point ``component``'s manifest path at ``evil/<its directory>``, a copy holding a pickled leaf
-    that makes ``marker``; the digests (of ``components/``) are left as written."""
-    manifest = _manifest(checkpoint)
-    record = manifest["components"][component]
-    evil = checkpoint / "evil" / record["path"].split("/")[-1]
-    shutil.copytree(checkpoint / record["path"], evil)
-    if component == "replay_buffer":
-        (evil / "prefetch.pkl").write_bytes(pickle.dumps({"version": 1, "capacity": 0, "queue": Payload(marker)}))
-    else:
-        plant_pickled_leaf(evil / "state", marker)
-    record["path"] = f"evil/{evil.name}"
-    _set_manifest(checkpoint, manifest)
-    return record["path"]
-
-
 BC_TINY = ["algo.expert_episodes=2", "algo.updates=2", "algo.batch_size=8", "eval.episodes=2", "logger=none",
            "eval.video=false"]
 LOADERS = {  # each command that loads a run's newest checkpoint: the argument its lines name, its arguments
@@ -190,7 +145,7 @@ LOADERS = {  # each command that loads a run's newest checkpoint: the argument i
 @pytest.mark.parametrize("command", LOADERS)
 def test_a_component_the_manifest_puts_outside_components_is_damage(run_dir, tmp_path, command):
     marker = tmp_path / "ran"
-    where = _redirect(run_dir / "checkpoints" / NEWEST, "q_network", marker)
+    where = redirect(run_dir / "checkpoints" / NEWEST, "q_network", marker)
     proc = run_cli(*LOADERS[command][1](run_dir, tmp_path))
     assert proc.returncode == 0, proc.stderr
     assert (f"deeprl: skipped {NEWEST}: the manifest puts component 'q_network' at '{where}', outside "
@@ -200,7 +155,7 @@ def test_a_component_the_manifest_puts_outside_components_is_damage(run_dir, tmp
 
 def test_a_replay_buffer_the_manifest_puts_elsewhere_is_damage_on_resume(run_dir, tmp_path):
     marker = tmp_path / "ran"
-    where = _redirect(run_dir / "checkpoints" / NEWEST, "replay_buffer", marker)
+    where = redirect(run_dir / "checkpoints" / NEWEST, "replay_buffer", marker)
     proc = run_cli(*LOADERS["resume"][1](run_dir, tmp_path))
     assert proc.returncode == 0, proc.stderr
     assert (f"deeprl: skipped {NEWEST}: the manifest puts component 'replay_buffer' at '{where}', outside "
@@ -211,9 +166,9 @@ def test_a_replay_buffer_the_manifest_puts_elsewhere_is_damage_on_resume(run_dir
 
 def test_a_component_taken_out_of_the_manifest_is_damage_not_a_traceback(run_dir, tmp_path):
     checkpoint = run_dir / "checkpoints" / NEWEST
-    manifest = _manifest(checkpoint)
+    manifest = read_manifest(checkpoint)
     record = manifest["components"].pop("q_network")
-    _set_manifest(checkpoint, manifest)
+    write_manifest(checkpoint, manifest)
     proc = run_cli(*LOADERS["evaluate"][1](run_dir, tmp_path))
     assert proc.returncode == 0, proc.stderr
     first = record["files"][0]
@@ -381,9 +336,9 @@ def test_export_never_writes_through_a_link_or_over_a_file(run_dir, tmp_path):
 # ---- 6. the smaller ones -----------------------------------------------------------------------------
 def test_a_refused_resume_writes_nothing(run_dir):
     for checkpoint in (run_dir / "checkpoints").glob("checkpoint-*"):
-        manifest = _manifest(checkpoint)
+        manifest = read_manifest(checkpoint)
         shutil.rmtree(checkpoint / manifest["components"].pop(DIGESTS)["path"])
-        _set_manifest(checkpoint, manifest)
+        write_manifest(checkpoint, manifest)
     before = {p.relative_to(run_dir): p.read_bytes() for p in run_dir.rglob("*") if p.is_file()}
     proc = run_cli("deeprl.train", f"resume={run_dir}", "total_frames=4096")
     assert proc.returncode == 2 and "verifies" in proc.stderr and proc.stderr.count("\n") == 1, proc.stderr
