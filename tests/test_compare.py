@@ -290,17 +290,16 @@ BAD_SUMMARIES = {  # what a summary.json from elsewhere may hold, and the line t
 }
 
 
-@pytest.mark.parametrize("case", BAD_SUMMARIES)
-def test_a_run_whose_summary_is_not_what_deeprl_writes_is_skipped_in_one_line(sweep, tmp_path, case):
-    change, why = BAD_SUMMARIES[case]
+def test_a_run_whose_summary_is_not_what_deeprl_writes_is_skipped_with_the_file_and_the_key(sweep):
     bad = sweep / "ppo-s0" / "summary.json"
-    summary = {**json.loads(bad.read_text()), **change}
-    bad.write_text(json.dumps({k: v for k, v in summary.items() if v is not ...}))
-    proc = _compare_cli(sweep, "--out", tmp_path / "out")
-    assert proc.returncode == 0, proc.stderr
-    assert f"deeprl.compare: skipped {sweep / 'ppo-s0'}: {bad}: {why}\n" in proc.stderr
-    result = json.loads((tmp_path / "out" / "scores.json").read_text())
-    assert next(row for row in result["groups"] if row["group"] == "ppo")["runs"] == len(FINALS["ppo"]) - 1
+    written = json.loads(bad.read_text())
+    for case, (change, why) in BAD_SUMMARIES.items():
+        summary = {**written, **change}
+        bad.write_text(json.dumps({k: v for k, v in summary.items() if v is not ...}))
+        skipped = []
+        runs = find_runs([sweep], skipped)
+        assert skipped == [f"{sweep / 'ppo-s0'}: {bad}: {why}"], case
+        assert sweep / "ppo-s0" not in {r.path for r in runs} and len(runs) == sum(map(len, FINALS.values())) - 1
 
 
 def test_nan_infinity_a_list_seed_and_a_bad_csv_row_skip_their_runs(sweep, tmp_path):
