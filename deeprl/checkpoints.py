@@ -144,14 +144,18 @@ def _missing_component(path: Path, required: Collection[str]) -> str | None:
     return f"the manifest has no component {missing[0]!r}, which this run loads (it was removed)" if missing else None
 
 
+def unloadable(path: Path, key: str, err: CheckpointError) -> ConfigError:
+    """TorchRL's refusal to load a verified checkpoint (a component of another shape, say), as one
+    line for ``key``."""
+    return ConfigError(f"{key}: {path.name} does not hold what this run loads ({error_line(err)})")
+
+
 def load_verified(checkpoint: Checkpoint, path: Path, key: str, **kwargs: Any) -> Any:
-    """``checkpoint.load(path, **kwargs)`` of the verified checkpoint ``path``: a component the run
-    needs and the manifest lacks (digests that verify, a component taken out with its files) is a
-    ConfigError for ``key``, in one line."""
+    """``checkpoint.load(path, **kwargs)`` of the verified checkpoint ``path``, its refusal one line (:func:`unloadable`)."""
     try:
         return checkpoint.load(path, **kwargs)
     except CheckpointError as err:
-        raise ConfigError(f"{key}: {path.name} does not hold what this run loads ({error_line(err)})") from None
+        raise unloadable(path, key, err) from None
 
 
 def newest_verified(directory: Path, key: str, reject: bool = False, load_unverified: bool = False,
@@ -207,4 +211,5 @@ def remove_stale_staging(directory: Path) -> list[Path]:
 
 
 __all__ = ["DIGESTS", "FREE_SPACE", "FileDigests", "FreeSpaceCheck", "NoSpace", "checkpoint_bytes",
-           "add_file_digests", "is_disk_full", "load_verified", "newest_verified", "remove_stale_staging", "verification_failure"]
+           "add_file_digests", "is_disk_full", "load_verified", "newest_verified", "remove_stale_staging", "unloadable",
+           "verification_failure"]

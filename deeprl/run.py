@@ -21,7 +21,16 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 from torchrl.checkpoint import Checkpoint, CheckpointError, GlobalRNGState, RunCheckpointer, StopOnSignal
 
-from deeprl.checkpoints import DIGESTS, FREE_SPACE, NoSpace, add_file_digests, is_disk_full, newest_verified, remove_stale_staging
+from deeprl.checkpoints import (
+    DIGESTS,
+    FREE_SPACE,
+    NoSpace,
+    add_file_digests,
+    is_disk_full,
+    newest_verified,
+    remove_stale_staging,
+    unloadable,
+)
 from deeprl.config import CONFIG_FILE, ConfigError, error_line
 from deeprl.config.files import (
     CHECKPOINT_DIR,
@@ -313,8 +322,7 @@ class Run:
             try:
                 self.checkpointer.restore()
             except CheckpointError as err:  # a component that does not fit this run: one line, not a traceback
-                raise ConfigError(f"resume: {self.checkpointer.resume_path.name} does not hold what this run loads "
-                                  f"({error_line(err)})") from None
+                raise unloadable(self.checkpointer.resume_path, "resume", err) from None
             # the checkpoint's run_state dict is updated in place by the JSON adapter
             self.wall_before = float(run_state.get("wall_seconds", 0.0))
             print(f"deeprl: resumed {self.dir} at {run_state['frames']} frames", flush=True)

@@ -111,14 +111,11 @@ def pickle_imports(path: Path) -> str | None:
     return None
 
 
-def code_failure(root: Path, files: list[Path], what: str = "directory") -> str | None:
-    """Why one of ``files`` (under ``root``, a ``what``) would run code or read elsewhere on load: a
-    link, or a pickle that imports."""
+def pickle_failure(root: Path, files: list[Path], what: str = "directory") -> str | None:
+    """Why one of ``files`` (under ``root``, a ``what``, checked for links already) would run code on
+    load: a pickle that imports."""
     for file in files:
         name = file.relative_to(root).as_posix()
-        linked = link_failure(file)
-        if linked:
-            return f"{name} {linked.removeprefix(str(file) + ' ')} (a {what} holds its own files)"
         if file.suffix in PICKLES and file.is_file():
             imports = pickle_imports(file)
             if imports is not None:
@@ -332,12 +329,12 @@ def data_failure(root: Path, load_unverified: bool = False) -> str | None:
     if not digests_file.is_file():
         if not load_unverified:
             return NO_DIGESTS
-        return code_failure(root, sorted(p for p in root.rglob("*") if p.is_file()), "directory of data")
+        return pickle_failure(root, sorted(p for p in root.rglob("*") if p.is_file()), "directory of data")
     try:
         digests = read_json(digests_file, "digests")
     except ConfigError as err:
         return f"unreadable file digests ({err})"
-    return digest_failure(root, digests, skip=digests_file, what="directory of data") or code_failure(
+    return digest_failure(root, digests, skip=digests_file, what="directory of data") or pickle_failure(
         root, [root / name for name in digests], "directory of data")
 
 
@@ -396,7 +393,7 @@ def checkpoint_failure(path: Path, digests_component: str, load_unverified: bool
     if digests_component not in records:
         if not load_unverified:
             return NO_DIGESTS
-        return code_failure(components, sorted(p for p in components.rglob("*") if p.is_file()), "checkpoint")
+        return pickle_failure(components, sorted(p for p in components.rglob("*") if p.is_file()), "checkpoint")
     digests_dir = path / records[digests_component]["path"]
     try:
         digests = dict(read_json(digests_dir / DIGEST_FILE, "digests"))
@@ -409,10 +406,10 @@ def checkpoint_failure(path: Path, digests_component: str, load_unverified: bool
         why = "is in the manifest but has no digest" if unlisted[0] in listed else \
             "has a digest but no component of the manifest lists it (a component was removed)"
         return f"{unlisted[0]} {why}"
-    return digest_failure(components, digests, skip=digests_dir, what="checkpoint") or code_failure(
+    return digest_failure(components, digests, skip=digests_dir, what="checkpoint") or pickle_failure(
         components, [components / name for name in digests], "checkpoint")
 
 
-__all__ = ["DATA_DIGESTS", "DIGEST_FILE", "NO_DIGESTS", "checkpoint_failure", "check_no_interpolations", "code_failure",
+__all__ = ["DATA_DIGESTS", "DIGEST_FILE", "NO_DIGESTS", "checkpoint_failure", "check_no_interpolations", "pickle_failure",
            "data_failure", "digest_failure", "file_digests", "inside", "interpolations", "link_failure", "links_under",
            "load_tensors", "pickle_imports", "read_json", "read_scalars", "read_summary", "read_yaml", "sha256", "write_digests"]
