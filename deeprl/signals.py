@@ -58,20 +58,22 @@ def raising_on_signals():
 
 
 def _exit_while_starting(number: int, frame) -> None:
+    import os
     import sys
 
     name = signal.Signals(number).name
     print(f"deeprl: interrupted ({name}) while starting; nothing was written", file=sys.stderr, flush=True)
-    sys.exit(128 + number)  # SystemExit: no traceback, whatever import it stops
+    # at once: an exception raised here can surface wrapped in another (Python wraps what a class's
+    # __set_name__ raises in a RuntimeError) and print a traceback; nothing is written yet to clean up
+    os._exit(128 + number)
 
 
 def exit_quietly_while_starting() -> None:
     """From the first instant of a ``python -m deeprl.<command>`` (the package's own import, before
     the command's module and its imports run): SIGINT and SIGTERM exit at once with one line and the
     shell's status. Nothing has been written yet; each command installs its own handlers once it starts."""
-    for number in SIGNALS:
-        if signal.getsignal(number) is not signal.SIG_IGN:  # nohup and background jobs ignore one on purpose
-            signal.signal(number, _exit_while_starting)
+    for number in SIGNALS:  # as the command's own handlers do, whatever the launcher left (a background job's SIG_IGN)
+        signal.signal(number, _exit_while_starting)
 
 
 __all__ = ["SIGNALS", "Signalled", "exit_quietly_while_starting", "raising_on_signals", "signalled_in"]
