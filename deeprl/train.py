@@ -153,7 +153,7 @@ def run_training(cfg: DictConfig, run_dir: str | Path, network=None, command: st
         with contextlib.redirect_stdout(notes):
             env, eval_env = algo.make_envs(cfg)
             agent = algo(cfg, env, network)
-            agent.read_inputs(trust)  # an expert, demonstrations: read and checked before the run directory
+            agent.read_inputs(env, trust)  # an expert, demonstrations: read and checked before the run directory
     except BaseException:
         print(notes.getvalue(), end="", flush=True)
         raise

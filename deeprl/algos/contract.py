@@ -98,9 +98,9 @@ class Algorithm(ABC):
         modules after calling this."""
         self.cfg = cfg
 
-    def read_inputs(self, trust: Trust) -> None:
+    def read_inputs(self, env, trust: Trust) -> None:
         """Read what the config names from outside this run (an expert's run, demonstrations, a
-        supervised policy), each checked against the env. ``deeprl.train`` calls it after the modules
+        supervised policy), each checked against ``env`` (the training env). ``deeprl.train`` calls it after the modules
         are built and before the run directory is taken, so that one that does not fit is one line and
         leaves nothing; ``trust`` is the user's flags, which these inputs obey as a resumed run's
         directory does. Most algorithms read nothing."""

@@ -104,12 +104,11 @@ class GAIL(PPO):
                             "discriminator")
         self.discriminator = OneBatchDim(net, 1).to(next(self.actor.parameters()).device)
         self.discriminator_optimizer = torch.optim.Adam(self.discriminator.parameters(), lr=cfg.algo.discriminator_lr)
-        self.env = env
         self.demonstrations: TensorDictBase | None = None  # read_inputs
         self.expert: TensorDictBase | None = None
         self.scalars: dict = {}
 
-    def read_inputs(self, trust: Trust) -> None:
+    def read_inputs(self, env, trust: Trust) -> None:
         """The demonstrations, checked against the env: those ``algo.demonstrations`` names, or on
         resume the run's own copy."""
         from deeprl.algos.experts import DEMONSTRATIONS, absolute_path, load_demonstrations
@@ -117,7 +116,7 @@ class GAIL(PPO):
         resume = self.cfg.get("resume")
         path, key = (Path(resume) / DEMONSTRATIONS, "resume") if resume else \
             (absolute_path(self.cfg, "algo.demonstrations"), "algo.demonstrations")
-        self.demonstrations = load_demonstrations(path, self.env, key=key, load_unverified=trust.unverified)
+        self.demonstrations = load_demonstrations(path, env, key=key, load_unverified=trust.unverified)
 
     def checkpoint_components(self) -> dict:
         return {**super().checkpoint_components(), "discriminator": self.discriminator,

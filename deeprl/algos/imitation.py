@@ -138,18 +138,17 @@ class BehaviourCloning(OwnLoopAlgorithm):
                                    in_keys=["logits"], distribution_class=categorical("auto", spec), spec=spec)
         self.clone = greedy_policy(actor, spec)
         self.optimizer = torch.optim.Adam(self.net.parameters(), lr=cfg.algo.lr)
-        self.env = env
         self.expert = None  # read_inputs: the expert (on the training env) and D0 when the config names it
         self.given: TensorDictBase | None = None
 
-    def read_inputs(self, trust: Trust) -> None:
+    def read_inputs(self, env, trust: Trust) -> None:
         """The expert, and the demonstrations ``algo.demonstrations`` names, each checked against the env."""
         from deeprl.algos.experts import absolute_path, expert_policy, load_demonstrations
 
         algo = self.cfg.algo
-        self.expert = expert_policy(self.cfg, self.env, algo.expert, trust)
+        self.expert = expert_policy(self.cfg, env, algo.expert, trust)
         if algo.demonstrations is not None and not self.cfg.get("resume"):  # a resumed run has D in its dataset/
-            self.given = load_demonstrations(absolute_path(self.cfg, "algo.demonstrations"), self.env,
+            self.given = load_demonstrations(absolute_path(self.cfg, "algo.demonstrations"), env,
                                              load_unverified=trust.unverified)
 
     def checkpoint_components(self) -> dict:

@@ -124,14 +124,14 @@ class MaxEntIRL(TabularAlgorithm):
         from deeprl.tabular.runs import Tables, run_mdp
 
         super().__init__(cfg, env, network)
-        self.mdp, self.env = run_mdp(cfg), env
+        self.mdp = run_mdp(cfg)
         self.expert = None  # read_inputs
         self.tables = Tables(theta=torch.zeros(self.mdp.num_states, dtype=torch.float64))
 
-    def read_inputs(self, trust: Trust) -> None:
+    def read_inputs(self, env, trust: Trust) -> None:
         from deeprl.algos.experts import expert_policy
 
-        self.expert = expert_policy(self.cfg, self.env, self.cfg.algo.expert, trust)
+        self.expert = expert_policy(self.cfg, env, self.cfg.algo.expert, trust)
 
     def checkpoint_components(self) -> dict:
         return {"tables": self.tables}

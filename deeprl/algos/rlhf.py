@@ -209,17 +209,16 @@ class RLHF(PPO):
                             "reward model")
         self.reward_net = OneBatchDim(net, len(obs_shape)).to(device)
         self.reward_model = RewardModel(self.reward_net)
-        self.env = env
         self.fit: dict = {}
         self.running: torch.Tensor | None = None  # each copy's r_hat summed over its episode so far
 
     def checkpoint_components(self) -> dict:
         return {**super().checkpoint_components(), "sft_policy": self.sft, "reward_model": self.reward_net}
 
-    def read_inputs(self, trust: Trust) -> None:
+    def read_inputs(self, env, trust: Trust) -> None:
         """Step 1's policy into the actor and pi_sft (a resumed run has both in its own checkpoints)."""
         if not self.cfg.get("resume"):
-            self.load_sft(self.env, trust)
+            self.load_sft(env, trust)
 
     def prepare(self, run, env, state: dict) -> None:
         """Step 2: the reward model, fitted and scored."""
