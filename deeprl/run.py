@@ -8,7 +8,6 @@ from __future__ import annotations
 import contextlib
 import json
 import os
-import signal
 import sys
 import threading
 import time
@@ -47,7 +46,7 @@ from deeprl.config.files import (
 )
 from deeprl.loggers import RunLogger, open_logger
 from deeprl.run_lock import lock_run_dir
-from deeprl.signals import Signalled, signalled_in
+from deeprl.signals import Signalled, raise_signalled, signalled_in
 
 # the final metrics every logger gets (TensorBoard: in its HParams dashboard)
 HPARAMS_METRICS = ("eval_return_mean", "solve_seconds", "solve_frames", "frames", "wall_seconds")
@@ -82,7 +81,7 @@ class StopAtBatchEnd(StopOnSignal):
 
     def __call__(self, signal_number: int, frame: Any) -> None:
         if self.requested:
-            raise Signalled(signal.Signals(signal_number).name, twice=True)
+            raise_signalled(signal_number, frame, twice=True)
         super().__call__(signal_number, frame)
 
 
@@ -142,6 +141,7 @@ class Run:
         if self.resuming:  # a resume with no checkpoint to load is refused before anything is written
             newest_verified(self.dir / CHECKPOINT_DIR, "resume", load_unverified=trust.unverified, known=self.verified,
                             quiet=True)
+        fresh = not self.dir.exists()
         self.dir.mkdir(parents=True, exist_ok=True)
         check_no_links(self.dir, "run directory", others=(WANDB_DIR,))  # deeprl writes and prunes in it: never through a link
         self.lock = None
@@ -161,6 +161,12 @@ class Run:
                 if not self.resuming:
                     (self.dir / LOCK_FILE).unlink(missing_ok=True)
             raise NoSpace(self.dir, what="run directory", started=self.resuming) from None
+        except Signalled:  # before the config was written, the run has not begun: its lock file goes too
+            if not self.resuming and not (self.dir / CONFIG_FILE).exists() and (self.lock is not None or fresh):
+                if self.lock is not None:
+                    self.lock.close()
+                (self.dir / LOCK_FILE).unlink(missing_ok=True)  # fresh: no other process's lock, even half-taken
+            raise
         self.started = time.monotonic()
         self.wall_before = 0.0  # wall-clock of earlier sessions of this run (resume)
         self.logger = RunLogger()  # logger=none until open_logger

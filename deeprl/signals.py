@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import signal
+import threading  # here, not in the handler: an import from a handler that interrupted one can deadlock
 
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
@@ -42,14 +43,36 @@ def signalled_in(err: BaseException) -> Signalled | None:
     return None
 
 
-def _raise(number: int, frame) -> None:
-    raise Signalled(signal.Signals(number).name)
+def _importing(frame) -> bool:
+    """Whether ``frame`` runs inside an import (a module's body, an extension's initialisation)."""
+    while frame is not None:
+        if frame.f_code.co_filename.startswith("<frozen importlib"):
+            return True
+        frame = frame.f_back
+    return False
+
+
+# How long a signal that found an import under way waits before it is delivered again: imports end
+# within seconds, and a person at Ctrl-C does not notice a tenth of one.
+REDELIVERY_S = 0.05
+
+
+def raise_signalled(number: int, frame, twice: bool = False) -> None:
+    """Raise :class:`Signalled` where the signal interrupted, or, inside an import, deliver it again a
+    moment later. An exception raised in the middle of a module's body leaves the half-run module in
+    ``sys.modules``: the next import of it finds names missing (numpy without ``multiply``), a C
+    extension can abort, and a library's fallback import can swallow the exception. Python has no
+    way to hold a signal back, so the handler lets the import finish and has the signal sent again."""
+    if _importing(frame):
+        threading.Timer(REDELIVERY_S, signal.pthread_kill, (threading.main_thread().ident, number)).start()
+        return
+    raise Signalled(signal.Signals(number).name, twice=twice)
 
 
 @contextlib.contextmanager
 def raising_on_signals():
     """While inside, SIGINT and SIGTERM raise :class:`Signalled`; the previous handlers after."""
-    previous = {number: signal.signal(number, _raise) for number in SIGNALS}
+    previous = {number: signal.signal(number, raise_signalled) for number in SIGNALS}
     try:
         yield
     finally:
@@ -76,4 +99,4 @@ def exit_quietly_while_starting() -> None:
         signal.signal(number, _exit_while_starting)
 
 
-__all__ = ["SIGNALS", "Signalled", "exit_quietly_while_starting", "raising_on_signals", "signalled_in"]
+__all__ = ["SIGNALS", "Signalled", "exit_quietly_while_starting", "raise_signalled", "raising_on_signals", "signalled_in"]

@@ -339,8 +339,17 @@ def main(argv: list[str] | None = None) -> None:
         try:
             _main(argv)
         except Signalled as err:  # before Hydra's app made the run directory
-            print(f"deeprl: {interrupted_at_once(err, None)}", file=sys.stderr, flush=True)
-            sys.exit(err.status)
+            _interrupted_before_the_run(err)
+        except Exception as err:
+            signalled = signalled_in(err)
+            if signalled is None:
+                raise
+            _interrupted_before_the_run(signalled)  # a signal that a library turned into its own error (OmegaConf's)
+
+
+def _interrupted_before_the_run(err: Signalled) -> None:
+    print(f"deeprl: {interrupted_at_once(err, None)}", file=sys.stderr, flush=True)
+    sys.exit(err.status)
 
 
 def _check_command_line(overrides: list[str]) -> None:

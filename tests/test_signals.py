@@ -133,15 +133,19 @@ def test_a_signal_stops_an_evaluation_at_its_next_step(tmp_path, when, overrides
 @pytest.mark.parametrize("sig, status", SIGNALS, ids=["SIGTERM", "SIGINT"])
 def test_a_signal_in_the_first_instants_of_a_command_is_one_line_and_its_status(tmp_path, sig, status):
     """From the package's import on (before the command's own handlers, while torch and Hydra import),
-    a signal is one line; tried at delays across the first second."""
+    a signal is one line; tried at delays across the first seconds (torch's and TorchRL's imports: a
+    signal in the middle of a module's body waits for its end)."""
     env = {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONPATH": f"{REPO}:{REPO / 'tests'}"}
-    for delay in (0.15, 0.25, 0.4, 0.6, 0.8):
-        proc = subprocess.Popen([sys.executable, "-m", "deeprl.train", f"hydra.run.dir={tmp_path / 'run'}"], cwd=tmp_path,
+    for delay in (0.15, 0.25, 0.4, 0.6, 0.8, 0.9, 1.0, 1.2, 1.5):
+        run_dir = tmp_path / f"run-{delay}"
+        proc = subprocess.Popen([sys.executable, "-m", "deeprl.train", f"hydra.run.dir={run_dir}"], cwd=tmp_path,
                                 env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         time.sleep(delay)
         proc.send_signal(sig)
         _, err = proc.communicate(timeout=120)
         assert proc.returncode == status, (delay, err)
+        later = (f"deeprl: interrupted ({sig.name}) before the run's first checkpoint: nothing to resume; "
+                 f"the same command starts it over in {run_dir}\n")
         assert err in (f"deeprl: interrupted ({sig.name}) while starting; nothing was written\n",
-                       f"deeprl: interrupted ({sig.name}) before the run began; nothing was written\n"), (delay, err)
-        assert not (tmp_path / "run").exists()
+                       f"deeprl: interrupted ({sig.name}) before the run began; nothing was written\n", later), (delay, err)
+        assert run_dir.exists() == (err == later), (delay, err)
