@@ -53,7 +53,7 @@ def _importing(frame) -> bool:
 
 
 # How long a signal that found an import under way waits before it is delivered again: imports end
-# within seconds, and a person at Ctrl-C does not notice a tenth of one.
+# within seconds (torch and TorchRL are the longest), and the signal is checked again every 50 ms.
 REDELIVERY_S = 0.05
 
 
@@ -61,8 +61,8 @@ def raise_signalled(number: int, frame, twice: bool = False) -> None:
     """Raise :class:`Signalled` where the signal interrupted, or, inside an import, deliver it again a
     moment later. An exception raised in the middle of a module's body leaves the half-run module in
     ``sys.modules``: the next import of it finds names missing (numpy without ``multiply``), a C
-    extension can abort, and a library's fallback import can swallow the exception. Python has no
-    way to hold a signal back, so the handler lets the import finish and has the signal sent again."""
+    extension can abort, and a library's fallback import can swallow the exception. The handler runs
+    inside the import and cannot wait for its end, so it returns and has the signal sent again."""
     if _importing(frame):
         threading.Timer(REDELIVERY_S, signal.pthread_kill, (threading.main_thread().ident, number)).start()
         return
