@@ -13,7 +13,7 @@ from conftest import REPO, TINY, scalars, tiny_with
 
 import deeprl
 from deeprl.algos import algorithms, register, unregister
-from deeprl.algos.contract import OffPolicyAlgorithm, OffPolicyConfig, OnPolicyAlgorithm, OnPolicyConfig
+from deeprl.algos.contract import Loss, OffPolicyAlgorithm, OffPolicyConfig, OnPolicyAlgorithm, OnPolicyConfig
 from deeprl.config import FLOAT, INT, MAYBE_FLOAT, UNIT, ConfigError, Rule, key
 
 
@@ -28,6 +28,7 @@ class TinyQ(OffPolicyAlgorithm):
 
     name = "tiny_q"
     Config = TinyQConfig
+    terms = ("td",)
 
     def __init__(self, cfg, env, network=None):
         import torch
@@ -65,8 +66,8 @@ class TinyQ(OffPolicyAlgorithm):
         with torch.no_grad():
             best_next = self.net(after["observation"]).max(-1).values
             target = after["reward"].squeeze(-1) + self.cfg.algo.gamma * (~after["terminated"]).squeeze(-1) * best_next
-        loss = (target - taken).square().mean()
-        return {"loss/td": loss.detach(), "train/grad_norm": self.gradient_step(loss, 10.0)}
+        loss_td = (target - taken).square().mean()
+        return self.scalars(Loss(loss_td, {"td": loss_td}), self.gradient_step(loss_td, 10.0))
 
 
 TINY_Q = [o for o in TINY if not o.startswith("algo.eps_anneal_frames")]
@@ -140,12 +141,13 @@ class TinyPG(OnPolicyAlgorithm):
 
     name = "tiny_pg"
     Config = TinyPGConfig
+    terms = ("policy", "value")
 
     def losses(self, batch):
         log_prob = self.actor.get_dist(batch).log_prob(batch["action"])
-        value = self.value(batch["observation"])
-        return {"loss/policy": -(log_prob * batch["advantage"].squeeze(-1)).mean(),
-                "loss/value": (value - batch["value_target"]).square().mean()}
+        loss_policy = -(log_prob * batch["advantage"].squeeze(-1)).mean()
+        loss_value = (self.value(batch["observation"]) - batch["value_target"]).square().mean()
+        return Loss(loss_policy + loss_value, {"policy": loss_policy, "value": loss_value})
 
 
 @pytest.mark.slow

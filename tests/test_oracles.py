@@ -125,8 +125,8 @@ def test_reinforce_is_torchrls_reinforce_loss():
     batch = _rollout(agent, env)
     ours = agent.losses(batch.clone())
     theirs = ReinforceLoss(agent.actor, agent.critic, loss_critic_type=cfg.algo.value_loss, functional=False)(batch.clone())
-    _agree(ours["loss/policy"], theirs["loss_actor"], _on_policy_params(agent))
-    _agree(ours["loss/value"], theirs["loss_value"], _on_policy_params(agent))
+    _agree(ours.terms["policy"], theirs["loss_actor"], _on_policy_params(agent))
+    _agree(ours.terms["value"], theirs["loss_value"], _on_policy_params(agent))
 
 
 @pytest.mark.parametrize("env", ["cartpole", "pendulum"])
@@ -140,8 +140,8 @@ def test_a2c_is_torchrls_a2c_loss(env):
     ours = agent.losses(batch.clone())
     torch.manual_seed(5)
     theirs = oracle(batch.clone())
-    for mine, their in [("loss/policy", "loss_objective"), ("loss/value", "loss_critic"), ("loss/entropy", "loss_entropy")]:
-        _agree(ours[mine], theirs[their], _on_policy_params(agent))
+    for mine, their in [("policy", "loss_objective"), ("value", "loss_critic"), ("entropy", "loss_entropy")]:
+        _agree(ours.terms[mine], theirs[their], _on_policy_params(agent))
 
 
 @pytest.mark.parametrize("env, extra", [("cartpole", []), ("cartpole", ["algo.clip_value=0.1", "algo.value_loss=smooth_l1"]),
@@ -158,10 +158,10 @@ def test_ppo_is_torchrls_clip_ppo_loss(env, extra):
     torch.manual_seed(5)
     theirs = oracle(batch.clone())
     assert 0 < theirs["clip_fraction"] < 1  # the clip is exercised on some steps, not all
-    for mine, their in [("loss/policy", "loss_objective"), ("loss/value", "loss_critic"), ("loss/entropy", "loss_entropy")]:
-        _agree(ours[mine], theirs[their], _on_policy_params(agent))
-    torch.testing.assert_close(ours["train/approx_kl"], theirs["kl_approx"], **TOL)
-    torch.testing.assert_close(ours["train/clip_fraction"], theirs["clip_fraction"], **TOL)
+    for mine, their in [("policy", "loss_objective"), ("value", "loss_critic"), ("entropy", "loss_entropy")]:
+        _agree(ours.terms[mine], theirs[their], _on_policy_params(agent))
+    torch.testing.assert_close(ours.diagnostics["approx_kl"], theirs["kl_approx"], **TOL)
+    torch.testing.assert_close(ours.diagnostics["clip_fraction"], theirs["clip_fraction"], **TOL)
 
 
 # ---- the off-policy family --------------------------------------------------------------------
@@ -191,7 +191,7 @@ def test_dqn_is_torchrls_dqn_loss(double_dqn, loss):
                      action_space=env.action_spec_unbatched)
     oracle.make_value_estimator(gamma=cfg.algo.gamma)
     _copy_target(oracle.target_value_network_params, agent.target_network)
-    _agree(agent.loss(batch.clone()), oracle(batch.clone())["loss"], agent.q_network.parameters())
+    _agree(agent.losses(batch.clone()).total, oracle(batch.clone())["loss"], agent.q_network.parameters())
 
 
 def _copy_target(target_params, target_network: torch.nn.Module) -> None:
@@ -215,7 +215,7 @@ def test_n_step_dqn_is_torchrls_dqn_loss():
                      action_space=env.action_spec_unbatched)
     oracle.make_value_estimator(gamma=cfg.algo.gamma)
     _copy_target(oracle.target_value_network_params, agent.target_network)
-    _agree(agent.loss(batch.clone()), oracle(batch.clone())["loss"], agent.q_network.parameters())
+    _agree(agent.losses(batch.clone()).total, oracle(batch.clone())["loss"], agent.q_network.parameters())
 
 
 def _stacked_critics(oracle_params, critics) -> None:
@@ -253,10 +253,10 @@ def test_sac_is_torchrls_sac_loss():
     ours = agent.losses(batch.clone())
     torch.manual_seed(7)
     theirs = oracle(batch.clone())
-    _critic_grads_agree(ours["loss_qvalue"], theirs["loss_qvalue"], agent.critics, oracle.qvalue_network_params)
-    _agree(ours["loss_actor"], theirs["loss_actor"], agent.actor.parameters())
-    torch.testing.assert_close(ours["loss_alpha"], theirs["loss_alpha"], **TOL)
-    ours["loss_alpha"].backward(retain_graph=True)
+    _critic_grads_agree(ours.terms["qvalue"], theirs["loss_qvalue"], agent.critics, oracle.qvalue_network_params)
+    _agree(ours.terms["actor"], theirs["loss_actor"], agent.actor.parameters())
+    torch.testing.assert_close(ours.terms["alpha"], theirs["loss_alpha"], **TOL)
+    ours.terms["alpha"].backward(retain_graph=True)
     theirs["loss_alpha"].backward()
     torch.testing.assert_close(agent.log_alpha.grad, oracle.log_alpha.grad, **TOL)
 
@@ -277,9 +277,9 @@ def test_td3_is_torchrls_td3_loss():
     for name, p in agent.target_actor.named_parameters():
         target_actor[name].data.copy_(p)
     torch.manual_seed(7)  # the target policy's smoothing noise
-    ours = agent.critic_loss(batch.clone())
+    ours = agent.critic_loss(batch.clone()).total
     torch.manual_seed(7)
     theirs, _ = oracle.value_loss(batch.clone())
     _critic_grads_agree(ours, theirs, agent.critics, oracle.qvalue_network_params)
     their_actor_loss, _ = oracle.actor_loss(batch.clone())
-    _agree(agent.actor_loss(batch.clone()), their_actor_loss, agent.actor.parameters())
+    _agree(agent.actor_loss(batch.clone()).total, their_actor_loss, agent.actor.parameters())

@@ -44,7 +44,7 @@ def test_the_loss_is_half_the_squared_error_to_the_targets_and_epsilon_falls_ove
     agent.advantages(data)
     batch = data.reshape(-1)
     q = agent.q_network(batch["observation"]).gather(-1, batch["action"].argmax(-1, keepdim=True))
-    assert agent.losses(batch)["loss/td"].item() == pytest.approx((0.5 * (q - batch["value_target"]).square().mean()).item())
+    assert agent.losses(batch).terms["td"].item() == pytest.approx((0.5 * (q - batch["value_target"]).square().mean()).item())
     for fraction, eps in ((0.0, 1.0), (0.25, 0.55), (0.5, 0.1), (0.9, 0.1)):
         agent.set_progress(fraction)
         assert agent.exploration.eps.item() == pytest.approx(eps)

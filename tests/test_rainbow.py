@@ -173,7 +173,7 @@ def test_c51_loss_equals_torchrls_distributional_dqn_loss():
         for p in agent.target_network.parameters():
             p.add_(torch.randn_like(p) * 0.3)
     batch = _transitions(env)
-    ours, priority = agent.losses(batch)
+    ours, priority = agent.transition_losses(batch)
 
     class AtomsFirst(nn.Module):  # TorchRL's layout: [batch, atoms, actions]
         def __init__(self, q):
@@ -206,7 +206,7 @@ def test_an_update_weights_the_losses_by_importance_and_leaves_the_new_prioritie
     weight = sample["priority_weight"]
     assert weight.max() <= 1.0 and weight.min() < 1.0
     with torch.no_grad():
-        per, priority = agent.losses(sample)
+        per, priority = agent.transition_losses(sample)
         q = agent.chosen(agent.q_network(sample["observation"]), sample["action"])
         assert torch.allclose(priority, (agent.td_target(sample) - q).abs())  # |TD error|
     scalars = agent.update(sample)

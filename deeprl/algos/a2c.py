@@ -19,7 +19,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from deeprl.algos.contract import OnPolicyAlgorithm, OnPolicyConfig
+from deeprl.algos.contract import Loss, OnPolicyAlgorithm, OnPolicyConfig
 from deeprl.algos.policy_gradient import entropy, standardised
 from deeprl.config import CHOICE, FLOAT, INT, UNIT, key
 
@@ -40,13 +40,14 @@ class A2CConfig(OnPolicyConfig):
 class A2C(OnPolicyAlgorithm):
     name = "a2c"
     Config = A2CConfig
+    terms = ("policy", "value", "entropy")
 
     def __init__(self, cfg: DictConfig, env, network=None):
         super().__init__(cfg, env, network)
         self.advantage = "gae" if cfg.algo.advantage == "gae" else "returns"  # nstep: TD(1) over the rollout
 
-    def losses(self, batch) -> dict:
-        """The loss terms (``loss/...``, their sum is minimised) and diagnostics (``train/...``) of a batch."""
+    def losses(self, batch) -> Loss:
+        """L = L_policy + c_V L_V - c_H H on a batch."""
         algo = self.cfg.algo
         advantage = batch["advantage"].squeeze(-1)  # A(s_t, a_t) = (return estimate) - V(s_t)
         if algo.normalize_advantage:
@@ -57,8 +58,10 @@ class A2C(OnPolicyAlgorithm):
         # the critic regresses V(s_t) on the return estimate, weighted by value_coef
         loss_value = algo.value_coef * self.regression(self.value(batch["observation"]), batch["value_target"],
                                                        algo.value_loss).mean()
-        terms = {"loss/policy": loss_policy, "loss/value": loss_value}
-        if algo.entropy_coef > 0:  # an entropy bonus keeps the policy from collapsing early
-            policy_entropy = entropy(dist).mean()
-            terms.update({"loss/entropy": -algo.entropy_coef * policy_entropy, "train/entropy": policy_entropy.detach()})
-        return terms
+        if algo.entropy_coef == 0:
+            return Loss(loss_policy + loss_value, {"policy": loss_policy, "value": loss_value})
+        policy_entropy = entropy(dist).mean()  # an entropy bonus keeps the policy from collapsing early
+        loss_entropy = -algo.entropy_coef * policy_entropy
+        return Loss(loss_policy + loss_value + loss_entropy,
+                    {"policy": loss_policy, "value": loss_value, "entropy": loss_entropy},
+                    {"entropy": policy_entropy.detach()})

@@ -26,7 +26,7 @@ Algorithm modules import torch and their TorchRL parts inside their methods, for
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, ClassVar, Mapping
 
 from deeprl.config import BOOL, CHOICE, FLOAT, INT, UNIT, ConfigError, key
@@ -118,11 +118,45 @@ class Algorithm(ABC):
         return self.checkpoint_components()
 
 
+class LossTermError(TypeError):
+    """A loss term that the algorithm does not declare in its ``terms``: a bug in the algorithm,
+    said at its first update rather than a term silently left out of the logs."""
+
+
+@dataclass(frozen=True)
+class Loss:
+    """The one shape of a deep algorithm's loss, what its ``losses(batch)`` returns.
+
+    ``total`` is what the gradient step minimises, written out in the algorithm's file as the sum of
+    its terms (as CleanRL writes ``loss = pg_loss - ent_coef * entropy_loss + v_loss * vf_coef``);
+    ``terms`` names each of them as it enters that sum, coefficient applied (TensorBoard's
+    ``loss/<name>``), and ``diagnostics`` are detached scalars the loss computed on the way
+    (``train/<name>``). A term's name must be one of the class's ``terms``: another is a
+    :class:`LossTermError`. The total is the sum of the terms (tested for every algorithm)."""
+
+    total: torch.Tensor
+    terms: Mapping[str, torch.Tensor]
+    diagnostics: Mapping[str, torch.Tensor] = field(default_factory=dict)
+
+
 class DeepAlgorithm(Algorithm):
-    """What both deep families share: one optimizer, a gradient step with clipping, and the
-    critics' regression losses."""
+    """What both deep families share: the loss's shape, one optimizer, a gradient step with
+    clipping, and the critics' regression losses."""
 
     optimizer: torch.optim.Optimizer
+    terms: ClassVar[tuple[str, ...]] = ()  # the names of its loss terms (some may be off by a key: PPO's entropy)
+
+    def scalars(self, loss: Loss, grad_norm: torch.Tensor | None = None) -> dict[str, torch.Tensor | None]:
+        """What an update returns of ``loss``: ``loss/<term>`` for each term, ``train/<diagnostic>``,
+        and ``train/grad_norm`` (None without clipping), each detached. A term the class does not
+        declare raises :class:`LossTermError`."""
+        unknown = [name for name in loss.terms if name not in self.terms]
+        if unknown:
+            raise LossTermError(f"{type(self).__name__}: loss term {unknown[0]!r} is not one of its terms "
+                                f"({', '.join(self.terms) or 'none declared'}): declare it in {type(self).__name__}.terms")
+        return {**{f"loss/{name}": value.detach() for name, value in loss.terms.items()},
+                **{f"train/{name}": value.detach() for name, value in loss.diagnostics.items()},
+                **({} if grad_norm is None else {"train/grad_norm": grad_norm})}
 
     @abstractmethod
     def update(self, batch: TensorDictBase) -> Mapping[str, torch.Tensor]:
@@ -135,18 +169,21 @@ class DeepAlgorithm(Algorithm):
         """Scalars of a collected batch that the loop logs beside the updates' (epsilon, Q-values, ...)."""
         return {"train/lr": self.optimizer.param_groups[0]["lr"]}
 
-    def gradient_step(self, loss: torch.Tensor, max_grad_norm: float | None) -> torch.Tensor | None:
+    def gradient_step(self, loss: torch.Tensor, max_grad_norm: float | None,
+                      optimizer: torch.optim.Optimizer | None = None) -> torch.Tensor | None:
         """Backpropagate ``loss``, clip the gradients' norm to ``max_grad_norm`` (None: no clipping)
-        and step the optimizer; returns the norm before clipping (None without clipping)."""
+        and step ``optimizer`` (the algorithm's one, by default); returns the norm before clipping
+        (None without clipping). Only the optimizer's parameters are clipped and stepped."""
         import torch
 
-        self.optimizer.zero_grad(set_to_none=True)
+        optimizer = self.optimizer if optimizer is None else optimizer
+        optimizer.zero_grad(set_to_none=True)
         loss.backward()
         grad_norm = None
         if max_grad_norm is not None:
-            params = [p for group in self.optimizer.param_groups for p in group["params"]]
+            params = [p for group in optimizer.param_groups for p in group["params"]]
             grad_norm = torch.nn.utils.clip_grad_norm_(params, max_grad_norm)
-        self.optimizer.step()
+        optimizer.step()
         return grad_norm
 
     @staticmethod
@@ -414,16 +451,13 @@ class OnPolicyAlgorithm(DeepAlgorithm):
         return None
 
     @abstractmethod
-    def losses(self, batch: TensorDictBase) -> dict[str, torch.Tensor]:
-        """The algorithm's loss terms on a minibatch of steps (``loss/...``: their sum is minimised) and
-        its diagnostics (``train/...``, detached)."""
+    def losses(self, batch: TensorDictBase) -> Loss:
+        """The algorithm's :class:`Loss` on a minibatch of steps: its total, its named terms and its diagnostics."""
 
     def update(self, batch: TensorDictBase) -> dict[str, torch.Tensor]:
-        """One gradient step on the sum of :meth:`losses`' terms, its norm clipped to ``algo.max_grad_norm``."""
-        terms = self.losses(batch)
-        loss = sum(value for tag, value in terms.items() if tag.startswith("loss/"))
-        grad_norm = self.gradient_step(loss, self.cfg.algo.max_grad_norm)
-        return {**{tag: value.detach() for tag, value in terms.items()}, "train/grad_norm": grad_norm}
+        """One gradient step on :meth:`losses`' total, its norm clipped to ``algo.max_grad_norm``."""
+        loss = self.losses(batch)
+        return self.scalars(loss, self.gradient_step(loss.total, self.cfg.algo.max_grad_norm))
 
 
 class TabularAlgorithm(Algorithm):
@@ -459,5 +493,5 @@ class OwnLoopAlgorithm(Algorithm):
         """Train in ``run``; returns the summary written to ``summary.json``."""
 
 
-__all__ = ["Algorithm", "DeepAlgorithm", "OffPolicyAlgorithm", "OffPolicyConfig", "OnPolicyAlgorithm",
+__all__ = ["Algorithm", "DeepAlgorithm", "Loss", "LossTermError", "OffPolicyAlgorithm", "OffPolicyConfig", "OnPolicyAlgorithm",
            "OnPolicyConfig", "OnPolicyLoopConfig", "OwnLoopAlgorithm", "TabularAlgorithm"]

@@ -30,7 +30,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from deeprl.algos.contract import OffPolicyAlgorithm, OffPolicyConfig
+from deeprl.algos.contract import Loss, OffPolicyAlgorithm, OffPolicyConfig
 from deeprl.config import BOOL, CHOICE, FLOAT, INT, UNIT, ConfigError, Rule, key
 
 if TYPE_CHECKING:
@@ -94,6 +94,7 @@ class DQN(OffPolicyAlgorithm):
     Config = DQNConfig
     actions = ("discrete",)  # one Q-value per action
     pixel_network = "minatar_cnn"
+    terms = ("td",)
 
     @classmethod
     def check(cls, cfg: DictConfig) -> None:
@@ -187,17 +188,18 @@ class DQN(OffPolicyAlgorithm):
             not_terminated = (~after["terminated"]).squeeze(-1).to(next_value.dtype)
             return after["reward"].squeeze(-1) + discount * not_terminated * next_value
 
-    def loss(self, batch):
+    def losses(self, batch) -> Loss:
         """The TD error's loss, mean over the minibatch: (y - Q(s, a))^2, or Huber's (``algo.loss``)."""
         q_value = self.chosen(self.q_network(batch["observation"]), batch["action"])
-        return self.regression(q_value, self.td_target(batch), self.algo.loss).mean()
+        loss_td = self.regression(q_value, self.td_target(batch), self.algo.loss).mean()
+        return Loss(loss_td, {"td": loss_td})
 
     def update(self, batch) -> dict:
-        loss = self.loss(batch)
-        grad_norm = self.gradient_step(loss, self.algo.max_grad_norm)
+        loss = self.losses(batch)
+        grad_norm = self.gradient_step(loss.total, self.algo.max_grad_norm)
         if self.algo.target_update == "soft":
             self.polyak(self.target_network, self.q_network, self.algo.tau)
-        return {"loss/td": loss.detach(), "train/grad_norm": grad_norm}
+        return self.scalars(loss, grad_norm)
 
     def delayed_update(self, batch) -> dict:
         """Every ``target_update_interval`` updates (``target_update=hard``): copy Q into the target."""

@@ -21,7 +21,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from deeprl.algos.contract import OnPolicyAlgorithm, OnPolicyConfig
+from deeprl.algos.contract import Loss, OnPolicyAlgorithm, OnPolicyConfig
 from deeprl.algos.policy_gradient import entropy, standardised
 from deeprl.config import BOOL, CHOICE, FLOAT, INT, UNIT, ConfigError, Rule, key
 from deeprl.config.envs import COURSE_ENVS
@@ -52,6 +52,7 @@ class PPOConfig(OnPolicyConfig):
 class PPO(OnPolicyAlgorithm):
     name = "ppo"
     Config = PPOConfig
+    terms = ("policy", "value", "entropy")
     feed_forward_only: str | None = None  # why a subclass takes no recurrent policy (None: it takes one)
 
     @classmethod
@@ -135,8 +136,8 @@ class PPO(OnPolicyAlgorithm):
 
         return sequence_dist(self.actor, batch)
 
-    def losses(self, batch) -> dict:
-        """The loss terms (``loss/...``, their sum is minimised) and diagnostics (``train/...``) of a minibatch."""
+    def losses(self, batch) -> Loss:
+        """L = L_clip + c_V L_V - c_H H on a minibatch, with its diagnostics."""
         algo, eps = self.cfg.algo, self.clip_epsilon
         advantage = batch["advantage"].squeeze(-1)
         if algo.normalize_advantage:
@@ -156,11 +157,13 @@ class PPO(OnPolicyAlgorithm):
             clipped_value = old + (value - old).clamp(-algo.clip_value, algo.clip_value)
             loss_value = loss_value.maximum(self.regression(clipped_value, batch["value_target"], algo.value_loss))
         loss_value = algo.value_coef * loss_value.mean()
-        terms = {"loss/policy": loss_policy, "loss/value": loss_value,
-                 # diagnostics: E[log pi_old - log pi] (the KL's simple estimator) and how often r was clipped
-                 "train/approx_kl": -log_ratio.detach().mean(),
-                 "train/clip_fraction": (clipped_log_ratio != log_ratio).float().mean()}
-        if algo.entropy_coef > 0:  # no entropy term without its bonus (a TanhNormal's costs a sample per step)
-            policy_entropy = entropy(dist).mean()
-            terms.update({"loss/entropy": -algo.entropy_coef * policy_entropy, "train/entropy": policy_entropy.detach()})
-        return terms
+        # diagnostics: E[log pi_old - log pi] (the KL's simple estimator) and how often r was clipped
+        diagnostics = {"approx_kl": -log_ratio.detach().mean(),
+                       "clip_fraction": (clipped_log_ratio != log_ratio).float().mean()}
+        if algo.entropy_coef == 0:  # no entropy term without its bonus (a TanhNormal's costs a sample per step)
+            return Loss(loss_policy + loss_value, {"policy": loss_policy, "value": loss_value}, diagnostics)
+        policy_entropy = entropy(dist).mean()
+        loss_entropy = -algo.entropy_coef * policy_entropy  # the bonus: maximise H, minimise -c_H H
+        return Loss(loss_policy + loss_value + loss_entropy,
+                    {"policy": loss_policy, "value": loss_value, "entropy": loss_entropy},
+                    {**diagnostics, "entropy": policy_entropy.detach()})

@@ -24,7 +24,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from deeprl.algos.contract import OnPolicyAlgorithm, OnPolicyLoopConfig
+from deeprl.algos.contract import Loss, OnPolicyAlgorithm, OnPolicyLoopConfig
 from deeprl.config import FLOAT, INT, UNIT, ConfigError, key
 
 if TYPE_CHECKING:
@@ -66,6 +66,7 @@ def q_lambda_returns(reward: torch.Tensor, next_value: torch.Tensor, terminated:
 class PQN(OnPolicyAlgorithm):
     name = "pqn"
     Config = PQNConfig
+    terms = ("td",)
     actions = ("discrete",)  # one Q-value per action
     pixel_network = "minatar_cnn"
 
@@ -120,13 +121,14 @@ class PQN(OnPolicyAlgorithm):
         data["value_target"] = q_lambda_returns(self.training_reward(data), next_value, after["terminated"],
                                                 after["done"], self.cfg.algo.gamma, self.cfg.algo.q_lambda)
 
-    def losses(self, batch: TensorDictBase) -> dict:
+    def losses(self, batch: TensorDictBase) -> Loss:
         """1/2 (Q(s, a) - G)^2 on a minibatch of steps."""
         from deeprl.algos.imitation import action_index
 
         q = self.q_network(batch["observation"]).gather(-1, action_index(batch["action"])[..., None])
         td_error = q - batch["value_target"]
-        return {"loss/td": 0.5 * td_error.square().mean(), "train/q_mean": q.detach().mean()}
+        loss_td = 0.5 * td_error.square().mean()
+        return Loss(loss_td, {"td": loss_td}, {"q_mean": q.detach().mean()})
 
     def batch_scalars(self, data: TensorDictBase) -> dict:
         return {**super().batch_scalars(data), "train/epsilon": self.exploration.eps}

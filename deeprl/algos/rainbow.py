@@ -49,6 +49,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+from deeprl.algos.contract import Loss
 from deeprl.algos.dqn import DQN, DQNConfig, make_q_network
 from deeprl.config import BOOL, CHOICE, FLOAT, INT, UNIT, ConfigError, key
 
@@ -216,7 +217,7 @@ class Rainbow(DQN):
             discount = discount * (~after["terminated"]).to(next_dist.dtype)
             return after["reward"].to(next_dist.dtype), discount, next_dist
 
-    def losses(self, batch) -> tuple[torch.Tensor, torch.Tensor]:
+    def transition_losses(self, batch) -> tuple[torch.Tensor, torch.Tensor]:
         """Each transition's loss, and its new priority (the loss; |TD error| for ``none``)."""
         kind = self.algo.distributional
         if kind == "none":
@@ -232,22 +233,25 @@ class Rainbow(DQN):
                                  lambda x, y: self.regression(x, y, self.algo.loss))
         return loss, loss
 
-    def update(self, batch) -> dict:
+    def losses(self, batch) -> Loss:
+        """The transitions' losses, weighted by prioritized replay's importance weights, mean over the
+        minibatch. Each transition's new priority goes into ``batch``, where the sampler reads it back."""
         from torchrl.envs import ExplorationType, set_exploration_type
-        from torchrl.modules import reset_noise
 
         from deeprl.replay_priorities import PRIORITY
+
+        with set_exploration_type(ExplorationType.RANDOM):  # the noisy layers use their noise (not mu alone)
+            per_transition, priority = self.transition_losses(batch)
+        weight = batch.get("priority_weight", None)  # prioritized replay's importance weights
+        loss_td = (per_transition if weight is None else per_transition * weight).mean()
+        if self.sampler is not None:
+            batch.set(PRIORITY, priority.detach())
+        return Loss(loss_td, {"td": loss_td})
+
+    def update(self, batch) -> dict:
+        from torchrl.modules import reset_noise
 
         if self.algo.noisy:  # fresh noise for this update, in both networks
             self.q_network.apply(reset_noise)
             self.target_network.apply(reset_noise)
-        with set_exploration_type(ExplorationType.RANDOM):  # the noisy layers use their noise (not mu alone)
-            loss, priority = self.losses(batch)
-        weight = batch.get("priority_weight", None)  # prioritized replay's importance weights
-        loss = (loss if weight is None else loss * weight).mean()
-        grad_norm = self.gradient_step(loss, self.algo.max_grad_norm)
-        if self.sampler is not None:
-            batch.set(PRIORITY, priority.detach())
-        if self.algo.target_update == "soft":
-            self.polyak(self.target_network, self.q_network, self.algo.tau)
-        return {"loss/td": loss.detach(), "train/grad_norm": grad_norm}
+        return super().update(batch)  # DQN's: one step on the loss, the soft target's move

@@ -22,7 +22,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from deeprl.algos.contract import OnPolicyAlgorithm, OnPolicyConfig
+from deeprl.algos.contract import Loss, OnPolicyAlgorithm, OnPolicyConfig
 from deeprl.algos.policy_gradient import standardised
 from deeprl.config import BOOL, CHOICE, INT, key
 
@@ -46,6 +46,7 @@ def complete_episodes(data):
 class Reinforce(OnPolicyAlgorithm):
     name = "reinforce"
     Config = ReinforceConfig
+    terms = ("policy", "value")
     advantage = "returns"  # G_t, minus V(s_t) with the baseline
 
     def learns_critic(self, cfg: DictConfig) -> bool:
@@ -54,15 +55,17 @@ class Reinforce(OnPolicyAlgorithm):
     def keep(self, data):
         return complete_episodes(data)
 
-    def losses(self, batch) -> dict:
-        """The loss terms of a batch of complete episodes' steps (their sum is minimised)."""
+    def losses(self, batch) -> Loss:
+        """L = L_policy (+ L_V, the baseline's) on a batch of complete episodes' steps."""
         algo = self.cfg.algo
         advantage = batch["advantage"].squeeze(-1)  # G_t - b(s_t)
         if algo.normalize_advantage:
             advantage = standardised(advantage)
         log_prob = self.actor.get_dist(batch).log_prob(batch["action"])  # log pi(a_t|s_t)
         # ascend  Sum_t grad log pi(a_t|s_t) (G_t - b(s_t)):  descend its negative mean over the steps
-        terms = {"loss/policy": -(log_prob * advantage).mean()}
-        if self.critic is not None:  # the baseline V(s_t) regresses on G_t
-            terms["loss/value"] = self.regression(self.value(batch["observation"]), batch["value_target"], algo.value_loss).mean()
-        return terms
+        loss_policy = -(log_prob * advantage).mean()
+        if self.critic is None:
+            return Loss(loss_policy, {"policy": loss_policy})
+        # the baseline V(s_t) regresses on G_t
+        loss_value = self.regression(self.value(batch["observation"]), batch["value_target"], algo.value_loss).mean()
+        return Loss(loss_policy + loss_value, {"policy": loss_policy, "value": loss_value})

@@ -17,7 +17,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from deeprl.algos.contract import OffPolicyAlgorithm, OffPolicyConfig
+from deeprl.algos.contract import Loss, OffPolicyAlgorithm, OffPolicyConfig
 from deeprl.config import CHOICE, FLOAT, INT, MAYBE_FLOAT, UNIT, Rule, key
 
 if TYPE_CHECKING:
@@ -43,6 +43,7 @@ class SAC(OffPolicyAlgorithm):
     name = "sac"
     Config = SACConfig
     actions = ("continuous",)  # a Gaussian actor and Q(s, a) critics
+    terms = ("qvalue", "actor", "alpha")
 
     def __init__(self, cfg: DictConfig, env, network=None):
         import copy
@@ -101,8 +102,8 @@ class SAC(OffPolicyAlgorithm):
             not_terminated = (~after["terminated"]).squeeze(-1).to(soft_value.dtype)
             return after["reward"].squeeze(-1) + self.algo.gamma * not_terminated * soft_value
 
-    def losses(self, batch) -> dict:
-        """The critics', the actor's and the temperature's losses, each a mean over the minibatch."""
+    def losses(self, batch) -> Loss:
+        """The critics', the actor's and the temperature's losses, each a mean over the minibatch, and their sum."""
         from deeprl.algos.policy_gradient import rsample_with_log_prob
         from deeprl.nets.continuous import q_values
 
@@ -116,13 +117,13 @@ class SAC(OffPolicyAlgorithm):
         loss_actor = (alpha * log_prob - q_values(self.critics, batch["observation"], action, detached=True).min(0).values).mean()
         # the temperature: alpha grows while the entropy -log pi is below its target, shrinks above it
         loss_alpha = (-self.log_alpha * (log_prob.detach() + self.target_entropy)).mean()
-        return {"loss_qvalue": loss_qvalue, "loss_actor": loss_actor, "loss_alpha": loss_alpha,
-                "alpha": alpha, "entropy": -log_prob.detach().mean()}
+        # one step on the sum: each term's gradient reaches only its own parameters (the detachments above)
+        return Loss(loss_qvalue + loss_actor + loss_alpha,
+                    {"qvalue": loss_qvalue, "actor": loss_actor, "alpha": loss_alpha},
+                    {"alpha": alpha, "entropy": -log_prob.detach().mean()})
 
     def update(self, batch) -> dict:
-        out = self.losses(batch)
-        grad_norm = self.gradient_step(out["loss_actor"] + out["loss_qvalue"] + out["loss_alpha"], self.algo.max_grad_norm)
+        loss = self.losses(batch)
+        grad_norm = self.gradient_step(loss.total, self.algo.max_grad_norm)
         self.polyak(self.target_critics, self.critics, self.algo.tau)  # both twins: a ModuleList's parameters in order
-        return {"loss/actor": out["loss_actor"].detach(), "loss/qvalue": out["loss_qvalue"].detach(),
-                "loss/alpha": out["loss_alpha"].detach(), "train/alpha": out["alpha"], "train/entropy": out["entropy"],
-                "train/grad_norm": grad_norm}
+        return self.scalars(loss, grad_norm)

@@ -18,7 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from deeprl.algos.contract import OffPolicyAlgorithm, OffPolicyConfig
+from deeprl.algos.contract import Loss, OffPolicyAlgorithm, OffPolicyConfig
 from deeprl.config import CHOICE, FLOAT, INT, UNIT, Rule, key
 
 if TYPE_CHECKING:
@@ -44,6 +44,7 @@ class TD3(OffPolicyAlgorithm):
     name = "td3"
     Config = TD3Config
     actions = ("continuous",)  # a deterministic actor and Q(s, a) critics
+    terms = ("qvalue", "actor")  # the critics' at every update, the actor's at the delayed ones
 
     def __init__(self, cfg: DictConfig, env, network=None):
         import copy
@@ -103,7 +104,7 @@ class TD3(OffPolicyAlgorithm):
             next_action = (next_action + noise).clamp(self.low, self.high)
             return q_values(self.target_critics, observation, next_action).min(0).values
 
-    def critic_loss(self, batch):
+    def critic_loss(self, batch) -> Loss:
         """Sum_i (Q_i(s, a) - y)^2, mean over the minibatch,  y = r + gamma (1 - terminated) min_i Q_target,i(s', a')."""
         from deeprl.nets.continuous import q_values
 
@@ -111,25 +112,25 @@ class TD3(OffPolicyAlgorithm):
         not_terminated = (~after["terminated"]).squeeze(-1).float()
         target = after["reward"].squeeze(-1) + self.algo.gamma * not_terminated * self.smoothed_next_value(batch)
         q = q_values(self.critics, batch["observation"], batch["action"])
-        return self.regression(q, target.expand_as(q), self.algo.loss).sum(0).mean()
+        loss_qvalue = self.regression(q, target.expand_as(q), self.algo.loss).sum(0).mean()
+        return Loss(loss_qvalue, {"qvalue": loss_qvalue})
 
-    def actor_loss(self, batch):
+    def actor_loss(self, batch) -> Loss:
         """-Q_1(s, mu(s)), mean over the minibatch: the actor climbs the first critic."""
         from deeprl.nets.continuous import q_values
 
         action = self.actor(batch.select("observation"))["action"]
-        return -q_values(self.critics[:1], batch["observation"], action, detached=True)[0].mean()
+        loss_actor = -q_values(self.critics[:1], batch["observation"], action, detached=True)[0].mean()
+        return Loss(loss_actor, {"actor": loss_actor})
 
     def update(self, batch) -> dict:
         loss = self.critic_loss(batch)
-        return {"loss/qvalue": loss.detach(), "train/grad_norm": self.gradient_step(loss, self.algo.max_grad_norm)}
+        return self.scalars(loss, self.gradient_step(loss.total, self.algo.max_grad_norm))
 
     def delayed_update(self, batch) -> dict:
-        """Every ``policy_delay``-th update: one actor step, then the targets move."""
+        """Every ``policy_delay``-th update: one actor step (its gradient clipped as the critics' is), then the targets move."""
         loss = self.actor_loss(batch)
-        self.actor_optimizer.zero_grad(set_to_none=True)
-        loss.backward()
-        self.actor_optimizer.step()
+        grad_norm = self.gradient_step(loss.total, self.algo.max_grad_norm, self.actor_optimizer)
         self.polyak(self.target_actor, self.actor, self.algo.tau)
         self.polyak(self.target_critics, self.critics, self.algo.tau)  # both twins: a ModuleList's parameters in order
-        return {"loss/actor": loss.detach()}
+        return {**self.scalars(loss), **({} if grad_norm is None else {"train/actor_grad_norm": grad_norm})}
