@@ -283,3 +283,271 @@ def test_td3_is_torchrls_td3_loss():
     _critic_grads_agree(ours, theirs, agent.critics, oracle.qvalue_network_params)
     their_actor_loss, _ = oracle.actor_loss(batch.clone())
     _agree(agent.actor_loss(batch.clone()).total, their_actor_loss, agent.actor.parameters())
+
+
+# ---- the whole update: the loss's shape, where each term's gradient goes, one update's weights ------
+
+DEEP = [("dqn", "cartpole", []), ("rainbow", "cartpole", []), ("pqn", "cartpole", []),
+        ("reinforce", "cartpole", []), ("a2c", "cartpole", ["algo.entropy_coef=0.05"]),
+        ("ppo", "cartpole", ["algo.entropy_coef=0.05"]), ("ppo", "pendulum", ["algo.entropy_coef=0.05"]),
+        ("sac", "pendulum", []), ("td3", "pendulum", [])]
+
+
+def _batch(agent, env) -> TensorDict:
+    if agent.family == "on_policy":
+        return _rollout(agent, env)
+    batch = _transitions(env)
+    for name, module in _modules(agent).items():
+        if name.startswith("target"):
+            _move_target(module)
+    return batch
+
+
+def _loss_computations(agent) -> list[str]:
+    """The methods an update computes its Loss with (TD3's actor's at its delayed update)."""
+    return ["critic_loss", "actor_loss"] if agent.name == "td3" else ["losses"]
+
+
+def _modules(agent) -> dict[str, torch.nn.Module]:
+    """The agent's networks (and SAC's temperature) by their checkpoint names."""
+    return {name: c for name, c in agent.checkpoint_components().items() if isinstance(c, torch.nn.Module)}
+
+
+def test_every_deep_algorithm_declares_its_loss_terms_and_is_tested_here():
+    deep = {name for name, cls in algorithms().items() if cls.family in ("on_policy", "off_policy")}
+    for name in deep:
+        assert algorithms()[name].terms, name
+    inherited = {"gail", "rlhf"}  # PPO's losses, whose terms are PPO's (their own networks: tests/test_gail.py, test_rlhf.py)
+    assert deep == {algo for algo, _, _ in DEEP} | inherited
+
+
+@pytest.mark.parametrize("algo, env, extra", DEEP, ids=[f"{a}-{e}" for a, e, _ in DEEP])
+def test_a_loss_is_the_sum_of_its_declared_terms_and_a_misnamed_term_is_an_error(algo, env, extra, monkeypatch):
+    from deeprl.algos.contract import Loss, LossTermError
+
+    agent, env_, _ = _agent(algo, env, *extra)
+    batch = _batch(agent, env_)
+    for method in _loss_computations(agent):
+        loss = getattr(agent, method)(batch.clone())
+        assert isinstance(loss, Loss) and loss.terms and set(loss.terms) <= set(agent.terms), (method, loss.terms)
+        torch.testing.assert_close(loss.total, sum(loss.terms.values()), **TOL)  # no term left out of the total
+        assert all(not value.requires_grad for value in loss.diagnostics.values())
+    method = _loss_computations(agent)[0]
+    real = getattr(agent, method)
+
+    def misnamed(batch):
+        loss = real(batch)
+        first, *rest = loss.terms
+        return Loss(loss.total, {f"{first}s": loss.terms[first], **{name: loss.terms[name] for name in rest}})
+
+    monkeypatch.setattr(agent, method, misnamed)
+    with pytest.raises(LossTermError, match=f"loss term '{next(iter(real(batch.clone()).terms))}s' is not one of its terms"):
+        agent.update(batch.clone())
+
+
+# term -> the modules its gradient must reach; every other module of the agent must get none
+REACH = {
+    "dqn": {"td": {"q_network"}},
+    "rainbow": {"td": {"q_network"}},
+    "pqn": {"td": {"actor"}},  # its Q-network, epsilon-greedy, is the on-policy family's actor
+    "reinforce": {"policy": {"actor"}, "value": {"critic"}},
+    "a2c": {"policy": {"actor"}, "value": {"critic"}, "entropy": {"actor"}},
+    "ppo": {"policy": {"actor"}, "value": {"critic"}, "entropy": {"actor"}},
+    "sac": {"qvalue": {"critics"}, "actor": {"actor"}, "alpha": {"temperature"}},
+    "td3": {"qvalue": {"critics"}, "actor": {"actor"}},
+}
+
+
+@pytest.mark.parametrize("algo, env, extra", DEEP, ids=[f"{a}-{e}" for a, e, _ in DEEP])
+def test_each_loss_term_moves_only_the_parameters_it_is_for(algo, env, extra):
+    """SAC's actor term reading the critics without detaching them would put its gradient into the
+    critics; the targets get none from any term."""
+    agent, env_, _ = _agent(algo, env, *extra)
+    batch = _batch(agent, env_)
+    modules = _modules(agent)
+    seen = set()
+    for method in _loss_computations(agent):
+        loss = getattr(agent, method)(batch.clone())
+        for term, value in loss.terms.items():
+            for module in modules.values():
+                module.zero_grad(set_to_none=True)
+            value.backward(retain_graph=True)
+            reached = {name for name, module in modules.items()
+                       if any(p.grad is not None and p.grad.abs().sum() > 0 for p in module.parameters())}
+            assert reached == REACH[algo][term], (term, reached)
+            seen.add(term)
+    assert seen == set(REACH[algo])
+
+
+def _detached_copy(oracle):
+    """A TorchRL loss module with weights of its own: built on deeprl's modules, it would share their
+    parameters, and deeprl's update would move the oracle's starting point."""
+    import copy
+
+    return copy.deepcopy(oracle)
+
+
+def _oracle_step(optimizer: torch.optim.Optimizer, loss: torch.Tensor, max_grad_norm: float | None) -> None:
+    """The step an update makes, as torch writes it: backward, the gradients' norm clipped, Adam's step."""
+    optimizer.zero_grad(set_to_none=True)
+    loss.backward()
+    if max_grad_norm is not None:
+        torch.nn.utils.clip_grad_norm_([p for group in optimizer.param_groups for p in group["params"]], max_grad_norm)
+    optimizer.step()
+
+
+def _leaves(params) -> list[torch.Tensor]:
+    return list(params.values(include_nested=True, leaves_only=True))
+
+
+def _same_weights(module: torch.nn.Module, params, index: int | None = None) -> None:
+    """``module``'s weights equal TorchRL's (a loss module's parameters, one slice of a stack)."""
+    flat = params.flatten_keys(".")
+    for name, p in module.named_parameters():
+        theirs = flat[name] if index is None else flat[name][index]
+        torch.testing.assert_close(p.detach(), theirs.detach(), **TOL)
+
+
+def _snapshot(*modules) -> list[torch.Tensor]:
+    return [p.detach().clone() for m in modules for p in m.parameters()]
+
+
+def _moved(before: list[torch.Tensor], *modules) -> bool:
+    return any(not torch.equal(a, p) for a, p in zip(before, (p for m in modules for p in m.parameters())))
+
+
+def _adam_like(ours: torch.optim.Optimizer, groups: list[list[torch.Tensor]]) -> torch.optim.Adam:
+    """Adam over ``groups`` with the learning rates and eps of ``ours``' param groups, in order."""
+    return torch.optim.Adam([{"params": params, "lr": group["lr"], "eps": group["eps"]}
+                             for params, group in zip(groups, ours.param_groups)])
+
+
+def test_one_dqn_update_is_torchrls_dqn_loss_adams_step_and_soft_update():
+    from torchrl.objectives import SoftUpdate
+
+    overrides = ("algo.target_update=soft", "algo.tau=0.05", "algo.max_grad_norm=0.5", "algo.double_dqn=true")
+    ours, env, cfg = _agent("dqn", "cartpole", *overrides)
+    twin, _, _ = _agent("dqn", "cartpole", *overrides)
+    batch = _transitions(env)
+    torch.manual_seed(3)
+    _move_target(ours.target_network)
+    twin.target_network.load_state_dict(ours.target_network.state_dict())
+    oracle = DQNLoss(twin.actor, loss_function=cfg.algo.loss, delay_value=True, double_dqn=True,
+                     action_space=env.action_spec_unbatched)
+    oracle.make_value_estimator(gamma=cfg.algo.gamma)
+    updater = SoftUpdate(oracle, tau=cfg.algo.tau)  # it copies the online weights into the targets: set them after
+    _copy_target(oracle.target_value_network_params, twin.target_network)
+    before = _snapshot(ours.q_network, ours.target_network)
+
+    ours.update(batch.clone())
+    _oracle_step(_adam_like(ours.optimizer, [_leaves(oracle.value_network_params)]), oracle(batch.clone())["loss"],
+                 cfg.algo.max_grad_norm)
+    updater.step()
+
+    assert _moved(before, ours.q_network, ours.target_network)
+    _same_weights(ours.actor, oracle.value_network_params)
+    target = oracle.target_value_network_params.flatten_keys(".")
+    theirs = {name.split(".", 3)[-1]: name for name in target.keys()}  # keyed as the Q-actor: "module.0.module.<name>"
+    for name, p in ours.target_network.named_parameters():
+        torch.testing.assert_close(p.detach(), target[theirs[name]].detach(), **TOL)
+
+
+@pytest.mark.parametrize("extra", [[], ["algo.clip_value=0.1"]])
+def test_one_ppo_update_is_torchrls_clip_ppo_loss_and_adams_step(extra):
+    ours, env, cfg = _agent("ppo", "cartpole", "algo.entropy_coef=0.05", *extra)
+    batch = _rollout(ours, env)
+    twin, _, _ = _agent("ppo", "cartpole", "algo.entropy_coef=0.05", *extra)
+    twin.actor.load_state_dict(ours.actor.state_dict())  # the rollout moved ours' policy
+    a = cfg.algo
+    oracle = ClipPPOLoss(twin.actor, twin.critic, clip_epsilon=a.clip_epsilon, entropy_coeff=a.entropy_coef,
+                         critic_coeff=a.value_coef, loss_critic_type=a.value_loss, normalize_advantage=a.normalize_advantage,
+                         clip_value=a.clip_value, functional=False, log_explained_variance=False)
+    before = _snapshot(ours.actor, ours.critic)
+
+    ours.update(batch.clone())
+    theirs = oracle(batch.clone())
+    params = list(dict.fromkeys([*twin.actor.parameters(), *twin.critic.parameters()]))
+    _oracle_step(_adam_like(ours.optimizer, [params]), theirs["loss_objective"] + theirs["loss_critic"] + theirs["loss_entropy"],
+                 a.max_grad_norm)
+
+    assert _moved(before, ours.actor, ours.critic)
+    for mine, reference in ((ours.actor, twin.actor), (ours.critic, twin.critic)):
+        for p, q in zip(mine.parameters(), reference.parameters()):
+            torch.testing.assert_close(p, q, **TOL)
+
+
+def test_one_sac_update_is_torchrls_sac_loss_adams_step_and_soft_update():
+    from torchrl.objectives import SoftUpdate
+
+    ours, env, cfg = _agent("sac", "pendulum", "algo.alpha_init=0.3", "algo.max_grad_norm=1.0")
+    batch = _transitions(env)
+    torch.manual_seed(3)
+    for target in ours.target_critics:
+        _move_target(target)
+    a = cfg.algo
+    oracle = SACLoss(ours.actor, list(ours.critics), num_qvalue_nets=2, loss_function=a.loss, alpha_init=a.alpha_init,
+                     action_spec=env.action_spec_unbatched, delay_qvalue=True)
+    oracle.make_value_estimator(gamma=a.gamma)
+    oracle = _detached_copy(oracle)  # its own actor's weights, so that ours' step does not move it
+    updater = SoftUpdate(oracle, tau=a.tau)
+    _stacked_critics(oracle.qvalue_network_params, ours.critics)
+    _stacked_critics(oracle.target_qvalue_network_params, ours.target_critics)
+    before = _snapshot(ours.actor, ours.critics, ours.target_critics)
+
+    torch.manual_seed(7)
+    ours.update(batch.clone())
+    torch.manual_seed(7)
+    theirs = oracle(batch.clone())
+    networks = [*_leaves(oracle.actor_network_params), *_leaves(oracle.qvalue_network_params)]
+    _oracle_step(_adam_like(ours.optimizer, [networks, [oracle.log_alpha]]),
+                 theirs["loss_actor"] + theirs["loss_qvalue"] + theirs["loss_alpha"], a.max_grad_norm)
+    updater.step()
+
+    assert _moved(before, ours.actor, ours.critics, ours.target_critics)
+    _same_weights(ours.actor, oracle.actor_network_params)
+    for i in range(2):
+        _same_weights(ours.critics[i], oracle.qvalue_network_params, i)
+        _same_weights(ours.target_critics[i], oracle.target_qvalue_network_params, i)
+    torch.testing.assert_close(ours.log_alpha.detach(), oracle.log_alpha.detach(), **TOL)
+
+
+def test_one_td3_update_and_its_delayed_actor_step_are_torchrls_td3_loss_adams_steps_and_soft_update():
+    from torchrl.objectives import SoftUpdate
+
+    # Adam's first step barely depends on the gradient's scale (m / sqrt(v)): a clipping that is skipped shows only
+    # where the clipped gradients come near Adam's eps, hence a norm this small
+    ours, env, cfg = _agent("td3", "pendulum", "algo.max_grad_norm=1e-5")
+    batch = _transitions(env)
+    torch.manual_seed(3)
+    _move_target(ours.target_actor)
+    for target in ours.target_critics:
+        _move_target(target)
+    a = cfg.algo
+    oracle = TD3Loss(ours.actor, list(ours.critics), action_spec=env.action_spec_unbatched, policy_noise=ours.policy_noise,
+                     noise_clip=ours.noise_clip, loss_function=a.loss, delay_actor=True, delay_qvalue=True)
+    oracle.make_value_estimator(gamma=a.gamma)
+    oracle = _detached_copy(oracle)
+    updater = SoftUpdate(oracle, tau=a.tau)
+    _stacked_critics(oracle.qvalue_network_params, ours.critics)
+    _stacked_critics(oracle.target_qvalue_network_params, ours.target_critics)
+    target_actor = oracle.target_actor_network_params.flatten_keys(".")
+    for name, p in ours.target_actor.named_parameters():
+        target_actor[name].data.copy_(p)
+    before = _snapshot(ours.actor, ours.critics, ours.target_actor, ours.target_critics)
+
+    torch.manual_seed(7)  # the target policy's smoothing noise
+    assert ours.update(batch.clone())["train/grad_norm"] > a.max_grad_norm
+    assert ours.delayed_update(batch.clone())["train/actor_grad_norm"] > a.max_grad_norm  # both steps clipped
+    torch.manual_seed(7)
+    critic_loss, _ = oracle.value_loss(batch.clone())
+    _oracle_step(_adam_like(ours.optimizer, [_leaves(oracle.qvalue_network_params)]), critic_loss, a.max_grad_norm)
+    actor_loss, _ = oracle.actor_loss(batch.clone())
+    _oracle_step(_adam_like(ours.actor_optimizer, [_leaves(oracle.actor_network_params)]), actor_loss, a.max_grad_norm)
+    updater.step()
+
+    assert _moved(before, ours.actor, ours.critics, ours.target_actor, ours.target_critics)
+    _same_weights(ours.actor, oracle.actor_network_params)
+    _same_weights(ours.target_actor, oracle.target_actor_network_params)
+    for i in range(2):
+        _same_weights(ours.critics[i], oracle.qvalue_network_params, i)
+        _same_weights(ours.target_critics[i], oracle.target_qvalue_network_params, i)

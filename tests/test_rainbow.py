@@ -189,9 +189,16 @@ def test_c51_loss_equals_torchrls_distributional_dqn_loss():
     for name, value in agent.target_network.state_dict().items():
         loss.target_value_network_params.set(tuple(f"module.0.module.q.{name}".split(".")), value.clone())
     theirs = batch.clone()
-    loss(theirs)
+    their_loss = loss(theirs)["loss"]
     assert torch.allclose(ours, theirs["td_error"].squeeze(-1), atol=1e-5)
     assert torch.equal(priority, ours)  # C51's priority is its loss
+    # and its gradients: the cross-entropy's, through the softmax over atoms, to the online network alone
+    params = list(agent.q_network.parameters())
+    mine = torch.autograd.grad(ours.mean(), params, retain_graph=True)
+    reference = torch.autograd.grad(their_loss, params)
+    assert any(g.abs().sum() > 0 for g in mine)
+    for a, b in zip(mine, reference):
+        torch.testing.assert_close(a, b, atol=1e-5, rtol=1e-5)
 
 
 def test_an_update_weights_the_losses_by_importance_and_leaves_the_new_priorities():
