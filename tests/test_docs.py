@@ -228,7 +228,22 @@ def test_a_tune_command_s_keys_and_space_check(command):
 def test_a_bench_command_parses(command):
     from deeprl.bench import parse_arguments
 
-    parse_arguments(shlex.split(command)[3:])  # argparse exits 2 on an argument it does not take
+    argv = shlex.split(command)[3:]
+    args = parse_arguments(argv)  # argparse exits 2 on an argument it does not take
+    given: dict[str, list[str]] = {}  # each flag the command names -> the words after it
+    for word in argv:
+        if word == "--":
+            break
+        if word.startswith("--"):
+            given[word] = []
+        elif given:
+            given[list(given)[-1]].append(word)
+    if not given:  # the bare command: what its line on the page says it runs (throughput, and CartPole's solves)
+        assert args.sections == ["throughput", "solve"] and args.task == "cartpole", command
+    assert args.overrides == argv[argv.index("--") + 1:] if "--" in argv else not args.overrides
+    for flag, words in given.items():  # each one reached the namespace with the command's values
+        value = getattr(args, flag[2:].replace("-", "_"))
+        assert value is True if not words else [str(v) for v in (value if isinstance(value, list) else [value])] == words, flag
 
 
 @pytest.mark.slow

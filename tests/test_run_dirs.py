@@ -6,7 +6,7 @@ duplicate its TensorBoard steps and prune only its own checkpoints)."""
 import hashlib
 
 import pytest
-from conftest import TINY, copy_run, needs, run_cli
+from conftest import TINY, copy_run, needs, read_summary, run_cli
 
 from deeprl.config import ConfigError
 
@@ -83,8 +83,11 @@ def test_the_run_directory_itself_may_be_a_link(finished, tmp_path):
     target = copy_run(finished, tmp_path)
     link = tmp_path / "link"
     link.symlink_to(target)  # a run directory on another disk
+    before = read_summary(target)["frames"]
     proc = run_cli("deeprl.train", f"resume={link}", "total_frames=768")
     assert proc.returncode == 0, proc.stderr
+    assert before < 768 and read_summary(target)["frames"] == 768  # it went on to the new budget, in the link's target
+    assert f"resumed {link}" in proc.stdout or f"resumed {target}" in proc.stdout
 
 
 @pytest.mark.slow
