@@ -7,7 +7,7 @@ Two sections, run by hand on an otherwise idle machine (not in CI):
   TorchRL env (``env.rollout``).
 * **solve**: time-to-solve one task (``--task``): CartPole-v1 for DQN, PPO and Rainbow, Pendulum-v1 for
   PPO, SAC and TD3, or CartPole without velocities for recurrent PPO (``cartpole_novel``: its config is
-  ``configs/pomdp/ppo-cartpole.yaml``, beside sb3-contrib's RecurrentPPO), with deeprl's default configs
+  ``configs/pomdp/recurrent_ppo-cartpole.yaml``, beside sb3-contrib's RecurrentPPO), with deeprl's default configs
   (``configs/tuned/<algo>-<task>.yaml``): the
   wall-clock until a 20-episode deterministic evaluation reaches the env's ``solved_return``
   (475; -200), per seed (median and worst), and each run's peak memory. When the ``bench`` extra
@@ -55,9 +55,10 @@ TASKS = {
     "pendulum": dict(gym_id="Pendulum-v1", algos=("ppo", "sac", "td3")),
     # no solved_return: the comparison is the final evaluation after the budget, and its wall-clock
     "mujoco": dict(gym_id="HalfCheetah-v5", algos=("sac",)),
-    # CartPole without velocities (rl-zoo's CartPoleNoVel-v1): deeprl's recurrent PPO (configs/pomdp/ppo-cartpole.yaml)
+    # CartPole without velocities (rl-zoo's CartPoleNoVel-v1): deeprl's recurrent PPO (configs/pomdp/recurrent_ppo-cartpole.yaml)
     # beside sb3-contrib's RecurrentPPO, both observing [x, theta] (deeprl.envs.positions_only around SB3's copies)
-    "cartpole_novel": dict(gym_id="CartPole-v1", algos=("ppo",), env="cartpole", overrides=("+pomdp=ppo-cartpole",),
+    "cartpole_novel": dict(gym_id="CartPole-v1", algos=("recurrent_ppo",), env="cartpole",
+                           overrides=("+pomdp=recurrent_ppo-cartpole",),
                            wrapper="deeprl.envs:positions_only"),
 }
 
@@ -86,8 +87,8 @@ RL_ZOO = {
 
 # rl-zoo's hyperparams/ppo_lstm.yml for CartPoleNoVel-v1, on MlpLstmPolicy's defaults (an LSTM of 256 units per
 # role, then [64, 64] tanh layers, orthogonal initialisation)
-RL_ZOO[("ppo", "cartpole_novel")] = dict(RL_ZOO[("ppo", "cartpole")], baseline="sb3_contrib.RecurrentPPO",
-                                         policy="MlpLstmPolicy")
+RL_ZOO[("recurrent_ppo", "cartpole_novel")] = dict(RL_ZOO[("ppo", "cartpole")], baseline="sb3_contrib.RecurrentPPO",
+                                                   policy="MlpLstmPolicy")
 
 # Rainbow's baseline is sb3-contrib's QR-DQN (SB3 has no Rainbow): rl-zoo's hyperparams/qrdqn.yml for CartPole-v1
 # is its dqn.yml with 10 quantiles

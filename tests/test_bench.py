@@ -115,11 +115,12 @@ def test_cartpole_without_velocities_is_recurrent_ppo_beside_recurrent_ppo_on_th
     from deeprl.bench import RL_ZOO, TASKS, _eval_interval, _load, _solved_return, baseline_class, task_overrides
     from deeprl.train import resolve_config
 
-    assert baseline_class("ppo", "cartpole_novel").__name__ == "RecurrentPPO"
-    assert RL_ZOO[("ppo", "cartpole_novel")]["policy"] == "MlpLstmPolicy"
-    cfg = resolve_config(["algo=ppo", *task_overrides("cartpole_novel")])  # deeprl's side: the pomdp config
-    assert cfg.env.name == "cartpole" and cfg.env.velocities is False and cfg.algo.recurrent != "none"
-    assert _solved_return("cartpole_novel") == 475.0 and _eval_interval("ppo", "cartpole_novel") == cfg.eval.interval_frames
+    assert baseline_class("recurrent_ppo", "cartpole_novel").__name__ == "RecurrentPPO"
+    assert RL_ZOO[("recurrent_ppo", "cartpole_novel")]["policy"] == "MlpLstmPolicy"
+    cfg = resolve_config(["algo=recurrent_ppo", *task_overrides("cartpole_novel")])  # deeprl's side: the pomdp config
+    assert cfg.env.name == "cartpole" and cfg.env.velocities is False and cfg.algo.recurrent == "gru"
+    assert (_solved_return("cartpole_novel") == 475.0
+            and _eval_interval("recurrent_ppo", "cartpole_novel") == cfg.eval.interval_frames)
     sb3_env = make_vec_env("CartPole-v1", n_envs=2, seed=0, wrapper_class=_load(TASKS["cartpole_novel"]["wrapper"]))
     assert sb3_env.observation_space.shape == (2,)  # SB3's copies observe [x, theta] too
     observation = sb3_env.reset()

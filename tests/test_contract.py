@@ -67,7 +67,7 @@ class TinyQ(OffPolicyAlgorithm):
             best_next = self.net(after["observation"]).max(-1).values
             target = after["reward"].squeeze(-1) + self.cfg.algo.gamma * (~after["terminated"]).squeeze(-1) * best_next
         loss_td = (target - taken).square().mean()
-        return self.scalars(Loss(loss_td, {"td": loss_td}), self.gradient_step(loss_td, 10.0))
+        return self.loss_scalars(Loss(loss_td, {"td": loss_td}), self.gradient_step(loss_td, 10.0))
 
 
 TINY_Q = [o for o in TINY if not o.startswith("algo.eps_anneal_frames")]

@@ -150,7 +150,7 @@ def test_a_tabular_run_a_recurrent_policy_and_a_damaged_checkpoint_are_refused_i
     assert _refused(capsys, str(course), "--format", "torchscript") == (
         "deeprl: error: run_dir: expected a run whose policy is a network; algo=qlearning's is a table (summary.json's policy)\n")
     recurrent = tmp_path / "recurrent"
-    deeprl.learn("ppo", "memory", run_dir=recurrent, overrides=[
+    deeprl.learn("recurrent_ppo", "memory", run_dir=recurrent, overrides=[
         "algo.recurrent=gru", "algo.recurrent_size=8", "env.num_envs=4", "algo.frames_per_batch=72", "algo.minibatch_size=72",
         "total_frames=72", "eval.episodes=2", "logger=none", "eval.video=false"])
     for fmt in ("torchscript", "onnx"):

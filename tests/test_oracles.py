@@ -317,7 +317,9 @@ def test_every_deep_algorithm_declares_its_loss_terms_and_is_tested_here():
     deep = {name for name, cls in algorithms().items() if cls.family in ("on_policy", "off_policy")}
     for name in deep:
         assert algorithms()[name].terms, name
-    inherited = {"gail", "rlhf"}  # PPO's losses, whose terms are PPO's (their own networks: tests/test_gail.py, test_rlhf.py)
+    # PPO's losses, whose terms are PPO's: recurrent PPO's on sequences (tests/test_recurrent.py), GAIL's and
+    # RLHF's with their own networks beside (tests/test_gail.py, test_rlhf.py)
+    inherited = {"recurrent_ppo", "gail", "rlhf"}
     assert deep == {algo for algo, _, _ in DEEP} | inherited
 
 

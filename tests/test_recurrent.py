@@ -1,4 +1,4 @@
-"""Recurrent PPO (``algo.recurrent=lstm|gru``, deeprl/nets/recurrent.py) and the memory env: the hidden
+"""Recurrent PPO (``algo=recurrent_ppo``, deeprl/algos/recurrent_ppo.py, deeprl/nets/recurrent.py) and the memory env: the hidden
 states travel through collection and are replayed exactly in the update; minibatches are whole env
 copies; a memoryless policy cannot do better than chance on the memory task, a recurrent one solves it."""
 
@@ -15,14 +15,14 @@ from deeprl.envs import make_env
 
 def _agent(*overrides, kind="lstm"):
     from deeprl.algos import catalogue
-    from deeprl.algos.ppo import PPO
+    from deeprl.algos.recurrent_ppo import RecurrentPPO
     from deeprl.config.composition import compose
 
-    cfg = compose(["algo=ppo", "env=cartpole", "env.velocities=false", "env.num_envs=4", f"algo.recurrent={kind}",
+    cfg = compose(["algo=recurrent_ppo", "env=cartpole", "env.velocities=false", "env.num_envs=4", f"algo.recurrent={kind}",
                    "algo.recurrent_size=16", "algo.frames_per_batch=128", "algo.minibatch_size=64",
                    "env.max_episode_steps=12", *overrides], catalogue())
-    env, eval_env = PPO.make_envs(cfg)
-    return PPO(cfg, env), env, eval_env
+    env, eval_env = RecurrentPPO.make_envs(cfg)
+    return RecurrentPPO(cfg, env), env, eval_env
 
 
 def _batches(agent, env, n=2):
@@ -112,12 +112,12 @@ def test_a_custom_network_is_the_head_after_the_recurrent_layer():
             return self.layer(x)
 
     from deeprl.algos import catalogue
-    from deeprl.algos.ppo import PPO
+    from deeprl.algos.recurrent_ppo import RecurrentPPO
     from deeprl.config.composition import compose
 
-    cfg = compose(["algo=ppo", "env=memory", "algo.recurrent=gru", "algo.recurrent_size=24"], catalogue())
-    env, _ = PPO.make_envs(cfg)
-    agent = PPO(cfg, env, network={"actor": Head, "critic": Head})
+    cfg = compose(["algo=recurrent_ppo", "env=memory", "algo.recurrent=gru", "algo.recurrent_size=24"], catalogue())
+    env, _ = RecurrentPPO.make_envs(cfg)
+    agent = RecurrentPPO(cfg, env, network={"actor": Head, "critic": Head})
     assert seen == [(24,), (24,)]
     assert any(isinstance(m, nn.GRU) for m in agent.actor.modules())
     assert any(isinstance(m, nn.GRU) for m in agent.critic.modules())
@@ -145,7 +145,7 @@ def test_the_memory_task_hides_the_cue_when_the_choice_is_due():
 
 def test_recurrent_ppo_trains_evaluates_and_resumes_from_the_cli(tmp_path):
     run = tmp_path / "run"
-    common = ["algo=ppo", "env=memory", "env.delay=2", "algo.recurrent=gru", "algo.recurrent_size=8",
+    common = ["algo=recurrent_ppo", "env=memory", "env.delay=2", "algo.recurrent=gru", "algo.recurrent_size=8",
               "algo.frames_per_batch=96", "algo.minibatch_size=24", "eval.episodes=4", "eval.interval_frames=192",
               "checkpoint.interval_frames=192", "eval.video=false", f"hydra.run.dir={run}"]
     proc = run_cli("deeprl.train", *common, "total_frames=192")
@@ -163,37 +163,39 @@ def test_recurrent_ppo_trains_evaluates_and_resumes_from_the_cli(tmp_path):
     ("algo.shared_torso=true", "algo.shared_torso: a recurrent policy and critic have a recurrent layer each"),
 ])
 def test_recurrent_refusals_are_one_line(tmp_path, override, message):
-    proc = run_cli("deeprl.train", *tiny_with(override, base=["algo=ppo", "env=memory", "algo.recurrent=lstm",
+    proc = run_cli("deeprl.train", *tiny_with(override, base=["algo=recurrent_ppo", "env=memory",
                                                               "algo.frames_per_batch=768", "algo.minibatch_size=192"]),
                    f"hydra.run.dir={tmp_path / 'run'}")
     assert proc.returncode != 0 and message in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
-    proc = run_cli("deeprl.train", "algo=ppo", "env=gridworld", "algo.recurrent=gru", f"hydra.run.dir={tmp_path / 'g'}")
-    assert proc.returncode != 0 and "algo.recurrent: a course MDP's policy is scored state by state" in proc.stderr
-    # PPO's subclasses built on feed-forward parts say so
-    proc = run_cli("deeprl.train", "algo=rlhf", "algo.recurrent=gru", f"algo.sft={tmp_path}", f"hydra.run.dir={tmp_path / 'r'}")
-    assert proc.returncode != 0 and proc.stderr.startswith("deeprl: error: algo.recurrent: rlhf starts from the "
-                                                           "feed-forward supervised policy"), proc.stderr
+    proc = run_cli("deeprl.train", "algo=recurrent_ppo", "env=gridworld", f"hydra.run.dir={tmp_path / 'g'}")
+    assert proc.returncode != 0 and "env: a course MDP's policy is scored state by state" in proc.stderr
+    # PPO itself, and its subclasses built on feed-forward parts, have no recurrent keys
+    for algo in ("ppo", "rlhf"):
+        proc = run_cli("deeprl.train", f"algo={algo}", "algo.recurrent=gru", f"hydra.run.dir={tmp_path / algo}")
+        assert proc.returncode == 2 and proc.stderr.startswith("deeprl: error: algo.recurrent") and "Traceback" not in proc.stderr
+        assert proc.stderr.count("\n") == 1, proc.stderr
 
 
 @pytest.mark.slow
 def test_a_recurrent_policy_solves_the_memory_task_and_a_feed_forward_one_does_not(tmp_path):
-    """tuned/ppo-memory.yaml with a GRU solves it (seed 4: not one of the seeds its settings were chosen on);
-    the same settings without it stay near chance."""
-    common = ["algo=ppo", "env=memory", "eval.video=false", "seed=4"]
-    proc = run_cli("deeprl.train", *common, "algo.recurrent=gru", "algo.recurrent_size=32", f"hydra.run.dir={tmp_path / 'gru'}")
+    """tuned/recurrent_ppo-memory.yaml (tuned/ppo-memory.yaml's settings with a GRU) solves it (seed 4: not one of
+    the seeds its settings were chosen on); PPO with the same settings, without the GRU, stays near chance."""
+    common = ["env=memory", "eval.video=false", "seed=4"]
+    proc = run_cli("deeprl.train", "algo=recurrent_ppo", *common, f"hydra.run.dir={tmp_path / 'gru'}")
     assert proc.returncode == 0, proc.stderr
     summary = read_summary(tmp_path / "gru")
     assert summary["solve_frames"] is not None and summary["eval_return_mean"] >= 0.9, summary
-    proc = run_cli("deeprl.train", *common, "total_frames=20480", f"hydra.run.dir={tmp_path / 'mlp'}")
+    proc = run_cli("deeprl.train", "algo=ppo", *common, "total_frames=20480", f"hydra.run.dir={tmp_path / 'mlp'}")
     assert proc.returncode == 0, proc.stderr
     assert read_summary(tmp_path / "mlp")["eval_return_mean"] < 0.5  # chance is 0: it cannot know the cue
 
 
 @pytest.mark.slow
 def test_recurrent_ppo_solves_cartpole_without_velocities_and_feed_forward_ppo_does_not(tmp_path):
-    """The Done-when of recurrent policies: ``+pomdp=ppo-cartpole`` (a GRU; chosen on seeds 0 and 10) reaches 475,
-    confirmed, on seed 1; PPO's tuned feed-forward config on the same observations does not in 100k frames."""
-    proc = run_cli("deeprl.train", "algo=ppo", "env=cartpole", "+pomdp=ppo-cartpole", "seed=1", "eval.video=false",
+    """The Done-when of recurrent policies: ``+pomdp=recurrent_ppo-cartpole`` (a GRU; chosen on seeds 0 and 10) reaches
+    475, confirmed, on seed 1; PPO's tuned feed-forward config on the same observations does not in 100k frames."""
+    proc = run_cli("deeprl.train", "algo=recurrent_ppo", "env=cartpole", "+pomdp=recurrent_ppo-cartpole", "seed=1",
+                   "eval.video=false",
                    f"hydra.run.dir={tmp_path / 'gru'}")
     assert proc.returncode == 0, proc.stderr
     summary = read_summary(tmp_path / "gru")
@@ -205,17 +207,29 @@ def test_recurrent_ppo_solves_cartpole_without_velocities_and_feed_forward_ppo_d
     assert summary["solve_frames"] is None and summary["eval_return_mean"] < 475, summary
 
 
-def test_a_ppo_run_from_before_the_recurrent_keys_still_evaluates(tmp_path):
+def _rewrite_config(run, edit) -> None:
     import yaml
 
+    config = yaml.safe_load((run / "config.yaml").read_text())
+    edit(config["algo"])
+    (run / "config.yaml").write_text(yaml.safe_dump(config))
+
+
+def test_runs_from_before_recurrent_ppo_had_its_module_still_evaluate(tmp_path):
+    """Then PPO's keys held ``recurrent: none|lstm|gru`` and its sizes, and recurrent PPO was ``algo=ppo``;
+    before that, PPO had no recurrent keys at all."""
     import deeprl
 
-    run = tmp_path / "run"
-    deeprl.learn("ppo", "cartpole", run_dir=run, overrides=["total_frames=256", "env.num_envs=2", "algo.frames_per_batch=128",
-                                                            "algo.minibatch_size=64", "eval.episodes=2", "logger=none",
-                                                            "eval.video=false"])
-    config = yaml.safe_load((run / "config.yaml").read_text())
-    for key in ("recurrent", "recurrent_size", "recurrent_layers"):
-        del config["algo"][key]
-    (run / "config.yaml").write_text(yaml.safe_dump(config))
-    assert deeprl.evaluate_run(run, episodes=2).shape == (2,)
+    tiny = ["total_frames=256", "env.num_envs=2", "algo.frames_per_batch=128", "algo.minibatch_size=64", "eval.episodes=2",
+            "logger=none", "eval.video=false"]
+    feed_forward = tmp_path / "ppo"
+    deeprl.learn("ppo", "cartpole", run_dir=feed_forward, overrides=tiny)
+    _rewrite_config(feed_forward, lambda algo: algo.update(recurrent="none", recurrent_size=64, recurrent_layers=1))
+    assert deeprl.evaluate_run(feed_forward, episodes=2).shape == (2,)
+    _rewrite_config(feed_forward, lambda algo: [algo.pop(key) for key in ("recurrent", "recurrent_size", "recurrent_layers")])
+    assert deeprl.evaluate_run(feed_forward, episodes=2).shape == (2,)
+    recurrent = tmp_path / "recurrent"
+    deeprl.learn("recurrent_ppo", "memory", run_dir=recurrent, overrides=[*tiny[:2], "algo.frames_per_batch=72",
+                                                                          "algo.minibatch_size=72", *tiny[4:]])
+    _rewrite_config(recurrent, lambda algo: algo.update(name="ppo"))
+    assert deeprl.evaluate_run(recurrent, episodes=2).shape == (2,)

@@ -146,7 +146,7 @@ class DeepAlgorithm(Algorithm):
     optimizer: torch.optim.Optimizer
     terms: ClassVar[tuple[str, ...]] = ()  # the names of its loss terms (some may be off by a key: PPO's entropy)
 
-    def scalars(self, loss: Loss, grad_norm: torch.Tensor | None = None) -> dict[str, torch.Tensor | None]:
+    def loss_scalars(self, loss: Loss, grad_norm: torch.Tensor | None = None) -> dict[str, torch.Tensor | None]:
         """What an update returns of ``loss``: ``loss/<term>`` for each term, ``train/<diagnostic>``,
         and ``train/grad_norm`` (None without clipping), each detached. A term the class does not
         declare raises :class:`LossTermError`."""
@@ -457,7 +457,7 @@ class OnPolicyAlgorithm(DeepAlgorithm):
     def update(self, batch: TensorDictBase) -> dict[str, torch.Tensor]:
         """One gradient step on :meth:`losses`' total, its norm clipped to ``algo.max_grad_norm``."""
         loss = self.losses(batch)
-        return self.scalars(loss, self.gradient_step(loss.total, self.cfg.algo.max_grad_norm))
+        return self.loss_scalars(loss, self.gradient_step(loss.total, self.cfg.algo.max_grad_norm))
 
 
 class TabularAlgorithm(Algorithm):

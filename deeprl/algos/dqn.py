@@ -199,7 +199,7 @@ class DQN(OffPolicyAlgorithm):
         grad_norm = self.gradient_step(loss.total, self.algo.max_grad_norm)
         if self.algo.target_update == "soft":
             self.polyak(self.target_network, self.q_network, self.algo.tau)
-        return self.scalars(loss, grad_norm)
+        return self.loss_scalars(loss, grad_norm)
 
     def delayed_update(self, batch) -> dict:
         """Every ``target_update_interval`` updates (``target_update=hard``): copy Q into the target."""

@@ -78,7 +78,6 @@ def gail_reward(logits: torch.Tensor, form: str) -> torch.Tensor:
 class GAIL(PPO):
     name = "gail"
     Config = GAILConfig
-    feed_forward_only = "scores single steps against single expert steps (its discriminator has no memory)"
 
     @classmethod
     def check(cls, cfg: DictConfig) -> None:

@@ -11,9 +11,7 @@ ratio, the clipped surrogate, the value loss, the entropy bonus and the diagnost
 loop (``deeprl/loops/on_policy.py``) collects, computes GAE (``deeprl/algos/policy_gradient.py``),
 runs the epochs of updates, evaluates and checkpoints.
 
-With ``algo.recurrent=lstm|gru`` the policy and the critic have memory (``deeprl/nets/recurrent.py``): the
-same loss, on minibatches of whole env copies' rollouts, where pi and V read each sequence in order from
-the hidden state collected at its start.
+``algo=recurrent_ppo`` (``deeprl/algos/recurrent_ppo.py``) is this loss with a recurrent policy and critic.
 """
 
 from __future__ import annotations
@@ -23,8 +21,7 @@ from typing import TYPE_CHECKING
 
 from deeprl.algos.contract import Loss, OnPolicyAlgorithm, OnPolicyConfig
 from deeprl.algos.policy_gradient import entropy, standardised
-from deeprl.config import BOOL, CHOICE, FLOAT, INT, UNIT, ConfigError, Rule, key
-from deeprl.config.envs import COURSE_ENVS
+from deeprl.config import BOOL, CHOICE, FLOAT, INT, UNIT, Rule, key
 
 if TYPE_CHECKING:
     from omegaconf import DictConfig
@@ -42,86 +39,26 @@ class PPOConfig(OnPolicyConfig):
     value_loss: str = key("l2", CHOICE("l2", "smooth_l1"), "the critic's regression loss")
     clip_value: float | None = key(None, Rule("float_or_null", 0.0, low_open=True),
                                    "null, or clip the value update to this range around the old value")
-    recurrent: str = key("none", CHOICE("none", "lstm", "gru"),
-                         "none | lstm | gru: the policy and the critic each read the observations through their own "
-                         "recurrent layer, whose features feed the network (memory, for a partially observed env)")
-    recurrent_size: int = key(64, INT(1), "the LSTM's or GRU's hidden units (with algo.recurrent)")
-    recurrent_layers: int = key(1, INT(1), "stacked LSTM or GRU layers (with algo.recurrent)")
 
 
 class PPO(OnPolicyAlgorithm):
     name = "ppo"
     Config = PPOConfig
     terms = ("policy", "value", "entropy")
-    feed_forward_only: str | None = None  # why a subclass takes no recurrent policy (None: it takes one)
 
     @classmethod
     def check(cls, cfg: DictConfig) -> None:
         super().check(cfg)
         cls.check_minibatches(cfg)
-        algo = cfg.algo
-        if algo.recurrent != "none" and cls.feed_forward_only:
-            raise ConfigError(f"algo.recurrent: {cls.name} {cls.feed_forward_only}; expected none, got {algo.recurrent}")
-        if algo.recurrent != "none":
-            rollout = algo.frames_per_batch // cfg.env.num_envs  # each copy's steps per batch: one sequence
-            if algo.minibatch_size % rollout:
-                raise ConfigError(f"algo.minibatch_size: a recurrent policy's minibatches are whole env copies' "
-                                  f"rollouts; expected a multiple of frames_per_batch / env.num_envs ({rollout}), "
-                                  f"got {algo.minibatch_size}")
-            if algo.shared_torso:
-                raise ConfigError("algo.shared_torso: a recurrent policy and critic have a recurrent layer each; "
-                                  f"expected false with algo.recurrent={algo.recurrent}, got true")
-            if cfg.env.name in COURSE_ENVS:
-                raise ConfigError(f"algo.recurrent: a course MDP's policy is scored state by state, without a history; "
-                                  f"expected none on env={cfg.env.name}, got {algo.recurrent}")
-
-    @classmethod
-    def policy_env_transforms(cls, cfg: DictConfig) -> list:
-        if cfg.algo.get("recurrent", "none") == "none":  # a run directory from before the key has none
-            return []
-        from deeprl.nets.recurrent import recurrent_env_transforms
-
-        return recurrent_env_transforms(cfg.algo)
 
     def __init__(self, cfg: DictConfig, env, network=None):
         import torch
 
-        self.sequences = cfg.algo.get("recurrent", "none") != "none"
         super().__init__(cfg, env, network)
         algo = cfg.algo
         self.epochs, self.minibatches = algo.epochs, algo.frames_per_batch // algo.minibatch_size
         # a tensor, so that annealing it does not recompile a compiled update
         self.clip_epsilon = torch.tensor(algo.clip_epsilon, device=next(self.actor.parameters()).device)
-
-    # A recurrent policy (algo.recurrent): its modules, and the three places where its critic's values
-    # need the hidden states (deeprl/nets/recurrent.py says how they travel).
-    def make_modules(self, cfg: DictConfig, env, network=None):
-        if not self.sequences:
-            return super().make_modules(cfg, env, network)
-        from deeprl.nets.recurrent import make_recurrent_actor_critic
-
-        return make_recurrent_actor_critic(cfg, env, network)
-
-    def collection_policy(self):
-        if not self.sequences:
-            return self.actor
-        from tensordict.nn import TensorDictSequential
-
-        return TensorDictSequential(self.actor, self.critic)  # the critic's hidden state is collected too
-
-    def state_value(self, batch):
-        if not self.sequences:
-            return super().state_value(batch)
-        from deeprl.nets.recurrent import sequence_values
-
-        return sequence_values(self.critic, batch)
-
-    def values(self, data):
-        if not self.sequences:
-            return super().values(data)
-        from deeprl.nets.recurrent import next_values
-
-        return self.state_value(data), next_values(self.critic, data)
 
     def set_progress(self, fraction: float) -> None:
         super().set_progress(fraction)
@@ -129,12 +66,8 @@ class PPO(OnPolicyAlgorithm):
         self.clip_epsilon.fill_(self.cfg.algo.clip_epsilon * left)
 
     def policy(self, batch):
-        """pi(.|s) over the minibatch's steps (a recurrent one's over each copy's sequence, in order)."""
-        if not self.sequences:
-            return self.actor.get_dist(batch)
-        from deeprl.nets.recurrent import sequence_dist
-
-        return sequence_dist(self.actor, batch)
+        """pi(.|s) over the minibatch's steps (recurrent PPO reads them as sequences)."""
+        return self.actor.get_dist(batch)
 
     def losses(self, batch) -> Loss:
         """L = L_clip + c_V L_V - c_H H on a minibatch, with its diagnostics."""

@@ -186,7 +186,6 @@ def network_of(module) -> torch.nn.Module:
 class RLHF(PPO):
     name = "rlhf"
     Config = RLHFConfig
-    feed_forward_only = "starts from the feed-forward supervised policy (algo.sft) and pays its KL step by step"
     actions: ClassVar[tuple[str, ...]] = ("discrete",)
 
     @classmethod

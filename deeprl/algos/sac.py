@@ -126,4 +126,4 @@ class SAC(OffPolicyAlgorithm):
         loss = self.losses(batch)
         grad_norm = self.gradient_step(loss.total, self.algo.max_grad_norm)
         self.polyak(self.target_critics, self.critics, self.algo.tau)  # both twins: a ModuleList's parameters in order
-        return self.scalars(loss, grad_norm)
+        return self.loss_scalars(loss, grad_norm)

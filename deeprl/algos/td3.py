@@ -125,7 +125,7 @@ class TD3(OffPolicyAlgorithm):
 
     def update(self, batch) -> dict:
         loss = self.critic_loss(batch)
-        return self.scalars(loss, self.gradient_step(loss.total, self.algo.max_grad_norm))
+        return self.loss_scalars(loss, self.gradient_step(loss.total, self.algo.max_grad_norm))
 
     def delayed_update(self, batch) -> dict:
         """Every ``policy_delay``-th update: one actor step (its gradient clipped as the critics' is), then the targets move."""
@@ -133,4 +133,4 @@ class TD3(OffPolicyAlgorithm):
         grad_norm = self.gradient_step(loss.total, self.algo.max_grad_norm, self.actor_optimizer)
         self.polyak(self.target_actor, self.actor, self.algo.tau)
         self.polyak(self.target_critics, self.critics, self.algo.tau)  # both twins: a ModuleList's parameters in order
-        return {**self.scalars(loss), **({} if grad_norm is None else {"train/actor_grad_norm": grad_norm})}
+        return {**self.loss_scalars(loss), **({} if grad_norm is None else {"train/actor_grad_norm": grad_norm})}

@@ -180,6 +180,23 @@ def load_run_config(run_dir: str | Path, key: str = "resume", trust_run_code: bo
         raise ConfigError(f"{key}: {path} is not a run's config (expected a mapping with algo and env, got {got})")
     if not trust_run_code:
         check_run_code(cfg, run_dir, key, networks_given)
+    return upgraded(cfg)
+
+
+RECURRENT_KEYS = ("recurrent", "recurrent_size", "recurrent_layers")
+
+
+def upgraded(cfg: DictConfig) -> DictConfig:
+    """A run's config as the algorithms read it now. Recurrent PPO was ``algo=ppo algo.recurrent=lstm|gru``
+    before it had its own module (``algo=recurrent_ppo``), and PPO, GAIL and RLHF runs of then carry
+    ``algo.recurrent: none``: such a run directory still evaluates, resumes and exports."""
+    algo = cfg.algo
+    if algo.get("name") != "recurrent_ppo" and "recurrent" in algo:
+        if algo.recurrent == "none":
+            for name in RECURRENT_KEYS:
+                algo.pop(name, None)
+        elif algo.get("name") == "ppo":
+            algo.name = "recurrent_ppo"
     return cfg
 
 
