@@ -213,7 +213,8 @@ def test_api_run_dir_is_absolute_like_the_clis(tmp_path, monkeypatch):
     (["algo=value_iteration", "env=gridworld", "env.noise=2"], "env.noise: expected a probability in [0, 1], got 2"),
     (["algo=qlearning", "env=gridworld", "env.start=[9,9]"],
      "env.start: expected a cell (x, y) of the 4x3 grid off the walls, or 'any', got [9, 9]"),
-    (["algo=dqn", "env=pendulum"], "env: dqn needs discrete actions; pendulum's are continuous: use a2c, gail, ppo, reinforce, sac, td3"),
+    (["algo=dqn", "env=pendulum"], "env: dqn needs discrete actions; pendulum's are continuous: use a2c, gail, ppo, "
+                                   "recurrent_ppo, reinforce, sac, td3"),
     (["algo=ppo", "env=pendulum", "algo.distribution=categorical"],
      "algo.distribution: 'categorical' needs discrete actions; pendulum's are continuous: use auto, tanh_normal or normal"),
 ])

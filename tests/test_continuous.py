@@ -167,11 +167,12 @@ def test_a_continuous_algorithm_trains_through_the_cli(algo, tags, tmp_path):
 
 
 @pytest.mark.parametrize("args, line", [
-    (["algo=dqn", "env=pendulum"], "env: dqn needs discrete actions; pendulum's are continuous: use a2c, gail, ppo, reinforce, sac, td3"),
+    (["algo=dqn", "env=pendulum"], "env: dqn needs discrete actions; pendulum's are continuous: use a2c, gail, ppo, "
+                                   "recurrent_ppo, reinforce, sac, td3"),
     (["algo=sac", "env=cartpole"], "env: sac needs continuous actions; cartpole's are discrete: use a2c, behaviour_cloning, "
-                                   "dagger, dqn, gail, hill_climbing, ppo, pqn, rainbow, reinforce, rlhf"),
+                                   "dagger, dqn, gail, hill_climbing, ppo, pqn, rainbow, recurrent_ppo, reinforce, rlhf"),
     (["algo=td3", "env=breakout"], "env: td3 needs continuous actions; breakout's are discrete: use a2c, behaviour_cloning, "
-                                   "dagger, dqn, gail, hill_climbing, ppo, pqn, rainbow, reinforce, rlhf"),
+                                   "dagger, dqn, gail, hill_climbing, ppo, pqn, rainbow, recurrent_ppo, reinforce, rlhf"),
     (["algo=td3", "env=pendulum", "env.max_torque=-1"], "env.max_torque: expected a number > 0, got -1"),
     # an id of another family is refused by name, before its actions: it would train with MuJoCo's 1,000-step limit
     (["algo=sac", "env=mujoco", "env.id=Acrobot-v1"], "env.id: expected a Gymnasium MuJoCo id such as HalfCheetah-v5, got "

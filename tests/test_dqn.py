@@ -49,7 +49,7 @@ def test_td_target_bootstraps_through_truncation_not_termination(double_dqn):
             },
             batch_size=[1],
         )
-        return agent.loss(td).item()
+        return agent.losses(td).total.item()
 
     assert loss_for(terminated=True, truncated=False) == pytest.approx(reward**2)
     bootstrapped = reward + gamma * next_q.max().item()
@@ -92,10 +92,10 @@ def test_n_step_targets_sum_rewards_and_stop_bootstrapping_at_termination():
     agent = DQN(cfg, env, network=_first_two_features())
     step0 = windows[:1].clone()
     step0["observation"] = torch.zeros(1, 4)  # Q(s, .) = 0: the loss is target**2
-    assert agent.loss(step0).item() == pytest.approx((1.75 + gamma**3 * 3) ** 2)
+    assert agent.losses(step0).total.item() == pytest.approx((1.75 + gamma**3 * 3) ** 2)
     step2 = windows[2:3].clone()
     step2["observation"] = torch.zeros(1, 4)
-    assert agent.loss(step2).item() == pytest.approx(1.75**2)  # ends in a termination
+    assert agent.losses(step2).total.item() == pytest.approx(1.75**2)  # ends in a termination
     assert make_n_step(resolve_config([]).algo) is None
 
 

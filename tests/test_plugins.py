@@ -44,7 +44,7 @@ def test_the_docs_show_the_example_as_it_is():
     section = text[text.index("## Adding an algorithm"):text.index("## Adding an environment")]
     source = (EXAMPLE / "myq.py").read_text() + (EXAMPLE / "pyproject.toml").read_text()
     blocks = re.findall(r"^( *)```(?:python|toml)\n(.*?)^\1```", section, flags=re.S | re.M)
-    assert len(blocks) == 3
+    assert len(blocks) == 4
     for indent, block in blocks:  # each snippet is the example's own lines (less the list item's indentation)
         assert "".join(line.removeprefix(indent) for line in block.splitlines(keepends=True)) in source, block
     assert "pip install -e examples/my_algorithm" in section and "python -m deeprl.train algo=myq" in section

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from deeprl.algos.contract import OffPolicyAlgorithm, OffPolicyConfig
+from deeprl.algos.contract import Loss, OffPolicyAlgorithm, OffPolicyConfig
 from deeprl.config import FLOAT, INT, UNIT, key
 
 
@@ -27,6 +27,7 @@ class MyQ(OffPolicyAlgorithm):
     name = "myq"
     Config = MyQConfig
     actions = ("discrete",)  # one Q-value per action: an env with continuous actions is refused before it is built
+    terms = ("td",)  # the names of its loss terms: TensorBoard's loss/td
 
     def __init__(self, cfg, env, network=None):
         from tensordict.nn import TensorDictSequential
@@ -55,7 +56,7 @@ class MyQ(OffPolicyAlgorithm):
     def collected(self, frames):
         self.exploration.step(frames)  # the loop calls this after each batch: epsilon anneals with the frames
 
-    def update(self, batch):
+    def losses(self, batch):
         import torch
 
         q, action, after = self.q_net(batch["observation"]), batch["action"], batch["next"]
@@ -64,5 +65,9 @@ class MyQ(OffPolicyAlgorithm):
         with torch.no_grad():  # the TD target y = r + gamma (1 - terminated) max_a' Q(s', a')
             best_next = self.q_net(after["observation"]).max(-1).values
             target = after["reward"].squeeze(-1) + self.cfg.algo.gamma * (~after["terminated"]).squeeze(-1) * best_next
-        loss = (target - taken).square().mean()
-        return {"loss/td": loss.detach(), "train/grad_norm": self.gradient_step(loss, max_grad_norm=10.0)}
+        loss_td = (target - taken).square().mean()
+        return Loss(loss_td, {"td": loss_td})  # the total, its terms by name (here one), no diagnostics
+
+    def update(self, batch):
+        loss = self.losses(batch)
+        return self.loss_scalars(loss, self.gradient_step(loss.total, max_grad_norm=10.0))
