@@ -146,6 +146,7 @@ def run_training(cfg: DictConfig, run_dir: str | Path, network=None, command: st
     keep_local_ray_local(cfg)  # before torchrl imports Ray (the Python API's path)
     from deeprl.loops import train
     from deeprl.run import Run
+    from deeprl.tabular.runs import course_scorer
 
     algo = algorithm(cfg.algo.name, catalogue())
     notes = io.StringIO()  # what building prints (notes on ignored network keys) goes to train.log too
@@ -176,7 +177,7 @@ def run_training(cfg: DictConfig, run_dir: str | Path, network=None, command: st
 
             # The first SIGINT/SIGTERM asks the loop to finish its batch and checkpoint; a second one interrupts.
             with StopAtBatchEnd() as run.stop:
-                summary = train(agent, run, env, eval_env)
+                summary = train(agent, run, env, eval_env, scorer=course_scorer(cfg))  # a course MDP's scores
         print(f"run directory: {run.dir}")
         print(
             f"final evaluation: mean return {summary['eval_return_mean']:.2f} "

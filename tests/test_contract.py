@@ -269,7 +269,8 @@ LAYERS = {  # each layer, and what it must not import: nothing above it
     # the one door for bytes from outside: below the config layer's readers, above nothing but its keys
     "deeprl/untrusted.py": ("deeprl.algos", "deeprl.loops", "deeprl.run", "deeprl.session", "deeprl.evaluation",
                             "deeprl.checkpoints", "deeprl.envs", "deeprl.nets", "deeprl.train", "deeprl.evaluate", *TOOLS),
-    "deeprl/loops": ("deeprl.algos", "deeprl.train", *TOOLS),
+    # the course's scoring comes in from the caller, as the other hooks do: the loops know no course MDP
+    "deeprl/loops": ("deeprl.algos", "deeprl.tabular", "deeprl.train", *TOOLS),
     "deeprl/run.py": ("deeprl.algos", "deeprl.loops", "deeprl.session", "deeprl.evaluation", "deeprl.train", *TOOLS),
     "deeprl/session.py": ("deeprl.algos", "deeprl.loops", "deeprl.train", *TOOLS),
     "deeprl/evaluation.py": ("deeprl.algos", "deeprl.loops", "deeprl.session", "deeprl.train", *TOOLS),

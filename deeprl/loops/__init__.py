@@ -20,9 +20,11 @@ from deeprl.seeding import seed_everything
 FAMILIES = {"off_policy": "deeprl.loops.off_policy", "on_policy": "deeprl.loops.on_policy"}
 
 
-def train(agent, run, env, eval_env) -> dict:
-    """Train ``agent`` (built on ``env``) in ``run`` with its family's loop; returns the summary."""
-    return importlib.import_module(FAMILIES[agent.family]).train(agent, run, env, eval_env)
+def train(agent, run, env, eval_env, scorer=None) -> dict:
+    """Train ``agent`` (built on ``env``) in ``run`` with its family's loop; returns the summary.
+    ``scorer``: what scores each evaluation's greedy policy beside its return (on a course MDP, the
+    caller's :func:`deeprl.tabular.runs.course_scorer`), or None."""
+    return importlib.import_module(FAMILIES[agent.family]).train(agent, run, env, eval_env, scorer)
 
 
 def new_state() -> dict:

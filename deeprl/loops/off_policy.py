@@ -14,10 +14,9 @@ from deeprl.replay_priorities import PRIORITY
 from deeprl.replay_storage import save_filled_part_only
 from deeprl.run import Run
 from deeprl.session import Session, whole_batches
-from deeprl.tabular.runs import course_scorer
 
 
-def train(agent, run: Run, env, eval_env) -> dict:
+def train(agent, run: Run, env, eval_env, scorer=None) -> dict:
     cfg, algo = agent.cfg, agent.cfg.algo
     device = resolve_device(cfg.device)
 
@@ -33,7 +32,7 @@ def train(agent, run: Run, env, eval_env) -> dict:
     # ---- checkpoints (restored when resuming), evaluation, bookkeeping -------------------
     state = run.register_and_restore(new_state(), **agent.checkpoint_components(), **env_checkpoint_components(env),
                               replay_buffer=replay_buffer)
-    evaluator = Evaluator(cfg, run, eval_env, agent.eval_policy(), state, device, scorer=course_scorer(cfg))
+    evaluator = Evaluator(cfg, run, eval_env, agent.eval_policy(), state, device, scorer=scorer)
     session = Session.open(cfg, run, env, state, evaluator)
     collector = make_collector(  # whole batches: Session rounds the budget up, and the warm-up here
         cfg, env, agent.behaviour_policy(), session.remaining, type(agent).make_train_env, session.env_seed,

@@ -13,14 +13,12 @@ from deeprl.evaluation import Evaluator
 from deeprl.loops import collected_batches, compiled_update, make_collector, mean_scalars, new_state, push_weights
 from deeprl.run import Run, WorkerDied
 from deeprl.session import Session
-from deeprl.tabular.runs import course_scorer
 
 
-def train(agent, run: Run, env, eval_env) -> dict:
+def train(agent, run: Run, env, eval_env, scorer=None) -> dict:
     cfg = agent.cfg
     device = resolve_device(cfg.device)
     state = run.register_and_restore(new_state(), **agent.checkpoint_components(), **env_checkpoint_components(env))
-    scorer = course_scorer(cfg)
     evaluator = Evaluator(cfg, run, eval_env, agent.eval_policy(), state, device, scorer=scorer)
     session = Session.open(cfg, run, env, state, evaluator)
     agent.prepare(run, env, state)
