@@ -151,13 +151,20 @@ def test_every_tuned_config_is_applied_and_valid(path, tmp_path):
                 "rlhf": lambda: [f"algo.sft={_supervised_run(tmp_path, env)}"]}  # its supervised run's config is read
     extra = required[algo]() if algo in required else []
     cfg = resolve_config([f"algo={algo}", f"env={env}", *extra])  # validated: a misspelt key or bad value fails here
-    tuned = OmegaConf.to_container(OmegaConf.load(path))
 
     def leaves(d, prefix=""):
         for k, v in d.items():
             yield from leaves(v, f"{prefix}{k}.") if isinstance(v, dict) else [(f"{prefix}{k}", v)]
 
-    for key, value in leaves(tuned):
+    def applied(path):  # the file's own values over those of the tuned files its defaults list names
+        tuned = OmegaConf.to_container(OmegaConf.load(path))
+        values = {}
+        for name in tuned.pop("defaults", []):
+            if name != "_self_":
+                values.update(applied(path.parent / f"{name}.yaml"))
+        return {**values, **dict(leaves(tuned))}
+
+    for key, value in applied(path).items():
         assert OmegaConf.select(cfg, key) == value, key
 
 

@@ -144,6 +144,11 @@ def test_a_signal_in_the_first_instants_of_a_command_is_one_line_and_its_status(
         proc.send_signal(sig)
         _, err = proc.communicate(timeout=120)
         assert proc.returncode == status, (delay, err)
+        at_batch_end = re.fullmatch(rf"deeprl: interrupted at (\d+) frames; resume with: python -m deeprl\.train "
+                                    rf"resume={re.escape(str(run_dir))}\n", err)
+        if at_batch_end:  # it waited for imports that ran on into the loop, which stopped at its batch's end
+            assert (run_dir / "checkpoints" / f"checkpoint-{int(at_batch_end[1]):012d}").is_dir(), (delay, err)
+            continue
         later = (f"deeprl: interrupted ({sig.name}) before the run's first checkpoint: nothing to resume; "
                  f"the same command starts it over in {run_dir}\n")
         assert err in (f"deeprl: interrupted ({sig.name}) while starting; nothing was written\n",
