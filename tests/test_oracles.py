@@ -238,15 +238,21 @@ def _critic_grads_agree(ours: torch.Tensor, theirs: torch.Tensor, critics, oracl
             torch.testing.assert_close(p.grad, flat[name].grad[i], **TOL)
 
 
+def _sac_oracle(agent, env, a) -> SACLoss:
+    """TorchRL's SAC loss on the agent's actor and twin critics, with its keys' loss, temperature and discount."""
+    oracle = SACLoss(agent.actor, list(agent.critics), num_qvalue_nets=2, loss_function=a.loss, alpha_init=a.alpha_init,
+                     action_spec=env.action_spec_unbatched, delay_qvalue=True)
+    oracle.make_value_estimator(gamma=a.gamma)
+    return oracle
+
+
 def test_sac_is_torchrls_sac_loss():
     agent, env, cfg = _agent("sac", "pendulum", "algo.alpha_init=0.3")
     batch = _transitions(env)
     for target in agent.target_critics:
         _move_target(target)
     a = cfg.algo
-    oracle = SACLoss(agent.actor, list(agent.critics), num_qvalue_nets=2, loss_function=a.loss, alpha_init=a.alpha_init,
-                     action_spec=env.action_spec_unbatched, delay_qvalue=True)
-    oracle.make_value_estimator(gamma=a.gamma)
+    oracle = _sac_oracle(agent, env, a)
     _stacked_critics(oracle.qvalue_network_params, agent.critics)
     _stacked_critics(oracle.target_qvalue_network_params, agent.target_critics)
     torch.manual_seed(7)  # the critics' target samples a' ~ pi(.|s') first, then the actor's loss a ~ pi(.|s)
@@ -261,6 +267,14 @@ def test_sac_is_torchrls_sac_loss():
     torch.testing.assert_close(agent.log_alpha.grad, oracle.log_alpha.grad, **TOL)
 
 
+def _td3_oracle(agent, env, a) -> TD3Loss:
+    """TorchRL's TD3 loss on the agent's actor and critics, with its keys' noise, loss and discount."""
+    oracle = TD3Loss(agent.actor, list(agent.critics), action_spec=env.action_spec_unbatched, policy_noise=agent.policy_noise,
+                     noise_clip=agent.noise_clip, loss_function=a.loss, delay_actor=True, delay_qvalue=True)
+    oracle.make_value_estimator(gamma=a.gamma)
+    return oracle
+
+
 def test_td3_is_torchrls_td3_loss():
     agent, env, cfg = _agent("td3", "pendulum")
     batch = _transitions(env)
@@ -268,9 +282,7 @@ def test_td3_is_torchrls_td3_loss():
     for target in agent.target_critics:
         _move_target(target)
     a = cfg.algo
-    oracle = TD3Loss(agent.actor, list(agent.critics), action_spec=env.action_spec_unbatched, policy_noise=agent.policy_noise,
-                     noise_clip=agent.noise_clip, loss_function=a.loss, delay_actor=True, delay_qvalue=True)
-    oracle.make_value_estimator(gamma=a.gamma)
+    oracle = _td3_oracle(agent, env, a)
     _stacked_critics(oracle.qvalue_network_params, agent.critics)
     _stacked_critics(oracle.target_qvalue_network_params, agent.target_critics)
     target_actor = oracle.target_actor_network_params.flatten_keys(".")
@@ -487,9 +499,7 @@ def test_one_sac_update_is_torchrls_sac_loss_adams_step_and_soft_update():
     for target in ours.target_critics:
         _move_target(target)
     a = cfg.algo
-    oracle = SACLoss(ours.actor, list(ours.critics), num_qvalue_nets=2, loss_function=a.loss, alpha_init=a.alpha_init,
-                     action_spec=env.action_spec_unbatched, delay_qvalue=True)
-    oracle.make_value_estimator(gamma=a.gamma)
+    oracle = _sac_oracle(ours, env, a)
     oracle = _detached_copy(oracle)  # its own actor's weights, so that ours' step does not move it
     updater = SoftUpdate(oracle, tau=a.tau)
     _stacked_critics(oracle.qvalue_network_params, ours.critics)
@@ -525,9 +535,7 @@ def test_one_td3_update_and_its_delayed_actor_step_are_torchrls_td3_loss_adams_s
     for target in ours.target_critics:
         _move_target(target)
     a = cfg.algo
-    oracle = TD3Loss(ours.actor, list(ours.critics), action_spec=env.action_spec_unbatched, policy_noise=ours.policy_noise,
-                     noise_clip=ours.noise_clip, loss_function=a.loss, delay_actor=True, delay_qvalue=True)
-    oracle.make_value_estimator(gamma=a.gamma)
+    oracle = _td3_oracle(ours, env, a)
     oracle = _detached_copy(oracle)
     updater = SoftUpdate(oracle, tau=a.tau)
     _stacked_critics(oracle.qvalue_network_params, ours.critics)
