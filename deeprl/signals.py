@@ -64,7 +64,9 @@ def raise_signalled(number: int, frame, twice: bool = False) -> None:
     extension can abort, and a library's fallback import can swallow the exception. The handler runs
     inside the import and cannot wait for its end, so it returns and has the signal sent again."""
     if _importing(frame):
-        threading.Timer(REDELIVERY_S, signal.pthread_kill, (threading.main_thread().ident, number)).start()
+        again = threading.Timer(REDELIVERY_S, signal.pthread_kill, (threading.main_thread().ident, number))
+        again.daemon = True  # a command that ends meanwhile ends as it would have: no thread holds its exit back
+        again.start()
         return
     raise Signalled(signal.Signals(number).name, twice=twice)
 
