@@ -5,15 +5,9 @@ import pytest
 import torch
 from conftest import read_summary, run_cli, scalars
 
-from deeprl.algos.policy_search import (
-    LinearLogits,
-    distinct_policies,
-    hill_climbing_step,
-    make_policies,
-    perturbations,
-    scores,
-    sign_averages,
-)
+from deeprl.algos.hill_climbing import LinearLogits, hill_climbing_step, make_policies, perturbations, sign_averages
+from deeprl.algos.policy_enumeration import distinct_policies
+from deeprl.algos.policy_search import scores
 from deeprl.envs import make_env, make_mdp
 from deeprl.tabular import policy_evaluation, value_iteration
 
