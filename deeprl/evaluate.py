@@ -36,7 +36,7 @@ def run_on_its_env(run_dir, episodes, network, seed, trust_run_code, load_unveri
     seed_everything(seed)
     device = resolve_device(cfg.device if cfg.device != "cuda" or torch.cuda.is_available() else "cpu")
     env = make_env(cfg.env.name, episodes, device, seed=seed, **evaluation_env_kwargs(cfg.env))
-    for transform in algorithm(cfg.algo.name, known).policy_env_transforms(cfg):  # a recurrent policy's
+    for transform in algorithm(cfg.algo.name, known).load().policy_env_transforms(cfg):  # a recurrent policy's
         env.append_transform(transform)
     policy, _ = run_policy(run_dir, env, network, trust_run_code=trust_run_code, load_unverified=load_unverified)
     freeze_observation_statistics(env)

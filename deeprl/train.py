@@ -148,7 +148,7 @@ def run_training(cfg: DictConfig, run_dir: str | Path, network=None, command: st
     from deeprl.run import Run
     from deeprl.tabular.runs import course_scorer
 
-    algo = algorithm(cfg.algo.name, catalogue())
+    algo = algorithm(cfg.algo.name, catalogue()).load()  # its module imports torch and TorchRL
     notes = io.StringIO()  # what building prints (notes on ignored network keys) goes to train.log too
     try:
         with contextlib.redirect_stdout(notes):

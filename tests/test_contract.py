@@ -110,24 +110,46 @@ def test_an_outside_algorithms_keys_are_validated_like_deeprls(tiny_q):
         resolve_config(["algo=tiny_q", "+algo.lrr=1"])
 
 
-def _declared_in_the_source() -> set[str]:
-    """The ``name = "..."`` (or ``name, title = "...", ...``) of every class in deeprl/algos/*.py, read
-    from the source, not imported."""
-    names = set()
-    for path in (REPO / "deeprl" / "algos").glob("*.py"):
-        for node in ast.walk(ast.parse(path.read_text())):
-            if isinstance(node, ast.ClassDef):
-                for stmt in (s for s in node.body if isinstance(s, ast.Assign) and len(s.targets) == 1):
-                    target, value = stmt.targets[0], stmt.value
-                    pairs = zip(target.elts, value.elts) if isinstance(target, ast.Tuple) else [(target, value)]
-                    names |= {v.value for t, v in pairs if getattr(t, "id", None) == "name" and isinstance(v, ast.Constant)}
-    return names
+def test_every_algorithm_is_registered_beside_its_keys():
+    """Each registration (``deeprl/config/algos/<module>.py``) names a class at its import path in
+    ``deeprl/algos/<module>.py``, the module of the same name, which takes its attributes from it; every
+    concrete class of deeprl/algos/ is registered, or is the base of registered ones."""
+    import importlib
+    import inspect
+    import pkgutil
+
+    import deeprl.algos
+    from deeprl.algos.contract import Algorithm
+    from deeprl.config.algos import shipped
+
+    entries, classes = shipped(), algorithms()
+    assert set(classes) == set(entries) and len(entries) > 20
+    assert {entry.family for entry in entries.values()} == {"off_policy", "on_policy", "tabular", "own_loop"}
+    for name, entry in entries.items():
+        cls = classes[name]
+        assert f"{cls.__module__}:{cls.__qualname__}" == entry.build
+        assert entry.Config.__module__.rpartition(".")[2] == cls.__module__.rpartition(".")[2], name
+        assert (cls.name, cls.Config, cls.family, cls.actions, cls.pixel_network) == (
+            name, entry.Config, entry.family, entry.actions, entry.pixel_network)
+    registered = {entry.build for entry in entries.values()}
+    for module in pkgutil.iter_modules(deeprl.algos.__path__):
+        for value in vars(importlib.import_module(f"deeprl.algos.{module.name}")).values():
+            if (inspect.isclass(value) and issubclass(value, Algorithm) and not inspect.isabstract(value)
+                    and value.__module__ == f"deeprl.algos.{module.name}"):
+                path = f"{value.__module__}:{value.__qualname__}"
+                assert path in registered or any(issubclass(c, value) and c is not value for c in classes.values()), path
 
 
-def test_the_registry_is_built_from_the_modules():
-    found = algorithms()
-    assert set(found) == _declared_in_the_source() and len(found) > 10
-    assert {cls.family for cls in found.values()} == {"off_policy", "on_policy", "tabular", "own_loop"}
+def test_a_class_in_another_family_than_its_registration_is_refused():
+    from deeprl.algos.contract import OffPolicyAlgorithm
+    from deeprl.config.algos import ALGORITHMS, AlgorithmEntry
+
+    ALGORITHMS["wrong_family"] = AlgorithmEntry("wrong_family", TinyQConfig, f"{__name__}:WrongFamily", "on_policy")
+    try:
+        with pytest.raises(TypeError, match="WrongFamily is registered as on_policy but subclasses the off_policy family"):
+            type("WrongFamily", (OffPolicyAlgorithm,), {"__module__": __name__, "__qualname__": "WrongFamily"})
+    finally:
+        del ALGORITHMS["wrong_family"]
 
 
 @dataclass
@@ -293,3 +315,35 @@ def test_the_core_imports_no_tool():
     core = [p for p in (REPO / "deeprl").rglob("*.py") if p.stem not in ("compare", "bench", "tune")]
     upward = {f"{p.relative_to(REPO)} imports {name}" for p in core for name in _imports(p) if name in TOOLS}
     assert not upward, sorted(upward)
+
+
+def test_an_algorithm_module_starts_with_its_imports():
+    """Every module of deeprl/algos/ imports at its top, torch once where it uses torch, and nothing
+    inside a function (the registry is the config layer's, so no module defers torch for it). The
+    registry module itself is the one exception: it loads the contract only to check a class."""
+    inside, torch_imports = {}, {}
+    for path in sorted((REPO / "deeprl" / "algos").glob("*.py")):
+        tree = ast.parse(path.read_text())
+        deferred = [node.lineno for fn in ast.walk(tree) if isinstance(fn, (ast.FunctionDef, ast.AsyncFunctionDef))
+                    for node in ast.walk(fn) if isinstance(node, (ast.Import, ast.ImportFrom))]
+        if deferred and path.name != "__init__.py":
+            inside[path.name] = deferred
+        if "torch." in path.read_text():
+            torch_imports[path.name] = sum(isinstance(node, ast.Import) and [a.name for a in node.names] == ["torch"]
+                                           for node in tree.body)
+    assert not inside, f"imports inside functions (line numbers): {inside}"
+    assert set(torch_imports.values()) == {1}, torch_imports
+
+
+def test_composing_and_validating_import_no_algorithm_module():
+    code = ("import sys\nfrom deeprl.algos import catalogue\nfrom deeprl.config.composition import compose\n"
+            "from deeprl.config.validation import validate\n"
+            "valid = []\n"
+            "for algo in sorted(catalogue().found):\n"
+            "    try:\n        validate(compose([f'algo={algo}'], catalogue()), catalogue())\n        valid.append(algo)\n"
+            "    except Exception:\n        pass  # its default env is not its kind: refused, as validly\n"
+            "print(len(valid), sorted(m for m in sys.modules if m.startswith(('deeprl.algos.', 'torch'))))")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=REPO, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    valid, imported = proc.stdout.strip().split(" ", 1)
+    assert int(valid) >= 10 and imported == "[]", proc.stdout

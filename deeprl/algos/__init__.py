@@ -1,32 +1,32 @@
 """The algorithms: one module each in this package, one :class:`~deeprl.algos.contract.Algorithm`
-subclass each (the contract), found here by name. An algorithm defined elsewhere joins in one of
-two ways: an installed package declares it under the ``deeprl.algorithms`` entry-point group
-(``myq = "myq:MyQ"`` in its ``pyproject.toml``; every command finds it, ``deeprl.evaluate`` and
-``resume=`` included), or a Python program adds it with :func:`register`."""
+subclass each (the contract), its keys and its registration in the config layer's module of the same
+name (``deeprl/config/algos/``). An algorithm defined elsewhere joins in one of two ways: an
+installed package declares it under the ``deeprl.algorithms`` entry point group (``myq = "myq:MyQ"``
+in its ``pyproject.toml``; every command finds it, ``deeprl.evaluate`` and ``resume=`` included), or
+a Python program adds it with :func:`register`.
+
+This module imports no algorithm, and so no torch, until a class is asked for: the CLI composes and
+validates a config from :func:`catalogue` (the registrations), and imports the one class it builds."""
 
 from __future__ import annotations
 
 import dataclasses
 import functools
-import importlib
-import pkgutil
 from importlib.metadata import entry_points
 
-from deeprl.algos.contract import Algorithm, OffPolicyAlgorithm, OnPolicyAlgorithm, OwnLoopAlgorithm, TabularAlgorithm
 from deeprl.config import error_line
+from deeprl.config.algos import FAMILIES, AlgorithmEntry, shipped
+from deeprl.config.catalogue import Catalogue
 
 ENTRY_POINTS = "deeprl.algorithms"  # the entry-point group an installed package declares its algorithms in
-_REGISTERED: dict[str, type[Algorithm]] = {}
-
-
-# the families an algorithm belongs to: the two deep loops (deeprl/loops/), and the tabular methods' and policy
-# search's own learn
-FAMILIES = tuple(family.family for family in (OffPolicyAlgorithm, OnPolicyAlgorithm, TabularAlgorithm, OwnLoopAlgorithm))
+_REGISTERED: dict[str, type] = {}
 
 
 def contract_gaps(cls: type) -> list[str]:
     """What ``cls`` lacks of the contract (``deeprl/algos/contract.py``): its abstract methods not
     written, and the class attributes it must set; empty when it keeps the contract."""
+    from deeprl.algos.contract import Algorithm  # here, not at the top: the contract imports torch
+
     if not (isinstance(cls, type) and issubclass(cls, Algorithm)):
         return [f"is not a subclass of {Algorithm.__module__}.Algorithm"]
     gaps = [f"{method}()" for method in sorted(getattr(cls, "__abstractmethods__", ()))]
@@ -37,6 +37,8 @@ def contract_gaps(cls: type) -> list[str]:
     if getattr(cls, "family", None) not in FAMILIES:
         gaps.append(f"family (one of {', '.join(FAMILIES)}: subclass OffPolicyAlgorithm, OnPolicyAlgorithm, TabularAlgorithm "
                     "or OwnLoopAlgorithm)")
+    if "check" in vars(cls):
+        gaps.append("check on its Config (the rules between keys are the keys dataclass's classmethod check(cls, cfg))")
     return gaps
 
 
@@ -44,7 +46,7 @@ def _refusal(cls: type, gaps: list[str]) -> str:
     return f"{getattr(cls, '__qualname__', cls)!s} does not keep the algorithm contract: it lacks {', '.join(gaps)}"
 
 
-def register(cls: type[Algorithm]) -> type[Algorithm]:
+def register(cls: type) -> type:
     """Add an algorithm class from outside ``deeprl/algos/`` (usable as a class decorator); one that
     lacks a piece of the contract is refused with a TypeError naming each piece."""
     gaps = contract_gaps(cls)
@@ -59,17 +61,12 @@ def unregister(name: str) -> None:
     _REGISTERED.pop(name, None)
 
 
-def _declared(cls: type) -> bool:
-    """A class that declares an algorithm: an Algorithm subclass with its own ``name``."""
-    return isinstance(cls, type) and issubclass(cls, Algorithm) and "name" in vars(cls)
-
-
 @functools.lru_cache(maxsize=1)  # once per process: the entry points are the installed packages'
-def installed() -> tuple[dict[str, type[Algorithm]], dict[str, str]]:
+def installed() -> tuple[dict[str, type], dict[str, str]]:
     """The algorithms installed packages declare under :data:`ENTRY_POINTS`, and by name the reason
     each entry point that does not give an algorithm fails (it is left out, so that one broken package
     stops only the commands that name it)."""
-    found: dict[str, type[Algorithm]] = {}
+    found: dict[str, type] = {}
     broken: dict[str, str] = {}
     for entry in entry_points(group=ENTRY_POINTS):
         where = f"the {ENTRY_POINTS} entry point {entry.name} = {entry.value!r}"
@@ -90,27 +87,25 @@ def installed() -> tuple[dict[str, type[Algorithm]], dict[str, str]]:
     return found, broken
 
 
-def algorithms() -> dict[str, type[Algorithm]]:
-    """Every algorithm by its ``algo=`` name: the classes in this package's modules, then installed
-    packages' (entry points), then registered ones."""
-    found: dict[str, type[Algorithm]] = {}
-    for module in pkgutil.iter_modules(__path__):
-        for value in vars(importlib.import_module(f"{__name__}.{module.name}")).values():
-            if _declared(value) and value.__module__ == f"{__name__}.{module.name}":
-                gaps = contract_gaps(value)
-                if gaps:  # a module of deeprl's own: a bug to fix, said at once
-                    raise TypeError(f"{value.__module__}: {_refusal(value, gaps)}")
-                found[value.name] = value
-    return {**found, **installed()[0], **_REGISTERED}
+def catalogue() -> Catalogue:
+    """The algorithms as the config layer takes them: every one by name (deeprl's registrations, then
+    installed packages', then registered ones), and why each broken entry point does not load. Only
+    installed packages' modules are imported here."""
+    found, broken = installed()
+    return Catalogue({**shipped(), **{name: AlgorithmEntry.of_class(cls) for name, cls in {**found, **_REGISTERED}.items()}},
+                     broken)
 
 
-def catalogue():
-    """The algorithms as the config layer takes them (:class:`deeprl.config.catalogue.Catalogue`):
-    every one by name, and why each broken entry point does not load."""
-    from deeprl.config.catalogue import Catalogue
+def algorithms() -> dict[str, type]:
+    """Every algorithm's class by its ``algo=`` name, each imported (torch with them); a class of
+    deeprl's own that does not keep the contract is a bug, raised at once."""
+    classes = {}
+    for name, entry in catalogue().found.items():
+        cls = classes[name] = entry.load()
+        gaps = contract_gaps(cls)
+        if gaps:
+            raise TypeError(f"{cls.__module__}: {_refusal(cls, gaps)}")
+    return classes
 
-    return Catalogue(algorithms(), installed()[1])
 
-
-__all__ = ["ENTRY_POINTS", "FAMILIES", "Algorithm", "algorithms", "catalogue", "contract_gaps", "installed", "register",
-           "unregister"]
+__all__ = ["ENTRY_POINTS", "FAMILIES", "algorithms", "catalogue", "contract_gaps", "installed", "register", "unregister"]

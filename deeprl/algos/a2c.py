@@ -16,30 +16,16 @@ collects and computes the advantages (``deeprl/algos/policy_gradient.py``: the f
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from deeprl.algos.contract import Loss, OnPolicyAlgorithm, OnPolicyConfig
+from deeprl.algos.contract import Loss, OnPolicyAlgorithm
 from deeprl.algos.policy_gradient import entropy, standardised
-from deeprl.config import CHOICE, FLOAT, INT, UNIT, key
 
 if TYPE_CHECKING:
     from omegaconf import DictConfig
 
 
-@dataclass
-class A2CConfig(OnPolicyConfig):
-    frames_per_batch: int = key(128, INT(1), "frames per update, summed over env copies (frames_per_batch / num_envs steps each)")
-    advantage: str = key("gae", CHOICE("gae", "nstep"), "gae | nstep (TD(1) to the end of each copy's rollout, bootstrapped there)")
-    gae_lambda: float = key(0.95, UNIT, "GAE's lambda (advantage=gae)")
-    entropy_coef: float = key(0.01, FLOAT(0.0), "weight of the entropy bonus")
-    value_coef: float = key(0.5, FLOAT(0.0), "weight of the critic's loss")
-    value_loss: str = key("l2", CHOICE("l2", "smooth_l1"), "the critic's regression loss")
-
-
 class A2C(OnPolicyAlgorithm):
-    name = "a2c"
-    Config = A2CConfig
     terms = ("policy", "value", "entropy")
 
     def __init__(self, cfg: DictConfig, env, network=None):

@@ -25,11 +25,16 @@ and ``eval/return_gap``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+import torch
+
 from deeprl.algos.contract import TabularAlgorithm
-from deeprl.config import FLOAT, INT, UNIT, Rule, key
+from deeprl.evaluation import Evaluator, episode_stats
+from deeprl.session import Session
+from deeprl.tabular.exploration import select_actions
+from deeprl.tabular.passive import ModelEstimate
+from deeprl.tabular.runs import CourseScorer, Tables, drawing_q_values, finish, run_mdp, table_policy
 
 if TYPE_CHECKING:
     import torch
@@ -44,8 +49,6 @@ def plan(model, allowed: torch.Tensor, gamma: float, optimistic: float | None = 
     exploration function f(u, n)); without, the model's own estimate, where an untried action leads to
     END, worth 0. An action outside A(s) (``allowed`` False) is worth -inf. Stops when the largest change
     is below ``tol``, or after ``max_sweeps`` (an optimistic plan with gamma = 1 may never settle)."""
-    import torch
-
     S = model.S
     estimate = model.mdp(range(S), [str(a) for a in range(model.A)])  # the true states, and END (index S)
     untried = model.counts.sum(-1) < min_tries  # [S, A]
@@ -63,28 +66,10 @@ def plan(model, allowed: torch.Tensor, gamma: float, optimistic: float | None = 
     return Q, sweep
 
 
-@dataclass
-class ActiveADPConfig:
-    gamma: float = key(0.9, UNIT, "discount")
-    min_tries: int = key(5, INT(1), "N_e: an action tried fewer times is worth R+ to the plan that picks actions")
-    optimistic_value: float | None = key(None, Rule("float_or_null"),
-                                         "R+; null: the largest reward seen, paid every step (r_max / (1 - gamma))")
-    plan_every: int = key(1024, INT(1), "K: frames between plans (rounded up to whole batched steps)")
-    tol: float = key(1e-8, FLOAT(0.0, low_open=True), "each plan's value iteration stops below this change")
-    max_sweeps: int = key(1000, INT(1), "sweeps per plan at most")
-    log_interval_frames: int = key(5000, INT(1), "frames between TensorBoard points")
-
-
 class ActiveADP(TabularAlgorithm):
-    name, title = "active_adp", "active ADP"
-    Config = ActiveADPConfig
+    title = "active ADP"
 
     def __init__(self, cfg: DictConfig, env, network=None):
-        import torch
-
-        from deeprl.tabular.passive import ModelEstimate
-        from deeprl.tabular.runs import Tables, run_mdp
-
         super().__init__(cfg, env, network)
         self.mdp = mdp = run_mdp(cfg)
         S, A = mdp.num_states, mdp.num_actions
@@ -99,8 +84,6 @@ class ActiveADP(TabularAlgorithm):
         return {"tables": self.tables}
 
     def eval_policy(self):
-        from deeprl.tabular.runs import table_policy
-
         return table_policy(self.tables.Q)
 
     def optimistic_value(self) -> float:
@@ -121,13 +104,6 @@ class ActiveADP(TabularAlgorithm):
         return sweeps
 
     def learn(self, run, env, eval_env) -> dict:
-        import torch
-
-        from deeprl.evaluation import Evaluator, episode_stats
-        from deeprl.session import Session
-        from deeprl.tabular.exploration import select_actions
-        from deeprl.tabular.runs import CourseScorer, drawing_q_values, finish
-
         cfg, algo, mdp = self.cfg, self.cfg.algo, self.mdp
         state = run.register_and_restore({"frames": 0, "episodes": 0, "wall_seconds": 0.0}, tables=self.tables)
         evaluator = Evaluator(cfg, run, eval_env, self.eval_policy(), state,

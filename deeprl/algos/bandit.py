@@ -9,43 +9,24 @@ The summary's eval returns are each run's mean reward over the last 10% of its s
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from deeprl.algos.contract import TabularAlgorithm
-from deeprl.config import BOOL, CHOICE, FLOAT, INT, UNIT, ConfigError, Rule, key
+from deeprl.config import ConfigError
+from deeprl.tabular.bandits import bandit_testbed
+from deeprl.tabular.report import arms_figure
+from deeprl.tabular.runs import Tables
 
 if TYPE_CHECKING:
     from omegaconf import DictConfig
 
 
-@dataclass
-class BanditConfig:
-    selection: str = key("epsilon_greedy", CHOICE("greedy", "epsilon_greedy", "softmax", "ucb"), "how an arm is picked")
-    epsilon: float = key(0.1, UNIT, "epsilon-greedy's exploration rate")
-    step_size: float | None = key(None, Rule("float_or_null", 0.0, 1.0, low_open=True),
-                                  "null: sample average 1/N(a); a number: constant step size")
-    initial_value: float = key(0.0, FLOAT(), "Q_1(a); 5.0 = optimistic initial values")
-    temperature: float = key(1.0, FLOAT(0.0, low_open=True), "softmax temperature")
-    ucb_c: float = key(2.0, FLOAT(0.0), "UCB's exploration weight c")
-    runs: int = key(2000, INT(1), "independent bandits")
-    steps: int = key(1000, INT(1), "pulls per bandit")
-    stationary: bool = key(True, BOOL, "false: q*(a) take random-walk steps (use a constant step size)")
-    walk_std: float = key(0.01, FLOAT(0.0), "the random walk's step std")
-
-
 class Bandit(TabularAlgorithm):
-    name = "bandit"
-    Config = BanditConfig
 
     @classmethod
     def budget(cls, cfg: DictConfig) -> str:
         return f"{cfg.algo.runs} runs x {cfg.algo.steps} pulls ({cfg.algo.runs * cfg.algo.steps} frames)"
 
-    @classmethod
-    def check(cls, cfg: DictConfig) -> None:
-        if cfg.env.name != "bandit10":
-            raise ConfigError(f"env: the bandit testbed runs on env=bandit10, got {cfg.env.name!r}")
 
     def checkpoint_components(self) -> dict:
         return {}
@@ -54,10 +35,6 @@ class Bandit(TabularAlgorithm):
         raise ConfigError("run_dir: a bandit run is a testbed over many bandits; its curves are the result")
 
     def learn(self, run, env, eval_env) -> dict:
-        from deeprl.tabular.bandits import bandit_testbed
-        from deeprl.tabular.report import arms_figure
-        from deeprl.tabular.runs import Tables
-
         algo = self.cfg.algo
         run.open_logger(0)
         result = bandit_testbed(

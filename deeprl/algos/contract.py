@@ -1,10 +1,11 @@
 """The algorithm contract: what an algorithm module provides, and what the loops call.
 
 An algorithm is one class in one module of ``deeprl/algos/``, a subclass of one of the four
-families below. Its ``algo.*`` keys are one dataclass (:attr:`Algorithm.Config`), each key a
-:func:`deeprl.config.key` with its default, its allowed values and its doc; the registry
-(``deeprl.algos.algorithms()``) finds the class, Hydra composes ``algo=<name>`` from the
-dataclass, and validation reads the same fields. Nothing else is edited to add one.
+families below, and its keys: one dataclass (:attr:`Algorithm.Config`), each key a
+:func:`deeprl.config.key` with its default, its allowed values and its doc, in the config layer's
+module of the same name (``deeprl/config/algos/``), where one line registers it. Hydra composes
+``algo=<name>`` from the dataclass, validation reads the same fields, and the registry
+(``deeprl.algos.catalogue()``) names the class by its import path, imported only where a run is built.
 
 The loops (``deeprl/loops/``) own everything an algorithm does not decide: the collector, the
 replay buffer, minibatches, evaluation, checkpoints, TensorBoard, progress, signals, divergence
@@ -18,9 +19,11 @@ What a family requires is its abstract methods: registration names any that is m
 as tensors (no ``.item()``, no counters, no logging), so that ``compile=true`` can hand it to
 ``torch.compile``. The loop averages the scalars over a batch's updates and logs them once.
 
-This module imports neither torch nor TorchRL at its top: the CLI reads the registry and
-validates a config before either is imported (a config error answers in well under a second).
-Algorithm modules import torch and their TorchRL parts inside their methods, for the same reason.
+An algorithm's keys, the rules between them (its Config's ``check``), its ``name``, ``actions`` and
+``pixel_network`` are registered in the config layer (``deeprl/config/algos/<module>.py``), which
+composes and validates a config without torch; a class of deeprl's own gets those attributes from
+its registration (:meth:`Algorithm.__init_subclass__`). One defined outside deeprl sets them itself
+(``docs/extending.md``).
 """
 
 from __future__ import annotations
@@ -29,11 +32,17 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, ClassVar, Mapping
 
-from deeprl.config import BOOL, CHOICE, FLOAT, INT, UNIT, ConfigError, key
-from deeprl.config.envs import action_kind
+import torch
+from torchrl.envs import ClipTransform
+
+from deeprl.algos.policy_gradient import discounted_returns, generalized_advantages
+from deeprl.config.algos import BOTH, entry_of
+from deeprl.config.algos.families import OffPolicyConfig, OnPolicyConfig, OnPolicyLoopConfig
+from deeprl.envs.from_config import seeded_envs, training_env
+from deeprl.nets.actor_critic import greedy_policy, make_actor_critic
+from deeprl.tabular.runs import course_envs
 
 if TYPE_CHECKING:
-    import torch
     from omegaconf import DictConfig
     from tensordict import TensorDictBase
 
@@ -54,12 +63,19 @@ class Algorithm(ABC):
     Config: ClassVar[type]
     family: ClassVar[str]
     pixel_network: ClassVar[str | None] = None
-    actions: ClassVar[tuple[str, ...]] = ("discrete", "continuous")  # the action spaces it learns on
+    actions: ClassVar[tuple[str, ...]] = BOTH  # the action spaces it learns on
     own_loop: ClassVar[bool] = False  # True: learn(run, env, eval_env) trains it (no collector, no network to compile)
 
-    @classmethod
-    def check(cls, cfg: DictConfig) -> None:
-        """Rules between keys (one key's range is its field's); raise ConfigError. Imports nothing heavy."""
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        """A class deeprl ships takes its name, actions and pixel network from its registration (one
+        definition, read without torch); its family must be its registration's."""
+        super().__init_subclass__(**kwargs)
+        entry = entry_of(cls)
+        if entry is None:
+            return
+        if entry.family != cls.family:
+            raise TypeError(f"{cls.__qualname__} is registered as {entry.family} but subclasses the {cls.family} family")
+        cls.name, cls.Config, cls.actions, cls.pixel_network = entry.name, entry.Config, entry.actions, entry.pixel_network
 
     @classmethod
     def budget(cls, cfg: DictConfig) -> str:
@@ -69,8 +85,6 @@ class Algorithm(ABC):
     @classmethod
     def make_envs(cls, cfg: DictConfig) -> tuple[Any, Any]:
         """(training env, evaluation env), everything seeded from ``cfg.seed``."""
-        from deeprl.envs.from_config import seeded_envs
-
         return seeded_envs(cfg, cls.make_train_env, cls.policy_env_transforms(cfg))
 
     @classmethod
@@ -78,8 +92,6 @@ class Algorithm(ABC):
         """The training env alone: ``num_envs`` copies (``env.num_envs``), seeded from ``seed``
         (``cfg.seed``), with :meth:`policy_env_transforms`. A collection worker (``collector.workers``)
         builds its share with it, in its own process; an algorithm that changes its training env does it here."""
-        from deeprl.envs.from_config import training_env
-
         env = training_env(cfg, num_envs, seed)
         for transform in cls.policy_env_transforms(cfg):
             env.append_transform(transform)
@@ -174,8 +186,6 @@ class DeepAlgorithm(Algorithm):
         """Backpropagate ``loss``, clip the gradients' norm to ``max_grad_norm`` (None: no clipping)
         and step ``optimizer`` (the algorithm's one, by default); returns the norm before clipping
         (None without clipping). Only the optimizer's parameters are clipped and stepped."""
-        import torch
-
         optimizer = self.optimizer if optimizer is None else optimizer
         optimizer.zero_grad(set_to_none=True)
         loss.backward()
@@ -191,8 +201,6 @@ class DeepAlgorithm(Algorithm):
         """Adam with the fused update (one kernel for all parameters, on CPU as on CUDA): the same
         update as the per-tensor loop up to rounding, ~0.2 ms less per gradient step for the small
         networks here, where a PPO or DQN step is only 2-3 ms."""
-        import torch
-
         return torch.optim.Adam(params, lr=lr, eps=eps, fused=True)
 
     @staticmethod
@@ -207,17 +215,6 @@ class DeepAlgorithm(Algorithm):
         return (0.5 * error.square()).where(size < 1.0, size - 0.5)
 
 
-@dataclass
-class OffPolicyConfig:
-    """The off-policy loop's keys, shared by every algorithm it trains."""
-
-    frames_per_batch: int = key(64, INT(1), "frames collected between rounds of gradient steps")
-    updates_per_batch: int = key(16, INT(1), "gradient steps per collected batch")
-    batch_size: int = key(128, INT(1), "transitions per gradient step")
-    buffer_size: int = key(100_000, INT(1), "replay buffer capacity (transitions)")
-    warmup_frames: int = key(1000, INT(0), "uniform-random actions before learning starts")
-
-
 class OffPolicyAlgorithm(DeepAlgorithm):
     """Trained by ``deeprl/loops/off_policy.py``: collector -> replay buffer -> ``updates_per_batch``
     calls of :meth:`update` on sampled minibatches (each moving the target networks too)."""
@@ -229,23 +226,9 @@ class OffPolicyAlgorithm(DeepAlgorithm):
     def behaviour_policy(self):
         """The policy the collector runs: the actor with its exploration (epsilon-greedy, noise, sampling)."""
 
-    @classmethod
-    def check(cls, cfg: DictConfig) -> None:
-        a = cfg.algo
-        if a.batch_size > a.buffer_size:
-            raise ConfigError(f"algo.batch_size: expected <= algo.buffer_size ({a.buffer_size}), got {a.batch_size}")
-        if cfg.total_frames <= a.warmup_frames:
-            raise ConfigError(f"total_frames: expected > algo.warmup_frames ({a.warmup_frames}) so that learning "
-                              f"starts, got {cfg.total_frames}")
-        if a.frames_per_batch % cfg.env.num_envs:
-            raise ConfigError(f"algo.frames_per_batch: expected a multiple of env.num_envs ({cfg.env.num_envs}), "
-                              f"got {a.frames_per_batch}")
-
     @staticmethod
     def polyak(target: torch.nn.Module, online: torch.nn.Module, tau: float) -> None:
         """Soft target update (Polyak averaging): theta' <- theta' + tau (theta - theta')."""
-        import torch
-
         with torch.no_grad():
             for slow, fast in zip(target.parameters(), online.parameters()):
                 slow.lerp_(fast, tau)
@@ -268,34 +251,6 @@ class OffPolicyAlgorithm(DeepAlgorithm):
         """The transitions of a collected batch ``[envs, time]`` that enter the replay buffer, flat
         ``[envs * time]`` (None: nothing yet)."""
         return data.reshape(-1)
-
-
-@dataclass
-class OnPolicyLoopConfig:
-    """The on-policy loop's keys: what every algorithm it trains reads (PQN's are these alone)."""
-
-    lr: float = key(1e-3, FLOAT(0.0, low_open=True), "Adam step size (annealed linearly to 0 with anneal=true)")
-    gamma: float = key(0.99, UNIT, "discount")
-    frames_per_batch: int = key(1024, INT(1), "frames collected per update round, summed over env copies")
-    anneal: bool = key(True, BOOL, "linear lr decay to 0 over total_frames")
-    max_grad_norm: float = key(0.5, FLOAT(0.0, low_open=True), "clip the gradient norm")
-
-
-@dataclass
-class OnPolicyConfig(OnPolicyLoopConfig):
-    """The loop's keys and the actor-critic's, shared by the policy-gradient family."""
-
-    normalize_advantage: bool = key(True, BOOL, "standardise the advantages within each minibatch (the update's steps)")
-    init: str = key("torch", CHOICE("torch", "orthogonal"),
-                    "torch (layers' own defaults) | orthogonal (gain sqrt 2; policy output 0.01, value output 1)")
-    shared_torso: bool = key(False, BOOL, "true: one torso (network, torso_features outputs) feeds both heads")
-    torso_features: int = key(64, INT(1), "the shared torso's outputs")
-    distribution: str = key("auto", CHOICE("auto", "categorical", "one_hot_categorical", "tanh_normal", "normal"),
-                            "auto (categorical for discrete actions, tanh_normal for continuous) | categorical | "
-                            "one_hot_categorical | tanh_normal (a Gaussian squashed into the action bounds) | "
-                            "normal (a Gaussian, its samples clipped to the bounds)")
-    log_std: str = key("state_independent", CHOICE("state_independent", "state_dependent"),
-                       "a Gaussian's log std: a learned vector | the network's second half of outputs")
 
 
 class OnPolicyAlgorithm(DeepAlgorithm):
@@ -323,25 +278,11 @@ class OnPolicyAlgorithm(DeepAlgorithm):
     def make_modules(self, cfg: DictConfig, env, network=None) -> tuple[Any, Any]:
         """(the policy the collector runs, the critic V(s)): the actor-critic of
         ``deeprl/nets/actor_critic.py`` (PQN's is its Q-network, epsilon-greedy, and no critic)."""
-        from deeprl.nets.actor_critic import make_actor_critic
-
         return make_actor_critic(cfg, env, network)
 
     def learns_critic(self, cfg: DictConfig) -> bool:
         """Whether the algorithm learns V(s) (REINFORCE without its baseline does not)."""
         return True
-
-    @classmethod
-    def check(cls, cfg: DictConfig) -> None:
-        if cfg.algo.frames_per_batch % cfg.env.num_envs:
-            raise ConfigError(f"algo.frames_per_batch: expected a multiple of env.num_envs ({cfg.env.num_envs}), "
-                              f"got {cfg.algo.frames_per_batch}")
-        distribution, kind = cfg.algo.get("distribution", "auto"), action_kind(cfg.env.name)  # PQN's: none
-        fits = {"discrete": ("categorical", "one_hot_categorical"), "continuous": ("tanh_normal", "normal")}
-        if kind is not None and distribution != "auto" and distribution not in fits[kind]:
-            needs = "continuous" if kind == "discrete" else "discrete"
-            raise ConfigError(f"algo.distribution: {distribution!r} needs {needs} actions; {cfg.env.name}'s are {kind}: "
-                              f"use auto, {' or '.join(fits[kind])}")
 
     @classmethod
     def make_train_env(cls, cfg: DictConfig, num_envs: int | None = None, seed: int | None = None) -> Any:
@@ -351,18 +292,8 @@ class OnPolicyAlgorithm(DeepAlgorithm):
         env = super().make_train_env(cfg, num_envs, seed)
         spec = env.action_spec_unbatched
         if cfg.algo.get("distribution") == "normal" and spec.domain == "continuous" and hasattr(spec.space, "low"):
-            from torchrl.envs import ClipTransform
-
             env.append_transform(ClipTransform(in_keys_inv=["action"], low=spec.space.low, high=spec.space.high))
         return env
-
-    @staticmethod
-    def check_minibatches(cfg: DictConfig) -> None:
-        """``algo.minibatch_size`` divides ``algo.frames_per_batch`` (PPO's and PQN's epochs of minibatches)."""
-        a = cfg.algo
-        if a.minibatch_size > a.frames_per_batch or a.frames_per_batch % a.minibatch_size:
-            raise ConfigError(f"algo.minibatch_size: expected a divisor of algo.frames_per_batch ({a.frames_per_batch}), "
-                              f"got {a.minibatch_size}")
 
     def make_optimizer(self) -> None:
         """Adam over the actor's and the critic's parameters, eps 1e-5 as in the PPO paper's code."""
@@ -408,10 +339,6 @@ class OnPolicyAlgorithm(DeepAlgorithm):
         ``advantage`` A_t and ``value_target`` (what V regresses on), from :meth:`training_reward`,
         ``algo.gamma`` and, for ``gae``, ``algo.gae_lambda`` (``deeprl/algos/policy_gradient.py`` has
         the formulas)."""
-        import torch
-
-        from deeprl.algos.policy_gradient import discounted_returns, generalized_advantages
-
         algo, after = self.cfg.algo, data["next"]
         reward, terminated, done = self.training_reward(data), after["terminated"], after["done"]
         with torch.no_grad():
@@ -434,8 +361,6 @@ class OnPolicyAlgorithm(DeepAlgorithm):
         return components
 
     def eval_policy(self):
-        from deeprl.nets.actor_critic import greedy_policy
-
         return greedy_policy(self.actor, self.action_spec)
 
     def eval_components(self) -> dict[str, Any]:
@@ -469,8 +394,6 @@ class TabularAlgorithm(Algorithm):
 
     @classmethod
     def make_envs(cls, cfg: DictConfig) -> tuple[Any, Any]:
-        from deeprl.tabular.runs import course_envs
-
         return course_envs(cfg)
 
     @abstractmethod

@@ -27,11 +27,18 @@ are imported inside the methods: the CLI validates a config without them
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import copy
 from typing import TYPE_CHECKING
 
-from deeprl.algos.contract import Loss, OffPolicyAlgorithm, OffPolicyConfig
-from deeprl.config import BOOL, CHOICE, FLOAT, INT, UNIT, ConfigError, Rule, key
+import torch
+from tensordict.nn import TensorDictSequential
+from torchrl.data import Categorical
+from torchrl.envs import MultiStepTransform
+from torchrl.modules import EGreedyModule, QValueActor
+
+from deeprl.algos.contract import Loss, OffPolicyAlgorithm
+from deeprl.config import ConfigError, resolve_device
+from deeprl.nets import build_network
 
 if TYPE_CHECKING:
     from omegaconf import DictConfig
@@ -42,30 +49,9 @@ NOT_REPLAYED = ("action_value", "chosen_action_value", "episode_reward", "step_c
                 ("next", "episode_reward"), ("next", "step_count"), ("next", "original_reward"))
 
 
-@dataclass
-class DQNConfig(OffPolicyConfig):
-    lr: float = key(1e-3, FLOAT(0.0, low_open=True), "Adam step size")
-    lr_end: float | None = key(None, Rule("float_or_null", 0.0), "decay lr linearly to this over total_frames (null: constant)")
-    gamma: float = key(0.99, UNIT, "discount")
-    n_steps: int = key(1, INT(1), "TD target over n rewards, then bootstrap (Rainbow's multi-step returns)")
-    eps_start: float = key(1.0, UNIT, "epsilon-greedy: initial exploration rate")
-    eps_end: float = key(0.05, UNIT, "epsilon-greedy: final exploration rate")
-    eps_anneal_frames: int = key(10_000, INT(1), "frames over which epsilon decays linearly")
-    loss: str = key("smooth_l1", CHOICE("smooth_l1", "l2"), "TD error loss: smooth_l1 (Huber) or l2")
-    double_dqn: bool = key(True, BOOL, "choose a' with the online net, value it with the target net")
-    target_update: str = key("soft", CHOICE("soft", "hard"),
-                             "soft (Polyak, tau per step) | hard (copy every target_update_interval steps)")
-    tau: float = key(0.005, FLOAT(0.0, 1.0, low_open=True), "soft target update rate")
-    target_update_interval: int = key(500, INT(1), "gradient steps between hard target copies")
-    max_grad_norm: float | None = key(10.0, Rule("float_or_null", 0.0, low_open=True), "clip the gradient norm (null: no clipping)")
-
-
 def make_q_network(cfg: DictConfig, env, network=None, per_action: int = 1, shared: int = 0):
     """The Q-network (``network`` or ``cfg.network``), observation -> one Q-value per action: or
     ``per_action`` outputs for each action and ``shared`` more (Rainbow's atoms, its dueling value)."""
-    from deeprl.config import resolve_device
-    from deeprl.nets import build_network
-
     obs_shape = env.observation_spec["observation"].shape[env.batch_dims :]
     action_spec = env.action_spec_unbatched
     if action_spec.domain != "discrete":
@@ -82,35 +68,16 @@ def make_n_step(algo: DictConfig):
     window's last step. Only "done" cuts the windows; "terminated"/"truncated" are gathered with
     the observation, so a window that ends in a termination does not bootstrap (with TorchRL's
     default done_keys they would keep step t's flags and bootstrap from the terminal state)."""
-    from torchrl.envs import MultiStepTransform
-
     if algo.n_steps == 1:
         return None
     return MultiStepTransform(algo.n_steps, algo.gamma, done_key="done", done_keys=["done"])
 
 
 class DQN(OffPolicyAlgorithm):
-    name = "dqn"
-    Config = DQNConfig
-    actions = ("discrete",)  # one Q-value per action
-    pixel_network = "minatar_cnn"
     terms = ("td",)
 
-    @classmethod
-    def check(cls, cfg: DictConfig) -> None:
-        super().check(cfg)
-        if cfg.algo.eps_end > cfg.algo.eps_start:
-            raise ConfigError(f"algo.eps_end: expected <= algo.eps_start ({cfg.algo.eps_start}), got {cfg.algo.eps_end}")
 
     def __init__(self, cfg: DictConfig, env, network=None):
-        import copy
-
-        from tensordict.nn import TensorDictSequential
-        from torchrl.data import Categorical
-        from torchrl.modules import EGreedyModule, QValueActor
-
-        from deeprl.config import resolve_device
-
         super().__init__(cfg, env, network)
         algo = self.algo = cfg.algo
         spec = env.action_spec_unbatched
@@ -173,8 +140,6 @@ class DQN(OffPolicyAlgorithm):
     def td_target(self, batch):
         """y = r + gamma^k (1 - terminated) Q_target(s', a'), a' = argmax_a Q(s', a) with Double DQN,
         argmax_a Q_target(s', a) without; k = 1, or the n-step window's length."""
-        import torch
-
         after = batch["next"]
         with torch.no_grad():
             next_q_target = self.target_network(after["observation"])

@@ -21,11 +21,24 @@ Each env copy contributes its first episode only, so that short episodes are not
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+import torch
+from omegaconf import OmegaConf, open_dict
+from torchrl.checkpoint import Checkpoint
+
+from deeprl.algos import catalogue
+from deeprl.checkpoints import load_verified, newest_verified
 from deeprl.config import ConfigError
-from deeprl.config.files import Trust, run_config
+from deeprl.config.envs import env_family
+from deeprl.config.files import CHECKPOINT_DIR, Trust, run_config
+from deeprl.config.validation import algorithm
+from deeprl.envs import env_checkpoint_components
+from deeprl.evaluation import first_episodes
+from deeprl.tabular import value_iteration
+from deeprl.tabular.runs import run_mdp, table_policy
 from deeprl.untrusted import load_tensors, write_digests
 
 if TYPE_CHECKING:
@@ -38,8 +51,6 @@ DEMONSTRATIONS = "demonstrations"  # the directory --record writes in a run dire
 def absolute_path(cfg: DictConfig, key: str) -> str:
     """The path ``cfg``'s ``key`` (``algo.expert``) names, made absolute in ``cfg`` too: the run's
     config.yaml then names it from any working directory (a resume, an evaluation from elsewhere)."""
-    from omegaconf import OmegaConf, open_dict
-
     given = OmegaConf.select(cfg, key)
     if not isinstance(given, str) or not given:
         return given  # the loader's own line names what is wrong with it
@@ -54,16 +65,8 @@ def run_policy(run_dir: str | Path, env, network=None, trust_run_code: bool = Fa
     """``(greedy policy, run config)`` of the finished run ``run_dir``, built on ``env`` (the run's env,
     built by the caller) from its newest verified checkpoint (:func:`run_config` says what is checked
     first); a checkpoint without digests loads only with ``load_unverified``."""
-    from torchrl.checkpoint import Checkpoint
-
-    from deeprl.algos import catalogue
-    from deeprl.checkpoints import load_verified, newest_verified
-    from deeprl.config.files import CHECKPOINT_DIR
-    from deeprl.config.validation import algorithm
-    from deeprl.envs import env_checkpoint_components
-
     cfg = run_config(run_dir, network, trust_run_code, key)
-    agent = algorithm(cfg.algo.name, catalogue())(cfg, env, network)
+    agent = algorithm(cfg.algo.name, catalogue()).load()(cfg, env, network)
     # the env's own state too: a normalising env's observation statistics
     policy, components = agent.eval_policy(), {**agent.eval_components(), **env_checkpoint_components(env)}
     path = newest_verified(Path(run_dir) / CHECKPOINT_DIR, key, load_unverified=load_unverified, required=set(components))
@@ -75,15 +78,10 @@ def expert_policy(cfg: DictConfig, env, expert: str, trust: Trust = Trust()):
     """The expert ``algo.expert`` names, on ``env``: ``optimal`` (value iteration's policy, on a course
     MDP) or a finished run's directory (trained on the same env; kept absolute in ``cfg``), loaded as
     ``trust`` lets a run directory load."""
-    from deeprl.config.envs import env_family
-
     if expert == "optimal":
         if env_family(cfg.env.name) != "course":
             raise ConfigError(f"algo.expert: 'optimal' is value iteration's policy, on a course MDP; {cfg.env.name} is "
                               "not one: expected a finished run's directory")
-        from deeprl.tabular import value_iteration
-        from deeprl.tabular.runs import run_mdp, table_policy
-
         return table_policy(value_iteration(run_mdp(cfg), cfg.algo.gamma)[1])
     expert = absolute_path(cfg, "algo.expert")
     expert_cfg = run_config(expert, trust_run_code=trust.run_code, key="algo.expert")  # checked before it is built
@@ -99,10 +97,6 @@ def expert_policy(cfg: DictConfig, env, expert: str, trust: Trust = Trust()):
 def record(env, policy, max_steps: int) -> TensorDictBase:
     """The first episode of each of ``env``'s copies under the greedy ``policy``, as demonstrations
     (the format above)."""
-    import torch
-
-    from deeprl.evaluation import first_episodes
-
     rollout, _, steps = first_episodes(env, policy, max_steps)
     rollout["episode"] = torch.arange(rollout.shape[0], device=rollout.device)[:, None].expand(rollout.shape)
     keys = ["observation", "action", "episode", ("next", "reward"), ("next", "terminated"), ("next", "truncated")]
@@ -113,8 +107,6 @@ def record(env, policy, max_steps: int) -> TensorDictBase:
 
 def save_demonstrations(demonstrations: TensorDictBase, path: str | Path) -> Path:
     """Write ``demonstrations`` to the directory ``path`` (replacing one there), with its files' digests."""
-    import shutil
-
     path = Path(path)
     if path.exists():
         shutil.rmtree(path)

@@ -34,12 +34,16 @@ vector observations only.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from deeprl.algos.ppo import PPO, PPOConfig
-from deeprl.config import CHOICE, FLOAT, INT, ConfigError, Rule, key
+import torch
+
+from deeprl.algos.experts import DEMONSTRATIONS, absolute_path, load_demonstrations, save_demonstrations
+from deeprl.algos.imitation import action_index
+from deeprl.algos.ppo import PPO
+from deeprl.config import ConfigError
+from deeprl.nets import OneBatchDim, build_network
 
 if TYPE_CHECKING:
     import torch
@@ -49,48 +53,21 @@ if TYPE_CHECKING:
     from deeprl.config.files import Trust
 
 
-@dataclass
-class GAILConfig(PPOConfig):
-    demonstrations: str | None = key(None, Rule("str_or_null"), "the expert's demonstrations: a directory that "
-                                                                 "python -m deeprl.evaluate RUN --record wrote")
-    discriminator_steps: int = key(10, INT(1), "Adam steps of the discriminator per collected batch")
-    discriminator_batch: int = key(256, INT(1), "policy steps (and as many expert steps) per discriminator step")
-    discriminator_lr: float = key(3e-4, FLOAT(0.0, low_open=True), "the discriminator's Adam step size")
-    reward: str = key("positive", CHOICE("positive", "logit"), "positive: -log(1 - D) (Ho & Ermon) | logit: "
-                                                                "log D - log(1 - D), with no survival bonus")
-
-
 def discriminator_loss(expert_logits: torch.Tensor, policy_logits: torch.Tensor) -> torch.Tensor:
     """-mean log D(expert) - mean log(1 - D(policy)), D = sigmoid(logit)."""
-    import torch
-
     logsigmoid = torch.nn.functional.logsigmoid
     return -logsigmoid(expert_logits).mean() - logsigmoid(-policy_logits).mean()
 
 
 def gail_reward(logits: torch.Tensor, form: str) -> torch.Tensor:
     """``positive``: -log(1 - D) = -log sigmoid(-f) = softplus(f); ``logit``: log D - log(1 - D) = f."""
-    import torch
-
     return torch.nn.functional.softplus(logits) if form == "positive" else logits
 
 
 class GAIL(PPO):
-    name = "gail"
-    Config = GAILConfig
 
-    @classmethod
-    def check(cls, cfg: DictConfig) -> None:
-        super().check(cfg)
-        if cfg.algo.demonstrations is None:
-            raise ConfigError("algo.demonstrations: expected a directory of demonstrations (python -m deeprl.evaluate "
-                              "RUN --record), got null")
 
     def __init__(self, cfg: DictConfig, env, network=None):
-        import torch
-
-        from deeprl.nets import OneBatchDim, build_network
-
         super().__init__(cfg, env, network)
         obs_shape = env.observation_spec["observation"].shape[env.batch_dims:]
         if len(obs_shape) != 1:
@@ -110,8 +87,6 @@ class GAIL(PPO):
     def read_inputs(self, env, trust: Trust) -> None:
         """The demonstrations, checked against the env: those ``algo.demonstrations`` names, or on
         resume the run's own copy."""
-        from deeprl.algos.experts import DEMONSTRATIONS, absolute_path, load_demonstrations
-
         resume = self.cfg.get("resume")
         path, key = (Path(resume) / DEMONSTRATIONS, "resume") if resume else \
             (absolute_path(self.cfg, "algo.demonstrations"), "algo.demonstrations")
@@ -124,26 +99,18 @@ class GAIL(PPO):
     def prepare(self, run, env, state: dict) -> None:
         """The demonstrations (read by :meth:`read_inputs`): copied into the run directory at the start,
         so that a resumed run reads them from there."""
-        from deeprl.algos.experts import DEMONSTRATIONS, save_demonstrations
-
         if not run.resuming:
             save_demonstrations(self.demonstrations, run.dir / DEMONSTRATIONS)
         self.expert = self.demonstrations.select("observation", "action").to(next(self.actor.parameters()).device)
 
     def logits(self, observation: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         """f_psi(s, a) ``[...]``, D = sigmoid(f): the observation and the action side by side."""
-        import torch
-
-        from deeprl.algos.imitation import action_index
-
         if self.discrete:
             action = torch.nn.functional.one_hot(action_index(action), self.action_features)
         return self.discriminator(torch.cat([observation.float(), action.float()], -1)).squeeze(-1)
 
     def update_discriminator(self, data: TensorDictBase) -> None:
         """``algo.discriminator_steps`` steps on L_D: the batch's steps against the expert's."""
-        import torch
-
         algo = self.cfg.algo
         policy, expert = data.reshape(-1), self.expert
         size = min(algo.discriminator_batch, policy.shape[0], expert.shape[0])
@@ -167,8 +134,6 @@ class GAIL(PPO):
 
     def training_reward(self, data: TensorDictBase) -> torch.Tensor:
         """r(s, a) of ``algo.reward`` for each step, ``[envs, time, 1]``."""
-        import torch
-
         with torch.no_grad():
             reward = gail_reward(self.logits(data["observation"], data["action"]), self.cfg.algo.reward)
         self.scalars["train/gail_reward"] = reward.mean()

@@ -24,12 +24,20 @@ are on the frames axis, as for every algorithm.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import TYPE_CHECKING, ClassVar
+from typing import TYPE_CHECKING
+
+import torch
+from tensordict.nn import TensorDictModule
+from torchrl.modules import ProbabilisticActor
 
 from deeprl.algos.contract import OwnLoopAlgorithm
 from deeprl.algos.policy_search import scores
-from deeprl.config import CHOICE, FLOAT, INT, UNIT, Rule, key
+from deeprl.config.envs import env_family
+from deeprl.evaluation import Evaluator
+from deeprl.nets.actor_critic import categorical, greedy_policy
+from deeprl.session import Progress
+from deeprl.tabular.planning import start_value
+from deeprl.tabular.runs import Tables, course_scorer, run_mdp
 
 if TYPE_CHECKING:
     import torch
@@ -40,16 +48,12 @@ if TYPE_CHECKING:
 
 def perturbations(num_params: int, tests: int, epsilon: float, generator: torch.Generator) -> torch.Tensor:
     """``[tests, num_params]``: each delta_i drawn uniformly from {-epsilon, 0, +epsilon}."""
-    import torch
-
     return (torch.randint(3, (tests, num_params), generator=generator) - 1).double() * epsilon
 
 
 def sign_averages(deltas: torch.Tensor, scores: torch.Tensor) -> torch.Tensor:
     """``[3, num_params]``: for every theta_i, the mean score of the settings whose delta_i was 0, +eps
     and -eps (rows in that order); -inf where no setting had that sign."""
-    import torch
-
     rows = []
     for sign in (0.0, 1.0, -1.0):
         chosen = (torch.sign(deltas) == sign).double()  # [tests, params]
@@ -67,8 +71,6 @@ def hill_climbing_step(deltas: torch.Tensor, scores: torch.Tensor, step: float, 
     -step if avg- is, not at all if avg0 is (ties keep theta_i: 0 comes first).
     ``normalized`` (Kohl & Stone): A_i = avg+ - avg-, 0 where avg0 is the largest, and theta moves by
     step * A / |A|."""
-    import torch
-
     averages = sign_averages(deltas, scores)
     largest = averages.argmax(0)  # 0: avg0, 1: avg+, 2: avg-; the first of equals
     if update == "sign":
@@ -87,8 +89,6 @@ class LinearLogits:
     once: copy b of the env runs setting b // ``copies`` (one setting, all copies, in evaluation)."""
 
     def __init__(self, obs_dim: int, num_actions: int, bias: bool, device):
-        import torch
-
         self.obs_dim, self.num_actions, self.bias = obs_dim, num_actions, bias
         self.theta = torch.zeros(1, obs_dim + bias, num_actions, dtype=torch.float32, device=device)
         self.copies = 1
@@ -103,8 +103,6 @@ class LinearLogits:
         self.copies = copies
 
     def __call__(self, observation: torch.Tensor) -> torch.Tensor:
-        import torch
-
         o = observation.flatten(1).to(self.theta.dtype)
         if self.bias:
             o = torch.cat([o, torch.ones_like(o[:, :1])], -1)
@@ -116,11 +114,6 @@ def make_policies(logits: LinearLogits, action_spec, policy: str):
     """(the policy the search runs, the greedy policy evaluation runs), TorchRL modules over
     ``observation``: a ProbabilisticActor over the logits (a categorical over the env's actions,
     indices or one-hot), and its most probable action."""
-    from tensordict.nn import TensorDictModule
-    from torchrl.modules import ProbabilisticActor
-
-    from deeprl.nets.actor_critic import categorical, greedy_policy
-
     actor = ProbabilisticActor(TensorDictModule(logits, in_keys=["observation"], out_keys=["logits"]),
                                in_keys=["logits"], distribution_class=categorical("auto", action_spec), spec=action_spec)
     greedy = greedy_policy(actor, action_spec)
@@ -129,29 +122,8 @@ def make_policies(logits: LinearLogits, action_spec, policy: str):
 
 # ---- the search ----------------------------------------------------------------------------------
 
-@dataclass
-class HillClimbingConfig:
-    iterations: int = key(50, INT(1), "perturb-score-step rounds")
-    tests: int = key(16, INT(1), "N: perturbed settings scored per iteration (Kohl & Stone: 15)")
-    episodes: int = key(8, INT(1), "episodes each setting runs (env copies); its score is their mean return")
-    epsilon: float = key(0.1, FLOAT(0.0, low_open=True), "each delta_i is -epsilon, 0 or +epsilon")
-    step: float | None = key(None, Rule("float_or_null", 0.0, low_open=True),
-                             "how far theta moves per iteration: null is epsilon (the deck's rule)")
-    update: str = key("sign", CHOICE("sign", "normalized"),
-                      "sign: each theta_i by +-step towards its best average (the deck) | normalized: Kohl & Stone's "
-                      "A_i = avg+ - avg-, scaled to length step")
-    policy: str = key("auto", CHOICE("auto", "linear", "softmax"),
-                      "auto (softmax on course MDPs, linear elsewhere) | linear: argmax_a theta_a . [o, 1] | "
-                      "softmax: pi(a|o) ~ exp(theta_a . o), sampled")
-    init_std: float = key(0.0, FLOAT(0.0), "theta_0 ~ N(0, init_std^2); 0: all zeros")
-    gamma: float = key(1.0, UNIT, "course MDPs: the discount of the comparison with value iteration (the score is "
-                                  "the undiscounted return)")
-
 
 class HillClimbing(OwnLoopAlgorithm):
-    name = "hill_climbing"
-    Config = HillClimbingConfig
-    actions: ClassVar[tuple[str, ...]] = ("discrete",)
 
     @classmethod
     def budget(cls, cfg: DictConfig) -> str:
@@ -164,11 +136,6 @@ class HillClimbing(OwnLoopAlgorithm):
         return super().make_train_env(cfg, num_envs or cfg.algo.tests * cfg.algo.episodes, seed)
 
     def __init__(self, cfg: DictConfig, env, network=None):
-        import torch
-
-        from deeprl.config.envs import env_family
-        from deeprl.tabular.runs import Tables, run_mdp
-
         super().__init__(cfg, env, network)
         spec = env.action_spec_unbatched
         obs_dim = int(torch.Size(env.observation_spec["observation"].shape[1:]).numel())
@@ -193,12 +160,8 @@ class HillClimbing(OwnLoopAlgorithm):
         """On a course MDP, the exact expected return of the search's policy at theta from the start
         distribution (discounted by ``algo.gamma``), what the sampled scores estimate; None elsewhere
         and where it is unbounded (gamma = 1 and a policy that may never end)."""
-        import torch
-
         if self.mdp is None:
             return None
-        from deeprl.tabular.planning import start_value
-
         self.logits.set(self.tables.theta[None])
         logits = self.logits(torch.eye(self.mdp.num_states, device=self.logits.theta.device)).double().cpu()
         probs = torch.softmax(logits, -1) if self.policy == "softmax" else torch.nn.functional.one_hot(
@@ -206,12 +169,6 @@ class HillClimbing(OwnLoopAlgorithm):
         return start_value(self.mdp, probs, self.cfg.algo.gamma)
 
     def learn(self, run, env, eval_env) -> dict:
-        import torch
-
-        from deeprl.evaluation import Evaluator
-        from deeprl.session import Progress
-        from deeprl.tabular.runs import course_scorer
-
         cfg, algo = self.cfg, self.cfg.algo
         state = run.register_and_restore({"frames": 0, "updates": 0, "episodes": 0, "wall_seconds": 0.0},
                                          tables=self.tables)

@@ -32,11 +32,21 @@ eval env is seeded alike for the expert and for the clone's final evaluation.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import TYPE_CHECKING, ClassVar
+from typing import TYPE_CHECKING
+
+import torch
+from tensordict import TensorDict
+from tensordict.nn import TensorDictModule
+from torchrl.modules import ProbabilisticActor
 
 from deeprl.algos.contract import OwnLoopAlgorithm
-from deeprl.config import BOOL, FLOAT, INT, UNIT, Rule, key
+from deeprl.algos.experts import DEMONSTRATIONS, absolute_path, expert_policy, load_demonstrations, record, save_demonstrations
+from deeprl.config import resolve_device
+from deeprl.envs import env_kwargs, make_env
+from deeprl.evaluation import Evaluator, evaluate_policy, first_episodes
+from deeprl.nets import build_network
+from deeprl.nets.actor_critic import categorical, greedy_policy
+from deeprl.tabular.runs import course_scorer
 
 if TYPE_CHECKING:
     import torch
@@ -58,8 +68,6 @@ def cross_entropy_fit(net, optimizer, observations: torch.Tensor, actions: torch
     """Fit ``net`` (observation -> logits) to the labels by ``updates`` gradient steps on minibatches
     drawn uniformly from D, each on L = -mean log softmax(net(o))[a]; returns the loss and the accuracy
     on all of D after the fit. A number of steps, not of passes: DAgger's D grows every iteration."""
-    import torch
-
     n = observations.shape[0]
     for _ in range(updates):
         rows = torch.randint(n, (min(batch_size, n),), generator=generator).to(observations.device)
@@ -83,8 +91,6 @@ class Mixture:
         self.expert, self.clone, self.beta, self.generator = expert, clone, beta, generator
 
     def __call__(self, td: TensorDictBase) -> TensorDictBase:
-        import torch
-
         label = self.expert(td.clone())["action"]
         td = self.clone(td)
         expert_acts = torch.rand(td.shape, generator=self.generator) < self.beta
@@ -93,42 +99,9 @@ class Mixture:
         return td
 
 
-@dataclass
-class BehaviourCloningConfig:
-    expert: str = key("optimal", Rule("str"), "optimal (value iteration's policy, on a course MDP) | a finished run's "
-                                               "directory, on the same env")
-    demonstrations: str | None = key(None, Rule("str_or_null"), "a directory of demonstrations (python -m deeprl.evaluate "
-                                                                 "RUN --record); null: record algo.expert_episodes")
-    expert_episodes: int = key(10, INT(1), "episodes recorded from the expert when algo.demonstrations is null")
-    updates: int = key(1000, INT(1), "gradient steps per fit, on minibatches drawn from D")
-    batch_size: int = key(256, INT(1), "(observation, action) pairs per gradient step")
-    lr: float = key(3e-3, FLOAT(0.0, low_open=True), "Adam's step size")
-    gamma: float = key(0.9, UNIT, "course MDPs: the discount of value iteration's expert and of the comparison with it")
-
-
-@dataclass
-class DAggerConfig(BehaviourCloningConfig):
-    iterations: int = key(10, INT(1), "rounds of run the mixture, label with the expert, fit on all of D")
-    episodes: int = key(10, INT(1), "episodes of the mixture per iteration (env copies)")
-    beta: float = key(0.5, UNIT, "beta_i = beta^i: how often iteration i takes the expert's action (0: the clone's only)")
-    refit: bool = key(False, BOOL, "true: each iteration fits a freshly initialised clone on all of D, as Ross et al. "
-                                   "train a new classifier; false: the fit goes on from the last iteration's weights")
-
-
 class BehaviourCloning(OwnLoopAlgorithm):
-    name = "behaviour_cloning"
-    Config = BehaviourCloningConfig
-    actions: ClassVar[tuple[str, ...]] = ("discrete",)
 
     def __init__(self, cfg: DictConfig, env, network=None):
-        import torch
-        from tensordict.nn import TensorDictModule
-        from torchrl.modules import ProbabilisticActor
-
-        from deeprl.config import resolve_device
-        from deeprl.nets import build_network
-        from deeprl.nets.actor_critic import categorical, greedy_policy
-
         super().__init__(cfg, env, network)
         spec = env.action_spec_unbatched
         obs_shape = env.observation_spec["observation"].shape[env.batch_dims:]
@@ -143,8 +116,6 @@ class BehaviourCloning(OwnLoopAlgorithm):
 
     def read_inputs(self, env, trust: Trust) -> None:
         """The expert, and the demonstrations ``algo.demonstrations`` names, each checked against the env."""
-        from deeprl.algos.experts import absolute_path, expert_policy, load_demonstrations
-
         algo = self.cfg.algo
         self.expert = expert_policy(self.cfg, env, algo.expert, trust)
         if algo.demonstrations is not None and not self.cfg.get("resume"):  # a resumed run has D in its dataset/
@@ -162,9 +133,6 @@ class BehaviourCloning(OwnLoopAlgorithm):
 
     def demonstrations(self, run, env, expert) -> TensorDictBase:
         """D0: the demonstrations given, or those recorded from the expert now (saved in the run directory)."""
-        from deeprl.algos.experts import DEMONSTRATIONS, record, save_demonstrations
-        from deeprl.envs import env_kwargs, make_env
-
         cfg, algo = self.cfg, self.cfg.algo
         if self.given is not None:
             return self.given
@@ -187,12 +155,6 @@ class BehaviourCloning(OwnLoopAlgorithm):
         return dataset
 
     def learn(self, run, env, eval_env) -> dict:
-        import torch
-
-        from deeprl.algos.experts import save_demonstrations
-        from deeprl.evaluation import Evaluator, evaluate_policy
-        from deeprl.tabular.runs import course_scorer
-
         cfg, expert = self.cfg, self.expert
         state = run.register_and_restore({"frames": 0, "updates": 0, "episodes": 0, "wall_seconds": 0.0},
                                          policy_network=self.net, optimizer=self.optimizer)
@@ -200,8 +162,6 @@ class BehaviourCloning(OwnLoopAlgorithm):
         generator = torch.Generator().manual_seed(cfg.seed)
         evaluator = Evaluator(cfg, run, eval_env, self.clone, state, scorer=course_scorer(cfg), video=False)
         if run.resuming and (run.dir / DATASET).is_dir():
-            from deeprl.algos.experts import load_demonstrations
-
             dataset = load_demonstrations(run.dir / DATASET, env, key="resume", load_unverified=run.trust.unverified)
         else:
             dataset = self.demonstrations(run, env, expert).select("observation", "action", "episode")
@@ -224,8 +184,6 @@ class BehaviourCloning(OwnLoopAlgorithm):
 
 
 class DAgger(BehaviourCloning):
-    name = "dagger"
-    Config = DAggerConfig
 
     @classmethod
     def budget(cls, cfg: DictConfig) -> str:
@@ -245,12 +203,6 @@ class DAgger(BehaviourCloning):
         self.optimizer.state.clear()
 
     def iterate(self, run, env, expert, dataset, state, evaluator, generator) -> TensorDictBase:
-        import torch
-        from tensordict import TensorDict
-
-        from deeprl.algos.experts import save_demonstrations
-        from deeprl.evaluation import first_episodes
-
         algo = self.cfg.algo
         while state["updates"] < algo.iterations:
             i = state["updates"] + 1

@@ -31,11 +31,20 @@ and ``irl/plan_return`` (the exact expected return, by the true reward, of the p
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+import torch
+from tensordict.nn import TensorDictModule
+
 from deeprl.algos.contract import TabularAlgorithm
-from deeprl.config import FLOAT, INT, UNIT, Rule, key
+from deeprl.algos.experts import DEMONSTRATIONS, expert_policy, load_demonstrations, record, save_demonstrations
+from deeprl.algos.imitation import Mixture
+from deeprl.algos.passive import UniformRandom
+from deeprl.envs import env_kwargs, make_env
+from deeprl.envs.mdp import tabular_mdp
+from deeprl.tabular import value_iteration
+from deeprl.tabular.planning import start_value
+from deeprl.tabular.runs import Tables, finish, policy_table, run_mdp, table_policy
 
 if TYPE_CHECKING:
     import torch
@@ -48,8 +57,6 @@ if TYPE_CHECKING:
 
 def soft_policy(mdp, reward: torch.Tensor, gamma: float, tol: float = 1e-10, max_sweeps: int = 10_000) -> torch.Tensor:
     """pi_theta(a | s) ``[S, A]`` of the soft Bellman backup on the state reward ``reward [S]``."""
-    import torch
-
     P, terminal, allowed = mdp.P, mdp.terminal, mdp.available
     V = torch.where(terminal, reward, torch.zeros_like(reward))
     for _ in range(max_sweeps):
@@ -66,8 +73,6 @@ def expected_visits(mdp, policy: torch.Tensor, horizon: int, gamma: float) -> to
     """D(s) ``[S]``: the expected discounted visits sum_t gamma^t P(s_t = s) to each state in an
     episode of at most ``horizon`` steps under ``policy [S, A]`` from the start distribution; a
     terminal state is counted when entered."""
-    import torch
-
     live = (~mdp.terminal).to(policy.dtype)
     P_pi = torch.einsum("sa,sat->st", policy, mdp.P)  # P(s' | s) under the policy
     D, total = mdp.start.to(policy.dtype), torch.zeros(mdp.num_states, dtype=policy.dtype)
@@ -82,8 +87,6 @@ def demonstrated_visits(states: torch.Tensor, next_states: torch.Tensor, episode
     """f~(s) ``[S]``: the discounted visits per demonstrated episode, counted as :func:`expected_visits`
     counts them: gamma^t for the state of step t, and for the terminal state an episode enters last
     (where the episode's last step does not already start from it, as an exit step does)."""
-    import torch
-
     first = torch.ones_like(episodes, dtype=torch.bool)
     first[1:] = episodes[1:] != episodes[:-1]
     start_row = torch.cummax(torch.where(first, torch.arange(len(episodes)), 0), 0).values
@@ -98,39 +101,21 @@ def demonstrated_visits(states: torch.Tensor, next_states: torch.Tensor, episode
 
 # ---- the algorithm ---------------------------------------------------------------------------------
 
-@dataclass
-class MaxEntIRLConfig:
-    expert: str = key("optimal", Rule("str"), "optimal (value iteration's policy) | a finished run's directory, same env")
-    expert_episodes: int = key(100, INT(1), "demonstrated episodes")
-    expert_noise: float = key(0.0, UNIT, "the demonstrations' chance of a uniformly random action at each step")
-    iterations: int = key(200, INT(1), "gradient steps on theta")
-    lr: float = key(0.1, FLOAT(0.0, low_open=True), "Adam's step size on theta")
-    gamma: float = key(0.9, UNIT, "discount of the soft backup, of the plan on R_theta and of the comparison with value "
-                                  "iteration")
-    log_interval: int = key(10, INT(1), "iterations between plans on R_theta (irl/plan_return)")
-
 
 class MaxEntIRL(TabularAlgorithm):
-    name, title = "maxent_irl", "maximum-entropy IRL"
-    Config = MaxEntIRLConfig
+    title = "maximum-entropy IRL"
 
     @classmethod
     def budget(cls, cfg: DictConfig) -> str:
         return f"{cfg.algo.expert_episodes} demonstrated episodes, {cfg.algo.iterations} iterations"
 
     def __init__(self, cfg: DictConfig, env, network=None):
-        import torch
-
-        from deeprl.tabular.runs import Tables, run_mdp
-
         super().__init__(cfg, env, network)
         self.mdp = run_mdp(cfg)
         self.expert = None  # read_inputs
         self.tables = Tables(theta=torch.zeros(self.mdp.num_states, dtype=torch.float64))
 
     def read_inputs(self, env, trust: Trust) -> None:
-        from deeprl.algos.experts import expert_policy
-
         self.expert = expert_policy(self.cfg, env, self.cfg.algo.expert, trust)
 
     def checkpoint_components(self) -> dict:
@@ -138,38 +123,22 @@ class MaxEntIRL(TabularAlgorithm):
 
     def plan(self):
         """Value iteration on R_theta: (U, greedy policy)."""
-        from deeprl.envs.mdp import tabular_mdp
-        from deeprl.tabular import value_iteration
-
         m = self.mdp
         learned = tabular_mdp(m.states, m.actions, m.P, self.tables.theta, m.terminal, m.start, "state",
                               name=f"{m.name} (R_theta)", allowed=m.allowed)
         return value_iteration(learned, self.cfg.algo.gamma)
 
     def eval_policy(self):
-        from deeprl.tabular.runs import table_policy
-
         return table_policy(self.plan()[1])
 
     def true_return(self, policy: torch.Tensor) -> float | None:
         """The exact expected undiscounted return, by the true reward, of ``policy`` (actions [S] or
         probabilities [S, A]); None where it is unbounded (a policy that may never end)."""
-        from deeprl.tabular.planning import start_value
-
         return start_value(self.mdp, policy, 1.0)
 
     def demonstrations(self, run, env):
         """The noisy expert's episodes (recorded and saved in the run directory; a resumed run reads
         them back), and its policy [S, A]."""
-        import torch
-        from tensordict.nn import TensorDictModule
-
-        from deeprl.algos.experts import DEMONSTRATIONS, load_demonstrations, record, save_demonstrations
-        from deeprl.algos.imitation import Mixture
-        from deeprl.algos.passive import UniformRandom
-        from deeprl.envs import env_kwargs, make_env
-        from deeprl.tabular.runs import policy_table
-
         cfg, algo, mdp = self.cfg, self.cfg.algo, self.mdp
         generator = torch.Generator().manual_seed(cfg.seed)
         uniform = mdp.uniform_policy()
@@ -186,10 +155,6 @@ class MaxEntIRL(TabularAlgorithm):
         return demonstrations, (1 - algo.expert_noise) * greedy + algo.expert_noise * uniform
 
     def learn(self, run, env, eval_env) -> dict:
-        import torch
-
-        from deeprl.tabular.runs import finish
-
         cfg, algo, mdp = self.cfg, self.cfg.algo, self.mdp
         state = run.register_and_restore({"frames": 0, "iterations": 0}, tables=self.tables)  # resume: theta, the count
         run.open_logger(state["iterations"])

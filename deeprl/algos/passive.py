@@ -13,42 +13,27 @@ learns, the course's DUE-vs-ADP-vs-TD comparison.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import TYPE_CHECKING, ClassVar
 
+import torch
+from tensordict.nn import TensorDictModule
+
 from deeprl.algos.contract import TabularAlgorithm
-from deeprl.config import BOOL, CHOICE, FLOAT, INT, UNIT, ConfigError, key
+from deeprl.config import ConfigError
+from deeprl.tabular.passive import ModelEstimate, adaptive_dynamic_programming, direct_utility_estimation
+from deeprl.tabular.planning import policy_evaluation, value_iteration
+from deeprl.tabular.report import utility_table, value_figure
+from deeprl.tabular.runs import Tables, run_mdp, table_policy
+from deeprl.tabular.td import td0_update
 
 if TYPE_CHECKING:
     from omegaconf import DictConfig
-
-
-@dataclass
-class PassiveConfig:
-    gamma: float = key(0.9, UNIT, "discount")
-    policy: str = key("optimal", CHOICE("optimal", "random"), "optimal (value iteration's) | random (uniform)")
-    log_interval_frames: int = key(5000, INT(1), "frames between comparisons with the exact U^pi")
-    solved_error: float = key(0.05, FLOAT(0.0, low_open=True), "\"solved\": every seen state's estimate within this of the exact U^pi")
-
-
-@dataclass
-class DUEConfig(PassiveConfig):
-    first_visit: bool = key(False, BOOL, "true: first visit per episode only; false: every visit")
-
-
-@dataclass
-class TD0Config(PassiveConfig):
-    alpha: float = key(1.0, FLOAT(0.0, 1.0, low_open=True), "step size; with alpha_schedule=visits: alpha / N(s)^alpha_power")
-    alpha_schedule: str = key("visits", CHOICE("constant", "visits"), "constant | visits")
-    alpha_power: float = key(0.7, FLOAT(0.5, 1.0, low_open=True), "in (0.5, 1]: Robbins-Monro")
 
 
 class PassiveLearner(TabularAlgorithm):
     title: ClassVar[str]
 
     def __init__(self, cfg: DictConfig, env, network=None):
-        from deeprl.tabular.runs import run_mdp
-
         super().__init__(cfg, env, network)
         self.mdp = run_mdp(cfg)
 
@@ -60,12 +45,6 @@ class PassiveLearner(TabularAlgorithm):
 
     def fixed_policy(self):
         """(the policy as a TorchRL module, its table: actions [S] or probabilities [S, A], its exact U^pi)."""
-        import torch
-        from tensordict.nn import TensorDictModule
-
-        from deeprl.tabular.planning import policy_evaluation, value_iteration
-        from deeprl.tabular.runs import table_policy
-
         mdp, gamma = self.mdp, self.cfg.algo.gamma
         if self.cfg.algo.policy == "optimal":
             _, table = value_iteration(mdp, gamma)
@@ -77,10 +56,6 @@ class PassiveLearner(TabularAlgorithm):
         return policy, table, policy_evaluation(mdp, table, gamma)
 
     def learn(self, run, env, eval_env) -> dict:
-        import torch
-
-        from deeprl.tabular.runs import Tables
-
         cfg = self.cfg
         run.open_logger(0)
         policy, policy_table, U_true = self.fixed_policy()
@@ -94,11 +69,6 @@ class PassiveLearner(TabularAlgorithm):
 
     def estimate(self, run, rollout, policy_table, U_true):
         """The estimate along the rollout's time axis, scored against ``U_true`` every log interval."""
-        import torch
-
-        from deeprl.tabular.passive import ModelEstimate, adaptive_dynamic_programming, direct_utility_estimation
-        from deeprl.tabular.td import td0_update
-
         cfg, algo, mdp = self.cfg, self.cfg.algo, self.mdp
         s, a, s_next = rollout["state"], rollout["action"], rollout["next", "state"]
         r = rollout["next", "reward"].squeeze(-1).double()
@@ -128,10 +98,6 @@ class PassiveLearner(TabularAlgorithm):
         return U
 
     def finish(self, run, rollout, U, U_true, policy_table) -> dict:
-        import torch
-
-        from deeprl.tabular.report import utility_table, value_figure
-
         mdp, frames = self.mdp, rollout.numel()
         title = f"{self.title}: U^pi(s) of the {self.cfg.algo.policy} policy from {frames} frames"
         arrows = policy_table if policy_table.ndim == 1 else None
@@ -160,8 +126,6 @@ class UniformRandom:
         self.probabilities, self.generator = probabilities, generator
 
     def __call__(self, state):
-        import torch
-
         return torch.multinomial(self.probabilities[state.reshape(-1).long()], 1, generator=self.generator).reshape(state.shape)
 
 
@@ -174,12 +138,12 @@ def episode_returns(rollout):
 
 
 class DirectUtilityEstimation(PassiveLearner):
-    name, title, Config = "due", "direct utility estimation", DUEConfig
+    title = "direct utility estimation"
 
 
 class AdaptiveDynamicProgramming(PassiveLearner):
-    name, title, Config = "adp", "ADP", PassiveConfig
+    title = "ADP"
 
 
 class TD0(PassiveLearner):
-    name, title, Config = "td0", "TD(0)", TD0Config
+    title = "TD(0)"

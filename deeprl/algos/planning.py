@@ -10,27 +10,16 @@ evaluated by sampling episodes, and the utilities are printed as the grid and dr
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+import torch
+
 from deeprl.algos.contract import TabularAlgorithm
-from deeprl.config import FLOAT, INT, UNIT, key
+from deeprl.tabular.planning import policy_iteration, value_iteration
+from deeprl.tabular.runs import Tables, course_envs, finish, run_mdp, table_policy
 
 if TYPE_CHECKING:
     from omegaconf import DictConfig
-
-
-@dataclass
-class ValueIterationConfig:
-    gamma: float = key(0.9, UNIT, "discount")
-    tol: float = key(1e-10, FLOAT(0.0, low_open=True), "stop when the largest change of a sweep is below this")
-    max_sweeps: int = key(100_000, INT(1), "sweeps at most")
-
-
-@dataclass
-class PolicyIterationConfig:
-    gamma: float = key(0.9, UNIT, "discount")
-    max_iterations: int = key(1000, INT(1), "evaluation-improvement rounds at most")
 
 
 class Planner(TabularAlgorithm):
@@ -42,15 +31,9 @@ class Planner(TabularAlgorithm):
 
     @classmethod
     def make_envs(cls, cfg: DictConfig):
-        from deeprl.tabular.runs import course_envs
-
         return course_envs(cfg, train_envs=1)  # nothing is collected: one copy is enough
 
     def __init__(self, cfg: DictConfig, env, network=None):
-        import torch
-
-        from deeprl.tabular.runs import Tables, run_mdp
-
         super().__init__(cfg, env, network)
         self.mdp = run_mdp(cfg)
         S = self.mdp.num_states
@@ -60,13 +43,9 @@ class Planner(TabularAlgorithm):
         return {"tables": self.tables}
 
     def eval_policy(self):
-        from deeprl.tabular.runs import table_policy
-
         return table_policy(self.tables.policy)
 
     def learn(self, run, env, eval_env) -> dict:
-        from deeprl.tabular.runs import finish
-
         start = self.mdp.start.to(self.mdp.P.dtype)
         run.open_logger(0)
         steps = 0
@@ -85,12 +64,8 @@ class Planner(TabularAlgorithm):
 
 
 class ValueIteration(Planner):
-    name = "value_iteration"
-    Config = ValueIterationConfig
 
     def plan(self, on_step):
-        from deeprl.tabular.planning import value_iteration
-
         algo = self.cfg.algo
         U, policy = value_iteration(self.mdp, algo.gamma, tol=algo.tol, max_sweeps=algo.max_sweeps,
                                     on_sweep=lambda i, U, change: on_step(i, U, change, "plan/max_change"))
@@ -98,12 +73,8 @@ class ValueIteration(Planner):
 
 
 class PolicyIteration(Planner):
-    name = "policy_iteration"
-    Config = PolicyIterationConfig
 
     def plan(self, on_step):
-        from deeprl.tabular.planning import policy_iteration
-
         U, policy = policy_iteration(self.mdp, self.cfg.algo.gamma, max_iterations=self.cfg.algo.max_iterations,
                                      on_iteration=lambda i, U, changed: on_step(i, U, changed, "plan/policy_changes"))
         return U, policy, "policy iteration: U(s) after {steps} iterations"

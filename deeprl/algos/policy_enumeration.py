@@ -10,12 +10,16 @@ as copies of one batched env, in one rollout. TensorBoard, per policy: ``search/
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
+
+import torch
+from tensordict.nn import TensorDictModule
 
 from deeprl.algos.contract import TabularAlgorithm
 from deeprl.algos.policy_search import scores
-from deeprl.config import INT, UNIT, ConfigError, key
+from deeprl.config import ConfigError
+from deeprl.tabular.planning import policy_evaluation
+from deeprl.tabular.runs import Tables, course_envs, finish, run_mdp, table_policy
 
 if TYPE_CHECKING:
     import torch
@@ -28,8 +32,6 @@ def distinct_policies(mdp, limit: int) -> list[dict[int, int]]:
     """Every deterministic policy of ``mdp`` as {state: action} over the states it reaches from the
     start distribution; two policies that agree wherever either goes are one. States whose actions
     all do the same (same P and R rows) are not choices. More than ``limit`` raises ValueError."""
-    import torch
-
     S, A = mdp.num_states, mdp.num_actions
     R = mdp.R if mdp.reward_convention == "transition" else mdp.R[:, None, None].expand(S, A, S)
     actions = [mdp.available[s].nonzero().squeeze(-1).tolist() for s in range(S)]  # A(s)
@@ -60,17 +62,7 @@ def distinct_policies(mdp, limit: int) -> list[dict[int, int]]:
     return found
 
 
-@dataclass
-class PolicyEnumerationConfig:
-    episodes: int = key(20, INT(1), "episodes each policy runs (env copies); its score is their mean return")
-    max_policies: int = key(4096, INT(1), "refuse an MDP with more distinct policies than this (each one is run)")
-    gamma: float = key(1.0, UNIT, "the discount of the comparison with value iteration (the score is the "
-                                  "undiscounted return)")
-
-
 class PolicyEnumeration(TabularAlgorithm):
-    name = "policy_enumeration"
-    Config = PolicyEnumerationConfig
 
     @classmethod
     def budget(cls, cfg: DictConfig) -> str:
@@ -79,8 +71,6 @@ class PolicyEnumeration(TabularAlgorithm):
     @classmethod
     def make_envs(cls, cfg: DictConfig):
         """One env copy per (policy, episode): every policy runs in one rollout."""
-        from deeprl.tabular.runs import course_envs, run_mdp
-
         return course_envs(cfg, train_envs=len(cls.enumerate(cfg, run_mdp(cfg))) * cfg.algo.episodes)
 
     @staticmethod
@@ -93,10 +83,6 @@ class PolicyEnumeration(TabularAlgorithm):
                               f"algo.max_policies, or search: algo=hill_climbing)") from None
 
     def __init__(self, cfg: DictConfig, env, network=None):
-        import torch
-
-        from deeprl.tabular.runs import Tables, run_mdp
-
         super().__init__(cfg, env, network)
         self.mdp = run_mdp(cfg)
         self.policies = self.enumerate(cfg, self.mdp)
@@ -107,8 +93,6 @@ class PolicyEnumeration(TabularAlgorithm):
         return {"tables": self.tables}
 
     def eval_policy(self):
-        from deeprl.tabular.runs import table_policy
-
         return table_policy(self.tables.policy)
 
     def table(self, policy: dict[int, int]) -> torch.Tensor:
@@ -134,12 +118,6 @@ class PolicyEnumeration(TabularAlgorithm):
         return " -> ".join(str(mdp.states[v]) for v in [*visited, s])
 
     def learn(self, run, env, eval_env) -> dict:
-        import torch
-        from tensordict.nn import TensorDictModule
-
-        from deeprl.tabular.planning import policy_evaluation
-        from deeprl.tabular.runs import finish
-
         cfg, mdp, episodes = self.cfg, self.mdp, self.cfg.algo.episodes
         run.open_logger(0)
         tables = torch.stack([self.table(p) for p in self.policies])  # [policies, S]

@@ -8,16 +8,12 @@ V = 0 beyond it); ``done`` (terminated or truncated) only cuts one episode from 
 time-limit truncation, and the rollout's last step, still bootstrap from V of the state reached.
 
 TorchRL's GAE and TD(1) estimators (``torchrl.objectives.value``) are these functions' oracle in
-``tests/test_oracles.py``; here they stay loops over time, one line per formula. The module
-uses tensor methods only, so that the registry imports it without torch (as every module here).
+``tests/test_oracles.py``; here they stay loops over time, one line per formula.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
-if TYPE_CHECKING:
-    import torch
+import torch
 
 
 def discounted_returns(reward: torch.Tensor, next_value: torch.Tensor, terminated: torch.Tensor,

@@ -11,18 +11,14 @@ rollout of one batched env.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+import torch
+from torchrl.envs import ExplorationType
 
-if TYPE_CHECKING:
-    import torch
+from deeprl.evaluation import first_episodes
 
 
 def scores(env, policy, settings: int, episodes: int, max_steps: int) -> tuple[torch.Tensor, int]:
     """(each setting's mean return over its ``episodes`` copies' first episodes ``[settings]``, the
     frames the rollout stepped). A softmax policy samples its actions (TorchRL's random exploration)."""
-    from torchrl.envs import ExplorationType
-
-    from deeprl.evaluation import first_episodes
-
     rollout, returns, _ = first_episodes(env, policy, max_steps, ExplorationType.RANDOM)
     return returns.double().reshape(settings, episodes).mean(-1).cpu(), rollout.numel()

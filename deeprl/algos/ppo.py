@@ -16,44 +16,22 @@ runs the epochs of updates, evaluates and checkpoints.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from deeprl.algos.contract import Loss, OnPolicyAlgorithm, OnPolicyConfig
+import torch
+
+from deeprl.algos.contract import Loss, OnPolicyAlgorithm
 from deeprl.algos.policy_gradient import entropy, standardised
-from deeprl.config import BOOL, CHOICE, FLOAT, INT, UNIT, Rule, key
 
 if TYPE_CHECKING:
     from omegaconf import DictConfig
 
 
-@dataclass
-class PPOConfig(OnPolicyConfig):
-    gae_lambda: float = key(0.95, UNIT, "GAE's lambda")
-    minibatch_size: int = key(256, INT(1), "frames per gradient step (a divisor of frames_per_batch)")
-    epochs: int = key(4, INT(1), "passes over each batch")
-    clip_epsilon: float = key(0.2, FLOAT(0.0, 1.0, low_open=True), "the ratio's clip range")
-    anneal_clip: bool = key(False, BOOL, "anneal clip_epsilon as the learning rate")
-    entropy_coef: float = key(0.01, FLOAT(0.0), "weight of the entropy bonus")
-    value_coef: float = key(0.5, FLOAT(0.0), "weight of the critic's loss")
-    value_loss: str = key("l2", CHOICE("l2", "smooth_l1"), "the critic's regression loss")
-    clip_value: float | None = key(None, Rule("float_or_null", 0.0, low_open=True),
-                                   "null, or clip the value update to this range around the old value")
-
-
 class PPO(OnPolicyAlgorithm):
-    name = "ppo"
-    Config = PPOConfig
     terms = ("policy", "value", "entropy")
 
-    @classmethod
-    def check(cls, cfg: DictConfig) -> None:
-        super().check(cfg)
-        cls.check_minibatches(cfg)
 
     def __init__(self, cfg: DictConfig, env, network=None):
-        import torch
-
         super().__init__(cfg, env, network)
         algo = cfg.algo
         self.epochs, self.minibatches = algo.epochs, algo.frames_per_batch // algo.minibatch_size

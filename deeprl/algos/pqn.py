@@ -21,29 +21,22 @@ max_a Q as the state value, is the targets' test oracle.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from deeprl.algos.contract import Loss, OnPolicyAlgorithm, OnPolicyLoopConfig
-from deeprl.config import FLOAT, INT, UNIT, ConfigError, key
+import torch
+from tensordict.nn import TensorDictSequential
+from torchrl.modules import EGreedyModule, QValueActor
+
+from deeprl.algos.contract import Loss, OnPolicyAlgorithm
+from deeprl.algos.dqn import make_q_network
+from deeprl.algos.imitation import action_index
+from deeprl.config import resolve_device
+from deeprl.nets import OneBatchDim
 
 if TYPE_CHECKING:
     import torch
     from omegaconf import DictConfig
     from tensordict import TensorDictBase
-
-
-@dataclass
-class PQNConfig(OnPolicyLoopConfig):
-    # 10: the paper's; the family's 0.5 is PPO's
-    max_grad_norm: float = key(10.0, FLOAT(0.0, low_open=True), "clip the gradient norm")
-    q_lambda: float = key(0.65, UNIT, "lambda of the Q(lambda) targets (0: one-step Q-learning targets)")
-    # 4 epochs of minibatches of 128 (32 steps a batch of 1024): with 2 of 256 CartPole did not learn in 200k frames
-    epochs: int = key(4, INT(1), "passes over each batch")
-    minibatch_size: int = key(128, INT(1), "frames per gradient step (a divisor of frames_per_batch)")
-    eps_start: float = key(1.0, UNIT, "epsilon-greedy: initial exploration rate")
-    eps_end: float = key(0.05, UNIT, "epsilon-greedy: final exploration rate")
-    eps_decay: float = key(0.25, FLOAT(0.0, 1.0, low_open=True), "the share of total_frames over which epsilon decays")
 
 
 def q_lambda_returns(reward: torch.Tensor, next_value: torch.Tensor, terminated: torch.Tensor, done: torch.Tensor,
@@ -64,19 +57,8 @@ def q_lambda_returns(reward: torch.Tensor, next_value: torch.Tensor, terminated:
 
 
 class PQN(OnPolicyAlgorithm):
-    name = "pqn"
-    Config = PQNConfig
     terms = ("td",)
-    actions = ("discrete",)  # one Q-value per action
-    pixel_network = "minatar_cnn"
 
-    @classmethod
-    def check(cls, cfg: DictConfig) -> None:
-        super().check(cfg)
-        cls.check_minibatches(cfg)
-        a = cfg.algo
-        if a.eps_end > a.eps_start:
-            raise ConfigError(f"algo.eps_end: expected <= algo.eps_start ({a.eps_start}), got {a.eps_end}")
 
     def __init__(self, cfg: DictConfig, env, network=None):
         super().__init__(cfg, env, network)
@@ -85,13 +67,6 @@ class PQN(OnPolicyAlgorithm):
 
     def make_modules(self, cfg: DictConfig, env, network=None):
         """The Q-network, its greedy actor (argmax_a Q) and the epsilon-greedy policy the collector runs; no critic."""
-        from tensordict.nn import TensorDictSequential
-        from torchrl.modules import EGreedyModule, QValueActor
-
-        from deeprl.algos.dqn import make_q_network
-        from deeprl.config import resolve_device
-        from deeprl.nets import OneBatchDim
-
         spec = env.action_spec_unbatched
         obs_ndim = len(env.observation_spec["observation"].shape) - env.batch_dims
         self.q_network = OneBatchDim(make_q_network(cfg, env, network), obs_ndim)  # the rollout's [envs, time, ...] too
@@ -113,8 +88,6 @@ class PQN(OnPolicyAlgorithm):
 
     def advantages(self, data: TensorDictBase) -> None:
         """The Q(lambda) targets ``value_target`` of the whole rollout ``[envs, time]``, before any update."""
-        import torch
-
         after = data["next"]
         with torch.no_grad():
             next_value = self.q_network(after["observation"]).max(-1, keepdim=True).values
@@ -123,8 +96,6 @@ class PQN(OnPolicyAlgorithm):
 
     def losses(self, batch: TensorDictBase) -> Loss:
         """1/2 (Q(s, a) - G)^2 on a minibatch of steps."""
-        from deeprl.algos.imitation import action_index
-
         q = self.q_network(batch["observation"]).gather(-1, action_index(batch["action"])[..., None])
         td_error = q - batch["value_target"]
         loss_td = 0.5 * td_error.square().mean()

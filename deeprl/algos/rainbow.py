@@ -46,12 +46,18 @@ the prioritized sampler is ``deeprl/replay_priorities.py``. Everything else is D
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+import torch
+from torch import nn
+from torchrl.envs import ExplorationType, set_exploration_type
+from torchrl.modules import NoisyLinear, reset_noise
+
 from deeprl.algos.contract import Loss
-from deeprl.algos.dqn import DQN, DQNConfig, make_q_network
-from deeprl.config import BOOL, CHOICE, FLOAT, INT, UNIT, ConfigError, key
+from deeprl.algos.dqn import DQN, make_q_network
+from deeprl.config import ConfigError
+from deeprl.nets.heads import DistributionalQ
+from deeprl.replay_priorities import PRIORITY, ProportionalSampler
 
 if TYPE_CHECKING:
     import torch
@@ -61,33 +67,12 @@ if TYPE_CHECKING:
     from deeprl.nets.heads import DistributionalQ
 
 
-@dataclass
-class RainbowConfig(DQNConfig):
-    n_steps: int = key(3, INT(1), "TD target over n rewards, then bootstrap (Rainbow's 3)")
-    distributional: str = key("c51", CHOICE("c51", "qr", "none"),
-                              "c51 (probabilities on fixed atoms) | qr (quantiles, QR-DQN) | none (Q, DQN's TD error)")
-    atoms: int = key(51, INT(2), "C51's atoms on [v_min, v_max] | QR-DQN's quantiles")
-    v_min: float = key(-10.0, FLOAT(), "C51: the lowest return the atoms cover (Rainbow's Atari -10)")
-    v_max: float = key(10.0, FLOAT(), "C51: the highest return the atoms cover")
-    dueling: bool = key(True, BOOL, "a value and an advantage stream, Q = V + A - mean_a A")
-    prioritized: bool = key(True, BOOL, "replay in proportion to priority^alpha, losses weighted by importance")
-    priority_alpha: float = key(0.5, UNIT, "how much the priorities count (0: uniform replay)")
-    priority_beta: float = key(0.4, UNIT, "the importance weights' exponent at the start, rising linearly to 1")
-    noisy: bool = key(True, BOOL, "noisy linear layers explore instead of epsilon-greedy")
-    noisy_std: float = key(0.5, FLOAT(0.0, low_open=True), "a noisy layer's initial sigma, times 1/sqrt(inputs)")
-    eps_start: float = key(0.0, UNIT, "epsilon-greedy: initial exploration rate (0: noisy nets explore)")
-    eps_end: float = key(0.0, UNIT, "epsilon-greedy: final exploration rate")
-
-
 # ---- noisy layers -----------------------------------------------------------------------------------
 
 def with_noisy_layers(net: nn.Module, std: float) -> nn.Module:
     """``net`` with each of its ``torch.nn.Linear`` layers replaced by TorchRL's NoisyLinear of the same
     shape, freshly initialised, in place (convolutions stay: Rainbow's noise is in the fully connected
     layers)."""
-    from torch import nn
-    from torchrl.modules import NoisyLinear
-
     def noisy(layer: nn.Linear) -> NoisyLinear:
         return NoisyLinear(layer.in_features, layer.out_features, bias=layer.bias is not None,
                            device=layer.weight.device, std_init=std)
@@ -137,8 +122,6 @@ def quantile_loss(quantiles: torch.Tensor, target: torch.Tensor, regression) -> 
     """sum_i mean_j |tau_i - 1{u_ij < 0}| L(u_ij), u_ij = target_j - theta_i, tau_i = (2i + 1) / 2N:
     the quantile regression loss of ``quantiles`` ``[batch, N]`` on ``target`` ``[batch, N']``, per
     transition (``regression(x, y)``: L(y - x) elementwise)."""
-    import torch
-
     n = quantiles.shape[-1]
     tau = (torch.arange(n, device=quantiles.device, dtype=quantiles.dtype) + 0.5) / n
     theta, target = quantiles.unsqueeze(-1), target.unsqueeze(-2)  # [batch, i, 1], [batch, 1, j]
@@ -147,29 +130,15 @@ def quantile_loss(quantiles: torch.Tensor, target: torch.Tensor, regression) -> 
 
 
 class Rainbow(DQN):
-    name = "rainbow"
-    Config = RainbowConfig
 
-    @classmethod
-    def check(cls, cfg: DictConfig) -> None:
-        super().check(cfg)
-        a = cfg.algo
-        if a.distributional == "c51" and a.v_min >= a.v_max:
-            raise ConfigError(f"algo.v_min: expected < algo.v_max ({a.v_max}), got {a.v_min}")
-        if not a.noisy and a.eps_start == 0:
-            raise ConfigError("algo.eps_start: expected > 0 with algo.noisy=false (nothing else explores), got 0.0")
 
     def __init__(self, cfg: DictConfig, env, network=None):
-        from deeprl.replay_priorities import ProportionalSampler
-
         super().__init__(cfg, env, network)
         algo = self.algo
         self.sampler = (ProportionalSampler(algo.buffer_size, alpha=algo.priority_alpha, beta=algo.priority_beta)
                         if algo.prioritized else None)
 
     def build_q_network(self, cfg: DictConfig, env, network=None) -> DistributionalQ:
-        from deeprl.nets.heads import DistributionalQ
-
         algo = cfg.algo
         atoms = 1 if algo.distributional == "none" else algo.atoms
         net = make_q_network(cfg, env, network, per_action=atoms, shared=atoms if algo.dueling else 0)
@@ -187,8 +156,6 @@ class Rainbow(DQN):
             self.sampler.beta = self.algo.priority_beta + (1.0 - self.algo.priority_beta) * fraction
 
     def batch_scalars(self, data) -> dict:
-        import torch
-
         scalars = super().batch_scalars(data)
         if self.sampler is not None:
             scalars["train/priority_beta"] = self.sampler.beta
@@ -205,8 +172,6 @@ class Rainbow(DQN):
         """The targets' r ``[batch, 1]``, gamma^k (1 - terminated) ``[batch, 1]``, and the target network's
         output at (s', a*) ``[batch, atoms]``: a* = argmax_a Q(s', a) by the online network with
         Double DQN, by the target network without."""
-        import torch
-
         after = batch["next"]
         with torch.no_grad():
             chooser = self.q_network if self.algo.double_dqn else self.target_network
@@ -236,10 +201,6 @@ class Rainbow(DQN):
     def losses(self, batch) -> Loss:
         """The transitions' losses, weighted by prioritized replay's importance weights, mean over the
         minibatch. Each transition's new priority goes into ``batch``, where the sampler reads it back."""
-        from torchrl.envs import ExplorationType, set_exploration_type
-
-        from deeprl.replay_priorities import PRIORITY
-
         with set_exploration_type(ExplorationType.RANDOM):  # the noisy layers use their noise (not mu alone)
             per_transition, priority = self.transition_losses(batch)
         weight = batch.get("priority_weight", None)  # prioritized replay's importance weights
@@ -249,8 +210,6 @@ class Rainbow(DQN):
         return Loss(loss_td, {"td": loss_td})
 
     def update(self, batch) -> dict:
-        from torchrl.modules import reset_noise
-
         if self.algo.noisy:  # fresh noise for this update, in both networks
             self.q_network.apply(reset_noise)
             self.target_network.apply(reset_noise)

@@ -19,22 +19,13 @@ the on-policy loop (``deeprl/loops/on_policy.py``) collects, computes G_t and ru
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from deeprl.algos.contract import Loss, OnPolicyAlgorithm, OnPolicyConfig
+from deeprl.algos.contract import Loss, OnPolicyAlgorithm
 from deeprl.algos.policy_gradient import standardised
-from deeprl.config import BOOL, CHOICE, INT, key
 
 if TYPE_CHECKING:
     from omegaconf import DictConfig
-
-
-@dataclass
-class ReinforceConfig(OnPolicyConfig):
-    frames_per_batch: int = key(4096, INT(1), "frames per update, summed over env copies; only complete episodes count")
-    baseline: bool = key(True, BOOL, "subtract a learned V(s) from the reward-to-go (the \"critic\" network)")
-    value_loss: str = key("l2", CHOICE("l2", "smooth_l1"), "the baseline's regression loss")
 
 
 def complete_episodes(data):
@@ -44,8 +35,6 @@ def complete_episodes(data):
 
 
 class Reinforce(OnPolicyAlgorithm):
-    name = "reinforce"
-    Config = ReinforceConfig
     terms = ("policy", "value")
     advantage = "returns"  # G_t, minus V(s_t) with the baseline
 

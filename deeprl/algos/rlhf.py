@@ -37,11 +37,25 @@ episodes, ``reward_model/test_accuracy`` (pairs whose true returns differ) and
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import TYPE_CHECKING, ClassVar
+import copy
+from typing import TYPE_CHECKING
 
-from deeprl.algos.ppo import PPO, PPOConfig
-from deeprl.config import FLOAT, INT, UNIT, ConfigError, Rule, key
+import torch
+from omegaconf import OmegaConf
+from tensordict.nn import TensorDictModule, TensorDictSequential
+from torch import nn
+from torchrl.envs.utils import ExplorationType
+from torchrl.modules import ProbabilisticActor
+
+from deeprl.algos.experts import absolute_path, run_policy
+from deeprl.algos.imitation import action_index
+from deeprl.algos.ppo import PPO
+from deeprl.config import ConfigError
+from deeprl.config.files import run_config
+from deeprl.envs import env_kwargs, make_env
+from deeprl.evaluation import first_episodes
+from deeprl.nets import OneBatchDim, build_network
+from deeprl.nets.actor_critic import categorical
 
 if TYPE_CHECKING:
     import torch
@@ -53,23 +67,6 @@ if TYPE_CHECKING:
 POLICY_ALGORITHMS = ("behaviour_cloning", "dagger", "ppo", "a2c", "reinforce", "rlhf")  # their policies give logits
 
 
-@dataclass
-class RLHFConfig(PPOConfig):
-    sft: str | None = key(None, Rule("str_or_null"), "the supervised policy: a finished behaviour_cloning run's directory "
-                                                      "(any run whose policy gives logits), on the same env and network")
-    comparisons: int = key(500, INT(1), "labelled pairs of segments the reward model is fitted on")
-    test_comparisons: int = key(1000, INT(1), "held-out pairs, from fresh episodes, the reward model is scored on")
-    segment_length: int = key(25, INT(1), "steps per segment (fewer where the episode terminates first)")
-    segment_episodes: int = key(64, INT(1), "episodes of the supervised policy the segments are cut from (each set)")
-    segment_epsilon: float = key(0.0, UNIT, "chance of a uniformly random action while collecting segments")
-    labeller_temperature: float = key(1.0, FLOAT(0.0), "T of the Boltzmann labeller, P(A > B) = sigmoid((R_A - R_B) / T); "
-                                                       "0: the higher true return always")
-    reward_updates: int = key(2000, INT(1), "Adam steps of the reward model's fit, on minibatches of 64 pairs")
-    reward_lr: float = key(1e-3, FLOAT(0.0, low_open=True), "the reward model's Adam step size")
-    # 0.02: InstructGPT's (Ouyang et al., 2022); on CartPole from a weak clone 0.1 holds the policy near the clone
-    kl_coef: float = key(0.02, FLOAT(0.0), "beta: the reward is r_hat - beta (log pi - log pi_sft); 0: no KL penalty")
-
-
 def segments(rollout: TensorDictBase, steps: torch.Tensor, count: int, length: int,
              generator: torch.Generator) -> dict[str, torch.Tensor]:
     """``count`` segments cut from each copy's first episode in ``rollout [copies, T]`` (``steps``: the
@@ -77,10 +74,6 @@ def segments(rollout: TensorDictBase, steps: torch.Tensor, count: int, length: i
     not cut by the episode's truncation (a terminated episode: any step). Returns the segments'
     ``observation [count, length, ...]``, ``action`` (indices) and ``valid`` (the steps inside the
     episode) ``[count, length]``, and their true ``returns [count]``."""
-    import torch
-
-    from deeprl.algos.imitation import action_index
-
     copies, horizon = steps.shape
     lengths = steps.sum(-1)  # [copies]
     terminated = (rollout["next", "terminated"].squeeze(-1) & steps).any(-1)
@@ -100,8 +93,6 @@ def preferences(return_a: torch.Tensor, return_b: torch.Tensor, temperature: flo
                 generator: torch.Generator) -> torch.Tensor:
     """The simulated labeller's answers y (1: A preferred), Boltzmann-rational in the true returns:
     y ~ Bernoulli(sigmoid((R_A - R_B) / T)); with T = 0, y = 1 where R_A > R_B, 0 where less, 1/2 at a tie."""
-    import torch
-
     if temperature == 0:
         return (return_a > return_b).float() + 0.5 * (return_a == return_b).float()
     p = torch.sigmoid((return_a - return_b) / temperature)
@@ -111,8 +102,6 @@ def preferences(return_a: torch.Tensor, return_b: torch.Tensor, temperature: flo
 def bradley_terry_loss(score_a: torch.Tensor, score_b: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
     """-mean[y log sigmoid(S_A - S_B) + (1 - y) log sigmoid(S_B - S_A)]: the cross-entropy of the labels
     under Bradley-Terry's P_hat(A > B) = exp S_A / (exp S_A + exp S_B)."""
-    import torch
-
     d = score_a - score_b
     return -(y * torch.nn.functional.logsigmoid(d) + (1 - y) * torch.nn.functional.logsigmoid(-d)).mean()
 
@@ -137,8 +126,6 @@ def fit_reward_model(model: RewardModel, optimizer, train: tuple[dict, dict, tor
     """Fit r_hat on the labelled pairs ``(segments A, segments B, y)`` by ``updates`` Adam steps on
     minibatches of 64 pairs (a few hundred comparisons make a few minibatches); returns the loss on all
     of them after the fit."""
-    import torch
-
     a, b, y = train
     n = y.shape[0]
     for _ in range(updates):
@@ -154,8 +141,6 @@ def fit_reward_model(model: RewardModel, optimizer, train: tuple[dict, dict, tor
 
 def agreement(model: RewardModel, a: dict, b: dict) -> float | None:
     """The share of pairs whose true returns differ where r_hat prefers the one with the higher return."""
-    import torch
-
     with torch.no_grad():
         strict = a["returns"] != b["returns"]
         if not strict.any():
@@ -173,10 +158,6 @@ def correlation(x: torch.Tensor, y: torch.Tensor) -> float | None:
 
 def network_of(module) -> torch.nn.Module:
     """The network inside a policy's ``observation -> logits`` module (the on-policy actor wraps it)."""
-    from torch import nn
-
-    from deeprl.nets import OneBatchDim
-
     net = module.module
     if isinstance(net, nn.Sequential) and len(net) == 1:
         net = net[0]
@@ -184,22 +165,9 @@ def network_of(module) -> torch.nn.Module:
 
 
 class RLHF(PPO):
-    name = "rlhf"
-    Config = RLHFConfig
-    actions: ClassVar[tuple[str, ...]] = ("discrete",)
 
-    @classmethod
-    def check(cls, cfg: DictConfig) -> None:
-        super().check(cfg)
-        if cfg.algo.sft is None:
-            raise ConfigError("algo.sft: expected a finished run's directory (the supervised policy: "
-                              "python -m deeprl.train algo=behaviour_cloning ...), got null")
 
     def __init__(self, cfg: DictConfig, env, network=None):
-        import copy
-
-        from deeprl.nets import OneBatchDim, build_network
-
         super().__init__(cfg, env, network)
         self.sft = copy.deepcopy(self.actor[0]).requires_grad_(False)  # pi_sft: observation -> logits, frozen
         obs_shape = env.observation_spec["observation"].shape[env.batch_dims:]
@@ -230,8 +198,6 @@ class RLHF(PPO):
                                            for k, v in self.fit.items()), flush=True)
 
     def load_sft(self, env, trust: Trust) -> None:
-        from deeprl.algos.experts import absolute_path, run_policy
-
         absolute_path(self.cfg, "algo.sft")
         sft_config(self.cfg, trust)
         policy, sft_cfg = run_policy(self.cfg.algo.sft, env, trust_run_code=trust.run_code,
@@ -245,12 +211,6 @@ class RLHF(PPO):
 
     def sampler(self, spec):
         """pi_sft, mixed with uniform actions at ``algo.segment_epsilon``, as a sampling policy."""
-        import torch
-        from tensordict.nn import TensorDictModule, TensorDictSequential
-        from torchrl.modules import ProbabilisticActor
-
-        from deeprl.nets.actor_critic import categorical
-
         epsilon, n = self.cfg.algo.segment_epsilon, spec.space.n
 
         def mixed(logits: torch.Tensor) -> torch.Tensor:  # log((1 - eps) pi_sft + eps / n)
@@ -264,11 +224,6 @@ class RLHF(PPO):
     def labelled_pairs(self, env, count: int, seed: int, generator) -> tuple[tuple[dict, dict, torch.Tensor], int]:
         """``count`` pairs of segments from ``algo.segment_episodes`` fresh episodes of the sampler with the
         labeller's answers, and the frames those episodes took."""
-        from torchrl.envs.utils import ExplorationType
-
-        from deeprl.envs import env_kwargs, make_env
-        from deeprl.evaluation import first_episodes
-
         cfg, algo = self.cfg, self.cfg.algo
         episodes = make_env(cfg.env.name, algo.segment_episodes, env.device, seed=seed, **env_kwargs(cfg.env))
         rollout, _, steps = first_episodes(episodes, self.sampler(env.action_spec_unbatched), int(cfg.env.max_episode_steps),
@@ -279,8 +234,6 @@ class RLHF(PPO):
         return (a, b, preferences(a["returns"], b["returns"], algo.labeller_temperature, generator)), int(steps.sum())
 
     def fit_reward_model(self, env) -> dict:
-        import torch
-
         cfg, algo = self.cfg, self.cfg.algo
         generator = torch.Generator().manual_seed(cfg.seed)
         train, train_frames = self.labelled_pairs(env, algo.comparisons, cfg.seed + 1, generator)
@@ -297,10 +250,6 @@ class RLHF(PPO):
     def training_reward(self, data: TensorDictBase) -> torch.Tensor:
         """r_hat(s, a) - beta (log pi(a|s) - log pi_sft(a|s)), ``[envs, time, 1]``; r_hat and the KL sample
         are kept in ``data`` for :meth:`batch_scalars`."""
-        import torch
-
-        from deeprl.algos.imitation import action_index
-
         with torch.no_grad():
             action = action_index(data["action"])
             model_reward = self.reward_model(data["observation"].float(), action)
@@ -316,8 +265,6 @@ class RLHF(PPO):
     def model_return(self, data: TensorDictBase) -> torch.Tensor | None:
         """The mean r_hat return of the episodes that ended in the batch ``[envs, time]`` (each copy's sum
         carried from batch to batch); None where none ended."""
-        import torch
-
         reward, done = data["model_reward"], data["next", "done"].reshape(data.shape)
         running = self.running if self.running is not None else reward.new_zeros(reward.shape[:-1])
         ended = []
@@ -335,10 +282,6 @@ class RLHF(PPO):
 def sft_config(cfg: DictConfig, trust: Trust) -> DictConfig:
     """The supervised run's config, checked before anything is written: a run of a feed-forward
     policy with logits, on this env and network."""
-    from omegaconf import OmegaConf
-
-    from deeprl.config.files import run_config
-
     sft = run_config(cfg.algo.sft, trust_run_code=trust.run_code, key="algo.sft")
     if sft.algo.name not in POLICY_ALGORITHMS:
         raise ConfigError(f"algo.sft: expected a run of a policy with logits ({', '.join(POLICY_ALGORITHMS)}), "

@@ -14,45 +14,25 @@ one optimizer over the three, then the soft target, the three losses and one upd
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import copy
+import math
 from typing import TYPE_CHECKING
 
-from deeprl.algos.contract import Loss, OffPolicyAlgorithm, OffPolicyConfig
-from deeprl.config import CHOICE, FLOAT, INT, MAYBE_FLOAT, UNIT, Rule, key
+import torch
+
+from deeprl.algos.contract import Loss, OffPolicyAlgorithm
+from deeprl.algos.policy_gradient import rsample_with_log_prob
+from deeprl.nets.actor_critic import greedy_policy
+from deeprl.nets.continuous import continuous_spec, make_critic, make_tanh_normal_actor, q_values
 
 if TYPE_CHECKING:
     from omegaconf import DictConfig
 
 
-@dataclass
-class SACConfig(OffPolicyConfig):
-    frames_per_batch: int = key(64, INT(1), "frames collected between rounds of gradient steps")
-    updates_per_batch: int = key(64, INT(1), "gradient steps per collected batch (one per frame: SAC's usual ratio)")
-    batch_size: int = key(256, INT(1), "transitions per gradient step")
-    lr: float = key(3e-4, FLOAT(0.0, low_open=True), "Adam step size of the actor and the critics")
-    alpha_lr: float = key(3e-4, FLOAT(0.0, low_open=True), "Adam step size of the temperature")
-    gamma: float = key(0.99, UNIT, "discount")
-    tau: float = key(0.005, FLOAT(0.0, 1.0, low_open=True), "Polyak rate of the target critics")
-    alpha_init: float = key(1.0, FLOAT(0.0, low_open=True), "the temperature at the start")
-    target_entropy: float | None = key(None, MAYBE_FLOAT, "the entropy alpha steers toward (null: -action_dim)")
-    loss: str = key("l2", CHOICE("l2", "smooth_l1"), "the critics' regression loss")
-    max_grad_norm: float | None = key(None, Rule("float_or_null", 0.0, low_open=True), "clip the gradient norm (null: no clipping)")
-
-
 class SAC(OffPolicyAlgorithm):
-    name = "sac"
-    Config = SACConfig
-    actions = ("continuous",)  # a Gaussian actor and Q(s, a) critics
     terms = ("qvalue", "actor", "alpha")
 
     def __init__(self, cfg: DictConfig, env, network=None):
-        import copy
-        import math
-
-        import torch
-
-        from deeprl.nets.continuous import continuous_spec, make_critic, make_tanh_normal_actor
-
         super().__init__(cfg, env, network)
         algo = self.algo = cfg.algo
         spec = self.action_spec = continuous_spec(env, self.name)
@@ -80,8 +60,6 @@ class SAC(OffPolicyAlgorithm):
 
     def eval_policy(self):
         """The squashed mean, computed from the actor's loc without building its distribution (PPO's greedy head)."""
-        from deeprl.nets.actor_critic import greedy_policy
-
         return greedy_policy(self.actor, self.action_spec)
 
     def eval_components(self) -> dict:
@@ -89,11 +67,6 @@ class SAC(OffPolicyAlgorithm):
 
     def soft_target(self, batch):
         """y = r + gamma (1 - terminated) (min_i Q_target,i(s', a') - alpha log pi(a'|s')),  a' ~ pi(.|s')."""
-        import torch
-
-        from deeprl.algos.policy_gradient import rsample_with_log_prob
-        from deeprl.nets.continuous import q_values
-
         after, alpha = batch["next"], self.log_alpha.detach().exp()
         with torch.no_grad():
             next_action, next_log_prob = rsample_with_log_prob(self.actor.get_dist(after.select("observation")))
@@ -104,9 +77,6 @@ class SAC(OffPolicyAlgorithm):
 
     def losses(self, batch) -> Loss:
         """The critics', the actor's and the temperature's losses, each a mean over the minibatch, and their sum."""
-        from deeprl.algos.policy_gradient import rsample_with_log_prob
-        from deeprl.nets.continuous import q_values
-
         alpha = self.log_alpha.detach().exp()
         # the twin critics regress on the soft target: Sum_i (Q_i(s, a) - y)^2
         q = q_values(self.critics, batch["observation"], batch["action"])

@@ -15,47 +15,25 @@ and the delayed actor update.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import copy
 from typing import TYPE_CHECKING
 
-from deeprl.algos.contract import Loss, OffPolicyAlgorithm, OffPolicyConfig
-from deeprl.config import CHOICE, FLOAT, INT, UNIT, Rule, key
+import torch
+from tensordict.nn import TensorDictSequential
+from torchrl.modules import AdditiveGaussianModule
+
+from deeprl.algos.contract import Loss, OffPolicyAlgorithm
+from deeprl.config import resolve_device
+from deeprl.nets.continuous import continuous_spec, make_critic, make_tanh_actor, q_values
 
 if TYPE_CHECKING:
     from omegaconf import DictConfig
 
 
-@dataclass
-class TD3Config(OffPolicyConfig):
-    batch_size: int = key(256, INT(1), "transitions per gradient step")
-    updates_per_batch: int = key(64, INT(1), "critic steps per collected batch (one per frame)")
-    lr: float = key(1e-3, FLOAT(0.0, low_open=True), "Adam step size of the actor and the critics")
-    gamma: float = key(0.99, UNIT, "discount")
-    tau: float = key(0.005, FLOAT(0.0, 1.0, low_open=True), "Polyak rate of the target networks")
-    policy_delay: int = key(2, INT(1), "critic steps per actor (and target) step")
-    exploration_noise: float = key(0.1, FLOAT(0.0), "std of the Gaussian added to mu(s) while collecting")
-    policy_noise: float = key(0.2, FLOAT(0.0), "std of the target policy's smoothing noise")
-    noise_clip: float = key(0.5, FLOAT(0.0), "the smoothing noise is clipped to +-noise_clip")
-    loss: str = key("l2", CHOICE("l2", "smooth_l1"), "the critics' regression loss")
-    max_grad_norm: float | None = key(None, Rule("float_or_null", 0.0, low_open=True), "clip the gradient norm (null: no clipping)")
-
-
 class TD3(OffPolicyAlgorithm):
-    name = "td3"
-    Config = TD3Config
-    actions = ("continuous",)  # a deterministic actor and Q(s, a) critics
     terms = ("qvalue", "actor")  # the critics' at every update, the actor's at the delayed ones
 
     def __init__(self, cfg: DictConfig, env, network=None):
-        import copy
-
-        import torch
-        from tensordict.nn import TensorDictSequential
-        from torchrl.modules import AdditiveGaussianModule
-
-        from deeprl.config import resolve_device
-        from deeprl.nets.continuous import continuous_spec, make_critic, make_tanh_actor
-
         super().__init__(cfg, env, network)
         algo = self.algo = cfg.algo
         spec = continuous_spec(env, self.name)
@@ -93,10 +71,6 @@ class TD3(OffPolicyAlgorithm):
     def smoothed_next_value(self, batch):
         """min_i Q_target,i(s', a'),  a' = mu_target(s') + clip(N(0, policy_noise), -noise_clip, noise_clip),
         kept in the action bounds: target policy smoothing with clipped double Q."""
-        import torch
-
-        from deeprl.nets.continuous import q_values
-
         observation = batch["next", "observation"]
         with torch.no_grad():
             noise = (torch.randn_like(batch["action"]) * self.policy_noise).clamp(-self.noise_clip, self.noise_clip)
@@ -106,8 +80,6 @@ class TD3(OffPolicyAlgorithm):
 
     def critic_loss(self, batch) -> Loss:
         """Sum_i (Q_i(s, a) - y)^2, mean over the minibatch,  y = r + gamma (1 - terminated) min_i Q_target,i(s', a')."""
-        from deeprl.nets.continuous import q_values
-
         after = batch["next"]
         not_terminated = (~after["terminated"]).squeeze(-1).float()
         target = after["reward"].squeeze(-1) + self.algo.gamma * not_terminated * self.smoothed_next_value(batch)
@@ -117,8 +89,6 @@ class TD3(OffPolicyAlgorithm):
 
     def actor_loss(self, batch) -> Loss:
         """-Q_1(s, mu(s)), mean over the minibatch: the actor climbs the first critic."""
-        from deeprl.nets.continuous import q_values
-
         action = self.actor(batch.select("observation"))["action"]
         loss_actor = -q_values(self.critics[:1], batch["observation"], action, detached=True)[0].mean()
         return Loss(loss_actor, {"actor": loss_actor})

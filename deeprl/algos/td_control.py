@@ -13,48 +13,22 @@ table's greedy utilities and policy as a picture at every evaluation.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import TYPE_CHECKING, ClassVar
 
+import torch
+
 from deeprl.algos.contract import TabularAlgorithm
-from deeprl.config import CHOICE, FLOAT, INT, UNIT, ConfigError, Rule, key
+from deeprl.evaluation import Evaluator, episode_stats
+from deeprl.session import Session
+from deeprl.tabular.control import Explorer, td_control
+from deeprl.tabular.features import feature_table
+from deeprl.tabular.runs import CourseScorer, Tables, drawing_q_values, finish, run_mdp, table_policy
 
 if TYPE_CHECKING:
     from omegaconf import DictConfig
 
 
-@dataclass
-class TDControlConfig:
-    gamma: float = key(0.9, UNIT, "discount")
-    alpha: float = key(1.0, FLOAT(0.0, 1.0, low_open=True), "step size; with alpha_schedule=visits: alpha / N(s,a)^alpha_power")
-    alpha_schedule: str = key("visits", CHOICE("constant", "visits"), "constant | visits")
-    alpha_power: float = key(0.7, FLOAT(0.5, 1.0, low_open=True), "in (0.5, 1]: Robbins-Monro")
-    initial_value: float = key(0.0, FLOAT(), "Q_0(s, a); > 0 is optimistic")
-    selection: str = key("epsilon_greedy", CHOICE("epsilon_greedy", "softmax", "exploration_function", "greedy"),
-                         "how the behaviour policy picks actions")
-    epsilon_schedule: str = key("glie", CHOICE("constant", "linear", "glie"),
-                                "constant (eps_start) | linear (eps_start -> eps_end) | glie (glie_c / k, episode k)")
-    eps_start: float = key(0.1, UNIT, "epsilon at the start")
-    eps_end: float = key(0.01, UNIT, "epsilon at the end (linear)")
-    eps_anneal_frames: int = key(100_000, INT(1), "frames of the linear schedule")
-    glie_c: float = key(1.0, FLOAT(0.0, low_open=True), "GLIE's c")
-    temperature: float = key(1.0, FLOAT(0.0, low_open=True), "softmax temperature")
-    optimistic_reward: float = key(1.0, FLOAT(), "exploration function: R+ ...")
-    min_tries: int = key(5, INT(0), "... for actions tried fewer than N_e times")
-    log_interval_frames: int = key(5000, INT(1), "frames between TensorBoard points")
-
-
-@dataclass
-class LinearQConfig(TDControlConfig):
-    alpha: float = key(0.1, FLOAT(0.0, 1.0, low_open=True), "step size of the weights")
-    alpha_schedule: str = key("constant", CHOICE("constant", "visits"), "constant | visits")
-    features: str = key("grid", Rule("str"), "grid: per action (1, x, y) (grid envs only) | onehot: one per (s, a) | "
-                                             "pacman: the decks' Pac-Man features | a name given to register_features")
-
-
 def make_explorer(algo: DictConfig):
-    from deeprl.tabular.control import Explorer
-
     return Explorer(
         selection=algo.selection,
         epsilon_schedule=algo.epsilon_schedule,
@@ -71,20 +45,10 @@ def make_explorer(algo: DictConfig):
 class TDControl(TabularAlgorithm):
     """The four learners share everything but the update rule (``algo.name``)."""
 
-    Config = TDControlConfig
     title: ClassVar[str]
 
-    @classmethod
-    def check(cls, cfg: DictConfig) -> None:
-        if cfg.algo.eps_end > cfg.algo.eps_start:
-            raise ConfigError(f"algo.eps_end: expected <= algo.eps_start ({cfg.algo.eps_start}), got {cfg.algo.eps_end}")
 
     def __init__(self, cfg: DictConfig, env, network=None):
-        import torch
-
-        from deeprl.tabular.features import feature_table
-        from deeprl.tabular.runs import Tables, run_mdp
-
         super().__init__(cfg, env, network)
         self.mdp = mdp = run_mdp(cfg)
         S, A = mdp.num_states, mdp.num_actions
@@ -101,18 +65,9 @@ class TDControl(TabularAlgorithm):
         return {"tables": self.tables}
 
     def eval_policy(self):
-        from deeprl.tabular.runs import table_policy
-
         return table_policy(self.tables.Q)
 
     def learn(self, run, env, eval_env) -> dict:
-        import torch
-
-        from deeprl.evaluation import Evaluator, episode_stats
-        from deeprl.session import Session
-        from deeprl.tabular.control import td_control
-        from deeprl.tabular.runs import CourseScorer, drawing_q_values, finish
-
         cfg, algo = self.cfg, self.cfg.algo
         state = run.register_and_restore({"frames": 0, "episodes": 0, "wall_seconds": 0.0}, tables=self.tables)
         scorer = CourseScorer(cfg, on_score=drawing_q_values(self.mdp, self.tables.Q, self.title))
@@ -159,27 +114,20 @@ class TDControl(TabularAlgorithm):
 
 
 class QLearning(TDControl):
-    name, title = "qlearning", "Q-learning"
+    title = "Q-learning"
 
 
 class Sarsa(TDControl):
-    name, title = "sarsa", "SARSA"
+    title = "SARSA"
 
 
 class ExpectedSarsa(TDControl):
-    name, title = "expected_sarsa", "expected SARSA"
+    title = "expected SARSA"
 
 
 class LinearQ(TDControl):
     """Approximate Q-learning with linear features (*Module 4: Reinforcement Learning*, 4.5): Q(s,a) = w . f(s,a),
     w <- w + alpha [r + gamma max_a' Q(s',a') - Q(s,a)] f(s,a)."""
 
-    name, title = "linear_q", "linear Q-learning"
-    Config = LinearQConfig
+    title = "linear Q-learning"
 
-    @classmethod
-    def check(cls, cfg: DictConfig) -> None:
-        super().check(cfg)
-        grids = ("gridworld", "frozenlake", "cliffwalking")
-        if cfg.algo.features == "grid" and cfg.env.name not in grids:
-            raise ConfigError(f"algo.features: 'grid' needs a grid env ({', '.join(grids)}), got env={cfg.env.name}; use onehot")
