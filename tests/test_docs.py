@@ -289,7 +289,7 @@ def test_each_algorithm_has_its_page_with_its_keys_and_its_module():
         page = re.search(rf"`{name}`[^\n]*\]\(([\w-]+\.md)\)", index)
         assert page, f"{name} has no row on docs/algorithms/index.md"
         text = PAGES[f"docs/algorithms/{page[1]}"]
-        assert f"<!-- keys {cls.__module__}:{cls.Config.__name__} algo -->" in text, (name, page[1])
+        assert f"<!-- keys {cls.Config.__module__}:{cls.Config.__name__} algo -->" in text, (name, page[1])
         assert f"```{{automodule}} {cls.__module__}" in text, (name, page[1])  # its API reference, generated from the module
 
 

@@ -9,7 +9,7 @@ in A3C) or GAE(lambda) (``advantage=gae``). One gradient step per batch, no reus
 Actor and critic have separate torsos by default; ``algo.shared_torso=true`` feeds both heads
 from one torso (the A3C paper's layout).
 
-Reads top to bottom: the keys, actor and critic, then the update: the policy gradient, the
+Reads top to bottom (its keys: ``deeprl/config/algos/a2c.py``): actor and critic, then the update: the policy gradient, the
 critic's regression and the entropy bonus. The on-policy loop (``deeprl/loops/on_policy.py``)
 collects and computes the advantages (``deeprl/algos/policy_gradient.py``: the formulas).
 """

@@ -18,11 +18,9 @@ the target then discounts its bootstrap by gamma^k.
 The decks' DQN, a frozen target copied periodically, the squared error and no Double DQN, is
 ``configs/deck/dqn.yaml`` (``+deck=dqn``).
 
-Reads top to bottom: the keys, the Q-network and its epsilon-greedy policy, n-step windows, the
+Reads top to bottom (its keys: ``deeprl/config/algos/dqn.py``): the Q-network and its epsilon-greedy policy, n-step windows, the
 target network, then the TD target, the loss and one update. The off-policy loop
-(``deeprl/loops/off_policy.py``) collects, replays, evaluates and checkpoints. TorchRL and torch
-are imported inside the methods: the CLI validates a config without them
-(``deeprl/algos/contract.py``).
+(``deeprl/loops/off_policy.py``) collects, replays, evaluates and checkpoints.
 """
 
 from __future__ import annotations

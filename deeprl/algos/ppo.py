@@ -6,7 +6,7 @@ r = pi(a|s) / pi_old(a|s), stops paying for moving r outside [1 - eps, 1 + eps].
 from GAE(lambda) (standardised per minibatch), a value loss for the critic, an entropy bonus,
 optional value clipping, linear annealing of the learning rate and of eps, gradient clipping.
 
-Reads top to bottom: the keys, actor and critic, annealing, then one minibatch update: the
+Reads top to bottom (its keys: ``deeprl/config/algos/ppo.py``): actor and critic, annealing, then one minibatch update: the
 ratio, the clipped surrogate, the value loss, the entropy bonus and the diagnostics. The on-policy
 loop (``deeprl/loops/on_policy.py``) collects, computes GAE (``deeprl/algos/policy_gradient.py``),
 runs the epochs of updates, evaluates and checkpoints.

@@ -36,7 +36,7 @@ algo.n_steps=1`` is QR-DQN).
   (one noise sample a batch, shared by the copies), evaluation on mu alone, and epsilon-greedy is
   off (``algo.eps_start=0``): the network learns how much to explore, state by state.
 
-Reads top to bottom: the keys, the noisy layers, the three losses (each a function of tensors,
+Reads top to bottom (its keys: ``deeprl/config/algos/rainbow.py``): the noisy layers, the three losses (each a function of tensors,
 tested against a hand computation, C51's against TorchRL's DistributionalDQNLoss and QR-DQN's against
 sb3-contrib's), then the update that weights them and hands back the priorities. The head that reads
 the network's outputs as a distribution per action, dueling or not, is ``deeprl/nets/heads.py``;

@@ -13,7 +13,7 @@ gamma^k V(s_end) with the baseline, 0 without; a terminated one adds nothing.
 The decks' form, Sum_t grad log pi(a_t|s_t) G_t with no baseline and no standardisation, is
 ``configs/deck/reinforce.yaml`` (``+deck=reinforce``).
 
-Reads top to bottom: the keys, actor (and baseline), the complete-episode mask, then the update;
+Reads top to bottom (its keys: ``deeprl/config/algos/reinforce.py``): actor (and baseline), the complete-episode mask, then the update;
 the on-policy loop (``deeprl/loops/on_policy.py``) collects, computes G_t and runs it.
 """
 

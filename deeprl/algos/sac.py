@@ -7,7 +7,7 @@ temperature alpha. Twin Q-networks regress  r + gamma (1 - terminated) (min_i Q_
 learnt too, toward a target entropy (-action_dim by default): it grows while the policy is more
 certain than that and shrinks while it is less. Truncation bootstraps, termination does not.
 
-Reads top to bottom: the keys, the actor, the twin critics and their targets, the temperature,
+Reads top to bottom (its keys: ``deeprl/config/algos/sac.py``): the actor, the twin critics and their targets, the temperature,
 one optimizer over the three, then the soft target, the three losses and one update. The off-policy loop
 (``deeprl/loops/off_policy.py``) collects, replays, evaluates and checkpoints, as for DQN.
 """

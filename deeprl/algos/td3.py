@@ -8,7 +8,7 @@ delayed actor updates (the actor and the targets move every ``policy_delay`` cri
 critics have caught up). Exploration adds Gaussian noise to mu(s), projected into the bounds.
 Noise scales are in units of the action's half-range, as in the paper's [-1, 1] actions.
 
-Reads top to bottom: the keys, the actor and its exploration, the twin critics, the targets, the
+Reads top to bottom (its keys: ``deeprl/config/algos/td3.py``): the actor and its exploration, the twin critics, the targets, the
 two optimizers, then the smoothed target, the critics' and the actor's losses, the critic update
 and the delayed actor update.
 """

@@ -1,7 +1,7 @@
 """Model-free control from experience: Q-learning, SARSA, expected SARSA and approximate
 (linear) Q-learning on a course MDP (*Module 4: Reinforcement Learning*, 4.4-4.5).
 
-Reads top to bottom: the keys, the table (or weights) and the behaviour policy, the learning loop
+Reads top to bottom (its keys: ``deeprl/config/algos/td_control.py``): the table (or weights) and the behaviour policy, the learning loop
 (``deeprl.tabular.control.td_control``, which steps all env copies at once and applies the
 update rule of ``algo.name`` to every transition) with the deep agents' bookkeeping (``Session``:
 logging, periodic greedy evaluation scored against value iteration, checkpoints, progress),
