@@ -347,3 +347,30 @@ def test_composing_and_validating_import_no_algorithm_module():
     assert proc.returncode == 0, proc.stderr
     valid, imported = proc.stdout.strip().split(" ", 1)
     assert int(valid) >= 10 and imported == "[]", proc.stdout
+
+
+# OnPolicyAlgorithm's own implementations of the contract (and a helper), not points for a subclass to change
+ON_POLICY_FAMILY_OWN = {"family", "make_train_env", "value", "eval_components", "update"}
+
+
+def test_every_on_policy_override_point_is_used_by_an_algorithm_here_and_documented():
+    """A point of OnPolicyAlgorithm that no algorithm here changes is one to remove; each one left is
+    named in the class's docstring, with who uses it."""
+    import re
+
+    from deeprl.algos.contract import OnPolicyAlgorithm
+
+    on_policy = [cls for cls in algorithms().values() if issubclass(cls, OnPolicyAlgorithm)]
+    points = {name for name in vars(OnPolicyAlgorithm) if not name.startswith("_")} - ON_POLICY_FAMILY_OWN
+    # an attribute a subclass sets per run, in its __init__, counts as changed there
+    set_in_init = {name for cls in on_policy for name in re.findall(r"self\.(\w+)(?:, self\.\w+)* = ",
+                                                                    (REPO / f"{cls.__module__.replace('.', '/')}.py").read_text())}
+    set_in_init |= {name for cls in on_policy for names in re.findall(r"self\.(\w+(?:, self\.\w+)+) = ",
+                                                                     (REPO / f"{cls.__module__.replace('.', '/')}.py").read_text())
+                    for name in names.replace("self.", "").split(", ")}
+    unused = sorted(name for name in points if name not in set_in_init and not any(
+        name in vars(k) for cls in on_policy for k in cls.__mro__[:cls.__mro__.index(OnPolicyAlgorithm)]))
+    assert not unused, f"override points of OnPolicyAlgorithm no algorithm here uses: {unused}"
+    undocumented = sorted(name for name in points if f"``{name}``" not in OnPolicyAlgorithm.__doc__
+                          and f":meth:`{name}`" not in OnPolicyAlgorithm.__doc__)
+    assert not undocumented, undocumented

@@ -259,8 +259,26 @@ class OnPolicyAlgorithm(DeepAlgorithm):
     own :meth:`losses`, the one method a subclass must write.
 
     ``__init__`` builds ``actor`` (the stochastic policy the collector runs), ``critic`` (V(s); None
-    where :meth:`learns_critic` says so), ``action_spec`` (the env's, unbatched) and the optimizer;
-    ``advantage`` names the estimator :meth:`advantages` uses (``gae`` or ``returns``)."""
+    where :meth:`learns_critic` says so), ``action_spec`` (the env's, unbatched) and the optimizer.
+
+    What a subclass may change, each point used by an algorithm here (``tests/test_contract.py``
+    keeps the list to those):
+
+    - :meth:`losses` (the one it must write): the :class:`Loss` on a minibatch (every algorithm);
+    - ``advantage``: the estimator, ``gae`` or ``returns`` (REINFORCE, A2C's ``nstep``);
+    - ``epochs``, ``minibatches``: passes over a batch, and minibatches per pass (PPO, PQN);
+    - :meth:`make_modules`: the actor and the critic (PQN's Q-network, recurrent PPO's);
+    - :meth:`learns_critic`: whether V(s) is learnt (REINFORCE without its baseline);
+    - :meth:`keep`: the steps that enter the loss (REINFORCE's complete episodes);
+    - :meth:`advantages`: the whole estimate, written into the rollout (PQN's Q(lambda) targets, GAIL);
+    - :meth:`training_reward`: a learnt reward in the env's place (GAIL, RLHF);
+    - :meth:`prepare`, :meth:`run_summary`: work before the first batch, and what ``summary.json`` adds (GAIL, RLHF);
+    - ``sequences``, :meth:`collection_policy`, :meth:`state_value`, :meth:`values`: a policy with a
+      hidden state (recurrent PPO);
+    - :meth:`set_progress`, :meth:`checkpoint_components`, :meth:`eval_policy`: the contract's
+      schedules, checkpoint and greedy policy (PPO's clip annealing, GAIL's discriminator, PQN's argmax).
+
+    :meth:`value` (the critic's V of observations) is a helper the losses call, not a point to change."""
 
     family = "on_policy"
     advantage: str = "gae"  # gae: GAE(lambda) | returns: the discounted reward-to-go, TD(1)
@@ -273,7 +291,10 @@ class OnPolicyAlgorithm(DeepAlgorithm):
         self.actor, self.critic = self.make_modules(cfg, env, network)
         if not self.learns_critic(cfg):
             self.critic = None  # nothing to learn or checkpoint
-        self.make_optimizer()
+        # Adam over the actor's and the critic's parameters, eps 1e-5 as in the PPO paper's code
+        modules = [self.actor] if self.critic is None else [self.actor, self.critic]
+        params = dict.fromkeys(p for m in modules for p in m.parameters())  # a shared torso's once
+        self.optimizer = self.adam(list(params), lr=cfg.algo.lr, eps=1e-5)
 
     def make_modules(self, cfg: DictConfig, env, network=None) -> tuple[Any, Any]:
         """(the policy the collector runs, the critic V(s)): the actor-critic of
@@ -294,12 +315,6 @@ class OnPolicyAlgorithm(DeepAlgorithm):
         if cfg.algo.get("distribution") == "normal" and spec.domain == "continuous" and hasattr(spec.space, "low"):
             env.append_transform(ClipTransform(in_keys_inv=["action"], low=spec.space.low, high=spec.space.high))
         return env
-
-    def make_optimizer(self) -> None:
-        """Adam over the actor's and the critic's parameters, eps 1e-5 as in the PPO paper's code."""
-        modules = [self.actor] if self.critic is None else [self.actor, self.critic]
-        params = dict.fromkeys(p for m in modules for p in m.parameters())  # a shared torso's once
-        self.optimizer = self.adam(list(params), lr=self.cfg.algo.lr, eps=1e-5)
 
     sequences: bool = False  # True: minibatches are whole env copies' rollouts [copies, time] (a recurrent policy's)
 
