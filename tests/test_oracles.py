@@ -393,6 +393,47 @@ def test_each_loss_term_moves_only_the_parameters_it_is_for(algo, env, extra):
     assert seen == set(REACH[algo])
 
 
+
+def _reached(modules: dict[str, torch.nn.Module]) -> set[str]:
+    """The modules that hold a nonzero gradient."""
+    return {name for name, module in modules.items()
+            if any(p.grad is not None and p.grad.abs().sum() > 0 for p in module.parameters())}
+
+
+LEARNT_REWARD = [("gail", "discriminator"), ("rlhf", "reward_model")]
+
+
+@pytest.mark.parametrize("algo, reward_net", LEARNT_REWARD, ids=[a for a, _ in LEARNT_REWARD])
+def test_a_learnt_reward_is_fitted_apart_and_ppo_on_it_moves_only_the_policy_and_the_critic(algo, reward_net):
+    """GAIL's discriminator steps and RLHF's reward model's fit reach their own network only; PPO's
+    terms on the reward they give reach the actor and the critic, never the reward's network (a
+    training reward left undetached would carry the policy's gradient into it) nor pi_sft."""
+    from deeprl.algos.rlhf import fit_reward_model
+
+    agent, env, _ = _agent(algo, "cartpole", "algo.entropy_coef=0.05",
+                           "algo.demonstrations=unread" if algo == "gail" else "algo.sft=unread")
+    modules = _modules(agent)
+    for module in modules.values():
+        module.zero_grad(set_to_none=True)
+    with torch.no_grad():
+        data = env.rollout(16, agent.actor, break_when_any_done=False)
+    if algo == "gail":
+        agent.expert = TensorDict({"observation": torch.randn(64, 4),
+                                   "action": torch.nn.functional.one_hot(torch.randint(2, (64,)), 2)}, batch_size=[64])
+        agent.update_discriminator(data)  # its own Adam steps
+    else:
+        steps = {"observation": data["observation"], "action": data["action"].argmax(-1), "valid": torch.ones(4, 16)}
+        a, b = ({k: v[half] for k, v in steps.items()} for half in (slice(0, 2), slice(2, 4)))
+        optimizer = torch.optim.Adam(agent.reward_net.parameters(), lr=1e-3)
+        fit_reward_model(agent.reward_model, optimizer, (a, b, torch.tensor([1.0, 0.0])), 1, torch.Generator().manual_seed(0))
+    assert _reached(modules) == {reward_net}
+    batch = _rollout(agent, env)  # the advantages from the learnt reward (GAIL's discriminator steps first)
+    for term, value in agent.losses(batch.clone()).terms.items():
+        for module in modules.values():
+            module.zero_grad(set_to_none=True)
+        value.backward(retain_graph=True)
+        assert _reached(modules) == REACH["ppo"][term], (term, _reached(modules))
+
 def _detached_copy(oracle):
     """A TorchRL loss module with weights of its own: built on deeprl's modules, it would share their
     parameters, and deeprl's update would move the oracle's starting point."""
