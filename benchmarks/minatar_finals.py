@@ -79,7 +79,7 @@ def random_play(game: str, episodes: int = 200, seed: int = 12345) -> dict:
     import torch
 
     from deeprl.envs import make_env
-    from deeprl.evaluation import evaluate_policy
+    from deeprl.run.evaluator import evaluate_policy
 
     torch.manual_seed(seed)
     returns = evaluate_policy(make_env(game, episodes, seed=seed), None, 10_000).float()

@@ -12,7 +12,7 @@ defaults:
   - network: mlp
   - logger: tensorboard
   - optional tuned: ${algo}-${env}
-  - override hydra/job_logging: none  # deeprl writes the run's train.log itself (deeprl/run.py)
+  - override hydra/job_logging: none  # deeprl writes the run's train.log itself (deeprl/run/directory.py)
 
 hydra:
   # hydra.run.dir: deeprl.train sets it (deeprl.train.default_run_dir: runs/<algo>-<env>/<date>_<time>-s<seed>,

@@ -12,7 +12,7 @@ import logging
 import sys
 
 if sys.argv[:1] == ["-m"]:  # ``python -m deeprl.<command>`` while Python finds the module: a signal from here is one line
-    from deeprl.signals import exit_quietly_while_starting
+    from deeprl.run.signals import exit_quietly_while_starting
 
     exit_quietly_while_starting()
 

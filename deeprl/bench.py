@@ -18,7 +18,7 @@ Two sections, run by hand on an otherwise idle machine (not in CI):
   default 1, deeprl's ``auto``).
 
 A solve is confirmed by a second evaluation on fresh episodes right after the first that passes,
-for both frameworks (``deeprl.evaluation.Evaluator.maybe_evaluate``: the first pass is selected on its
+for both frameworks (``deeprl.run.evaluator.Evaluator.maybe_evaluate``: the first pass is selected on its
 noise); the table counts the first solves that did not hold up. For both frameworks the table
 gives the time to the first confirmed solve with and without
 the time spent evaluating, and the training-only time of SB3's whole rl-zoo budget (its
@@ -241,7 +241,7 @@ def sb3_child(algo: str, task: str, seed: int, eval_interval: int, result: str, 
                 t = time.monotonic()
                 mean, _ = evaluate_policy(self.model, eval_env, n_eval_episodes=EVAL_EPISODES, deterministic=True)
                 if self.solved is None and solved is not None and mean >= solved:
-                    # deeprl's rule (deeprl.evaluation.Evaluator.maybe_evaluate): a second evaluation on fresh episodes confirms
+                    # deeprl's rule (deeprl.run.evaluator.Evaluator.maybe_evaluate): a second evaluation on fresh episodes confirms
                     mean, _ = evaluate_policy(self.model, eval_env, n_eval_episodes=EVAL_EPISODES, deterministic=True)
                     self.unconfirmed += mean < solved
                 self.eval_seconds += time.monotonic() - t

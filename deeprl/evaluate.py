@@ -53,7 +53,7 @@ def evaluate_run(run_dir: str | Path, episodes: int = 20, network=None, seed: in
     ``trust_run_code``, and a checkpoint without file digests loads only with ``load_unverified``.
     """
     # torch and torchrl in the functions called, not at the top: --help and a bad argument answer without them
-    from deeprl.evaluation import evaluate_policy, evaluation_policy
+    from deeprl.run.evaluator import evaluate_policy, evaluation_policy
 
     cfg, env, policy = run_on_its_env(run_dir, episodes, network, seed, trust_run_code, load_unverified)
     acting = evaluation_policy(policy, env, cfg.eval.get("epsilon", 0.0))  # as the run's evaluations acted

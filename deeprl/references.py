@@ -105,7 +105,7 @@ def measure_random(env: str, episodes: int = RANDOM_EPISODES, seed: int = 0) -> 
     import torch
 
     from deeprl.envs import make_env
-    from deeprl.evaluation import evaluate_policy
+    from deeprl.run.evaluator import evaluate_policy
 
     torch.manual_seed(seed)  # the random actions come from the action spec's sampler
     made = make_env(env, episodes, "cpu", seed=seed)

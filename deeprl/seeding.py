@@ -1,4 +1,5 @@
-"""One seed for every generator a run draws from."""
+"""One seed for every generator a run draws from: the bottom layer, beside the envs and the keys (the envs,
+the loops and the run's bookkeeping all seed with it)."""
 
 from __future__ import annotations
 

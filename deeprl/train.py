@@ -39,7 +39,7 @@ from deeprl.config.composition import check_overrides, compose, default_network,
 from deeprl.config.devices import keep_local_ray_local
 from deeprl.config.files import CHECKPOINT_DIR, CONFIG_FILE, LOG_FILE, Trust, check_run_dir
 from deeprl.config.validation import algorithm, validate
-from deeprl.signals import Signalled, raising_on_signals, signalled_in
+from deeprl.run.signals import Signalled, raising_on_signals, signalled_in
 
 
 def _split(item: str) -> tuple[str, str]:
@@ -145,7 +145,7 @@ def run_training(cfg: DictConfig, run_dir: str | Path, network=None, command: st
         cfg.threads = apply_threads(asked)  # before any torch work; config.yaml records the number used
     keep_local_ray_local(cfg)  # before torchrl imports Ray (the Python API's path)
     from deeprl.loops import train
-    from deeprl.run import Run
+    from deeprl.run.directory import Run
     from deeprl.tabular.runs import course_scorer
 
     algo = algorithm(cfg.algo.name, catalogue()).load()  # its module imports torch and TorchRL
@@ -173,7 +173,7 @@ def run_training(cfg: DictConfig, run_dir: str | Path, network=None, command: st
         if algo.own_loop:  # the tabular methods and policy search: seconds long, most with no batch boundary to stop at
             summary = agent.learn(run, env, eval_env)
         else:
-            from deeprl.run import StopAtBatchEnd
+            from deeprl.run.directory import StopAtBatchEnd
 
             # The first SIGINT/SIGTERM asks the loop to finish its batch and checkpoint; a second one interrupts.
             with StopAtBatchEnd() as run.stop:
@@ -230,8 +230,8 @@ def _run_job(cfg: DictConfig, run_dir: Path, trust: Trust, overrides: list[str],
 
 def _train_job(cfg: DictConfig, run_dir: Path, trust: Trust, overrides: list[str], sweep: bool,
                resume_applied: bool) -> None:
-    from deeprl.checkpoints import NoSpace
-    from deeprl.run import Diverged, Interrupted, WorkerDied
+    from deeprl.run.checkpoints import NoSpace
+    from deeprl.run.directory import Diverged, Interrupted, WorkerDied
 
     # in a sweep, a run that fails fails alone: its line is printed and counted, the sweep goes on
     stop = functools.partial(_record_failure, str(run_dir)) if sweep else fail

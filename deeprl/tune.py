@@ -271,7 +271,7 @@ def trial_objective(settings: dict, overrides: list[str], space: dict, out: Path
     """Optuna's objective: a trial's ``tune.seeds`` runs at its point of the space, their mean score.
     A signal stops the study after the run checkpointed (the error goes to ``interrupted``); the
     trial is marked so that it does not count toward ``tune.trials``."""
-    from deeprl.run import Diverged, Interrupted
+    from deeprl.run.directory import Diverged, Interrupted
     from deeprl.train import resolve_config, run_training
 
     def objective(trial) -> float:
@@ -335,7 +335,7 @@ def main(argv: list[str] | None = None) -> None:
     if {"-h", "--help"} & set(argv):
         print(__doc__)
         return
-    from deeprl.run import Interrupted
+    from deeprl.run.directory import Interrupted
 
     try:
         best = tune(argv)

@@ -37,7 +37,7 @@ def test_the_summary_counts_the_first_solves_that_held():
 def test_a_solve_stops_the_run_only_once_a_second_evaluation_confirms_it(monkeypatch, capsys):
     import torch
 
-    from deeprl import evaluation as spine
+    from deeprl.run import evaluator as spine
     from deeprl.train import resolve_config
 
     cfg = resolve_config(["eval.stop_on_solve=true", "eval.video=false", "eval.interval_frames=100"])

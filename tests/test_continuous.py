@@ -122,7 +122,7 @@ def test_a_sac_run_resumes_with_its_buffer_targets_and_temperature(tmp_path):
     from torchrl.data import LazyTensorStorage, ReplayBuffer
 
     from deeprl.algos.sac import SAC
-    from deeprl.replay_storage import save_filled_part_only
+    from deeprl.run.replay_storage import save_filled_part_only
 
     run_dir = tmp_path / "run"
     first = run_cli("deeprl.train", "algo=sac", f"hydra.run.dir={run_dir}", *TINY_CONTINUOUS)

@@ -267,7 +267,7 @@ def test_every_key_has_its_rule_and_doc_in_one_place():
 
 @pytest.mark.slow
 def test_the_bookkeeping_imports_no_algorithm():
-    code = ("import sys\nimport deeprl.run, deeprl.checkpoints, deeprl.config, deeprl.loops.off_policy, deeprl.loops.on_policy\n"
+    code = ("import sys\nimport deeprl.run.directory, deeprl.run.checkpoints, deeprl.config, deeprl.loops.off_policy, deeprl.loops.on_policy\n"
             "print(sorted(m for m in sys.modules if m.startswith('deeprl.algos')))")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=REPO, timeout=120)
     assert proc.returncode == 0, proc.stderr
@@ -289,13 +289,15 @@ TOOLS = ("deeprl.compare", "deeprl.bench", "deeprl.tune")
 LAYERS = {  # each layer, and what it must not import: nothing above it
     "deeprl/config": ("deeprl.algos", "deeprl.loops", "deeprl.run", "deeprl.train", "deeprl.evaluate", *TOOLS),
     # the one door for bytes from outside: below the config layer's readers, above nothing but its keys
-    "deeprl/untrusted.py": ("deeprl.algos", "deeprl.loops", "deeprl.run", "deeprl.session", "deeprl.evaluation",
-                            "deeprl.checkpoints", "deeprl.envs", "deeprl.nets", "deeprl.train", "deeprl.evaluate", *TOOLS),
+    "deeprl/untrusted.py": ("deeprl.algos", "deeprl.loops", "deeprl.run", "deeprl.envs", "deeprl.nets", "deeprl.train",
+                            "deeprl.evaluate", *TOOLS),
     # the course's scoring comes in from the caller, as the other hooks do: the loops know no course MDP
     "deeprl/loops": ("deeprl.algos", "deeprl.tabular", "deeprl.train", *TOOLS),
-    "deeprl/run.py": ("deeprl.algos", "deeprl.loops", "deeprl.session", "deeprl.evaluation", "deeprl.train", *TOOLS),
-    "deeprl/session.py": ("deeprl.algos", "deeprl.loops", "deeprl.train", *TOOLS),
-    "deeprl/evaluation.py": ("deeprl.algos", "deeprl.loops", "deeprl.session", "deeprl.train", *TOOLS),
+    # the run's bookkeeping: below the loops and the algorithms
+    "deeprl/run": ("deeprl.algos", "deeprl.loops", "deeprl.train", "deeprl.evaluate", *TOOLS),
+    "deeprl/run/directory.py": ("deeprl.algos", "deeprl.loops", "deeprl.run.session", "deeprl.run.evaluator", "deeprl.train", *TOOLS),
+    "deeprl/run/session.py": ("deeprl.algos", "deeprl.loops", "deeprl.train", *TOOLS),
+    "deeprl/run/evaluator.py": ("deeprl.algos", "deeprl.loops", "deeprl.run.session", "deeprl.train", *TOOLS),
     "deeprl/envs": ("deeprl.algos", "deeprl.loops", "deeprl.run", "deeprl.train", *TOOLS),
     "deeprl/nets": ("deeprl.algos", "deeprl.loops", "deeprl.run", "deeprl.train", *TOOLS),
     "deeprl/algos": ("deeprl.train", "deeprl.evaluate", *TOOLS),

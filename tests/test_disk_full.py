@@ -9,8 +9,8 @@ import pytest
 from conftest import TINY, run_cli, tiny_with
 
 import deeprl
-from deeprl import checkpoints
-from deeprl.checkpoints import NoSpace, verification_failure
+from deeprl.run import checkpoints
+from deeprl.run.checkpoints import NoSpace, verification_failure
 
 pytestmark = pytest.mark.slow
 

@@ -181,7 +181,7 @@ def test_a_checkpointed_replay_buffer_holds_its_transitions_not_its_capacity(tmp
     from torchrl.checkpoint import Checkpoint
     from torchrl.data import LazyTensorStorage, ReplayBuffer
 
-    from deeprl.replay_storage import save_filled_part_only
+    from deeprl.run.replay_storage import save_filled_part_only
 
     def buffer():
         rb = ReplayBuffer(storage=LazyTensorStorage(1000), batch_size=8)

@@ -7,7 +7,7 @@ from conftest import needs
 from torchrl.envs.utils import check_env_specs
 
 from deeprl.envs import make_env
-from deeprl.evaluation import episode_stats, evaluate_policy, evaluation_policy
+from deeprl.run.evaluator import episode_stats, evaluate_policy, evaluation_policy
 
 
 @pytest.mark.parametrize("num_envs", [1, 3])

@@ -6,7 +6,7 @@ import pytest
 
 import deeprl
 from deeprl.envs import make_env
-from deeprl.evaluation import evaluate_policy
+from deeprl.run.evaluator import evaluate_policy
 from examples.custom_actor_critic import LayerNormMLP, WideCritic
 from examples.custom_network import DuelingQNet
 

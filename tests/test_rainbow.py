@@ -14,7 +14,7 @@ from deeprl.algos.rainbow import c51_loss, c51_projection, pick, quantile_loss, 
 from deeprl.config import ConfigError
 from deeprl.nets import MLP, MinAtarCNN
 from deeprl.nets.heads import DistributionalQ
-from deeprl.replay_priorities import ProportionalSampler
+from deeprl.run.replay_priorities import ProportionalSampler
 
 SUPPORT = torch.arange(5.0)  # atoms z = 0, 1, 2, 3, 4
 

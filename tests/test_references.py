@@ -7,8 +7,8 @@ import torch
 from deeprl.config import env_defaults
 from deeprl.envs import make_env
 from deeprl.envs.mdp import tabular_mdp
-from deeprl.evaluation import evaluate_policy
 from deeprl.references import MEASURED, course_references, horizon_value, measure_random, reference_scores
+from deeprl.run.evaluator import evaluate_policy
 
 
 def _corridor(convention: str):

@@ -187,7 +187,7 @@ def test_rlhf_starts_from_the_supervised_policy_and_logs_the_true_return_beside_
     from torchrl.checkpoint import Checkpoint
 
     from deeprl.algos.rlhf import RLHF, network_of
-    from deeprl.checkpoints import newest_verified
+    from deeprl.run.checkpoints import newest_verified
 
     agent = RLHF(agent_cfg, env)
     Checkpoint(sft_policy=agent.sft).load(newest_verified(run / "checkpoints", "run"), components={"sft_policy"})

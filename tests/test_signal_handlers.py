@@ -1,4 +1,4 @@
-"""The handlers that turn SIGINT and SIGTERM into :class:`deeprl.signals.Signalled` before the
+"""The handlers that turn SIGINT and SIGTERM into :class:`deeprl.run.signals.Signalled` before the
 training loop, in-process: where the exception may be raised, and where it must wait."""
 
 import os
@@ -9,7 +9,7 @@ import time
 import pytest
 
 from deeprl import train
-from deeprl.signals import Signalled, raising_on_signals
+from deeprl.run.signals import Signalled, raising_on_signals
 
 
 def _wait_for_signal(seconds: float = 5.0) -> None:
@@ -64,7 +64,7 @@ def test_a_signal_that_a_library_turned_into_its_own_error_is_still_one_line(mon
 def test_a_signal_while_a_run_takes_its_directory_leaves_no_lock_behind(tmp_path, monkeypatch):
     """Before its config is written the run has not begun: the CLI says "nothing was written" and
     removes the directory it made, so the lock file must go too."""
-    from deeprl import run as run_module
+    from deeprl.run import directory as run_module
     from deeprl.train import resolve_config
 
     def signalled(*args, **kwargs):

@@ -17,8 +17,8 @@ from omegaconf import OmegaConf
 from payloads import Payload, plant_pickled_leaf, read_manifest, redirect, write_manifest
 
 import deeprl
-from deeprl.checkpoints import DIGESTS, FileDigests
 from deeprl.config import ConfigError
+from deeprl.run.checkpoints import DIGESTS, FileDigests
 from deeprl.untrusted import DATA_DIGESTS, write_digests
 
 NEWEST, OLDER = "checkpoint-000000000512", "checkpoint-000000000256"

@@ -30,8 +30,8 @@ from typing import TYPE_CHECKING
 import torch
 
 from deeprl.algos.contract import TabularAlgorithm
-from deeprl.evaluation import Evaluator, episode_stats
-from deeprl.session import Session
+from deeprl.run.evaluator import Evaluator, episode_stats
+from deeprl.run.session import Session
 from deeprl.tabular.exploration import select_actions
 from deeprl.tabular.passive import ModelEstimate
 from deeprl.tabular.runs import CourseScorer, Tables, drawing_q_values, finish, run_mdp, table_policy

@@ -242,8 +242,8 @@ class OffPolicyAlgorithm(DeepAlgorithm):
 
     def replay_sampler(self):
         """The replay buffer's TorchRL sampler; None: uniform (TorchRL's default). A prioritized one
-        (:class:`deeprl.replay_priorities.ProportionalSampler`) gets its priorities back after each update from
-        the sample's ``"td_error"`` (``deeprl.replay_priorities.PRIORITY``), which :meth:`update` sets per
+        (:class:`deeprl.run.replay_priorities.ProportionalSampler`) gets its priorities back after each update from
+        the sample's ``"td_error"`` (``deeprl.run.replay_priorities.PRIORITY``), which :meth:`update` sets per
         transition; the sample carries the importance weights as ``"priority_weight"``."""
         return None
 

@@ -30,13 +30,13 @@ from omegaconf import OmegaConf, open_dict
 from torchrl.checkpoint import Checkpoint
 
 from deeprl.algos import catalogue
-from deeprl.checkpoints import load_verified, newest_verified
 from deeprl.config import ConfigError
 from deeprl.config.envs import env_family
 from deeprl.config.files import CHECKPOINT_DIR, Trust, run_config
 from deeprl.config.validation import algorithm
 from deeprl.envs import env_checkpoint_components
-from deeprl.evaluation import first_episodes
+from deeprl.run.checkpoints import load_verified, newest_verified
+from deeprl.run.evaluator import first_episodes
 from deeprl.tabular import value_iteration
 from deeprl.tabular.runs import run_mdp, table_policy
 from deeprl.untrusted import load_tensors, write_digests

@@ -33,9 +33,9 @@ from torchrl.modules import ProbabilisticActor
 from deeprl.algos.contract import OwnLoopAlgorithm
 from deeprl.algos.policy_search import scores
 from deeprl.config.envs import env_family
-from deeprl.evaluation import Evaluator
 from deeprl.nets.actor_critic import categorical, greedy_policy
-from deeprl.session import Progress
+from deeprl.run.evaluator import Evaluator
+from deeprl.run.session import Progress
 from deeprl.tabular.planning import start_value
 from deeprl.tabular.runs import Tables, course_scorer, run_mdp
 

@@ -43,9 +43,9 @@ from deeprl.algos.contract import OwnLoopAlgorithm
 from deeprl.algos.experts import DEMONSTRATIONS, absolute_path, expert_policy, load_demonstrations, record, save_demonstrations
 from deeprl.config import resolve_device
 from deeprl.envs import env_kwargs, make_env
-from deeprl.evaluation import Evaluator, evaluate_policy, first_episodes
 from deeprl.nets import build_network
 from deeprl.nets.actor_critic import categorical, greedy_policy
+from deeprl.run.evaluator import Evaluator, evaluate_policy, first_episodes
 from deeprl.tabular.runs import course_scorer
 
 if TYPE_CHECKING:

@@ -14,7 +14,7 @@ from __future__ import annotations
 import torch
 from torchrl.envs import ExplorationType
 
-from deeprl.evaluation import first_episodes
+from deeprl.run.evaluator import first_episodes
 
 
 def scores(env, policy, settings: int, episodes: int, max_steps: int) -> tuple[torch.Tensor, int]:

@@ -25,7 +25,7 @@ algo.n_steps=1`` is QR-DQN).
   over actions, and A says only how actions differ). The streams share the network's layers up to
   its last linear layer, so any network (``network=...``) can carry the head: it is asked for
   (actions + 1) x atoms outputs.
-* **Prioritized replay** (``algo.prioritized``, Schaul et al., 2016; ``deeprl/replay_priorities.py``):
+* **Prioritized replay** (``algo.prioritized``, Schaul et al., 2016; ``deeprl/run/replay_priorities.py``):
   a transition is replayed with probability proportional to p^alpha (``algo.priority_alpha``), p its
   last loss (new ones get the largest priority so far); each sample's loss is weighted by the
   importance weight  (N P(i))^-beta / max_j (N P(j))^-beta, beta rising linearly from
@@ -40,7 +40,7 @@ Reads top to bottom (its keys: ``deeprl/config/algos/rainbow.py``): the noisy la
 tested against a hand computation, C51's against TorchRL's DistributionalDQNLoss and QR-DQN's against
 sb3-contrib's), then the update that weights them and hands back the priorities. The head that reads
 the network's outputs as a distribution per action, dueling or not, is ``deeprl/nets/heads.py``;
-the prioritized sampler is ``deeprl/replay_priorities.py``. Everything else is DQN's
+the prioritized sampler is ``deeprl/run/replay_priorities.py``. Everything else is DQN's
 (``deeprl/algos/dqn.py``) and the off-policy loop's.
 """
 
@@ -57,7 +57,7 @@ from deeprl.algos.contract import Loss
 from deeprl.algos.dqn import DQN, make_q_network
 from deeprl.config import ConfigError
 from deeprl.nets.heads import DistributionalQ
-from deeprl.replay_priorities import PRIORITY, ProportionalSampler
+from deeprl.run.replay_priorities import PRIORITY, ProportionalSampler
 
 if TYPE_CHECKING:
     import torch

@@ -53,9 +53,9 @@ from deeprl.algos.ppo import PPO
 from deeprl.config import ConfigError
 from deeprl.config.files import run_config
 from deeprl.envs import env_kwargs, make_env
-from deeprl.evaluation import first_episodes
 from deeprl.nets import OneBatchDim, build_network
 from deeprl.nets.actor_critic import categorical
+from deeprl.run.evaluator import first_episodes
 
 if TYPE_CHECKING:
     import torch

@@ -18,8 +18,8 @@ from typing import TYPE_CHECKING, ClassVar
 import torch
 
 from deeprl.algos.contract import TabularAlgorithm
-from deeprl.evaluation import Evaluator, episode_stats
-from deeprl.session import Session
+from deeprl.run.evaluator import Evaluator, episode_stats
+from deeprl.run.session import Session
 from deeprl.tabular.control import Explorer, td_control
 from deeprl.tabular.features import feature_table
 from deeprl.tabular.runs import CourseScorer, Tables, drawing_q_values, finish, run_mdp, table_policy

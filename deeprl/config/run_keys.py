@@ -1,5 +1,5 @@
 """The keys every run has, whatever its algorithm and env: seeding, devices, the budget, evaluation
-and checkpoints. Read by ``deeprl.train``, the bookkeeping (``deeprl/run.py``, ``deeprl/session.py``, ``deeprl/evaluation.py``) and the loops."""
+and checkpoints. Read by ``deeprl.train``, the run's bookkeeping (``deeprl/run/``) and the loops."""
 
 from __future__ import annotations
 

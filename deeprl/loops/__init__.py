@@ -14,7 +14,7 @@ import torch
 from torchrl.collectors import Collector
 
 from deeprl.config import policy_acceleration, resolve_device
-from deeprl.run import WorkerDied
+from deeprl.run.directory import WorkerDied
 from deeprl.seeding import seed_everything
 
 FAMILIES = {"off_policy": "deeprl.loops.off_policy", "on_policy": "deeprl.loops.on_policy"}

@@ -8,12 +8,12 @@ from torchrl.data import LazyTensorStorage, ReplayBuffer, TensorDictReplayBuffer
 
 from deeprl.config import resolve_device
 from deeprl.envs import env_checkpoint_components
-from deeprl.evaluation import Evaluator
 from deeprl.loops import collected_batches, compiled_update, make_collector, mean_scalars, new_state, push_weights
-from deeprl.replay_priorities import PRIORITY
-from deeprl.replay_storage import save_filled_part_only
-from deeprl.run import Run
-from deeprl.session import Session, whole_batches
+from deeprl.run.directory import Run
+from deeprl.run.evaluator import Evaluator
+from deeprl.run.replay_priorities import PRIORITY
+from deeprl.run.replay_storage import save_filled_part_only
+from deeprl.run.session import Session, whole_batches
 
 
 def train(agent, run: Run, env, eval_env, scorer=None) -> dict:

@@ -9,10 +9,10 @@ import torch
 
 from deeprl.config import resolve_device
 from deeprl.envs import env_checkpoint_components
-from deeprl.evaluation import Evaluator
 from deeprl.loops import collected_batches, compiled_update, make_collector, mean_scalars, new_state, push_weights
-from deeprl.run import Run, WorkerDied
-from deeprl.session import Session
+from deeprl.run.directory import Run, WorkerDied
+from deeprl.run.evaluator import Evaluator
+from deeprl.run.session import Session
 
 
 def train(agent, run: Run, env, eval_env, scorer=None) -> dict:

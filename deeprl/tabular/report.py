@@ -1,7 +1,7 @@
 """What a person looks at after a tabular run: the utility table laid out as the grid, a
 utility heatmap with policy arrows (bars for MDPs that are not grids), estimates per arm.
 
-Figures are matplotlib (Agg backend, no display); :meth:`deeprl.run.Run.log_figure` saves each
+Figures are matplotlib (Agg backend, no display); :meth:`deeprl.run.directory.Run.log_figure` saves each
 as a PNG in the run directory and logs it as a TensorBoard image.
 """
 

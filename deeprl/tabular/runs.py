@@ -13,8 +13,8 @@ from tensordict.nn import TensorDictModule
 from deeprl.config import resolve_device
 from deeprl.envs import env_kwargs, make_env, make_mdp
 from deeprl.envs.mdp import TabularMDP
-from deeprl.evaluation import evaluate_policy
-from deeprl.run import Run
+from deeprl.run.directory import Run
+from deeprl.run.evaluator import evaluate_policy
 from deeprl.seeding import seed_everything
 from deeprl.tabular.planning import policy_gap
 

@@ -14,8 +14,8 @@ from omegaconf import DictConfig
 from tensordict import TensorDictBase
 from torchrl.envs import EnvBase
 
-from deeprl.evaluation import Evaluator, episode_stats
-from deeprl.run import Diverged, Interrupted, Run
+from deeprl.run.directory import Diverged, Interrupted, Run
+from deeprl.run.evaluator import Evaluator, episode_stats
 
 
 class Progress:

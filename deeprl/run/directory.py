@@ -20,16 +20,6 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 from torchrl.checkpoint import Checkpoint, CheckpointError, GlobalRNGState, RunCheckpointer, StopOnSignal
 
-from deeprl.checkpoints import (
-    DIGESTS,
-    FREE_SPACE,
-    NoSpace,
-    add_file_digests,
-    is_disk_full,
-    newest_verified,
-    remove_stale_staging,
-    unloadable,
-)
 from deeprl.config import CONFIG_FILE, ConfigError, error_line
 from deeprl.config.files import (
     CHECKPOINT_DIR,
@@ -45,8 +35,18 @@ from deeprl.config.files import (
     stopped_before_first_checkpoint,
 )
 from deeprl.loggers import RunLogger, open_logger
-from deeprl.run_lock import lock_run_dir
-from deeprl.signals import Signalled, raise_signalled, signalled_in
+from deeprl.run.checkpoints import (
+    DIGESTS,
+    FREE_SPACE,
+    NoSpace,
+    add_file_digests,
+    is_disk_full,
+    newest_verified,
+    remove_stale_staging,
+    unloadable,
+)
+from deeprl.run.lock import lock_run_dir
+from deeprl.run.signals import Signalled, raise_signalled, signalled_in
 
 # the final metrics every logger gets (TensorBoard: in its HParams dashboard)
 HPARAMS_METRICS = ("eval_return_mean", "solve_seconds", "solve_frames", "frames", "wall_seconds")
@@ -76,7 +76,7 @@ class Interrupted(Exception):
 
 class StopAtBatchEnd(StopOnSignal):
     """TorchRL's StopOnSignal (the first SIGINT or SIGTERM asks the loop to stop at its batch's end,
-    with a checkpoint), whose second signal raises :class:`deeprl.signals.Signalled` instead of a
+    with a checkpoint), whose second signal raises :class:`deeprl.run.signals.Signalled` instead of a
     ``KeyboardInterrupt``, so that the CLI says it in one line."""
 
     def __call__(self, signal_number: int, frame: Any) -> None:

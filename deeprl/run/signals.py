@@ -1,7 +1,7 @@
 """SIGINT and SIGTERM outside the training loop's batches: one line and the shell's exit status.
 
 Inside a deep agent's loop, TorchRL's ``StopOnSignal`` turns the first signal into a request that
-the loop answers at its batch's end, with a checkpoint (``deeprl.session.Session.end_batch``). Before
+the loop answers at its batch's end, with a checkpoint (``deeprl.run.session.Session.end_batch``). Before
 the loop (imports, building the envs, restoring a checkpoint: half of a short run's wall-clock),
 in a tabular run, and on a second signal, there is no batch to finish: the signal raises
 :class:`Signalled` at once, and ``deeprl.train`` says which in one line. Python's defaults would be

@@ -15,7 +15,7 @@ from torchrl.envs import EnvBase, ExplorationType, set_exploration_type
 from torchrl.modules import EGreedyModule
 
 from deeprl.envs import frame_function
-from deeprl.run import Interrupted, Run
+from deeprl.run.directory import Interrupted, Run
 
 
 def episode_stats(data: TensorDictBase) -> tuple[torch.Tensor, torch.Tensor]:
@@ -202,7 +202,7 @@ class Evaluator:
 
     def finish(self, frames: int, stopped_on_solve: bool, **extra: Any) -> dict:
         """The final evaluation on fresh episodes, and ``summary.json``. A signal during it stops it at
-        its next step, with :class:`~deeprl.run.Interrupted`: the training is in the last checkpoint, and
+        its next step, with :class:`~deeprl.run.directory.Interrupted`: the training is in the last checkpoint, and
         ``resume=`` runs the final evaluation again."""
         try:
             returns, course, solved = self._score(frames, video=True)
