@@ -330,15 +330,15 @@ def test_a_network_that_does_not_fit_is_refused_before_anything_is_written(tmp_p
 def test_a_single_run_composes_its_config_once_and_resolves_its_run_directory(tmp_path, monkeypatch):
     """One composition per command: the one validated before the run is the one trained (Hydra's app,
     which would compose again, is for sweeps and Hydra's own flags and keys)."""
-    from deeprl import train
     from deeprl.config import composition
+    from deeprl.train import command
 
     compositions = []
     real = composition.hydra_compose
     monkeypatch.setattr(composition, "hydra_compose", lambda *a, **k: compositions.append(a) or real(*a, **k))
-    monkeypatch.setattr(train, "_hydra_app", lambda trust: pytest.fail("Hydra's app composed the config again"))
+    monkeypatch.setattr(command, "hydra_app", lambda trust, made: pytest.fail("Hydra's app composed the config again"))
     monkeypatch.chdir(tmp_path)
-    train.main([*tiny_with("total_frames=128", "algo.warmup_frames=64"), "logger=none",
+    command.main([*tiny_with("total_frames=128", "algo.warmup_frames=64"), "logger=none",
                 "hydra.run.dir=runs/${algo.name}-${env.name}-s${seed}"])
     assert len(compositions) == 1
     assert read_summary(tmp_path / "runs" / "dqn-cartpole-s0")["frames"] >= 128
@@ -359,11 +359,11 @@ def test_the_composed_config_is_typed_by_the_keys_dataclasses():
 
 
 def test_a_run_directory_that_cannot_be_resolved_is_one_line_and_nothing_is_written(tmp_path, monkeypatch, capsys):
-    from deeprl import train
+    from deeprl.train import command
 
     monkeypatch.chdir(tmp_path)
     with pytest.raises(SystemExit) as stopped:
-        train.main([*TINY, "hydra.run.dir=runs/${no_such_key}"])
+        command.main([*TINY, "hydra.run.dir=runs/${no_such_key}"])
     assert stopped.value.code == 2
     err = capsys.readouterr().err
     assert err.startswith("deeprl: error: hydra.run.dir: cannot resolve 'runs/${no_such_key}'") and err.count("\n") == 1

@@ -8,8 +8,8 @@ import time
 
 import pytest
 
-from deeprl import train
 from deeprl.run.signals import Signalled, raising_on_signals
+from deeprl.train import command
 
 
 def _wait_for_signal(seconds: float = 5.0) -> None:
@@ -54,9 +54,9 @@ def test_a_signal_that_a_library_turned_into_its_own_error_is_still_one_line(mon
         except Signalled:
             raise ValueError("full_key: defaults") from None
 
-    monkeypatch.setattr(train, "_main", composing)
+    monkeypatch.setattr(command, "_main", composing)
     with pytest.raises(SystemExit) as exited:
-        train.main([])
+        command.main([])
     assert exited.value.code == 143
     assert capsys.readouterr().err == "deeprl: interrupted (SIGTERM) before the run began; nothing was written\n"
 
