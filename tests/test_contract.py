@@ -314,7 +314,7 @@ def test_no_layer_imports_one_above_it(layer):
 
 
 def test_the_core_imports_no_tool():
-    core = [p for p in (REPO / "deeprl").rglob("*.py") if p.stem not in ("compare", "bench", "tune")]
+    core = [p for p in (REPO / "deeprl").rglob("*.py") if p.stem not in ("bench", "tune") and "compare" not in p.parts]
     upward = {f"{p.relative_to(REPO)} imports {name}" for p in core for name in _imports(p) if name in TOOLS}
     assert not upward, sorted(upward)
 
