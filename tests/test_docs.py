@@ -293,6 +293,39 @@ def test_each_algorithm_has_its_page_with_its_keys_and_its_module():
         assert f"```{{automodule}} {cls.__module__}" in text, (name, page[1])  # its API reference, generated from the module
 
 
+
+def _drawn_tree(page: str) -> dict[str, set[str]]:
+    """The ``deeprl/`` tree a page draws: each directory drawn with its entries (``name/`` a package,
+    ``<...>`` standing for several modules)."""
+    block = re.search(r"```text\n(deeprl/\n.*?)```", PAGES[page], re.S)[1]
+    drawn: dict[str, set[str]] = {"deeprl": set()}
+    parents = ["deeprl"]
+    for line in block.splitlines()[1:]:
+        entry = re.match(r"^((?:│   |    )*)[├└]── (\S+)", line)
+        depth = len(entry[1]) // 4
+        parents[depth + 1:] = []
+        name = entry[2]
+        drawn[parents[depth]].add(name)
+        if name.endswith("/"):
+            path = f"{parents[depth]}/{name.rstrip('/')}"
+            drawn.setdefault(path, set())
+            parents.append(path)
+    return drawn
+
+
+def test_the_extending_page_draws_the_package_as_it_is():
+    """Every module and package of deeprl/ at the top, and in each directory the page opens, every
+    module (``__init__`` and ``__main__`` aside): a file added, moved or removed fails here."""
+    for directory, drawn in _drawn_tree("docs/extending.md").items():
+        path = REPO / directory
+        actual = {p.name + ("/" if p.is_dir() else "") for p in path.iterdir()
+                  if (p.suffix == ".py" and p.stem not in ("__init__", "__main__")) or (p / "__init__.py").is_file()}
+        if directory == "deeprl" or drawn:
+            stands_for = {name for name in drawn if name.startswith("<")}
+            named = drawn - stands_for
+            assert named <= actual, (directory, sorted(named - actual))
+            assert stands_for or named == actual, (directory, sorted(actual - named))
+
 def _course_rows() -> list[list[str]]:
     """The cells of each row of docs/course.md's table of worked examples."""
     text = PAGES["docs/course.md"]

@@ -6,7 +6,6 @@ algorithm's family; a tabular method runs its own ``learn`` on the same bookkeep
 from __future__ import annotations
 
 import importlib
-import re
 import sys
 from collections.abc import Iterable, Mapping
 
@@ -100,7 +99,7 @@ def push_weights(collector, frames: int) -> None:
     try:
         collector.update_policy_weights_()
     except Exception as err:
-        dead = dead_workers(collector) or dead_ray_worker(err)
+        dead = dead_workers(collector) or dead_ray_worker(collector, err)
         if dead is None:
             raise
         raise _worker_died(dead, frames) from None
@@ -120,18 +119,24 @@ def dead_workers(collector) -> str | None:
     return ", ".join(dead) or None
 
 
-# Gloo's error when a Ray worker's weight channel closes under TorchRL's Ray weight scheme: by then Ray
-# may have restarted the actor, which answers again, so the error's text is the only sign left
-_PEER_CLOSED = re.compile(r"Connection closed by peer")
-
-
-def dead_ray_worker(err: BaseException) -> str | None:
-    """The Ray worker an error says is gone (Ray's own typed report, or Gloo's closed channel), or None."""
+def dead_ray_worker(collector, err: BaseException) -> str | None:
+    """The Ray workers gone after ``err`` (None: ``err`` is not a worker's death): Ray's own typed
+    report, else the collector's own count of the workers that still answer (TorchRL's
+    ``RayCollector.stats``, one call to each actor with a timeout). A worker that dies while its
+    weights are sent surfaces as Gloo's RuntimeError, whose text is no contract; the actors are
+    made without restarts (``deeprl/loops/ray_workers.py``), so a dead one stays dead and the
+    count answers."""
     ray = sys.modules.get("ray")  # imported by collector.backend=ray only
-    if ray is not None and isinstance(err, ray.exceptions.RayActorError):
+    if ray is None or not hasattr(collector, "remote_collectors"):  # not a Ray collector
+        return None
+    if isinstance(err, ray.exceptions.RayActorError):
         return f"Ray worker ({type(err).__name__})"
-    if ray is not None and isinstance(err, RuntimeError) and _PEER_CLOSED.search(str(err)):
-        return "Ray worker (its weight channel closed)"
+    try:
+        stats = collector.stats(timeout=10.0)
+    except Exception:  # the collector cannot say: the error stands as it is
+        return None
+    if stats["workers_alive"] < stats["workers"]:
+        return f"Ray worker ({stats['workers'] - stats['workers_alive']} of {stats['workers']} no longer answer)"
     return None
 
 
@@ -145,7 +150,7 @@ def collected_batches(collector, state: dict):
         except StopIteration:
             return
         except Exception as err:
-            dead = dead_workers(collector) or dead_ray_worker(err)
+            dead = dead_workers(collector) or dead_ray_worker(collector, err)
             if dead is None:
                 raise
             raise _worker_died(dead, state["frames"]) from None

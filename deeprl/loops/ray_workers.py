@@ -124,8 +124,10 @@ def ray_collector(cfg, worker_envs: list, policy, collector_keys: dict):
         worker_envs, policy, backend="ray", num_collectors=len(worker_envs), sync=cfg.collector.sync,
         backend_options={
             "collector_kwargs": [dict(inner) for _ in worker_envs],
-            # Ray gives an actor OMP_NUM_THREADS = its CPUs, so the workers' torch threads fit their reservation
-            "remote_configs": {"num_cpus": cfg.ray.num_cpus, "num_gpus": cfg.ray.num_gpus},
+            # Ray gives an actor OMP_NUM_THREADS = its CPUs, so the workers' torch threads fit their reservation.
+            # No restarts (Ray's default, said here because the loop relies on it): a dead worker stays dead,
+            # so the collector's count of the workers that answer tells the run it died (deeprl/loops/__init__.py)
+            "remote_configs": {"num_cpus": cfg.ray.num_cpus, "num_gpus": cfg.ray.num_gpus, "max_restarts": 0},
             "postproc": functools.partial(learner_batch, device=collector_keys["device"], sync=cfg.collector.sync),
             **({"weight_updater": ObjectStoreWeights} if cfg.ray.address is None else {}),
         },
