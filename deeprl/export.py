@@ -43,6 +43,7 @@ def exported_policy(run_dir: str | Path, trust_run_code: bool = False, load_unve
     from torchrl.data import OneHot
 
     from deeprl.algos import catalogue
+    from deeprl.algos.experts import carries_a_hidden_state
     from deeprl.config.validation import algorithm
     from deeprl.envs.mujoco import observation_normalizer
     from deeprl.evaluate import run_on_its_env
@@ -52,7 +53,7 @@ def exported_policy(run_dir: str | Path, trust_run_code: bool = False, load_unve
     if algorithm(cfg.algo.name, catalogue()).family == "tabular":
         raise ConfigError(f"run_dir: expected a run whose policy is a network; algo={cfg.algo.name}'s is a table "
                           f"(summary.json's policy)")
-    if cfg.algo.get("recurrent", "none") != "none":
+    if carries_a_hidden_state(cfg):
         raise ConfigError(f"run_dir: expected a feed-forward policy (observation -> action); this run's is recurrent "
                           f"(algo.recurrent={cfg.algo.recurrent}: its action depends on a hidden state carried between "
                           "steps, which the exported file has no input for)")

@@ -74,6 +74,12 @@ def run_policy(run_dir: str | Path, env, network=None, trust_run_code: bool = Fa
     return policy, cfg
 
 
+def carries_a_hidden_state(cfg: DictConfig) -> bool:
+    """Whether the policy of a run of ``cfg`` acts from a hidden state carried between steps: its
+    class learns from sequences (recurrent PPO's), read off the class, not off a key."""
+    return getattr(algorithm(cfg.algo.name, catalogue()).load(), "sequences", False)  # a tabular class has none
+
+
 def expert_policy(cfg: DictConfig, env, expert: str, trust: Trust = Trust()):
     """The expert ``algo.expert`` names, on ``env``: ``optimal`` (value iteration's policy, on a course
     MDP) or a finished run's directory (trained on the same env; kept absolute in ``cfg``), loaded as
@@ -88,7 +94,7 @@ def expert_policy(cfg: DictConfig, env, expert: str, trust: Trust = Trust()):
     if expert_cfg.env.name != cfg.env.name:
         raise ConfigError(f"algo.expert: expected a run on env={cfg.env.name}, got a run on env={expert_cfg.env.name} "
                           f"({expert})")
-    if expert_cfg.algo.get("recurrent", "none") != "none":
+    if carries_a_hidden_state(expert_cfg):
         raise ConfigError(f"algo.expert: expected a run with a feed-forward policy; {expert}'s is recurrent (algo.recurrent="
                           f"{expert_cfg.algo.recurrent}), and the expert here labels observations one by one")
     return run_policy(expert, env, trust_run_code=trust.run_code, load_unverified=trust.unverified, key="algo.expert")[0]

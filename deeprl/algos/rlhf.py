@@ -288,9 +288,6 @@ def sft_config(cfg: DictConfig, trust: Trust) -> DictConfig:
                           f"got a run of algo={sft.algo.name}")
     if sft.env.name != cfg.env.name:
         raise ConfigError(f"algo.sft: expected a run on env={cfg.env.name}, got a run on env={sft.env.name}")
-    if sft.algo.get("recurrent", "none") != "none":
-        raise ConfigError(f"algo.sft: expected a run of a feed-forward policy, got a recurrent one (algo.recurrent="
-                          f"{sft.algo.recurrent}): rlhf pays the KL to pi_sft step by step, with no memory")
     ours, theirs = (OmegaConf.to_container(c.network, resolve=True) for c in (cfg, sft))
     if ours != theirs:
         raise ConfigError(f"network: expected the supervised run's network {theirs} (algo.sft), got {ours}")
