@@ -4,7 +4,9 @@
 # 3-step Double DQN targets. DQN's tuned schedule (configs/tuned/dqn-cartpole.yaml): 8 gradient steps of
 # 512 per 128 frames at lr 5e-3 decaying to 1e-4, tau 0.1. Chosen on seed 0 against constant lr 1e-3,
 # 4 steps of 256 at lr 2e-3, and 1-step targets: benchmarks/results/rainbow-2026-12-18/ has the figures,
-# the held-out seeds and the command. Training stops at the first confirmed solving evaluation.
+# the held-out seeds and the command. Training goes on after the first confirmed solve, over the whole budget,
+# the learning rate decaying to lr_end: a run stopped there held 475 on some CPUs and not on others, a full one
+# ends at 500 on seeds 0-5 (benchmarks/results/rainbow-hold-2026-12-24/notes.md).
 total_frames: 100000
 env:
   num_envs: 16
@@ -21,4 +23,3 @@ network:
   hidden_sizes: [128, 128]
 eval:
   interval_frames: 2500
-  stop_on_solve: true
