@@ -3,7 +3,7 @@ in one line with its exit status. The run directories this command made are pass
 a refused run removes them again.
 
 torch, TorchRL and the run's bookkeeping (``deeprl/run/``) are imported inside :func:`run_training`
-and :func:`run_job`, not at the top: the command answers a config error before them (well under a
+and the job's endings, not at the top: the command answers a config error before them (well under a
 second)."""
 
 from __future__ import annotations
