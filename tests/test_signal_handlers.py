@@ -74,3 +74,18 @@ def test_a_signal_while_a_run_takes_its_directory_leaves_no_lock_behind(tmp_path
     with pytest.raises(Signalled):
         run_module.Run(resolve_config([]), tmp_path / "run")
     assert list((tmp_path / "run").iterdir()) == []
+
+
+def test_a_signal_between_a_files_write_and_its_rename_leaves_no_temporary_file(tmp_path, monkeypatch):
+    """The run's config is written to a temporary file and renamed: a signal in between must not
+    leave the temporary file in a directory the CLI then says nothing was written to."""
+    from deeprl.run import directory as run_module
+    from deeprl.train import resolve_config
+
+    def signalled(*args, **kwargs):
+        raise Signalled("SIGINT")
+
+    monkeypatch.setattr(run_module.os, "replace", signalled)
+    with pytest.raises(Signalled):
+        run_module.Run(resolve_config([]), tmp_path / "run")
+    assert list((tmp_path / "run").iterdir()) == []

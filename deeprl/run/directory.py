@@ -56,12 +56,13 @@ HPARAMS_METRICS = ("eval_return_mean", "solve_seconds", "solve_frames", "frames"
 
 def atomic_write_text(path: Path, text: str) -> None:
     """Write via a temporary file and rename, so a killed run never leaves half a file (nor, on a full
-    disk, the temporary one)."""
+    disk, the temporary one; nor after a signal between the write and the rename, which would leave a
+    directory that "nothing was written" to)."""
     tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
     try:
         tmp.write_text(text)
         os.replace(tmp, path)
-    except OSError:
+    except BaseException:  # OSError, and Signalled (a BaseException, as KeyboardInterrupt)
         tmp.unlink(missing_ok=True)
         raise
 
