@@ -20,8 +20,8 @@ class Corridor:  # a user's env class, passed where deeprl takes a name
     (lambda: deeprl.evaluate_run("anywhere", episodes=0), ValueError, "episodes: expected an integer >= 1, got 0"),
     # an env object, not its name: said as such, not as Hydra's failure to parse its repr
     (lambda: deeprl.learn("dqn", env=Corridor()), TypeError,
-     "env: expected a registered env's name (cartpole, pendulum, gridworld, ...: deeprl.envs.env_names()), got a Corridor; "
-     "an env of your own is registered once under a name (docs/extending.md, 'Adding an environment')"),
+     "env: expected an env's name (cartpole, ...: deeprl.envs.env_names()), a Gymnasium id, or your gymnasium.Env "
+     "(its class, a factory or an instance), got a Corridor"),
     (lambda: deeprl.learn(Corridor), TypeError, "algo: expected an algorithm's name (dqn, ppo, ...: deeprl.algos.algorithms()), got a type"),
 ])
 def test_python_api_errors_name_the_argument(call, error, message):

@@ -83,7 +83,7 @@ def test_evaluate_policy_returns_each_copys_first_episode():
 
 def test_unknown_env_and_bad_num_envs():
     with pytest.raises(ValueError, match="unknown env 'nope'; known envs: asterix, atari, bandit10, breakout, cartpole, cartpole_gym, catch, chain, "
-                       "cliffwalking, five_state, freeway, frozenlake, goal_grid, gridworld, memory, mujoco, pacman, pendulum, "
+                       "cliffwalking, five_state, freeway, frozenlake, goal_grid, gridworld, gym, memory, mujoco, pacman, pendulum, "
                        "pendulum_gym, recycling, seaquest, space_invaders"):
         make_env("nope")
     with pytest.raises(ValueError, match="num_envs: expected an integer >= 1, got 0"):
@@ -196,9 +196,10 @@ def test_make_env_builds_the_env_the_cli_trains_on(name):
     from deeprl.config.composition import compose
     from deeprl.envs.from_config import seeded_envs
 
-    cfg = compose([f"env={name}"], catalogue())
+    needed = {"gym": {"id": "Acrobot-v1"}}.get(name, {})  # env=gym has no default env: it takes the user's
+    cfg = compose([f"env={name}", *(f"env.{k}={v}" for k, v in needed.items())], catalogue())
     cli_env, _ = seeded_envs(cfg)
-    api_env = make_env(name, cfg.env.num_envs, seed=cfg.seed)
+    api_env = make_env(name, cfg.env.num_envs, seed=cfg.seed, **needed)
     assert api_env.specs == cli_env.specs
     rollouts = []
     for env in (cli_env, api_env):

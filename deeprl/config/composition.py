@@ -157,7 +157,7 @@ def compose(overrides: list[str], catalogue: Catalogue) -> DictConfig:
     """Compose ``configs/config.yaml`` with command-line style ``overrides`` (no ``hydra.*`` keys)."""
     check_overrides(overrides)
     _check_group_choices(overrides, catalogue)
-    overrides = default_network(whole_numbers(list(overrides), catalogue), catalogue)
+    overrides = default_network(open_mappings(whole_numbers(list(overrides), catalogue), catalogue), catalogue)
     register_configs(catalogue)
     GlobalHydra.instance().clear()
     try:
@@ -182,6 +182,20 @@ def whole_numbers(overrides: list[str], catalogue: Catalogue) -> list[str]:
         if sep and rule is not None and rule.kind in ("int", "int_or_auto") and re.fullmatch(r"[+-]?\d+(\.\d*)?[eE][+-]?\d+|[+-]?\d+\.0*", value):
             if float(value).is_integer():
                 item = f"{key}={int(float(value))}"
+        out.append(item)
+    return out
+
+
+def open_mappings(overrides: list[str], catalogue: Catalogue) -> list[str]:
+    """``env.kwargs.continuous=true`` (and ``env.kwargs={...}``) as ``++env.kwargs.continuous=true``: a
+    mapping of keyword arguments takes names no config declares, which Hydra's struct mode refuses
+    without a ``+``; ``++`` adds a new name and overrides one already there."""
+    mappings = [k for k, rule in _rules_of(overrides, catalogue).items() if rule.kind == "mapping"]
+    out = []
+    for item in overrides:
+        key = item.partition("=")[0]
+        if any(key == m or key.startswith(f"{m}.") for m in mappings):  # as typed: a + or ~ prefix is the user's
+            item = f"++{item}"
         out.append(item)
     return out
 

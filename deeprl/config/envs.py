@@ -21,6 +21,8 @@ from omegaconf import OmegaConf
 from deeprl.config.files import CONFIG_DIR
 from deeprl.config.keys import BOOL, CHOICE, FLOAT, INT, MAYBE_FLOAT, UNIT, Rule, key, key_defaults, key_rules
 
+MAYBE_STR = Rule("str_or_null")
+
 ENV_SHARED_KEYS = ("name", "num_envs", "solved_return")
 
 
@@ -43,7 +45,8 @@ class EnvEntry:
     name: str
     keys: type | None  # the env.* keys dataclass; None: a course MDP's configs/env/<name>.yaml
     build: str
-    actions: str = "discrete"  # or "continuous": validation refuses an algorithm that lacks them
+    actions: str | None = "discrete"  # or "continuous": validation refuses an algorithm that lacks them; None:
+    # read off the env's spaces as it is built (env=gym), and refused there (deeprl.envs.spaces)
     family: str = "vector"
     frames: str | None = None
 
@@ -57,7 +60,7 @@ ENVS: dict[str, EnvEntry] = {}
 ENV_KEYS: dict[str, type] = {}  # the envs with a keys dataclass (every one but the course MDPs): Hydra's env options
 
 
-def env(build: str, actions: str = "discrete", family: str = "vector", frames: str | None = None):
+def env(build: str, actions: str | None = "discrete", family: str = "vector", frames: str | None = None):
     """Register the keys dataclass it decorates as the env its ``name`` key's default names."""
 
     def register(keys: type) -> type:
@@ -246,6 +249,32 @@ class MujocoKeys:
     solved_return: float | None = key(None, MAYBE_FLOAT, "the mean greedy return that counts as solved (null: none)")
     normalize_observations: bool = key(False, BOOL, "standardise observations by running statistics (TorchRL VecNormV2)")
     reward_scale: float = key(1.0, FLOAT(0.0, low_open=True), "the learner's reward is the task's times this")
+
+
+@env("deeprl.envs.gym_env:build", actions=None)
+@dataclass
+class GymKeys:
+    """Any Gymnasium env (deeprl/envs/gym_env.py): a registered id (``env.id``), or your own env's
+    factory (``env.make``). Its copies step in a Gymnasium vector env through TorchRL's GymWrapper;
+    what each algorithm takes is read off its spaces as it is built (docs: "Your own environment")."""
+
+    name: str = key("gym", Rule("str"), "the env")
+    id: str | None = key(None, MAYBE_STR, "a registered Gymnasium id: Acrobot-v1, LunarLander-v3, ... (null: env.make)")
+    make: str | None = key(None, MAYBE_STR, "module:function, or module:Class, that returns a gymnasium.Env: your own env, "
+                                           "called with env.kwargs (null: env.id). Code that runs: a run directory "
+                                           "naming one needs --trust-run-code")
+    kwargs: dict[str, Any] = key({}, Rule("mapping"), "keyword arguments of gym.make (or of env.make's function)")
+    imports: str | None = key(None, MAYBE_STR, "modules to import first, separated by commas, which register their "
+                                               "envs as they import (minigrid, ale_py, ...). Code that runs: a run "
+                                               "directory naming one needs --trust-run-code")
+    num_envs: int = key(8, INT(1), "copies, stepped as one batch")
+    vectorization: str = key("sync", CHOICE("sync", "async"),
+                             "sync: the copies step one after another in the run's process (Gymnasium's SyncVectorEnv); "
+                             "async: a subprocess each (AsyncVectorEnv), for envs whose step is slow")
+    max_episode_steps: int | None = key(None, Rule("int_or_null", 1), "truncation (null: the env's spec's max_episode_steps; "
+                                                                      "an env without one needs it)")
+    solved_return: float | None = key(None, MAYBE_FLOAT, "the mean greedy return that counts as solved (null: the "
+                                                         "spec's reward_threshold, or none where it has none)")
 
 
 # The course's MDPs: env name -> its builder in deeprl/envs/course.py (its keys: configs/env/<name>.yaml).

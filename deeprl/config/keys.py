@@ -24,7 +24,7 @@ class ConfigError(ValueError):
 
 @dataclass(frozen=True)
 class Rule:
-    kind: str  # int | float | bool | str | choice | int_list | str_or_null | float_or_null | int_or_auto | any
+    kind: str  # int | float | bool | str | choice | int_list | str_or_null | float_or_null | int_or_null | int_or_auto | mapping | any
     low: float | None = None
     high: float | None = None
     low_open: bool = False  # True: value must be > low (not >=)
@@ -35,7 +35,8 @@ class Rule:
             return f"one of {', '.join(self.choices)}"
         what = {"int": "an integer", "float": "a number", "bool": "true or false", "str": "a string",
                 "int_list": "a non-empty list of positive integers", "str_or_null": "a path or null",
-                "float_or_null": "a number or null", "int_or_auto": "auto or an integer", "any": "a value"}[self.kind]
+                "float_or_null": "a number or null", "int_or_null": "an integer or null", "int_or_auto": "auto or an integer",
+                "mapping": "a mapping of names to values", "any": "a value"}[self.kind]
         if self.low is not None and self.high is not None:
             left = "(" if self.low_open else "["
             return f"{what} in {left}{_bound(self.low)}, {_bound(self.high)}]"
@@ -44,8 +45,10 @@ class Rule:
         return what
 
     def ok(self, value: Any) -> bool:
-        if self.kind == "any" or (value is None and self.kind in ("str_or_null", "float_or_null")):
+        if self.kind == "any" or (value is None and self.kind in ("str_or_null", "float_or_null", "int_or_null")):
             return True
+        if self.kind == "mapping":
+            return isinstance(value, dict) and all(isinstance(k, str) for k in value)
         if self.kind == "int_or_auto" and value == "auto":
             return True
         if self.kind == "choice":
@@ -56,7 +59,7 @@ class Rule:
             return isinstance(value, str)
         if self.kind == "int_list":
             return isinstance(value, (list, tuple)) and len(value) > 0 and all(_is_int(v) and v > 0 for v in value)
-        numeric = _is_int(value) if self.kind in ("int", "int_or_auto") else _is_finite_number(value)
+        numeric = _is_int(value) if self.kind in ("int", "int_or_auto", "int_or_null") else _is_finite_number(value)
         return numeric and self._in_range(value)
 
     def _in_range(self, value: float) -> bool:

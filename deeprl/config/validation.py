@@ -18,6 +18,7 @@ from deeprl.config.catalogue import Catalogue
 from deeprl.config.course import check_course_env
 from deeprl.config.devices import resolve_device
 from deeprl.config.envs import COURSE_ENVS, ENVS, action_kind, env_rules
+from deeprl.config.gym_ids import check_gym_env
 from deeprl.config.keys import CHOICE, MLP_RULES, ConfigError, Rule, error_line, key_rules, show_value
 from deeprl.config.loggers import check_logger_installed, logger_rules
 from deeprl.config.run_keys import RunKeys
@@ -33,13 +34,14 @@ def algorithm(name: Any, catalogue: Catalogue):
     return found[name]
 
 
-def _flat(cfg: DictConfig, prefix: str = "") -> dict[str, Any]:
+def _flat(cfg: DictConfig, prefix: str = "", leaves: frozenset = frozenset()) -> dict[str, Any]:
+    """``cfg``'s values under dotted keys; a key in ``leaves`` (a mapping of keyword arguments) is one value."""
     out: dict[str, Any] = {}
     for key in cfg:
         value = cfg[key]
         path = f"{prefix}{key}"
-        if isinstance(value, DictConfig):
-            out.update(_flat(value, path + "."))
+        if isinstance(value, DictConfig) and path not in leaves:
+            out.update(_flat(value, path + ".", leaves))
         else:
             out[path] = OmegaConf.to_object(value) if OmegaConf.is_config(value) else value
     return out
@@ -97,7 +99,8 @@ def validate(cfg: DictConfig, catalogue: Catalogue) -> None:
     algo = algorithm(cfg.algo.get("name"), catalogue)
     check_env_registered(cfg.env.get("name"))  # before its keys: an unknown env has none
     rules = config_rules(algo, cfg.env.get("name"), cfg.logger.get("name"))
-    values = {k: v for k, v in _flat(cfg).items() if not k.startswith(("network.", "hydra."))}
+    mappings = frozenset(k for k, rule in rules.items() if rule.kind == "mapping")
+    values = {k: v for k, v in _flat(cfg, leaves=mappings).items() if not k.startswith(("network.", "hydra."))}
     for key, value in values.items():
         rule = rules.get(key)
         if rule is None:
@@ -214,14 +217,21 @@ def _check_workers(cfg: DictConfig, a) -> None:
                           "(false suits the off-policy algorithms: dqn, sac, td3), got false")
 
 
+def _check_env_id(cfg: DictConfig) -> None:
+    """The Gymnasium id (or factory) an env group takes, before the actions."""
+    if cfg.env.name == "mujoco":  # an id of another group's is named as such
+        _check_mujoco_id(cfg)
+    if cfg.env.name == "gym":  # its actions are read off its spaces as it is built (deeprl.envs.spaces)
+        check_gym_env(cfg.env)
+
+
 def _cross_checks(cfg: DictConfig, catalogue: Catalogue) -> None:
     a, e = algorithm(cfg.algo.name, catalogue), cfg.env
     if (cfg.compile or cfg.cudagraphs) and a.own_loop:
         raise ConfigError(f"compile: the {a.family} algo {a.name!r} has no network to compile")
     if a.family == "tabular" and e.name not in COURSE_ENVS:
         raise ConfigError(f"env: {a.name} needs a tabular course env ({', '.join(COURSE_ENVS)}), got {e.name!r}")
-    if e.name == "mujoco":  # before the actions: an id of another group's is named as such
-        _check_mujoco_id(cfg)
+    _check_env_id(cfg)
     _check_actions(cfg, a, catalogue)
     a.check(cfg)
     if e.get("backend") == "envpool" and e.get("parallel"):

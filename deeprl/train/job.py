@@ -25,7 +25,9 @@ from deeprl.algos import catalogue
 from deeprl.config import ConfigError, apply_threads, error_line
 from deeprl.config.composition import one_line
 from deeprl.config.devices import keep_local_ray_local
+from deeprl.config.envs import action_kind
 from deeprl.config.files import CHECKPOINT_DIR, CONFIG_FILE, LOG_FILE, Trust, check_run_dir
+from deeprl.config.gym_ids import complete_gym_keys
 from deeprl.config.validation import algorithm, validate
 from deeprl.run.signals import Signalled, signalled_in
 from deeprl.train.resolve import resume_config
@@ -46,10 +48,12 @@ def run_training(cfg: DictConfig, run_dir: str | Path, network=None, command: st
     read (:meth:`~deeprl.algos.contract.Algorithm.read_inputs`), before the run directory is touched:
     a network or demonstrations that do not fit the env are refused in one line and leave nothing behind."""
     validate(cfg, catalogue())
+    complete_gym_keys(cfg)  # env=gym's time limit and solved return, from its spec (resolve_config's already)
     asked = cfg.threads
     with open_dict(cfg):
         cfg.threads = apply_threads(asked)  # before any torch work; config.yaml records the number used
     keep_local_ray_local(cfg)  # before torchrl imports Ray (the Python API's path)
+    from deeprl.envs.spaces import check_spaces
     from deeprl.loops import train
     from deeprl.run.directory import Run, StopAtBatchEnd
     from deeprl.tabular.runs import course_scorer
@@ -59,6 +63,8 @@ def run_training(cfg: DictConfig, run_dir: str | Path, network=None, command: st
     try:
         with contextlib.redirect_stdout(notes):
             env, eval_env = algo.make_envs(cfg)
+            if action_kind(cfg.env.name) is None:  # an env that declares no action kind (env=gym): its spaces
+                check_spaces(env, env_title(cfg.env), cfg.algo.name, algo.actions, deep_algorithms_actions())
             agent = algo(cfg, env, network)
             agent.read_inputs(env, trust)  # an expert, demonstrations: read and checked before the run directory
     except BaseException:
@@ -67,7 +73,7 @@ def run_training(cfg: DictConfig, run_dir: str | Path, network=None, command: st
     run = Run(cfg, run_dir, trust)
     with contextlib.closing(run), run.printing_to_log():
         print(
-            f"deeprl: {cfg.algo.name} on {cfg.env.name}, seed {cfg.seed}, {algo.budget(cfg)}, "
+            f"deeprl: {cfg.algo.name} on {env_title(cfg.env)}, seed {cfg.seed}, {algo.budget(cfg)}, "
             f"device {cfg.device}, threads {cfg.threads}{' (auto)' if asked == 'auto' else ''}",
             flush=True,
         )
@@ -90,6 +96,17 @@ def run_training(cfg: DictConfig, run_dir: str | Path, network=None, command: st
             flush=True,
         )
     return summary
+
+
+def env_title(env_cfg) -> str:
+    """The env as a run's header names it: ``gym (Acrobot-v1)``, ``mujoco (Hopper-v5)``, ``cartpole``."""
+    detail = env_cfg.get("id") or env_cfg.get("make")
+    return f"{env_cfg.name} ({detail})" if detail else env_cfg.name
+
+
+def deep_algorithms_actions() -> dict[str, tuple[str, ...]]:
+    """Each deep (or own-loop) algorithm's action kinds, by name: those an env's spaces may point to."""
+    return {name: entry.actions for name, entry in catalogue().found.items() if entry.family != "tabular"}
 
 
 def fail(err: Exception | str, status: int = 2) -> None:

@@ -13,6 +13,7 @@ from deeprl.algos import catalogue
 from deeprl.config import CONFIG_DIR, GROUPS, ConfigError, load_run_config
 from deeprl.config.composition import compose, one_line
 from deeprl.config.files import Trust
+from deeprl.config.gym_ids import complete_gym_keys
 from deeprl.config.validation import validate
 
 
@@ -96,4 +97,5 @@ def resolve_config(overrides: list[str], trust: Trust = Trust(), networks_given:
     except OmegaConfBaseException as err:
         raise ConfigError(f"{err.full_key}: cannot resolve its value ({one_line(err)})") from None
     validate(cfg, catalogue())
+    complete_gym_keys(cfg)  # env=gym's time limit and solved return, from its spec
     return cfg

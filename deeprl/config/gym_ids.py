@@ -1,0 +1,132 @@
+"""``env=gym``'s keys against Gymnasium: the id in its registry (with the closest ids when it is not
+there), the modules that register more ids, the user's own env factory, and the keys its spec fills.
+
+Here, in the config layer, so that a bad id is one line before torch is imported. Gymnasium itself
+is imported on the first call (a quarter of a second), not with the config layer."""
+
+from __future__ import annotations
+
+import difflib
+import importlib
+from typing import Any, Callable
+
+from omegaconf import DictConfig, open_dict
+
+from deeprl.config.keys import ConfigError, error_line
+
+# The envs deeprl.learn was given as Python objects (a class, a factory, an instance), by the env.make
+# path recorded for them: a run built in this process finds them here before importing anything.
+PYTHON_ENVS: dict[str, Callable[..., Any]] = {}
+
+
+def import_modules(imports: str | None) -> None:
+    """Import each module of ``env.imports`` (comma-separated): each registers its envs with Gymnasium."""
+    for module in (m.strip() for m in (imports or "").split(",") if m.strip()):
+        try:
+            importlib.import_module(module)
+        except Exception as err:  # ModuleNotFoundError, or the module's own error as it registers
+            raise ConfigError(f"env.imports: cannot import {module!r} ({error_line(err)}); is its package installed?") from None
+
+
+def factory(path: str) -> Callable[..., Any]:
+    """The callable ``env.make`` names: ``module:function`` or ``module:Class`` (a dotted name after
+    the colon reaches a nested one), or an env :func:`deeprl.learn` was given in this process."""
+    if path in PYTHON_ENVS:
+        return PYTHON_ENVS[path]
+    module, sep, name = path.partition(":")
+    if not sep or not module or not name:
+        raise ConfigError(f"env.make: expected module:function, a factory that returns a gymnasium.Env, got {path!r}")
+    try:
+        target = importlib.import_module(module)
+    except Exception as err:
+        raise ConfigError(f"env.make: cannot import {module!r} ({error_line(err)})") from None
+    for part in name.split("."):
+        if not hasattr(target, part):
+            raise ConfigError(f"env.make: {module!r} has no {name!r}")
+        target = getattr(target, part)
+    if not callable(target):
+        raise ConfigError(f"env.make: expected a function or class that returns a gymnasium.Env, got {path!r}, "
+                          f"a {type(target).__name__}")
+    return target
+
+
+def spec_of(env_id: str):
+    """Gymnasium's spec of ``env_id``, or one line naming the closest registered ids."""
+    import gymnasium as gym
+
+    try:
+        return gym.spec(env_id)
+    except gym.error.Error as err:
+        ids = {registered.lower(): registered for registered in gym.registry}  # acrobot-v1 finds Acrobot-v1
+        close = [ids[match] for match in difflib.get_close_matches(env_id.lower(), list(ids), n=3, cutoff=0.7)]
+        hint = f"; the closest: {', '.join(close)}" if close else ""
+        namespace = "; an id another package registers needs it imported first: env.imports=<module>"
+        raise ConfigError(f"env.id: expected a registered Gymnasium id, got {env_id!r} ({error_line(err)}){hint}"
+                          f"{namespace if not close else ''}") from None
+
+
+def check_gym_env(env: DictConfig) -> None:
+    """``env=gym``: one of ``env.id`` and ``env.make``, each found (nothing built)."""
+    if (env.id is None) == (env.make is None):
+        raise ConfigError(f"env.id: env=gym needs either env.id (a registered Gymnasium id, such as Acrobot-v1) or "
+                          f"env.make (module:function of your own env), got env.id={env.id!r} and env.make={env.make!r}")
+    import_modules(env.imports)
+    if env.id is not None:
+        spec_of(env.id)
+    else:
+        factory(env.make)
+
+
+def made_env(env_id: str | None, make: str | None, kwargs: dict, max_episode_steps: int | None):
+    """One copy of the env: ``gym.make(env_id, **kwargs)``, or ``make``'s factory called with
+    ``kwargs`` (a TimeLimit of ``max_episode_steps`` around it, where given); a factory that raises is
+    one line."""
+    import gymnasium as gym
+
+    kwargs = dict(kwargs)
+    if env_id is not None:
+        if max_episode_steps is not None:
+            kwargs["max_episode_steps"] = max_episode_steps
+        try:
+            return gym.make(env_id, **kwargs)
+        except Exception as err:  # a missing extra (box2d), a keyword the env does not take, ...
+            raise ConfigError(f"env.id: gym.make({env_id!r}) raised {error_line(err)}") from None
+    try:
+        made = factory(make)(**kwargs)
+    except ConfigError:
+        raise
+    except Exception as err:
+        raise ConfigError(f"env.make: {make}(...) raised {error_line(err)}") from None
+    if max_episode_steps is not None and isinstance(made, gym.Env):
+        made = gym.wrappers.TimeLimit(made, max_episode_steps)
+    return made
+
+
+def complete_gym_keys(cfg: DictConfig) -> None:
+    """Fill what ``env=gym`` leaves null from the env's spec: ``max_episode_steps`` (Gymnasium's
+    TimeLimit; an env with none needs the key, or an evaluation could never end) and
+    ``solved_return`` (the spec's ``reward_threshold``). The run's config.yaml records the values."""
+    env = cfg.env
+    if env.name != "gym" or (env.max_episode_steps is not None and env.solved_return is not None):
+        return
+    check_gym_env(env)
+    if env.id is not None:
+        spec = spec_of(env.id)
+    else:  # the user's factory: its env's spec, where it made the env with gym.make
+        made = made_env(None, env.make, env.kwargs, env.max_episode_steps)
+        spec = getattr(made, "spec", None)
+        if hasattr(made, "close"):
+            made.close()
+    limit, threshold = getattr(spec, "max_episode_steps", None), getattr(spec, "reward_threshold", None)
+    if env.max_episode_steps is None and limit is None:
+        what = env.id or f"the env {env.make} makes"
+        raise ConfigError(f"env.max_episode_steps: {what} has no time limit in its spec; expected an integer >= 1 "
+                          "(the truncation of its episodes), got null")
+    with open_dict(cfg):
+        if env.max_episode_steps is None:
+            env.max_episode_steps = int(limit)
+        if env.solved_return is None and threshold is not None:
+            env.solved_return = float(threshold)
+
+
+__all__ = ["PYTHON_ENVS", "check_gym_env", "complete_gym_keys", "factory", "import_modules", "made_env", "spec_of"]

@@ -1,0 +1,181 @@
+"""env=gym: any Gymnasium env by id, or the user's own by its factory (env.make), from the command line
+and from deeprl.learn; the keys its spec fills, the spaces each algorithm takes, and the one-line refusals."""
+
+import json
+
+import pytest
+import torch
+import user_envs
+from conftest import run_cli, tiny_with
+
+import deeprl
+from deeprl.config import ConfigError
+from deeprl.envs import make_env
+from deeprl.train import resolve_config
+
+ON_POLICY = ["total_frames=256", "algo.frames_per_batch=64", "algo.minibatch_size=32", "algo.epochs=1", "eval.episodes=2",
+             "eval.interval_frames=128", "checkpoint.interval_frames=128", "logger=none", "progress=lines", "env.num_envs=2"]
+
+
+def test_an_id_takes_its_time_limit_and_its_solved_return_from_its_spec_unless_a_key_sets_them():
+    env = resolve_config(["algo=ppo", "env=gym", "env.id=Acrobot-v1"]).env
+    assert (env.max_episode_steps, env.solved_return) == (500, -100.0)  # Gymnasium's registration of Acrobot-v1
+    env = resolve_config(["algo=ppo", "env=gym", "env.id=Acrobot-v1", "env.max_episode_steps=50", "env.solved_return=-60"]).env
+    assert (env.max_episode_steps, env.solved_return) == (50, -60.0)
+    assert resolve_config(["algo=sac", "env=gym", "env.id=Pendulum-v1"]).env.solved_return is None  # its spec has none
+
+
+@pytest.mark.parametrize("overrides, message", [
+    (["env.id=Acrobot-v2"], "env.id: expected a registered Gymnasium id, got 'Acrobot-v2' (VersionNotFound: Environment "
+                            "version `v2` for environment `Acrobot` doesn't exist. It provides versioned environments: "
+                            "[ `v1` ].); the closest: Acrobot-v1"),
+    (["env.id=MiniGrid-DoorKey-5x5-v0"], "env.id: expected a registered Gymnasium id, got 'MiniGrid-DoorKey-5x5-v0' "
+                                         "(NameNotFound: Environment `MiniGrid-DoorKey-5x5` doesn't exist.); an id another "
+                                         "package registers needs it imported first: env.imports=<module>"),
+    (["env.id=Acrobot-v1", "env.imports=not_a_module"], "env.imports: cannot import 'not_a_module' (ModuleNotFoundError: "
+                                                        "No module named 'not_a_module'); is its package installed?"),
+    ([], "env.id: env=gym needs either env.id (a registered Gymnasium id, such as Acrobot-v1) or env.make (module:function "
+         "of your own env), got env.id=None and env.make=None"),
+    (["env.id=Acrobot-v1", "env.make=user_envs:Corridor"], "env.id: env=gym needs either env.id (a registered Gymnasium id, "
+                                                           "such as Acrobot-v1) or env.make (module:function of your own env), "
+                                                           "got env.id='Acrobot-v1' and env.make='user_envs:Corridor'"),
+    (["env.make=user_envs"], "env.make: expected module:function, a factory that returns a gymnasium.Env, got 'user_envs'"),
+    (["env.make=user_envs:Nowhere"], "env.make: 'user_envs' has no 'Nowhere'"),
+    (["env.make=user_envs:Corridor"], "env.max_episode_steps: the env user_envs:Corridor makes has no time limit in its "
+                                      "spec; expected an integer >= 1 (the truncation of its episodes), got null"),
+    (["env.make=user_envs:broken", "env.max_episode_steps=9"], "env.make: user_envs:broken(...) raised RuntimeError: the "
+                                                               "simulator's licence file is missing"),
+    (["env.id=Acrobot-v1", "env.kwargs=3"], "env.kwargs: expected a mapping of names to values, got 3"),
+])
+def test_what_env_gym_refuses_before_anything_is_built_is_one_line(overrides, message):
+    with pytest.raises(ConfigError) as err:
+        resolve_config(["algo=ppo", "env=gym", *overrides])
+    assert str(err.value) == message
+
+
+def test_kwargs_reach_gym_make_and_the_copies_step_alike_in_sync_and_async_vector_envs():
+    rollouts = []
+    for vectorization in ("sync", "async"):
+        env = make_env("gym", 3, seed=1, id="Pendulum-v1", kwargs={"g": 3.0}, vectorization=vectorization)
+        torch.manual_seed(0)
+        rollouts.append(env.rollout(30, break_when_any_done=False))
+        env.close()
+    assert torch.equal(rollouts[0]["next", "observation"], rollouts[1]["next", "observation"])
+    # g reached the env: the same actions under Gymnasium's default gravity (10) end elsewhere
+    default = make_env("gym", 3, seed=1, id="Pendulum-v1")
+    torch.manual_seed(0)
+    assert not torch.allclose(default.rollout(30, break_when_any_done=False)["next", "observation"],
+                              rollouts[0]["next", "observation"])
+
+
+def test_a_truncated_step_is_not_terminated_and_carries_the_true_final_observation():
+    """Walking right in a corridor too long to finish, each copy truncates at env.max_episode_steps
+    with terminated false, and its ("next", "observation") there is the cell it reached, not the
+    next episode's first observation (which the following step starts from)."""
+    from tensordict.nn import TensorDictModule
+
+    limit, length = 7, 100
+    env = make_env("gym", 2, seed=3, make="user_envs:Corridor", kwargs={"length": length}, max_episode_steps=limit)
+    right = TensorDictModule(lambda obs: torch.tensor([0, 1]).expand(obs.shape[0], 2), ["observation"], ["action"])
+    rollout = env.rollout(limit + 3, right, break_when_any_done=False)
+    truncated, terminated = rollout["next", "truncated"].squeeze(-1), rollout["next", "terminated"].squeeze(-1)
+    assert truncated[:, limit - 1].all() and not truncated[:, :limit - 1].any() and not terminated.any()
+    assert torch.equal(rollout["next", "step_count"].squeeze(-1)[:, limit - 1], torch.tensor([limit, limit]))
+    assert torch.allclose(rollout["next", "observation"][:, limit - 1], torch.full((2, 1), limit / length))
+    assert torch.equal(rollout["observation"][:, limit], torch.zeros(2, 1))  # the next episode began
+
+
+def test_an_algorithm_without_the_envs_actions_is_refused_as_the_env_is_built_naming_those_that_take_them(tmp_path):
+    run_dir = tmp_path / "run"
+    proc = run_cli("deeprl.train", "algo=dqn", "env=gym", "env.id=Pendulum-v1", f"hydra.run.dir={run_dir}", cwd=tmp_path)
+    assert proc.returncode == 2, proc.stderr
+    assert proc.stderr == ("deeprl: error: env: dqn needs discrete actions; gym (Pendulum-v1)'s action space is "
+                           "Box(-2, 2, (1,), float32): use a2c, gail, ppo, recurrent_ppo, reinforce, sac, td3\n")
+    assert not run_dir.exists()
+
+
+@pytest.mark.parametrize("env, message", [
+    ("ManyButtons", "env: gym (user_envs:ManyButtons)'s action space is MultiDiscrete([2, 2]), which no algorithm here takes"),
+    ("Unbounded", "env: gym (user_envs:Unbounded)'s action space is Box(-inf, inf, (1,), float32), which no algorithm "
+                  "here takes; bound it in env.make's factory (gymnasium.wrappers.ClipAction, RescaleAction)"),
+])
+def test_a_space_no_algorithm_takes_is_one_line_and_nothing_is_written(tmp_path, env, message):
+    run_dir = tmp_path / "run"
+    with pytest.raises(ConfigError) as err:
+        deeprl.learn("ppo", env=getattr(user_envs, env), overrides=[*ON_POLICY, "env.max_episode_steps=20"], run_dir=run_dir)
+    assert str(err.value) == message and not run_dir.exists()
+
+
+def test_the_users_factory_that_raises_is_one_line_and_nothing_is_written(tmp_path):
+    run_dir = tmp_path / "run"
+    proc = run_cli("deeprl.train", "algo=ppo", "env=gym", "env.make=user_envs:broken", "env.max_episode_steps=9",
+                   f"hydra.run.dir={run_dir}", cwd=tmp_path)
+    assert (proc.returncode, proc.stderr) == (2, "deeprl: error: env.make: user_envs:broken(...) raised RuntimeError: the "
+                                                 "simulator's licence file is missing\n")
+    assert not run_dir.exists()
+
+
+def test_the_users_env_trains_from_the_command_line_and_evaluates_and_resumes_only_trusted(tmp_path):
+    """``env.make`` names code: the run's directory runs it again only with --trust-run-code."""
+    run_dir = tmp_path / "run"
+    args = ["algo=ppo", "env=gym", "env.make=user_envs:corridor_with_a_time_limit", "env.kwargs.length=3",
+            "env.max_episode_steps=30", *ON_POLICY, f"hydra.run.dir={run_dir}"]
+    proc = run_cli("deeprl.train", *args, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert "deeprl: ppo on gym (user_envs:corridor_with_a_time_limit), seed 0, 256 frames" in proc.stdout
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["frames"] == 256
+    refused = run_cli("deeprl.evaluate", str(run_dir), "--episodes", "2", cwd=tmp_path)
+    assert (refused.returncode, refused.stderr) == (2, f"deeprl: error: env.make: {run_dir}/config.yaml names code to "
+                                                       "import ('user_envs:corridor_with_a_time_limit'); a run directory's "
+                                                       "config runs it only if you trust the directory: --trust-run-code\n")
+    resumed = run_cli("deeprl.train", f"resume={run_dir}", "total_frames=320", cwd=tmp_path)
+    assert resumed.returncode == 2 and "env.make:" in resumed.stderr and "--trust-run-code" in resumed.stderr
+    trusted = run_cli("deeprl.evaluate", str(run_dir), "--episodes", "2", "--trust-run-code", cwd=tmp_path)
+    assert trusted.returncode == 0, trusted.stderr
+    # the greedy return is a corridor's: -0.1 a step, +1 at the end of 3 cells, at worst the whole limit of 30 steps
+    mean = float(trusted.stdout.split("mean return ")[1].split()[0])
+    assert mean == pytest.approx(0.8) or -3.0 <= mean < 0.8
+
+
+def test_imports_name_code_and_a_run_directory_naming_them_needs_trust(tmp_path):
+    from deeprl.config.files import run_config
+
+    run_dir = tmp_path / "run"
+    run_dir.mkdir()
+    cfg = resolve_config(["algo=ppo", "env=gym", "env.id=Acrobot-v1", "env.imports=user_envs"])
+    from omegaconf import OmegaConf
+
+    (run_dir / "config.yaml").write_text(OmegaConf.to_yaml(cfg))
+    with pytest.raises(ConfigError, match=r"^env.imports: .*names code to import \('user_envs'\); a run directory's config "
+                                          r"runs it only if you trust the directory: --trust-run-code$"):
+        run_config(run_dir)
+    assert run_config(run_dir, trust_run_code=True).env.imports == "user_envs"
+
+
+@pytest.mark.parametrize("given", ["class", "factory", "instance", "id"])
+def test_learn_takes_the_users_env_as_a_class_a_factory_an_instance_or_an_id(tmp_path, given):
+    env = {"class": user_envs.Corridor, "factory": user_envs.corridor_with_a_time_limit,
+           "instance": user_envs.Corridor(length=2), "id": "Acrobot-v1"}[given]
+    summary = deeprl.learn("ppo", env=env, overrides=[*ON_POLICY, "env.max_episode_steps=25"], run_dir=tmp_path / "run")
+    recorded = (tmp_path / "run" / "config.yaml").read_text()
+    assert summary["frames"] == 256
+    if given == "id":
+        assert "id: Acrobot-v1" in recorded
+    else:
+        path = {"class": "user_envs:Corridor", "factory": "user_envs:corridor_with_a_time_limit",
+                "instance": "user_envs:Corridor"}[given]
+        assert f"make: {path}" in recorded
+    if given == "instance":  # deep-copied: its length of 2, not the class's default 4; the best return is 1 - 0.1
+        assert summary["eval_return_mean"] <= 0.9 + 1e-6
+
+
+def test_an_env_kwargs_key_is_added_without_a_plus():
+    cfg = resolve_config(["algo=ppo", "env=gym", "env.id=Pendulum-v1", "env.kwargs.g=3.0", "+env.kwargs.render_mode=null"])
+    assert dict(cfg.env.kwargs) == {"g": 3.0, "render_mode": None}
+
+
+def test_a_tiny_dqn_trains_on_a_gymnasium_id(tmp_path):
+    summary = deeprl.learn("dqn", env="Acrobot-v1", overrides=tiny_with("logger=none", "env.max_episode_steps=40"),
+                           run_dir=tmp_path / "run")
+    assert summary["frames"] == 512 and summary["env"] == "gym"
