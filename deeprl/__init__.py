@@ -6,6 +6,9 @@ the modules of those names shadow attributes, hence ``learn`` and ``evaluate_run
     import deeprl
     summary = deeprl.learn("dqn", env="cartpole", network=MyQNet, overrides=["total_frames=20000"])
     returns = deeprl.evaluate_run(summary["run_dir"], episodes=20)
+    agent = deeprl.load(summary["run_dir"])           # the trained policy, in your code
+    action = agent.act(observation)                    # greedy; deterministic=False samples
+    mean, std = deeprl.evaluate_policy(agent, gymnasium.make("CartPole-v1"), episodes=10)
 """
 
 import logging
@@ -24,11 +27,12 @@ from deeprl.config import ConfigError  # noqa: E402
 logging.getLogger("OpenGL.acceleratesupport").setLevel(logging.WARNING)
 
 __version__ = "0.1.0"
-__all__ = ["learn", "evaluate_run", "make_env", "make_mdp", "ConfigError", "__version__"]
+__all__ = ["learn", "evaluate_run", "load", "evaluate_policy", "make_env", "make_mdp", "ConfigError", "__version__"]
 
 # Imported on first use: `import deeprl` (and the CLI's config errors) need neither torch nor
 # torchrl, and `python -m deeprl.evaluate` does not find itself half-imported.
-_LAZY = {"learn": "deeprl.api", "evaluate_run": "deeprl.evaluate", "make_env": "deeprl.envs", "make_mdp": "deeprl.envs"}
+_LAZY = {"learn": "deeprl.api", "evaluate_run": "deeprl.evaluate", "load": "deeprl.agent", "evaluate_policy": "deeprl.agent",
+         "make_env": "deeprl.envs", "make_mdp": "deeprl.envs"}
 
 
 def __getattr__(name: str):
