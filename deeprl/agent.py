@@ -18,7 +18,7 @@ from torchrl.data import OneHot
 from torchrl.envs import TensorDictPrimer, TransformedEnv
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-from deeprl.envs.mujoco import observation_normalizer
+from deeprl.envs.normalisation import observation_normalizer
 from deeprl.envs.spaces import action_kind_of
 from deeprl.evaluate import run_on_its_env
 

@@ -45,7 +45,7 @@ def exported_policy(run_dir: str | Path, trust_run_code: bool = False, load_unve
     from deeprl.algos import catalogue
     from deeprl.algos.experts import carries_a_hidden_state
     from deeprl.config.validation import algorithm
-    from deeprl.envs.mujoco import observation_normalizer
+    from deeprl.envs.normalisation import observation_normalizer
     from deeprl.evaluate import run_on_its_env
     from deeprl.nets.deploy import GreedyPolicy
 

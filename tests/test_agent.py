@@ -11,7 +11,7 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 import deeprl
 from deeprl.config import ConfigError
-from deeprl.envs.mujoco import observation_normalizer
+from deeprl.envs.normalisation import observation_normalizer
 from deeprl.evaluate import run_on_its_env
 
 ON_POLICY = ["total_frames=512", "algo.frames_per_batch=128", "algo.minibatch_size=64", "algo.epochs=1", "eval.episodes=2",
@@ -82,6 +82,7 @@ RUNS = {
     "sac": ["sac", "pendulum", tiny_with("logger=none", "eval.video=false", "total_frames=1200", "algo.warmup_frames=1000",
                                          base=[o for o in TINY if not o.startswith("algo.eps_anneal")])],
     "dqn-cnn": ["dqn", "catch", OFF_POLICY],
+    "ppo-gym-normalised": ["ppo", "Acrobot-v1", [*ON_POLICY, "env.normalize_observations=true"]],
     "sac-normalised": ["sac", "mujoco", tiny_with("logger=none", "eval.video=false", "total_frames=1200", "algo.warmup_frames=1000",
                                                   "env.normalize_observations=true", "env.id=InvertedPendulum-v5",
                                                   base=[o for o in TINY if not o.startswith("algo.eps_anneal")])],
@@ -100,6 +101,7 @@ def test_a_loaded_agent_takes_the_actions_of_deeprl_evaluates_greedy_policy(tmp_
     observations, starts, actions, hidden = _greedy_rollout(tmp_path / "run")
     agent = deeprl.load(tmp_path / "run")
     assert observations.shape[:2] == (50, 20)
+    assert (agent.normalizer is not None) == run.endswith("normalised")
     if agent.recurrent:
         state, taken = None, []
         for t in range(observations.shape[1]):

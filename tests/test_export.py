@@ -106,7 +106,7 @@ def test_every_deep_agents_exported_policy_acts_as_its_greedy_policy(tmp_path, n
 def test_the_observation_statistics_are_folded_into_the_exported_policy(tmp_path, fmt):
     """On a normalising env the file takes the raw observations: its actions on them equal the greedy
     policy's on the normalised ones."""
-    from deeprl.envs.mujoco import observation_normalizer
+    from deeprl.envs.normalisation import observation_normalizer
     from deeprl.evaluate import run_on_its_env
 
     run = tmp_path / "sac-mujoco"

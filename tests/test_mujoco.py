@@ -10,7 +10,7 @@ require("mujoco")
 from torchrl.envs.utils import check_env_specs  # noqa: E402
 
 from deeprl.envs import make_env  # noqa: E402
-from deeprl.envs.mujoco import observation_normalizer  # noqa: E402
+from deeprl.envs.normalisation import observation_normalizer  # noqa: E402
 from deeprl.train import resolve_config  # noqa: E402
 
 TINY = ["env=mujoco", "env.id=HalfCheetah-v5", "env.max_episode_steps=50", "total_frames=512", "algo.warmup_frames=128",

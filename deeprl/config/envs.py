@@ -271,6 +271,8 @@ class GymKeys:
     vectorization: str = key("sync", CHOICE("sync", "async"),
                              "sync: the copies step one after another in the run's process (Gymnasium's SyncVectorEnv); "
                              "async: a subprocess each (AsyncVectorEnv), for envs whose step is slow")
+    normalize_observations: bool = key(False, BOOL, "standardise observations by running statistics (TorchRL VecNormV2; "
+                                                    "in every checkpoint, and folded into deeprl.export and deeprl.load)")
     max_episode_steps: int | None = key(None, Rule("int_or_null", 1), "truncation (null: the env's spec's max_episode_steps; "
                                                                       "an env without one needs it)")
     solved_return: float | None = key(None, MAYBE_FLOAT, "the mean greedy return that counts as solved (null: the "

@@ -30,8 +30,8 @@ from deeprl.config.envs import ENVS
 from deeprl.envs.course import COURSE_MDPS
 from deeprl.envs.mdp import TabularMDP
 from deeprl.envs.minatar.games import register_gym_envs as register_pixel_gym_envs
-from deeprl.envs.mujoco import checkpoint_components as env_checkpoint_components
-from deeprl.envs.mujoco import freeze_observation_statistics, share_observation_statistics
+from deeprl.envs.normalisation import checkpoint_components as env_checkpoint_components
+from deeprl.envs.normalisation import freeze_observation_statistics, share_observation_statistics
 from deeprl.envs.tabular_env import TabularEnv, register_gym_envs
 
 # TorchRL's GymWrapper announces at INFO level that CartPole's empty info dict has no specs.

@@ -5,7 +5,8 @@ The vector env autoresets in the same step (``AutoresetMode.SAME_STEP``): a step
 episode returns its true final observation in ``("next", "observation")``, so a truncated
 transition bootstraps from the state it reached, not from the next episode's first one, and
 ``terminated`` and ``truncated`` come apart from Gymnasium's own flags. Float64 observations are
-cast to float32 (``DoubleToFloat``). Which algorithms take the env is read off its spaces as it is
+cast to float32 (``DoubleToFloat``), and ``env.normalize_observations`` standardises them
+(:mod:`deeprl.envs.normalisation`). Which algorithms take the env is read off its spaces as it is
 built (:mod:`deeprl.envs.spaces`)."""
 
 from __future__ import annotations
@@ -17,12 +18,13 @@ from torchrl.envs import DoubleToFloat, EnvBase, GymWrapper, SerialEnv, Transfor
 
 from deeprl.config import ConfigError
 from deeprl.config.gym_ids import import_modules, made_env
+from deeprl.envs.normalisation import normalise_observations
 
 VECTOR_ENVS = {"sync": gym.vector.SyncVectorEnv, "async": gym.vector.AsyncVectorEnv}
 
 
 def build(num_envs: int, device: str, id: str | None, make: str | None, kwargs: dict, imports: str | None,
-          vectorization: str, max_episode_steps: int | None) -> tuple[EnvBase, None]:
+          vectorization: str, max_episode_steps: int | None, normalize_observations: bool) -> tuple[EnvBase, None]:
     """``num_envs`` copies of the env (registered in deeprl.config.envs): Gymnasium's TimeLimit
     truncates (the spec's, or ``max_episode_steps``'s), so make_env adds no limit of its own."""
     import_modules(imports)
@@ -42,4 +44,6 @@ def build(num_envs: int, device: str, id: str | None, make: str | None, kwargs: 
     else:
         raise ConfigError(f"env.make: expected a factory that returns a gymnasium.Env, got a {type(probe).__name__}")
     env.append_transform(DoubleToFloat())
+    if normalize_observations:
+        normalise_observations(env)
     return env, None

@@ -6,11 +6,9 @@ truncated episode is kept for its bootstrap), float64 observations are cast to f
 (``DoubleToFloat``), and two switches are TorchRL transforms:
 
 * ``env.normalize_observations``: ``VecNormV2`` keeps a running mean and variance of the
-  observations over all copies and feeds the agent the standardised observation. The statistics
-  are a checkpoint component (:func:`checkpoint_components`), so resume and ``deeprl.evaluate`` see
-  the same normalisation; the evaluation env shares the training env's statistics, frozen
-  (:func:`share_observation_statistics`). The replay buffer holds the observations as they were
-  normalised when collected.
+  observations over all copies and feeds the agent the standardised observation
+  (:mod:`deeprl.envs.normalisation`: its statistics in every checkpoint, shared with the evaluation
+  env, frozen).
 * ``env.reward_scale``: TorchRL's ``RewardScaling`` multiplies the reward the agent learns from
   (SAC's "reward scale"), after ``RewardSum``, so ``episode_reward`` and every logged return stay
   in the task's own units. The evaluation env does not scale.
@@ -20,15 +18,15 @@ from __future__ import annotations
 
 import logging
 import os
-import warnings
 from typing import Callable
 
 import numpy as np
 import torch
 from tensordict import TensorDict
-from torchrl.envs import DoubleToFloat, EnvBase, RewardScaling, RewardSum, StepCounter, TransformedEnv, VecNormV2
+from torchrl.envs import DoubleToFloat, EnvBase, RewardScaling, RewardSum, StepCounter, TransformedEnv
 
 from deeprl.config import ConfigError, error_line
+from deeprl.envs.normalisation import normalise_observations, observation_normalizer
 
 
 def make_mujoco(num_envs: int, device: str, id: str, max_episode_steps: int, normalize_observations: bool,
@@ -54,9 +52,7 @@ def make_mujoco(num_envs: int, device: str, id: str, max_episode_steps: int, nor
     env.append_transform(RewardSum())
     env.append_transform(StepCounter())  # Gymnasium's TimeLimit truncates; this only counts
     if normalize_observations:
-        with warnings.catch_warnings():  # "experimental for containers with non-empty batch-size":
-            warnings.simplefilter("ignore")  # reduce_batch_dims is the batched use it was written for
-            env.append_transform(VecNormV2(in_keys=["observation"], decay=0.99999, reduce_batch_dims=True))
+        normalise_observations(env)
     if reward_scale != 1.0:
         env.append_transform(RewardScaling(loc=0.0, scale=reward_scale))
     return env
@@ -70,20 +66,6 @@ def build(num_envs: int, device: str, **params) -> tuple[EnvBase, None]:
 def _log_mujoco_warning(message: str) -> None:
     if "'settotalmass' is deprecated" not in message:
         logging.getLogger("deeprl.mujoco").warning("MuJoCo: %s", message)
-
-
-def observation_normalizer(env: EnvBase) -> VecNormV2 | None:
-    transforms = env.transform if isinstance(env, TransformedEnv) else []
-    return next((t for t in transforms if isinstance(t, VecNormV2)), None)
-
-
-def share_observation_statistics(source: EnvBase, target: EnvBase) -> None:
-    """``target`` (the evaluation env) normalises with ``source``'s running statistics, the same
-    tensors (updated in place as ``source`` steps), and never updates them itself."""
-    ours, theirs = observation_normalizer(source), observation_normalizer(target)
-    if ours is not None and theirs is not None:
-        theirs.set_extra_state(ours.get_extra_state())  # wraps the same tensors, copies nothing
-        theirs.freeze()
 
 
 def frame_function(env_cfg, eval_env: EnvBase, size: int = 160) -> Callable[[torch.Tensor], np.ndarray] | None:
@@ -120,33 +102,3 @@ def frame_function(env_cfg, eval_env: EnvBase, size: int = 160) -> Callable[[tor
     return frame
 
 
-def freeze_observation_statistics(env: EnvBase) -> None:
-    """``env`` stops updating its observation statistics (evaluation of a loaded checkpoint)."""
-    normalizer = observation_normalizer(env)
-    if normalizer is not None:
-        normalizer.freeze()
-
-
-class ObservationStatistics:
-    """The observation normaliser's statistics as a checkpoint component. It loads in place: an
-    env that shares the tensors (the evaluation env) sees the loaded values too, where VecNormV2's
-    own ``load_state_dict`` would swap in new tensors."""
-
-    def __init__(self, normalizer: VecNormV2):
-        self.normalizer = normalizer
-
-    def state_dict(self) -> dict[str, torch.Tensor]:
-        return {k: v.clone() for k, v in self.normalizer.get_extra_state().items()}
-
-    def load_state_dict(self, state: dict[str, torch.Tensor]) -> None:
-        live = self.normalizer.get_extra_state()
-        if set(live) != set(state):
-            raise ValueError(f"observation statistics: expected {sorted(live)}, got {sorted(state)}")
-        for k, tensor in live.items():
-            tensor.copy_(state[k])
-
-
-def checkpoint_components(env: EnvBase) -> dict[str, ObservationStatistics]:
-    """What a checkpoint must hold of ``env`` itself: its observation statistics, if it normalises."""
-    normalizer = observation_normalizer(env)
-    return {} if normalizer is None else {"observation_statistics": ObservationStatistics(normalizer)}
