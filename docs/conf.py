@@ -33,10 +33,12 @@ nitpick_ignore_regex = [(r"py:.*", r"(torch|torchrl|tensordict|omegaconf|numpy|g
 MARKER = re.compile(r"^<!-- keys (?P<module>[\w.]+):(?P<name>\w+) ?(?P<prefix>[\w.]*) -->$", re.M)
 
 
-def _flat(defaults: dict, prefix: str = "") -> dict:
+def _flat(defaults: dict, keys: dict, prefix: str = "") -> dict:
+    """The defaults under dotted names; a nested dataclass's keys each, a mapping key (``env.kwargs``) one value."""
     out = {}
     for name, value in defaults.items():
-        out.update(_flat(value, f"{prefix}{name}.") if isinstance(value, dict) else {f"{prefix}{name}": value})
+        nested = isinstance(value, dict) and f"{prefix}{name}" not in keys
+        out.update(_flat(value, keys, f"{prefix}{name}.") if nested else {f"{prefix}{name}": value})
     return out
 
 
@@ -49,7 +51,8 @@ def _as_given(value) -> str:
 
 def keys_table(config: type, prefix: str) -> str:
     assert dataclasses.is_dataclass(config), f"{config!r} is not a key dataclass"
-    rules, docs, defaults = key_rules(config), key_docs(config), _flat(key_defaults(config))
+    rules, docs = key_rules(config), key_docs(config)
+    defaults = _flat(key_defaults(config), rules)
     rows = [f"| `{prefix}{name}` | `{_as_given(defaults[name])}` | {rules[name].describe()} | {docs[name].replace('|', '/')} |" for name in rules]
     return "| key | default | allowed | what it does |\n|---|---|---|---|\n" + "\n".join(rows)
 

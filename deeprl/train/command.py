@@ -16,7 +16,7 @@ from omegaconf import DictConfig
 
 from deeprl.algos import catalogue
 from deeprl.config import CONFIG_DIR, ConfigError
-from deeprl.config.composition import check_overrides, default_network, register_configs, whole_numbers
+from deeprl.config.composition import check_overrides, default_network, open_mappings, register_configs, whole_numbers
 from deeprl.config.devices import keep_local_ray_local
 from deeprl.config.files import Trust
 from deeprl.run.signals import Signalled, raising_on_signals, signalled_in
@@ -59,7 +59,7 @@ def _main(argv: list[str] | None) -> None:
         _check_command_line(overrides)
     except ConfigError as err:
         fail(err)
-    overrides = default_network(whole_numbers(overrides, catalogue()), catalogue())  # the same composition Hydra's app sees
+    overrides = default_network(open_mappings(whole_numbers(overrides, catalogue()), catalogue()), catalogue())  # as Hydra's app composes
     made: list[Path] = []  # the directories this command makes for its one run
     if not ANSWERS_ITSELF & set(flags):  # --help and the like print and exit; everything else is validated
         multirun = bool({"-m", "--multirun"} & set(flags))
