@@ -247,6 +247,9 @@ def test_the_config_knows_every_env_s_kind_of_actions():
         if (name == "atari" and importlib.util.find_spec("ale_py") is None) or (
                 name == "mujoco" and importlib.util.find_spec("mujoco") is None):
             continue  # an extra this install lacks
+        if action_kind(name) is None:  # env=gym: any env's, read off its spaces as it is built (tests/test_gym_envs.py)
+            assert name == "gym"
+            continue
         env = make_env(name, 1, seed=0)
         assert env.action_spec_unbatched.domain == action_kind(name), name
         env.close()
