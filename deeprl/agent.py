@@ -18,9 +18,12 @@ from torchrl.data import OneHot
 from torchrl.envs import TensorDictPrimer, TransformedEnv
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
+from deeprl.config.gym_ids import import_modules, made_env
+from deeprl.envs.gym_env import MASK, VectorAndMask
 from deeprl.envs.normalisation import observation_normalizer
 from deeprl.envs.spaces import action_kind_of
 from deeprl.evaluate import run_on_its_env
+from deeprl.nets.masking import has_action_mask
 
 
 class Agent:
@@ -36,6 +39,8 @@ class Agent:
         # a recurrent policy's hidden state: the entries its env's primers add (zeros at every reset)
         transforms = env.transform if isinstance(env, TransformedEnv) else []
         self.state_keys = [k for t in transforms if isinstance(t, TensorDictPrimer) for k in t.primers.keys()]
+        self.masked = has_action_mask(env)
+        self.dict_observation = dict_observation(cfg)  # env=gym's Dict observation, made one vector as training made it
 
     @property
     def recurrent(self) -> bool:
@@ -49,30 +54,23 @@ class Agent:
                                           device=self.env.device) for k in self.state_keys}, batch_size=[batch])
 
     @torch.no_grad()
-    def act(self, observation, state: TensorDict | None = None, deterministic: bool = True, episode_start=None):
+    def act(self, observation, state: TensorDict | None = None, deterministic: bool = True, episode_start=None,
+            action_mask=None):
         """The action for ``observation`` (one, or a batch along the first axis; NumPy or torch; raw:
-        the run's normalisation, if any, is applied here). Discrete actions come back as indices
-        (Gymnasium's ``Discrete``), continuous ones in the action space's bounds; NumPy in, NumPy out.
+        the run's normalisation, if any, is applied here; a Dict observation as the env gives it, one
+        at a time). Discrete actions come back as indices (Gymnasium's ``Discrete``), continuous ones
+        in the action space's bounds; NumPy in, NumPy out.
 
         A recurrent policy (:attr:`recurrent`) takes its ``state`` (None: an episode's start) and
         returns ``(action, state)``; ``episode_start`` (booleans, one per observation) resets the
-        state of the observations that begin an episode."""
-        numpy = not isinstance(observation, torch.Tensor)
-        obs = torch.as_tensor(np.asarray(observation) if numpy else observation, device=self.env.device)
-        obs = obs.to(self.observation_spec.dtype)
-        single = tuple(obs.shape) == self.observation_shape
-        if single:
-            obs = obs.unsqueeze(0)
-        if tuple(obs.shape[1:]) != self.observation_shape:
-            raise ValueError(f"observation: expected shape {self.observation_shape} (or a batch of them), got {tuple(obs.shape)}")
-        batch = obs.shape[0]
-        td = TensorDict({"observation": obs}, batch_size=[batch], device=self.env.device)
-        if self.normalizer is not None:  # the checkpoint's statistics, the inverse of VecNormV2's own denorm
-            loc, scale = self.normalizer.loc["observation"], self.normalizer.scale["observation"]
-            td["observation"] = (obs - loc) / scale
+        state of the observations that begin an episode. A policy trained with an action mask
+        (:attr:`masked`) takes the valid actions' booleans, ``action_mask`` (in a Dict observation
+        already, or from ``info["action_mask"]``), and never picks another."""
+        td, numpy, single = self.policy_input(observation, action_mask)
         if self.recurrent:
-            starts = torch.zeros(batch, 1, dtype=torch.bool, device=obs.device) if episode_start is None else \
-                torch.as_tensor(np.asarray(episode_start), device=obs.device).reshape(batch, 1).bool()
+            batch = td.shape[0]
+            starts = torch.zeros(batch, 1, dtype=torch.bool, device=td.device) if episode_start is None else \
+                torch.as_tensor(np.asarray(episode_start), device=td.device).reshape(batch, 1).bool()
             if state is None:
                 state, starts = self.initial_state(batch), torch.ones_like(starts)
             td.update(state.clone())
@@ -90,6 +88,48 @@ class Agent:
             return action
         following = out.get("next", out)  # TorchRL's recurrent modules write the state after the step under "next"
         return action, state.clone().update(following.select(*(k for k in self.state_keys if k in following.keys())))
+
+
+    def policy_input(self, observation, action_mask) -> tuple[TensorDict, bool, bool]:
+        """(what the policy reads of ``observation`` and ``action_mask``: a batch of observations,
+        normalised as in training, and the mask; whether they came as NumPy; whether as one)."""
+        if isinstance(observation, dict):
+            if self.dict_observation is None:
+                raise ValueError("observation: expected an array; this policy's env observes one vector, got a dict")
+            observation, info = self.dict_observation.vector(observation, {})
+            action_mask = info.get(MASK, action_mask)
+        if self.masked and action_mask is None:
+            raise ValueError("action_mask: this policy was trained on an env that masks its actions; give the valid "
+                             "actions' booleans, agent.act(observation, action_mask=...)")
+        numpy = not isinstance(observation, torch.Tensor)
+        obs = torch.as_tensor(np.asarray(observation) if numpy else observation, device=self.env.device)
+        obs = obs.to(self.observation_spec.dtype)
+        single = tuple(obs.shape) == self.observation_shape
+        if single:
+            obs = obs.unsqueeze(0)
+        if tuple(obs.shape[1:]) != self.observation_shape:
+            raise ValueError(f"observation: expected shape {self.observation_shape} (or a batch of them), got {tuple(obs.shape)}")
+        if self.normalizer is not None:  # the checkpoint's statistics, the inverse of VecNormV2's own denorm
+            obs = (obs - self.normalizer.loc["observation"]) / self.normalizer.scale["observation"]
+        td = TensorDict({"observation": obs}, batch_size=[obs.shape[0]], device=self.env.device)
+        if self.masked:
+            td[MASK] = torch.as_tensor(np.asarray(action_mask), device=obs.device).bool().reshape(obs.shape[0], -1)
+        return td, numpy, single
+
+
+def dict_observation(cfg) -> VectorAndMask | None:
+    """For a run on ``env=gym`` whose env observes a ``Dict``: the wrapper that made it one vector in
+    training, around one copy of the env (its spaces), to read the user's Dict observations alike."""
+    if cfg.env.name != "gym":
+        return None
+    import gymnasium as gym
+
+    import_modules(cfg.env.imports)  # the run's env was built already: its modules are imported, this finds them
+    probe = made_env(cfg.env.id, cfg.env.make, cfg.env.kwargs, cfg.env.max_episode_steps)
+    try:  # its flatten reads the spaces alone: the copy is closed
+        return VectorAndMask(probe) if isinstance(getattr(probe, "observation_space", None), gym.spaces.Dict) else None
+    finally:
+        probe.close()
 
 
 def load(run_dir: str | Path, network=None, *, trust_run_code: bool = False, load_unverified: bool = False) -> Agent:
@@ -112,14 +152,15 @@ def evaluate_policy(agent: Agent, env, episodes: int = 10, deterministic: bool =
         raise ValueError(f"episodes: expected an integer >= 1, got {episodes!r}")
     returns = []
     for episode in range(episodes):
-        observation, _ = env.reset(seed=None if seed is None else seed + episode)
+        observation, info = env.reset(seed=None if seed is None else seed + episode)
         state, total, done = None, 0.0, False
         while not done:
+            mask = info.get(MASK)  # an env that gives its action mask in info (one in a Dict observation is read there)
             if agent.recurrent:
-                action, state = agent.act(observation, state, deterministic=deterministic)
+                action, state = agent.act(observation, state, deterministic=deterministic, action_mask=mask)
             else:
-                action = agent.act(observation, deterministic=deterministic)
-            observation, reward, terminated, truncated, _ = env.step(action.item() if agent.discrete else action)
+                action = agent.act(observation, deterministic=deterministic, action_mask=mask)
+            observation, reward, terminated, truncated, info = env.step(action.item() if agent.discrete else action)
             total, done = total + float(reward), terminated or truncated
         returns.append(total)
     values = np.asarray(returns)

@@ -53,3 +53,50 @@ class Unbounded(Corridor):
 
     def step(self, action):
         return super().step(int(action[0] > 0))
+
+
+class MaskedCorridor(gym.Env):
+    """The corridor with a Dict observation (its position and its length, and the action mask) and a
+    third action, a jump to the end worth +2, which is never valid: an env that checks no mask pays it
+    anyway, so a policy that ignores the mask learns to jump. ``invalid`` counts the invalid actions
+    taken by every copy in the process once it was seeded (TorchRL's wrapper checks an env with random
+    actions as it wraps it, before a run seeds it); left is invalid at the corridor's start too. ``mask_in``:
+    "observation" (the Dict's ``action_mask``), "info" (``info["action_mask"]``, as PettingZoo's and
+    sb3-contrib's are) or "none"."""
+
+    invalid = 0
+
+    def __init__(self, length: int = 4, mask_in: str = "observation"):
+        self.length, self.mask_in = length, mask_in
+        parts = {"position": gym.spaces.Box(0.0, 1.0, (1,), np.float32), "length": gym.spaces.Discrete(10)}
+        if mask_in == "observation":
+            parts["action_mask"] = gym.spaces.MultiBinary(3)
+        self.observation_space = gym.spaces.Dict(parts)
+        self.action_space = gym.spaces.Discrete(3)  # 0: left, 1: right, 2: jump to the end (never valid)
+
+    def mask(self) -> np.ndarray:
+        return np.array([self.position > 0, 1, 0], np.int8)
+
+    def observe(self):
+        observation = {"position": np.array([self.position / self.length], np.float32), "length": self.length}
+        if self.mask_in == "observation":
+            observation["action_mask"] = self.mask()
+        return observation, ({"action_mask": self.mask().astype(bool)} if self.mask_in == "info" else {})
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self.seeded = getattr(self, "seeded", False) or seed is not None
+        self.position = 0
+        return self.observe()
+
+    def step(self, action):
+        action = int(action)
+        if not self.mask()[action] and self.seeded:
+            type(self).invalid += 1
+        if action == 2:
+            self.position = self.length
+            return (*self.observe()[:1], 2.0, True, False, self.observe()[1])
+        self.position = max(0, self.position + (1 if action == 1 else -1))
+        end = self.position >= self.length
+        observation, info = self.observe()
+        return observation, (1.0 if end else -0.1), end, False, info

@@ -65,6 +65,7 @@ class Algorithm(ABC):
     pixel_network: ClassVar[str | None] = None
     actions: ClassVar[tuple[str, ...]] = BOTH  # the action spaces it learns on
     own_loop: ClassVar[bool] = False  # True: learn(run, env, eval_env) trains it (no collector, no network to compile)
+    masks_actions: ClassVar[bool] = False  # True: on an env with an action mask, it acts and learns on valid actions only
 
     def __init_subclass__(cls, **kwargs: Any) -> None:
         """A class deeprl ships takes its name, actions and pixel network from its registration (one
@@ -281,6 +282,7 @@ class OnPolicyAlgorithm(DeepAlgorithm):
     :meth:`value` (the critic's V of observations) is a helper the losses call, not a point to change."""
 
     family = "on_policy"
+    masks_actions = True  # the actor-critic's masked categorical (deeprl/nets/masking.py); PQN's Q-values are masked too
     advantage: str = "gae"  # gae: GAE(lambda) | returns: the discounted reward-to-go, TD(1)
     epochs: int = 1
     minibatches: int = 1

@@ -37,6 +37,7 @@ from torchrl.modules import EGreedyModule, QValueActor
 from deeprl.algos.contract import Loss, OffPolicyAlgorithm
 from deeprl.config import ConfigError, resolve_device
 from deeprl.nets import build_network
+from deeprl.nets.masking import MASK, has_action_mask, masked
 
 if TYPE_CHECKING:
     from omegaconf import DictConfig
@@ -73,6 +74,7 @@ def make_n_step(algo: DictConfig):
 
 class DQN(OffPolicyAlgorithm):
     terms = ("td",)
+    masks_actions = True  # its greedy and epsilon-greedy actions, and the max of its targets, over valid actions
 
 
     def __init__(self, cfg: DictConfig, env, network=None):
@@ -82,8 +84,9 @@ class DQN(OffPolicyAlgorithm):
         # ---- Q-network, its greedy actor and the epsilon-greedy behaviour policy ---------------
         self.q_network = self.build_q_network(cfg, env, network)
         self.one_hot = not isinstance(spec, Categorical)  # actions as one-hot vectors, or as indices
-        self.actor = QValueActor(self.q_network, in_keys=["observation"], spec=spec)  # argmax_a Q(s, a)
-        self.exploration = EGreedyModule(spec, eps_init=algo.eps_start, eps_end=algo.eps_end,
+        mask = MASK if has_action_mask(env) else None  # an env's valid actions: never another taken, nor bootstrapped from
+        self.actor = QValueActor(self.q_network, in_keys=["observation"], spec=spec, action_mask_key=mask)  # argmax_a Q(s, a)
+        self.exploration = EGreedyModule(spec, eps_init=algo.eps_start, eps_end=algo.eps_end, action_mask_key=mask,
                                          annealing_num_steps=algo.eps_anneal_frames).to(resolve_device(cfg.device))
         self.policy = TensorDictSequential(self.actor, self.exploration)
         self.n_step = make_n_step(algo)  # None for 1-step targets
@@ -137,12 +140,14 @@ class DQN(OffPolicyAlgorithm):
 
     def td_target(self, batch):
         """y = r + gamma^k (1 - terminated) Q_target(s', a'), a' = argmax_a Q(s', a) with Double DQN,
-        argmax_a Q_target(s', a) without; k = 1, or the n-step window's length."""
+        argmax_a Q_target(s', a) without; k = 1, or the n-step window's length. With an action mask,
+        a' is a valid action of s'."""
         after = batch["next"]
+        mask = after.get(MASK, None)
         with torch.no_grad():
-            next_q_target = self.target_network(after["observation"])
+            next_q_target = masked(self.target_network(after["observation"]), mask)
             if self.algo.double_dqn:  # the online network picks a', the target network values it
-                best = self.q_network(after["observation"]).argmax(-1, keepdim=True)
+                best = masked(self.q_network(after["observation"]), mask).argmax(-1, keepdim=True)
                 next_value = next_q_target.gather(-1, best).squeeze(-1)
             else:
                 next_value = next_q_target.max(-1).values

@@ -32,6 +32,7 @@ from deeprl.algos.dqn import make_q_network
 from deeprl.algos.imitation import action_index
 from deeprl.config import resolve_device
 from deeprl.nets import OneBatchDim
+from deeprl.nets.masking import MASK, has_action_mask, masked
 
 if TYPE_CHECKING:
     import torch
@@ -70,10 +71,11 @@ class PQN(OnPolicyAlgorithm):
         spec = env.action_spec_unbatched
         obs_ndim = len(env.observation_spec["observation"].shape) - env.batch_dims
         self.q_network = OneBatchDim(make_q_network(cfg, env, network), obs_ndim)  # the rollout's [envs, time, ...] too
-        self.greedy = QValueActor(self.q_network, in_keys=["observation"], spec=spec)
+        mask = MASK if has_action_mask(env) else None  # an env's valid actions: never another taken, nor bootstrapped from
+        self.greedy = QValueActor(self.q_network, in_keys=["observation"], spec=spec, action_mask_key=mask)
         # its schedule is set from the budget's fraction (set_progress), not stepped
-        self.exploration = EGreedyModule(spec, eps_init=cfg.algo.eps_start, eps_end=cfg.algo.eps_end).to(
-            resolve_device(cfg.device))
+        self.exploration = EGreedyModule(spec, eps_init=cfg.algo.eps_start, eps_end=cfg.algo.eps_end,
+                                         action_mask_key=mask).to(resolve_device(cfg.device))
         return TensorDictSequential(self.greedy, self.exploration), None
 
     def eval_policy(self):
@@ -90,7 +92,7 @@ class PQN(OnPolicyAlgorithm):
         """The Q(lambda) targets ``value_target`` of the whole rollout ``[envs, time]``, before any update."""
         after = data["next"]
         with torch.no_grad():
-            next_value = self.q_network(after["observation"]).max(-1, keepdim=True).values
+            next_value = masked(self.q_network(after["observation"]), after.get(MASK, None)).max(-1, keepdim=True).values
         data["value_target"] = q_lambda_returns(self.training_reward(data), next_value, after["terminated"],
                                                 after["done"], self.cfg.algo.gamma, self.cfg.algo.q_lambda)
 

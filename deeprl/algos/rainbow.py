@@ -57,6 +57,7 @@ from deeprl.algos.contract import Loss
 from deeprl.algos.dqn import DQN, make_q_network
 from deeprl.config import ConfigError
 from deeprl.nets.heads import DistributionalQ
+from deeprl.nets.masking import MASK, masked
 from deeprl.run.replay_priorities import PRIORITY, ProportionalSampler
 
 if TYPE_CHECKING:
@@ -171,11 +172,11 @@ class Rainbow(DQN):
     def bootstrap(self, batch) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """The targets' r ``[batch, 1]``, gamma^k (1 - terminated) ``[batch, 1]``, and the target network's
         output at (s', a*) ``[batch, atoms]``: a* = argmax_a Q(s', a) by the online network with
-        Double DQN, by the target network without."""
+        Double DQN, by the target network without; a valid action of s' where the env masks them."""
         after = batch["next"]
         with torch.no_grad():
             chooser = self.q_network if self.algo.double_dqn else self.target_network
-            best = chooser(after["observation"]).argmax(-1)
+            best = masked(chooser(after["observation"]), after.get(MASK, None)).argmax(-1)
             next_dist = pick(self.target_network.distribution(after["observation"]), best)
             steps = batch.get("steps_to_next_obs", None)  # the n-step window's k, [batch]
             discount = self.algo.gamma if steps is None else self.algo.gamma ** steps.reshape(-1, 1).to(next_dist.dtype)

@@ -28,6 +28,7 @@ if TYPE_CHECKING:
 
 class RecurrentPPO(PPO):
     sequences = True  # minibatches are whole env copies' rollouts [copies, time]
+    masks_actions = False  # its recurrent actor's distribution is not masked (deeprl/nets/recurrent.py)
 
 
     @classmethod

@@ -14,13 +14,62 @@ from __future__ import annotations
 import functools
 
 import gymnasium as gym
-from torchrl.envs import DoubleToFloat, EnvBase, GymWrapper, SerialEnv, TransformedEnv
+import numpy as np
+import torch
+from torchrl.envs import ActionMask, DoubleToFloat, DTypeCastTransform, EnvBase, GymWrapper, SerialEnv, TransformedEnv
 
 from deeprl.config import ConfigError
 from deeprl.config.gym_ids import import_modules, made_env
 from deeprl.envs.normalisation import normalise_observations
 
+MASK = "action_mask"  # the valid actions, as PettingZoo and sb3-contrib name them; deeprl.nets.masking reads it
 VECTOR_ENVS = {"sync": gym.vector.SyncVectorEnv, "async": gym.vector.AsyncVectorEnv}
+
+
+class VectorAndMask(gym.Wrapper):
+    """A ``Dict`` observation as the one vector deeprl's networks take, with its action mask apart:
+    every part but the mask flattened and concatenated by Gymnasium's ``spaces.flatten`` (a Discrete
+    part one-hot), as SB3's MultiInputPolicy reads the vector parts, and the mask moved to
+    ``info["action_mask"]``, where GymWrapper reads it as it reads PettingZoo's. Per copy, before
+    the vector env: TorchRL's reader of a vector env's final observations takes a Box observation,
+    not a Dict (it iterates a Dict's final observations as a batch and fails)."""
+
+    def __init__(self, env: gym.Env):
+        super().__init__(env)
+        space = env.observation_space
+        self.parts = gym.spaces.Dict({name: part for name, part in space.spaces.items() if name != MASK})
+        flat = gym.spaces.flatten_space(self.parts)
+        self.observation_space = gym.spaces.Box(flat.low.astype(np.float32), flat.high.astype(np.float32), dtype=np.float32)
+
+    def vector(self, observation: dict, info: dict) -> tuple[np.ndarray, dict]:
+        if MASK in observation:
+            info = {**info, MASK: np.asarray(observation[MASK]).astype(bool)}
+        return gym.spaces.flatten(self.parts, {name: observation[name] for name in self.parts}).astype(np.float32), info
+
+    def reset(self, **kwargs):
+        return self.vector(*self.env.reset(**kwargs))
+
+    def step(self, action):
+        observation, reward, terminated, truncated, info = self.env.step(action)
+        observation, info = self.vector(observation, info)
+        return observation, reward, terminated, truncated, info
+
+
+def check_dict_parts(space: gym.spaces.Dict, what: str) -> None:
+    """A ``Dict`` observation's parts that :class:`VectorAndMask` cannot make a vector of: one line."""
+    for name, part in space.spaces.items():
+        if name == MASK:
+            continue
+        if isinstance(part, gym.spaces.Box) and len(part.shape) == 3 and part.dtype == np.uint8:
+            raise ConfigError(f"env: {what}'s observation part {name!r} is an image {part}; deeprl's networks take "
+                              "a Dict of vectors today (drop it, or encode it, in env.make's factory)")
+        if not isinstance(part, (gym.spaces.Box, gym.spaces.Discrete, gym.spaces.MultiBinary, gym.spaces.MultiDiscrete)):
+            raise ConfigError(f"env: {what}'s observation part {name!r} is {part}; a Dict observation's parts must be "
+                              "Box, Discrete, MultiBinary or MultiDiscrete (drop it, or encode it, in env.make's factory)")
+
+
+def _as_vector(make_one) -> gym.Env:
+    return VectorAndMask(make_one())
 
 
 def build(num_envs: int, device: str, id: str | None, make: str | None, kwargs: dict, imports: str | None,
@@ -38,12 +87,20 @@ def build(num_envs: int, device: str, id: str | None, make: str | None, kwargs: 
         env = TransformedEnv(SerialEnv(num_envs, one, device=device))
     elif isinstance(probe, gym.Env):
         probe.close()
+        if isinstance(probe.observation_space, gym.spaces.Dict):
+            check_dict_parts(probe.observation_space, f"gym ({id or make})")
+            one = functools.partial(_as_vector, one)
         vector = VECTOR_ENVS[vectorization]([one] * num_envs, autoreset_mode=gym.vector.AutoresetMode.SAME_STEP)
         base = GymWrapper(vector, device=device)
         env = base if isinstance(base, TransformedEnv) else TransformedEnv(base)
     else:
         raise ConfigError(f"env.make: expected a factory that returns a gymnasium.Env, got a {type(probe).__name__}")
     env.append_transform(DoubleToFloat())
+    if MASK in env.observation_spec.keys():  # in the observation's Dict, or in info (GymWrapper reads both)
+        mask = env.observation_spec[MASK]
+        if mask.dtype != torch.bool:  # 0/1 integers, as PettingZoo's MultiBinary masks are
+            env.append_transform(DTypeCastTransform(mask.dtype, torch.bool, in_keys=[MASK]))
+        env.append_transform(ActionMask())  # the env's own random actions (warm-up) are valid ones
     if normalize_observations:
         normalise_observations(env)
     return env, None

@@ -44,10 +44,12 @@ def action_kind_of(spec) -> str | None:
     return None
 
 
-def check_spaces(env, what: str, algo: str, takes: tuple[str, ...], others: dict[str, tuple[str, ...]]) -> None:
+def check_spaces(env, what: str, algo: str, takes: tuple[str, ...], others: dict[str, tuple[str, ...]],
+                 maskers: tuple[str, ...] = ()) -> None:
     """Refuse, in one line, an env (``what``: its name in the line) whose action space ``algo`` (taking
     ``takes``: "discrete", "continuous") does not take, naming the algorithms that do (``others``: each
-    deep algorithm's kinds), or whose observation is not one vector."""
+    deep algorithm's kinds), whose observation is not one vector, or that masks its actions where
+    ``algo`` is not one of the ``maskers``."""
     observation = env.observation_spec.get("observation", None)
     if observation is None:
         keys = ", ".join(str(k) for k in env.observation_spec.keys() if k not in ("episode_reward", "step_count"))
@@ -66,6 +68,9 @@ def check_spaces(env, what: str, algo: str, takes: tuple[str, ...], others: dict
         fits = sorted(name for name, kinds in others.items() if kind in kinds)
         raise ConfigError(f"env: {algo} needs {' or '.join(takes)} actions; {what}'s action space is {space}: "
                           f"use {', '.join(fits)}")
+    if "action_mask" in env.observation_spec.keys() and algo not in maskers:
+        raise ConfigError(f"env: {what} masks its actions (action_mask), and {algo} would take masked ones: use "
+                          f"{', '.join(sorted(maskers))}")
 
 
 __all__ = ["action_kind_of", "check_spaces", "described"]

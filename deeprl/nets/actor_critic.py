@@ -14,16 +14,26 @@ from omegaconf import DictConfig
 from tensordict.nn import AddStateIndependentNormalScale, NormalParamExtractor, TensorDictModule, TensorDictSequential
 from torch import nn
 from torchrl.data import Categorical as CategoricalSpec
-from torchrl.modules import IndependentNormal, OneHotCategorical, ProbabilisticActor, TanhNormal, ValueOperator
+from torchrl.modules import (
+    IndependentNormal,
+    MaskedCategorical,
+    MaskedOneHotCategorical,
+    OneHotCategorical,
+    ProbabilisticActor,
+    TanhNormal,
+    ValueOperator,
+)
 
 from deeprl.config import ConfigError, resolve_device
 from deeprl.nets import ACTIVATIONS, OneBatchDim, build_network, role_spec
 from deeprl.nets.continuous import check_finite_actions
+from deeprl.nets.masking import MASK, has_action_mask, masked
 
 
-def categorical(name: str, action_spec):
+def categorical(name: str, action_spec, mask: bool = False):
     """The discrete policy's distribution over ``action_spec``'s actions (indices or one-hot): ``name`` is
-    ``algo.distribution`` (``auto`` picks the one that fits the spec)."""
+    ``algo.distribution`` (``auto`` picks the one that fits the spec); ``mask``: its masked form, where
+    the env gives an action mask (:mod:`deeprl.nets.masking`)."""
     one_hot = not isinstance(action_spec, CategoricalSpec)
     if name == "auto":
         name = "one_hot_categorical" if one_hot else "categorical"
@@ -33,10 +43,10 @@ def categorical(name: str, action_spec):
     if name == "categorical":
         if one_hot:
             raise ConfigError("algo.distribution: 'categorical' needs index actions; this env's are one-hot (use auto)")
-        return torch.distributions.Categorical
+        return MaskedCategorical if mask else torch.distributions.Categorical
     if not one_hot:
         raise ConfigError("algo.distribution: 'one_hot_categorical' needs one-hot actions; this env's are indices (use auto)")
-    return OneHotCategorical
+    return MaskedOneHotCategorical if mask else OneHotCategorical
 
 
 # A Gaussian policy's two forms (algo.distribution): ``tanh_normal`` squashes the Gaussian into the
@@ -113,12 +123,13 @@ def network_specs(cfg: DictConfig, network) -> tuple[Any, Any]:
     return spec, spec
 
 
-def policy_parts(cfg: DictConfig, action_spec, device) -> tuple[int, list[nn.Module], list[str], type, dict]:
+def policy_parts(cfg: DictConfig, action_spec, device, mask: bool = False) -> tuple[int, list[nn.Module], list[str], type, dict]:
     """What the policy network feeds: (its outputs, modules after it, the keys they write, the
-    distribution class, its keyword arguments), for a discrete or a continuous ``action_spec``."""
+    distribution class, its keyword arguments), for a discrete or a continuous ``action_spec``
+    (``mask``: a discrete one's env gives an action mask)."""
     algo = cfg.algo
     if action_spec.domain == "discrete":
-        return action_spec.space.n, [], ["logits"], categorical(algo.distribution, action_spec), {}
+        return action_spec.space.n, [], ["logits"], categorical(algo.distribution, action_spec, mask), {}
     dist, kwargs = _gaussian(algo.distribution, action_spec, device)
     scale, outputs = _scale_module(algo, action_spec.shape[-1])
     return outputs, [scale], ["loc", "scale"], dist, kwargs
@@ -149,7 +160,8 @@ def make_actor_critic(cfg: DictConfig, env, network=None) -> tuple[Probabilistic
     device = resolve_device(cfg.device)
     obs_shape = env.observation_spec["observation"].shape[env.batch_dims:]
     action_spec = env.action_spec_unbatched
-    outputs, after, param_keys, distribution, distribution_kwargs = policy_parts(cfg, action_spec, device)
+    mask = has_action_mask(env)
+    outputs, after, param_keys, distribution, distribution_kwargs = policy_parts(cfg, action_spec, device, mask)
     policy_net, value_net = _torsos(cfg, network, obs_shape, outputs)
     if cfg.algo.init == "orthogonal":
         for net, gain in ((value_net, 1.0), (policy_net, 0.01)):
@@ -158,7 +170,7 @@ def make_actor_critic(cfg: DictConfig, env, network=None) -> tuple[Probabilistic
     value_net = OneBatchDim(value_net, len(obs_shape))
     actor = ProbabilisticActor(
         TensorDictModule(policy_net, in_keys=["observation"], out_keys=param_keys),
-        in_keys=param_keys,
+        in_keys={**{k: k for k in param_keys}, **({"mask": MASK} if mask else {})},  # the distribution's arguments
         distribution_class=distribution,
         distribution_kwargs=distribution_kwargs,
         return_log_prob=True,  # the behaviour log-probabilities PPO's ratio needs
@@ -189,9 +201,10 @@ def greedy_policy(actor: ProbabilisticActor, action_spec) -> TensorDictSequentia
         return TensorDictSequential(params, TensorDictModule(deterministic, in_keys=["loc"], out_keys=["action"]))
     one_hot = not isinstance(action_spec, CategoricalSpec)
 
-    def most_probable(logits: torch.Tensor) -> torch.Tensor:
-        best = logits.argmax(-1)
+    def most_probable(logits: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:
+        best = masked(logits, mask).argmax(-1)  # the most probable valid action, where the env masks them
         action = nn.functional.one_hot(best, logits.shape[-1]) if one_hot else best
         return action.to(action_spec.dtype)
 
-    return TensorDictSequential(params, TensorDictModule(most_probable, in_keys=["logits"], out_keys=["action"]))
+    reads = ["logits", MASK] if MASK in actor.in_keys else ["logits"]  # the actor reads the env's mask
+    return TensorDictSequential(params, TensorDictModule(most_probable, in_keys=reads, out_keys=["action"]))

@@ -21,7 +21,7 @@ from hydra.core.utils import setup_globals
 from omegaconf import DictConfig, OmegaConf, open_dict
 from omegaconf.errors import OmegaConfBaseException
 
-from deeprl.algos import catalogue
+from deeprl.algos import algorithms, catalogue
 from deeprl.config import ConfigError, apply_threads, error_line
 from deeprl.config.composition import one_line
 from deeprl.config.devices import keep_local_ray_local
@@ -64,7 +64,8 @@ def run_training(cfg: DictConfig, run_dir: str | Path, network=None, command: st
         with contextlib.redirect_stdout(notes):
             env, eval_env = algo.make_envs(cfg)
             if action_kind(cfg.env.name) is None:  # an env that declares no action kind (env=gym): its spaces
-                check_spaces(env, env_title(cfg.env), cfg.algo.name, algo.actions, deep_algorithms_actions())
+                check_spaces(env, env_title(cfg.env), cfg.algo.name, algo.actions, deep_algorithms_actions(),
+                             tuple(name for name, cls in algorithms().items() if cls.masks_actions))
             agent = algo(cfg, env, network)
             agent.read_inputs(env, trust)  # an expert, demonstrations: read and checked before the run directory
     except BaseException:
