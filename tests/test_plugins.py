@@ -98,3 +98,57 @@ def test_an_entry_point_whose_import_exits_stops_only_the_commands_that_name_it(
     assert proc.returncode == 2
     assert proc.stderr == ("deeprl: error: algo: the deeprl.algorithms entry point exits_q = 'exits_on_import:ExitsQ' "
                            "does not load (SystemExit: 7)\n")
+
+
+ENV_MODULE = '''"""A package's own env: its builder and its keys, registered with deeprl as the module imports."""
+from dataclasses import dataclass
+
+from deeprl.config.envs import env
+from deeprl.config.keys import FLOAT, INT, Rule, key
+
+
+def build(num_envs, device, max_episode_steps, length):
+    from deeprl.envs.gym_env import build as gym_build
+
+    return gym_build(num_envs, device, None, "corridor_env:make", {"length": length}, None, "sync", max_episode_steps, False)
+
+
+def make(length):
+    import user_envs_copy
+
+    return user_envs_copy.Corridor(length)
+
+
+@env("corridor_env:build", "discrete")
+@dataclass
+class CorridorKeys:
+    name: str = key("corridor", Rule("str"), "the env")
+    num_envs: int = key(2, INT(1), "copies")
+    max_episode_steps: int = key(20, INT(1), "truncation")
+    solved_return: float = key(0.7, FLOAT(), "the best return")
+    length: int = key(4, INT(1), "cells to the end")
+'''
+
+
+def test_an_installed_packages_env_trains_with_its_own_keys_and_a_broken_one_is_one_line(tmp_path):
+    """An installed package declares its env under the deeprl.envs entry points: env=corridor composes
+    from its keys (env.length) and trains; a second package's entry point that does not load is one
+    line when named, and stops nothing else."""
+    site = tmp_path / "site"
+    for name, entry in (("corridor", "corridor = corridor_env:CorridorKeys"), ("broken", "gone = no_such_module:Keys")):
+        dist = site / f"{name}-0.1.dist-info"
+        dist.mkdir(parents=True)
+        (dist / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {name}\nVersion: 0.1\n")
+        (dist / "entry_points.txt").write_text(f"[deeprl.envs]\n{entry}\n")
+    (site / "corridor_env.py").write_text(ENV_MODULE)
+    shutil.copy(REPO / "tests" / "user_envs.py", site / "user_envs_copy.py")
+    run_dir = tmp_path / "run"
+    proc = _outside(site, tmp_path, "deeprl.train", "algo=ppo", "env=corridor", "env.length=3", "total_frames=256",
+                    "algo.frames_per_batch=64", "algo.minibatch_size=32", "eval.episodes=2", "logger=none",
+                    "eval.interval_frames=128", "checkpoint.interval_frames=128", f"hydra.run.dir={run_dir}")
+    assert proc.returncode == 0, proc.stderr
+    assert "length: 3" in (run_dir / "config.yaml").read_text() and read_summary(run_dir)["frames"] == 256
+    proc = _outside(site, tmp_path, "deeprl.train", "algo=ppo", "env=gone")
+    assert (proc.returncode, proc.stderr) == (2, "deeprl: error: env: the deeprl.envs entry point gone = "
+                                                 "'no_such_module:Keys' does not load (ModuleNotFoundError: No module "
+                                                 "named 'no_such_module')\n")

@@ -17,6 +17,7 @@ from importlib.metadata import entry_points
 from deeprl.config import error_line
 from deeprl.config.algos import FAMILIES, AlgorithmEntry, shipped
 from deeprl.config.catalogue import Catalogue
+from deeprl.config.envs import installed_envs
 
 ENTRY_POINTS = "deeprl.algorithms"  # the entry-point group an installed package declares its algorithms in
 _REGISTERED: dict[str, type] = {}
@@ -92,6 +93,7 @@ def catalogue() -> Catalogue:
     installed packages', then registered ones), and why each broken entry point does not load. Only
     installed packages' modules are imported here."""
     found, broken = installed()
+    installed_envs()  # and installed packages' envs: the env group's options, before anything composes
     return Catalogue({**shipped(), **{name: AlgorithmEntry.of_class(cls) for name, cls in {**found, **_REGISTERED}.items()}},
                      broken)
 

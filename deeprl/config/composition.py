@@ -26,7 +26,7 @@ from omegaconf import MISSING, DictConfig, OmegaConf
 from omegaconf.errors import ValidationError
 
 from deeprl.config.catalogue import Catalogue
-from deeprl.config.envs import ENV_KEYS, env_family
+from deeprl.config.envs import BROKEN_ENVS, ENV_KEYS, env_family
 from deeprl.config.files import CONFIG_DIR, GROUPS
 from deeprl.config.keys import ConfigError, show_value
 from deeprl.config.loggers import LOGGER_KEYS
@@ -81,9 +81,9 @@ def _check_group_choices(overrides: Iterable[str], catalogue: Catalogue) -> None
         key, sep, value = item.lstrip("+~").partition("=")
         if sep and key in GROUPS:
             allowed = group_options(key, catalogue)
-            broken = catalogue.broken if key == "algo" else {}
+            broken = {"algo": catalogue.broken, "env": BROKEN_ENVS}.get(key, {})
             if value in broken and value not in allowed:  # a package declares it, and it does not load
-                raise ConfigError(f"algo: {broken[value]}")
+                raise ConfigError(f"{key}: {broken[value]}")
             if value not in allowed:
                 close = [a for a in allowed if a == value.lower()] or difflib.get_close_matches(value, allowed, n=3)
                 case = " (names are lower case)" if value.lower() in close else ""

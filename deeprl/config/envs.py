@@ -12,14 +12,16 @@ torch and TorchRL, and a config is validated without them."""
 
 from __future__ import annotations
 
+import functools
 import importlib
 from dataclasses import dataclass
+from importlib.metadata import entry_points
 from typing import Any, Callable
 
 from omegaconf import OmegaConf
 
 from deeprl.config.files import CONFIG_DIR
-from deeprl.config.keys import BOOL, CHOICE, FLOAT, INT, MAYBE_FLOAT, UNIT, Rule, key, key_defaults, key_rules
+from deeprl.config.keys import BOOL, CHOICE, FLOAT, INT, MAYBE_FLOAT, UNIT, Rule, error_line, key, key_defaults, key_rules
 
 MAYBE_STR = Rule("str_or_null")
 
@@ -277,6 +279,29 @@ class GymKeys:
                                                                       "an env without one needs it)")
     solved_return: float | None = key(None, MAYBE_FLOAT, "the mean greedy return that counts as solved (null: the "
                                                          "spec's reward_threshold, or none where it has none)")
+
+
+ENV_ENTRY_POINTS = "deeprl.envs"  # the entry-point group an installed package declares its envs in
+BROKEN_ENVS: dict[str, str] = {}  # env= name -> why an installed package's entry point for it does not load
+
+
+@functools.lru_cache(maxsize=1)  # once per process: the entry points are the installed packages'
+def installed_envs() -> None:
+    """Import the envs installed packages declare under :data:`ENV_ENTRY_POINTS` (``corridor =
+    "my_package.envs:CorridorKeys"``): each module registers its keys dataclass with :func:`env` as it
+    imports, and the entry point names that dataclass. One that does not load, or names another
+    object, is left out with its reason in :data:`BROKEN_ENVS` (``env=<its name>`` says it in one line)."""
+    for entry in entry_points(group=ENV_ENTRY_POINTS):
+        where = f"the {ENV_ENTRY_POINTS} entry point {entry.name} = {entry.value!r}"
+        try:
+            keys = entry.load()
+        except (Exception, SystemExit) as err:  # a package's import that fails, or exits, stops only env=<its name>
+            BROKEN_ENVS[entry.name] = f"{where} does not load ({error_line(err)})"
+            continue
+        if ENV_KEYS.get(entry.name) is not keys:
+            ENVS.pop(entry.name, None), ENV_KEYS.pop(entry.name, None)
+            BROKEN_ENVS[entry.name] = (f"{where} is not a keys dataclass registered as env {entry.name!r} with "
+                                       f"deeprl.config.envs.env (got {keys!r})")
 
 
 # The course's MDPs: env name -> its builder in deeprl/envs/course.py (its keys: configs/env/<name>.yaml).

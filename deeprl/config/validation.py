@@ -17,7 +17,7 @@ from omegaconf import DictConfig, OmegaConf
 from deeprl.config.catalogue import Catalogue
 from deeprl.config.course import check_course_env
 from deeprl.config.devices import resolve_device
-from deeprl.config.envs import COURSE_ENVS, ENVS, action_kind, env_rules
+from deeprl.config.envs import BROKEN_ENVS, COURSE_ENVS, ENVS, action_kind, env_rules
 from deeprl.config.gym_ids import check_gym_env
 from deeprl.config.keys import CHOICE, MLP_RULES, ConfigError, Rule, error_line, key_rules, show_value
 from deeprl.config.loggers import check_logger_installed, logger_rules
@@ -89,6 +89,8 @@ def check_env_registered(name: Any, key: str = "env.name") -> None:
     known = sorted(ENVS)
     if name in ENVS:
         return
+    if name in BROKEN_ENVS:  # an installed package's env that does not load
+        raise ConfigError(f"{key.partition('.')[0]}: {BROKEN_ENVS[name]}")
     close = difflib.get_close_matches(str(name), known, n=3) or [k for k in known if k == str(name).lower()]
     hint = f"; did you mean {' or '.join(close)}?" if close else ""
     raise ConfigError(f"{key}: expected a registered env ({', '.join(known)}; env=NAME picks one), got {name!r}{hint}")

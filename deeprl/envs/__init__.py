@@ -26,7 +26,7 @@ from torchrl.envs import (
 )
 
 from deeprl.config import ENV_SHARED_KEYS, env_defaults
-from deeprl.config.envs import ENVS
+from deeprl.config.envs import ENVS, installed_envs
 from deeprl.envs.course import COURSE_MDPS
 from deeprl.envs.mdp import TabularMDP
 from deeprl.envs.minatar.games import register_gym_envs as register_pixel_gym_envs
@@ -144,6 +144,7 @@ def make_env(
     take their values from the env's keys (``deeprl.config.env_defaults``), so ``make_env(name)`` is the env that
     ``python -m deeprl.train env=<name>`` trains on. With ``seed``, copy ``i`` is seeded with ``seed + i``.
     """
+    installed_envs()  # installed packages' envs (the deeprl.envs entry points)
     if name not in ENVS:
         raise ValueError(f"unknown env {name!r}; known envs: {', '.join(env_names())}")
     if not isinstance(num_envs, int) or isinstance(num_envs, bool):
