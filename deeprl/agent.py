@@ -15,7 +15,7 @@ import numpy as np
 import torch
 from tensordict import TensorDict
 from torchrl.data import OneHot
-from torchrl.envs import TensorDictPrimer, TransformedEnv
+from torchrl.envs import GrayScale, Resize, TensorDictPrimer, ToTensorImage, TransformedEnv
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from deeprl.config.gym_ids import import_modules, made_env
@@ -40,6 +40,8 @@ class Agent:
         transforms = env.transform if isinstance(env, TransformedEnv) else []
         self.state_keys = [k for t in transforms if isinstance(t, TensorDictPrimer) for k in t.primers.keys()]
         self.masked = has_action_mask(env)
+        # env=gym's image observations: the raw H x W x C uint8 frame goes through the env's own transforms
+        self.image_transforms = [t for t in transforms if isinstance(t, (ToTensorImage, GrayScale, Resize))]
         self.dict_observation = dict_observation(cfg)  # env=gym's Dict observation, made one vector as training made it
 
     @property
@@ -103,10 +105,17 @@ class Agent:
                              "actions' booleans, agent.act(observation, action_mask=...)")
         numpy = not isinstance(observation, torch.Tensor)
         obs = torch.as_tensor(np.asarray(observation) if numpy else observation, device=self.env.device)
-        obs = obs.to(self.observation_spec.dtype)
-        single = tuple(obs.shape) == self.observation_shape
-        if single:
-            obs = obs.unsqueeze(0)
+        if self.image_transforms and obs.dtype == torch.uint8 and obs.ndim in (3, 4):  # one raw image, or a batch
+            single = obs.ndim == 3
+            image = TensorDict(observation=obs.unsqueeze(0) if single else obs, batch_size=[1 if single else obs.shape[0]])
+            for transform in self.image_transforms:
+                image = transform(image)
+            obs = image["observation"]
+        else:
+            obs = obs.to(self.observation_spec.dtype)
+            single = tuple(obs.shape) == self.observation_shape
+            if single:
+                obs = obs.unsqueeze(0)
         if tuple(obs.shape[1:]) != self.observation_shape:
             raise ValueError(f"observation: expected shape {self.observation_shape} (or a batch of them), got {tuple(obs.shape)}")
         if self.normalizer is not None:  # the checkpoint's statistics, the inverse of VecNormV2's own denorm

@@ -3,6 +3,7 @@ and from deeprl.learn; the keys its spec fills, the spaces each algorithm takes,
 
 import json
 
+import numpy as np
 import pytest
 import torch
 import user_envs
@@ -179,3 +180,36 @@ def test_a_tiny_dqn_trains_on_a_gymnasium_id(tmp_path):
     summary = deeprl.learn("dqn", env="Acrobot-v1", overrides=tiny_with("logger=none", "env.max_episode_steps=40"),
                            run_dir=tmp_path / "run")
     assert summary["frames"] == 512 and summary["env"] == "gym"
+
+
+def test_an_image_env_is_c_h_w_floats_grayed_and_stacked_as_its_keys_ask():
+    env = make_env("gym", 2, seed=0, make="user_envs:Colours", max_episode_steps=10)
+    first = env.reset()["observation"]
+    assert first.shape == (2, 3, 40, 40) and first.dtype == torch.float32
+    assert set(first.unique().tolist()) == {0.0, 1.0}  # 255 -> 1, in one channel: red (0) or blue (2)
+    assert torch.equal(first.amax((2, 3)).sum(1), torch.ones(2))
+    gray = make_env("gym", 2, seed=0, make="user_envs:Colours", max_episode_steps=10, grayscale=True).reset()["observation"]
+    assert gray.shape == (2, 1, 40, 40)
+    assert torch.allclose(gray[:, 0], (first * torch.tensor([0.299, 0.587, 0.114])[:, None, None]).sum(1), atol=1e-5)
+    stacked = make_env("gym", 2, seed=0, make="user_envs:Colours", max_episode_steps=10, frame_stack=4).reset()["observation"]
+    assert stacked.shape == (2, 12, 40, 40) and torch.equal(stacked[:, :3], stacked[:, 9:])  # a reset repeats its frame
+
+
+@pytest.mark.parametrize("side, extra, network", [(40, [], "deeprl.nets.NatureCNN"), (10, [], "deeprl.nets.MinAtarCNN"),
+                                                  (40, ["network=mlp"], "deeprl.nets.MLP")])
+def test_an_image_env_defaults_to_a_cnn_and_a_given_network_stands(side, extra, network):
+    cfg = resolve_config(["algo=dqn", "env=gym", "env.make=user_envs:Colours", f"env.kwargs.side={side}",
+                          "env.max_episode_steps=10", *extra])
+    assert cfg.network._target_ == network
+
+
+def test_a_cnn_policy_trained_on_images_acts_on_the_raw_frame(tmp_path):
+    deeprl.learn("dqn", env=user_envs.Colours, overrides=tiny_with("logger=none", "env.max_episode_steps=10",
+                                                                   "env.kwargs.side=12", "eval.video=false"),
+                 run_dir=tmp_path / "run")
+    agent = deeprl.load(tmp_path / "run", trust_run_code=True)
+    raw = user_envs.Colours(side=12)
+    frame, _ = raw.reset(seed=0)
+    frames = np.stack([frame, raw.step(0)[0], raw.step(0)[0]])
+    batch = torch.from_numpy(frames).permute(0, 3, 1, 2).float() / 255  # the env's own transform, by hand
+    assert agent.act(frames).tolist() == agent.act(batch).tolist() == [int(agent.act(f)) for f in frames]

@@ -100,3 +100,29 @@ class MaskedCorridor(gym.Env):
         end = self.position >= self.length
         observation, info = self.observe()
         return observation, (1.0 if end else -0.1), end, False, info
+
+
+class Colours(gym.Env):
+    """An image env: each step shows a red or a blue picture (H x W x 3 uint8); +1 for naming its
+    colour (0: red, 1: blue), 10 steps an episode (its own TimeLimit's)."""
+
+    def __init__(self, side: int = 40):
+        self.side = side
+        self.observation_space = gym.spaces.Box(0, 255, (side, side, 3), np.uint8)
+        self.action_space = gym.spaces.Discrete(2)
+
+    def picture(self) -> np.ndarray:
+        self.colour = int(self.np_random.integers(2))
+        image = np.zeros((self.side, self.side, 3), np.uint8)
+        image[..., 0 if self.colour == 0 else 2] = 255
+        return image
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self.steps = 0
+        return self.picture(), {}
+
+    def step(self, action):
+        reward = float(int(action) == self.colour)
+        self.steps += 1
+        return self.picture(), reward, False, self.steps >= 10, {}

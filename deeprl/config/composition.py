@@ -28,6 +28,7 @@ from omegaconf.errors import ValidationError
 from deeprl.config.catalogue import Catalogue
 from deeprl.config.envs import BROKEN_ENVS, ENV_KEYS, env_family
 from deeprl.config.files import CONFIG_DIR, GROUPS
+from deeprl.config.gym_ids import image_network
 from deeprl.config.keys import ConfigError, show_value
 from deeprl.config.loggers import LOGGER_KEYS
 from deeprl.config.run_keys import RunKeys
@@ -162,7 +163,11 @@ def compose(overrides: list[str], catalogue: Catalogue) -> DictConfig:
     GlobalHydra.instance().clear()
     try:
         with initialize_config_dir(str(CONFIG_DIR), version_base="1.3", job_name="deeprl"):
-            return hydra_compose("config", overrides=list(overrides))
+            cfg = hydra_compose("config", overrides=list(overrides))
+            network = image_network(cfg.env) if cfg.env.get("name") == "gym" and "network" not in _given(overrides) else None
+            if network is not None:  # env=gym's env draws images: a CNN, as the pixel games get theirs
+                cfg = hydra_compose("config", overrides=[*overrides, f"network={network}"])
+            return cfg
     except ConfigError:
         raise
     except Exception as err:  # Hydra's override/composition errors are multi-line; keep the gist

@@ -273,6 +273,10 @@ class GymKeys:
     vectorization: str = key("sync", CHOICE("sync", "async"),
                              "sync: the copies step one after another in the run's process (Gymnasium's SyncVectorEnv); "
                              "async: a subprocess each (AsyncVectorEnv), for envs whose step is slow")
+    grayscale: bool = key(False, BOOL, "an image observation (H x W x C uint8) in one channel of gray (TorchRL GrayScale)")
+    image_size: int | None = key(None, Rule("int_or_null", 1), "an image observation resized to this square side (TorchRL "
+                                                                "Resize; null: as the env draws it)")
+    frame_stack: int = key(1, INT(1), ">1: an image observation's last k frames stacked along its channels (TorchRL CatFrames)")
     normalize_observations: bool = key(False, BOOL, "standardise observations by running statistics (TorchRL VecNormV2; "
                                                     "in every checkpoint, and folded into deeprl.export and deeprl.load)")
     max_episode_steps: int | None = key(None, Rule("int_or_null", 1), "truncation (null: the env's spec's max_episode_steps; "

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import difflib
 import importlib
+import importlib.util
 from typing import Any, Callable
 
 from omegaconf import DictConfig, open_dict
@@ -70,6 +71,9 @@ def check_gym_env(env: DictConfig) -> None:
     if (env.id is None) == (env.make is None):
         raise ConfigError(f"env.id: env=gym needs either env.id (a registered Gymnasium id, such as Acrobot-v1) or "
                           f"env.make (module:function of your own env), got env.id={env.id!r} and env.make={env.make!r}")
+    if env.image_size is not None and importlib.util.find_spec("torchvision") is None:
+        raise ConfigError("env.image_size: TorchRL's Resize needs torchvision, which is not installed: pip install the "
+                          "torchvision of your torch, or leave env.image_size null")
     import_modules(env.imports)
     if env.id is not None:
         spec_of(env.id)
@@ -100,6 +104,26 @@ def made_env(env_id: str | None, make: str | None, kwargs: dict, max_episode_ste
     if max_episode_steps is not None and isinstance(made, gym.Env):
         made = gym.wrappers.TimeLimit(made, max_episode_steps)
     return made
+
+
+def image_network(env: DictConfig) -> str | None:
+    """The network ``env=gym`` defaults to where its env draws images (H x W x C uint8): the Nature
+    CNN from 36 pixels a side on (its strides need them), MinAtar's CNN below; None for any other
+    observation (the MLP, the group default). One copy of the env is made to read its space."""
+    import gymnasium as gym
+    import numpy as np
+
+    if (env.id is None) == (env.make is None):
+        return None  # validation names what is missing
+    import_modules(env.imports)
+    made = made_env(env.id, env.make, env.kwargs, env.max_episode_steps)
+    space = getattr(made, "observation_space", None)
+    if hasattr(made, "close"):
+        made.close()
+    if not (isinstance(space, gym.spaces.Box) and len(space.shape) == 3 and space.dtype == np.uint8):
+        return None
+    side = env.image_size or min(space.shape[:2])
+    return "nature_cnn" if side >= 36 else "minatar_cnn"
 
 
 def complete_gym_keys(cfg: DictConfig) -> None:

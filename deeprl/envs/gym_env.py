@@ -16,7 +16,19 @@ import functools
 import gymnasium as gym
 import numpy as np
 import torch
-from torchrl.envs import ActionMask, DoubleToFloat, DTypeCastTransform, EnvBase, GymWrapper, SerialEnv, TransformedEnv
+from torchrl.envs import (
+    ActionMask,
+    CatFrames,
+    DoubleToFloat,
+    DTypeCastTransform,
+    EnvBase,
+    GrayScale,
+    GymWrapper,
+    Resize,
+    SerialEnv,
+    ToTensorImage,
+    TransformedEnv,
+)
 
 from deeprl.config import ConfigError
 from deeprl.config.gym_ids import import_modules, made_env
@@ -72,8 +84,27 @@ def _as_vector(make_one) -> gym.Env:
     return VectorAndMask(make_one())
 
 
+def is_image(spec, batch_dims: int) -> bool:
+    """Whether an observation spec is an image as Gymnasium's envs draw them: H x W x C uint8 (C: 1, 3 or 4)."""
+    shape = spec.shape[batch_dims:]
+    return len(shape) == 3 and spec.dtype == torch.uint8 and shape[-1] in (1, 3, 4)
+
+
+def images(env: TransformedEnv, grayscale: bool, size: int | None, frame_stack: int) -> None:
+    """An image observation as deeprl's CNNs read it, with TorchRL's transforms: C x H x W floats in
+    [0, 1] (ToTensorImage), gray (GrayScale), resized (Resize), the last frames stacked (CatFrames)."""
+    env.append_transform(ToTensorImage(in_keys=["observation"]))
+    if grayscale:
+        env.append_transform(GrayScale(in_keys=["observation"]))
+    if size is not None:
+        env.append_transform(Resize(size, size, in_keys=["observation"]))
+    if frame_stack > 1:  # on the env's side, as the pixel games stack: a stack in replay never spans two episodes
+        env.append_transform(CatFrames(N=frame_stack, dim=-3, in_keys=["observation"]))
+
+
 def build(num_envs: int, device: str, id: str | None, make: str | None, kwargs: dict, imports: str | None,
-          vectorization: str, max_episode_steps: int | None, normalize_observations: bool) -> tuple[EnvBase, None]:
+          vectorization: str, max_episode_steps: int | None, normalize_observations: bool, grayscale: bool = False,
+          image_size: int | None = None, frame_stack: int = 1) -> tuple[EnvBase, None]:
     """``num_envs`` copies of the env (registered in deeprl.config.envs): Gymnasium's TimeLimit
     truncates (the spec's, or ``max_episode_steps``'s), so make_env adds no limit of its own."""
     import_modules(imports)
@@ -96,6 +127,8 @@ def build(num_envs: int, device: str, id: str | None, make: str | None, kwargs: 
     else:
         raise ConfigError(f"env.make: expected a factory that returns a gymnasium.Env, got a {type(probe).__name__}")
     env.append_transform(DoubleToFloat())
+    if is_image(env.observation_spec["observation"], env.batch_dims):
+        images(env, grayscale, image_size, frame_stack)
     if MASK in env.observation_spec.keys():  # in the observation's Dict, or in info (GymWrapper reads both)
         mask = env.observation_spec[MASK]
         if mask.dtype != torch.bool:  # 0/1 integers, as PettingZoo's MultiBinary masks are

@@ -48,16 +48,14 @@ def check_spaces(env, what: str, algo: str, takes: tuple[str, ...], others: dict
                  maskers: tuple[str, ...] = ()) -> None:
     """Refuse, in one line, an env (``what``: its name in the line) whose action space ``algo`` (taking
     ``takes``: "discrete", "continuous") does not take, naming the algorithms that do (``others``: each
-    deep algorithm's kinds), whose observation is not one vector, or that masks its actions where
-    ``algo`` is not one of the ``maskers``."""
+    deep algorithm's kinds), whose observation is not one array (a Dict that reached here), or that
+    masks its actions where ``algo`` is not one of the ``maskers``. The shape of the observation is
+    the network's to take (an MLP flattens it; a CNN takes C x H x W and says so otherwise)."""
     observation = env.observation_spec.get("observation", None)
     if observation is None:
         keys = ", ".join(str(k) for k in env.observation_spec.keys() if k not in ("episode_reward", "step_count"))
         raise ConfigError(f"env: {what}'s observation is a Dict ({keys}); deeprl's networks take one vector observation "
                           "here: flatten it in env.make's factory (gymnasium.wrappers.FlattenObservation)")
-    if observation.ndim - 1 != 1:
-        raise ConfigError(f"env: {what}'s observation is {described(observation)}; deeprl's networks take a vector "
-                          "(Box of one axis) here: flatten it in env.make's factory (gymnasium.wrappers.FlattenObservation)")
     space = described(env.action_spec)
     kind = action_kind_of(env.action_spec)
     if kind is None:
