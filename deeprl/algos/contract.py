@@ -276,6 +276,7 @@ class OnPolicyAlgorithm(DeepAlgorithm):
     - :meth:`prepare`, :meth:`run_summary`: work before the first batch, and what ``summary.json`` adds (GAIL, RLHF);
     - ``sequences``, :meth:`collection_policy`, :meth:`state_value`, :meth:`values`: a policy with a
       hidden state (recurrent PPO);
+    - ``masks_actions``: whether it takes an env's action mask (recurrent PPO's actor does not);
     - :meth:`set_progress`, :meth:`checkpoint_components`, :meth:`eval_policy`: the contract's
       schedules, checkpoint and greedy policy (PPO's clip annealing, GAIL's discriminator, PQN's argmax).
 
