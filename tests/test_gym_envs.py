@@ -96,7 +96,6 @@ def test_an_algorithm_without_the_envs_actions_is_refused_as_the_env_is_built_na
 
 
 @pytest.mark.parametrize("env, message", [
-    ("ManyButtons", "env: gym (user_envs:ManyButtons)'s action space is MultiDiscrete([2, 2]), which no algorithm here takes"),
     ("Unbounded", "env: gym (user_envs:Unbounded)'s action space is Box(-inf, inf, (1,), float32), which no algorithm "
                   "here takes; bound it in env.make's factory (gymnasium.wrappers.ClipAction, RescaleAction)"),
 ])
@@ -213,3 +212,26 @@ def test_a_cnn_policy_trained_on_images_acts_on_the_raw_frame(tmp_path):
     frames = np.stack([frame, raw.step(0)[0], raw.step(0)[0]])
     batch = torch.from_numpy(frames).permute(0, 3, 1, 2).float() / 255  # the env's own transform, by hand
     assert agent.act(frames).tolist() == agent.act(batch).tolist() == [int(agent.act(f)) for f in frames]
+
+
+def test_a_multidiscrete_action_space_trains_the_policy_gradient_family_with_a_factorised_categorical(tmp_path):
+    """pi(a|s) = prod_i pi_i(a_i|s) by hand on a small case (log-probability and entropy: the sums of
+    the sub-actions'), then PPO learns ManyButtons' corridor (its best return: 1 - 3 x 0.1), and
+    deeprl.load's agent gives the sub-actions as indices; DQN is refused naming the algorithms that take it."""
+    from deeprl.nets.actor_critic import FactorisedCategorical
+
+    logits = torch.tensor([[0.0, 1.0, 2.0, -1.0, 0.5]])
+    dist = FactorisedCategorical(logits, (3, 2))
+    action = torch.tensor([[2, 1]])
+    first, second = logits[0, :3], logits[0, 3:]
+    assert torch.allclose(dist.log_prob(action), (first.log_softmax(0)[2] + second.log_softmax(0)[1]).reshape(1))
+    entropy = sum(-(p.softmax(0) * p.log_softmax(0)).sum() for p in (first, second))
+    assert torch.allclose(dist.entropy(), entropy.reshape(1)) and torch.equal(dist.mode, torch.tensor([[2, 1]]))
+    summary = deeprl.learn("ppo", env=user_envs.ManyButtons, overrides=[*ON_POLICY, "total_frames=4096",
+                                                                        "env.max_episode_steps=20"], run_dir=tmp_path / "run")
+    assert summary["eval_return_mean"] == pytest.approx(0.7)
+    agent = deeprl.load(tmp_path / "run", trust_run_code=True)
+    assert agent.act(np.array([0.0], np.float32)).shape == (2,)
+    with pytest.raises(ConfigError, match=r"^env: dqn needs discrete actions; gym \(user_envs:ManyButtons\)'s action "
+                                          r"space is MultiDiscrete\(\[2, 2\]\): use a2c, ppo, reinforce$"):
+        deeprl.learn("dqn", env=user_envs.ManyButtons, overrides=["env.max_episode_steps=20"], run_dir=tmp_path / "dqn")

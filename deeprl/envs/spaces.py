@@ -32,10 +32,12 @@ def described(spec) -> str:
 
 
 def action_kind_of(spec) -> str | None:
-    """``"discrete"`` (Discrete), ``"continuous"`` (a Box with finite bounds), or None: a space no
-    algorithm here takes."""
+    """``"discrete"`` (Discrete), ``"continuous"`` (a Box with finite bounds), ``"multi_discrete"``
+    (MultiDiscrete, as GymWrapper gives it: integers from 0), or None: a space no algorithm here takes."""
     if isinstance(spec, (MultiOneHot, MultiCategorical, Binary)):
         return None
+    if isinstance(spec, Bounded) and spec.domain == "discrete":
+        return "multi_discrete" if bool((spec.space.low == 0).all()) else None
     if isinstance(spec, (OneHot, Categorical)):
         return "discrete"
     if isinstance(spec, Bounded) and spec.domain == "continuous":
@@ -64,8 +66,8 @@ def check_spaces(env, what: str, algo: str, takes: tuple[str, ...], others: dict
                           f"{'; ' + bounded if space.startswith('Box(-inf') else ''}")
     if kind not in takes:
         fits = sorted(name for name, kinds in others.items() if kind in kinds)
-        raise ConfigError(f"env: {algo} needs {' or '.join(takes)} actions; {what}'s action space is {space}: "
-                          f"use {', '.join(fits)}")
+        raise ConfigError(f"env: {algo} needs {' or '.join(k.replace('_', ' ') for k in takes)} actions; {what}'s "
+                          f"action space is {space}: use {', '.join(fits)}")
     if "action_mask" in env.observation_spec.keys() and algo not in maskers:
         raise ConfigError(f"env: {what} masks its actions (action_mask), and {algo} would take masked ones: use "
                           f"{', '.join(sorted(maskers))}")

@@ -49,6 +49,41 @@ def categorical(name: str, action_spec, mask: bool = False):
     return MaskedOneHotCategorical if mask else OneHotCategorical
 
 
+class FactorisedCategorical(torch.distributions.Distribution):
+    """A policy over a MultiDiscrete space's actions: one categorical per sub-action, independent
+    given the state, their logits side by side in the network's output (``nvec`` of them each).
+    pi(a|s) = prod_i pi_i(a_i|s): log pi is the sum of the sub-actions' log-probabilities, and the
+    entropy the sum of theirs. TorchRL has no distribution of a MultiDiscrete action's indices."""
+
+    arg_constraints: dict = {}
+
+    def __init__(self, logits: torch.Tensor, nvec: tuple[int, ...]):
+        self.nvec = tuple(int(n) for n in nvec)
+        self.parts = [torch.distributions.Categorical(logits=part) for part in logits.split(self.nvec, -1)]
+        super().__init__(batch_shape=logits.shape[:-1], event_shape=torch.Size([len(self.nvec)]), validate_args=False)
+
+    def sample(self, sample_shape=torch.Size()) -> torch.Tensor:
+        return torch.stack([part.sample(sample_shape) for part in self.parts], -1)
+
+    def log_prob(self, action: torch.Tensor) -> torch.Tensor:
+        return sum(part.log_prob(a) for part, a in zip(self.parts, action.unbind(-1)))
+
+    def entropy(self) -> torch.Tensor:
+        return sum(part.entropy() for part in self.parts)
+
+    @property
+    def mode(self) -> torch.Tensor:
+        """Each sub-action's most probable value (TorchRL's deterministic action)."""
+        return torch.stack([part.logits.argmax(-1) for part in self.parts], -1)
+
+    deterministic_sample = mode
+
+
+def nvec_of(action_spec) -> tuple[int, ...]:
+    """The sub-actions' sizes of a MultiDiscrete action spec (GymWrapper's BoundedDiscrete, from 0)."""
+    return tuple(int(n) for n in (action_spec.space.high - action_spec.space.low + 1).reshape(-1))
+
+
 # A Gaussian policy's two forms (algo.distribution): ``tanh_normal`` squashes the Gaussian into the
 # bounds (every sample is a valid action; its log-probability carries the tanh correction), as
 # TorchRL's continuous PPO examples do; ``normal`` is SB3's default: an unsquashed Gaussian whose
@@ -128,6 +163,12 @@ def policy_parts(cfg: DictConfig, action_spec, device, mask: bool = False) -> tu
     distribution class, its keyword arguments), for a discrete or a continuous ``action_spec``
     (``mask``: a discrete one's env gives an action mask)."""
     algo = cfg.algo
+    if action_spec.domain == "discrete" and not hasattr(action_spec.space, "n"):  # MultiDiscrete: a BoundedDiscrete
+        if algo.distribution != "auto" or mask:
+            raise ConfigError(f"algo.distribution: a MultiDiscrete action space takes auto (a factorised categorical) "
+                              f"without an action mask, got {algo.distribution!r}{' with a mask' if mask else ''}")
+        nvec = nvec_of(action_spec)
+        return sum(nvec), [], ["logits"], FactorisedCategorical, {"nvec": nvec}
     if action_spec.domain == "discrete":
         return action_spec.space.n, [], ["logits"], categorical(algo.distribution, action_spec, mask), {}
     dist, kwargs = _gaussian(algo.distribution, action_spec, device)
@@ -199,6 +240,13 @@ def greedy_policy(actor: ProbabilisticActor, action_spec) -> TensorDictSequentia
             def deterministic(loc: torch.Tensor) -> torch.Tensor:
                 return torch.maximum(torch.minimum(loc, high), low)
         return TensorDictSequential(params, TensorDictModule(deterministic, in_keys=["loc"], out_keys=["action"]))
+    if not hasattr(action_spec.space, "n"):  # MultiDiscrete: each sub-action's most probable value
+        nvec = nvec_of(action_spec)
+
+        def each_most_probable(logits: torch.Tensor) -> torch.Tensor:
+            return torch.stack([part.argmax(-1) for part in logits.split(nvec, -1)], -1).to(action_spec.dtype)
+
+        return TensorDictSequential(params, TensorDictModule(each_most_probable, in_keys=["logits"], out_keys=["action"]))
     one_hot = not isinstance(action_spec, CategoricalSpec)
 
     def most_probable(logits: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:

@@ -21,6 +21,8 @@ from typing import Any, Callable
 # the own-loop methods' (policy search, imitation) own learn()
 FAMILIES = ("off_policy", "on_policy", "tabular", "own_loop")
 BOTH = ("discrete", "continuous")
+# and a MultiDiscrete space's actions (env=gym), which the actor-critic's factorised categorical takes
+POLICY_GRADIENT = (*BOTH, "multi_discrete")
 
 
 @dataclass(frozen=True)
@@ -92,4 +94,4 @@ def entry_of(cls: type) -> AlgorithmEntry | None:
     return next((entry for entry in ALGORITHMS.values() if entry.build == path), None)
 
 
-__all__ = ["ALGORITHMS", "BOTH", "FAMILIES", "AlgorithmEntry", "algorithm", "entry_of", "shipped"]
+__all__ = ["ALGORITHMS", "BOTH", "POLICY_GRADIENT", "FAMILIES", "AlgorithmEntry", "algorithm", "entry_of", "shipped"]

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from deeprl.config.algos import algorithm
+from deeprl.config.algos import POLICY_GRADIENT, algorithm
 from deeprl.config.algos.families import OnPolicyConfig
 from deeprl.config.keys import CHOICE, FLOAT, INT, UNIT, key
 
 
-@algorithm("a2c", "deeprl.algos.a2c:A2C", "on_policy")
+@algorithm("a2c", "deeprl.algos.a2c:A2C", "on_policy", actions=POLICY_GRADIENT)
 @dataclass
 class A2CConfig(OnPolicyConfig):
     frames_per_batch: int = key(128, INT(1), "frames per update, summed over env copies (frames_per_batch / num_envs steps each)")

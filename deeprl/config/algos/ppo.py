@@ -4,12 +4,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from deeprl.config.algos import algorithm
+from deeprl.config.algos import POLICY_GRADIENT, algorithm
 from deeprl.config.algos.families import OnPolicyConfig, check_minibatches
 from deeprl.config.keys import BOOL, CHOICE, FLOAT, INT, UNIT, Rule, key
 
 
-@algorithm("ppo", "deeprl.algos.ppo:PPO", "on_policy")
+@algorithm("ppo", "deeprl.algos.ppo:PPO", "on_policy", actions=POLICY_GRADIENT)
 @dataclass
 class PPOConfig(OnPolicyConfig):
     gae_lambda: float = key(0.95, UNIT, "GAE's lambda")

@@ -4,12 +4,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from deeprl.config.algos import algorithm
+from deeprl.config.algos import POLICY_GRADIENT, algorithm
 from deeprl.config.algos.families import OnPolicyConfig
 from deeprl.config.keys import BOOL, CHOICE, INT, key
 
 
-@algorithm("reinforce", "deeprl.algos.reinforce:Reinforce", "on_policy")
+@algorithm("reinforce", "deeprl.algos.reinforce:Reinforce", "on_policy", actions=POLICY_GRADIENT)
 @dataclass
 class ReinforceConfig(OnPolicyConfig):
     frames_per_batch: int = key(4096, INT(1), "frames per update, summed over env copies; only complete episodes count")
