@@ -235,3 +235,55 @@ def test_a_multidiscrete_action_space_trains_the_policy_gradient_family_with_a_f
     with pytest.raises(ConfigError, match=r"^env: dqn needs discrete actions; gym \(user_envs:ManyButtons\)'s action "
                                           r"space is MultiDiscrete\(\[2, 2\]\): use a2c, ppo, reinforce$"):
         deeprl.learn("dqn", env=user_envs.ManyButtons, overrides=["env.max_episode_steps=20"], run_dir=tmp_path / "dqn")
+
+
+def test_return_scaling_divides_by_the_running_std_of_the_discounted_return_as_sb3_computes_it():
+    """Two copies, rewards by hand: each step's scaled reward is r / sqrt(Var[G] + 1e-8) with the
+    variance pooled over every return so far (SB3's RunningMeanStd from its prior count 1e-4), the
+    return reset where an episode ended, and nothing updated once frozen."""
+    from tensordict import TensorDict
+
+    from deeprl.envs.normalisation import ReturnScaling
+
+    scaling = ReturnScaling(2, gamma=0.5)
+    rewards = [[1.0, -2.0], [3.0, 0.5], [-1.0, 4.0]]
+    dones = [[False, True], [False, False], [True, False]]
+    returns, seen = np.zeros(2), []
+    mean, var, count = 0.0, 1.0, 1e-4
+    for reward, done in zip(rewards, dones):
+        returns = returns * 0.5 + np.array(reward)
+        seen.append(returns.copy())
+        batch_mean, batch_var, n = returns.mean(), returns.var(), 2
+        total = count + n
+        delta = batch_mean - mean
+        var = (var * count + batch_var * n + delta ** 2 * count * n / total) / total
+        mean, count = mean + delta * n / total, total
+        out = scaling._step(TensorDict(), TensorDict(reward=torch.tensor(reward).reshape(2, 1),
+                                                     done=torch.tensor(done).reshape(2, 1), batch_size=[2]))
+        assert torch.allclose(out["reward"].reshape(-1).double(), torch.tensor(reward, dtype=torch.float64) / np.sqrt(var + 1e-8))
+        returns = np.where(done, 0.0, returns)
+    assert np.isclose(float(scaling.var), var) and float(scaling.count) == pytest.approx(6 + 1e-4)
+    scaling.frozen = True
+    scaling._step(TensorDict(), TensorDict(reward=torch.ones(2, 1), done=torch.zeros(2, 1, dtype=torch.bool), batch_size=[2]))
+    assert np.isclose(float(scaling.var), var)
+
+
+def test_a_reward_normalising_run_logs_the_tasks_returns_and_resumes_its_statistics(tmp_path):
+    """The statistics are in every checkpoint: a resumed run goes on counting from them (one return
+    per copy per step: the count is the frames so far), not from the prior."""
+    from deeprl.envs.normalisation import ReturnScaling
+    from deeprl.run.checkpoints import Checkpoint
+
+    def saved_statistics(frames: int) -> ReturnScaling:
+        statistics = ReturnScaling(2)
+        path = run_dir / "checkpoints" / f"checkpoint-{frames:012d}"
+        Checkpoint(reward_statistics=statistics).load(path, components={"reward_statistics"})
+        return statistics
+
+    run_dir = tmp_path / "run"
+    overrides = [*ON_POLICY, "env.normalize_rewards=true", "env.max_episode_steps=50"]
+    summary = deeprl.learn("ppo", env="Pendulum-v1", overrides=overrides, run_dir=run_dir)
+    assert summary["eval_return_mean"] < -50  # Pendulum's own units (-16 at worst a step), not the scaled reward's
+    assert float(saved_statistics(256).count) == pytest.approx(256 + 1e-4)
+    resumed = deeprl.learn("ppo", env="Pendulum-v1", overrides=[f"resume={run_dir}", "total_frames=384"], run_dir=run_dir)
+    assert resumed["frames"] == 384 and float(saved_statistics(384).count) == pytest.approx(384 + 1e-4)

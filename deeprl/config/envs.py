@@ -279,6 +279,8 @@ class GymKeys:
     frame_stack: int = key(1, INT(1), ">1: an image observation's last k frames stacked along its channels (TorchRL CatFrames)")
     normalize_observations: bool = key(False, BOOL, "standardise observations by running statistics (TorchRL VecNormV2; "
                                                     "in every checkpoint, and folded into deeprl.export and deeprl.load)")
+    normalize_rewards: bool = key(False, BOOL, "the learner's reward divided by the running std of the discounted return "
+                                               "(SB3's VecNormalize; in every checkpoint; returns stay in the task's units)")
     max_episode_steps: int | None = key(None, Rule("int_or_null", 1), "truncation (null: the env's spec's max_episode_steps; "
                                                                       "an env without one needs it)")
     solved_return: float | None = key(None, MAYBE_FLOAT, "the mean greedy return that counts as solved (null: the "

@@ -211,9 +211,10 @@ def _check_workers(cfg: DictConfig, a) -> None:
     if cfg.env.get("parallel"):  # measured: the run finishes, then a worker's ParallelEnv never lets it exit
         raise ConfigError("env.parallel: collection workers already step their copies in processes of their own; "
                           f"expected false with collector.workers={workers} collector.backend={cfg.collector.backend}, got true")
-    if cfg.env.get("normalize_observations"):
-        raise ConfigError("collector.workers: env.normalize_observations keeps one set of running statistics, in the "
-                          f"training process; expected 1 worker with it, got {workers}")
+    for normalises in ("normalize_observations", "normalize_rewards"):
+        if cfg.env.get(normalises):
+            raise ConfigError(f"collector.workers: env.{normalises} keeps one set of running statistics, in the "
+                              f"training process; expected 1 worker with it, got {workers}")
     if not cfg.collector.sync and a.family == "on_policy":
         raise ConfigError(f"collector.sync: {a.name} learns from batches its current policy collected; expected true "
                           "(false suits the off-policy algorithms: dqn, sac, td3), got false")

@@ -40,6 +40,8 @@ def evaluation_env_kwargs(env_cfg) -> dict:
         params["life_loss_terminal"] = False
     if "reward_scale" in params:  # the learner's reward scale; returns stay in the task's units
         params["reward_scale"] = 1.0
+    if "normalize_rewards" in params:  # the same: the evaluation env scores in the task's rewards
+        params["normalize_rewards"] = False
     if "parallel" in params:  # evaluation copies step in the run's process (one per episode: many processes else)
         params["parallel"] = False
     return params

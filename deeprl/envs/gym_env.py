@@ -25,14 +25,16 @@ from torchrl.envs import (
     GrayScale,
     GymWrapper,
     Resize,
+    RewardSum,
     SerialEnv,
+    StepCounter,
     ToTensorImage,
     TransformedEnv,
 )
 
 from deeprl.config import ConfigError
 from deeprl.config.gym_ids import import_modules, made_env
-from deeprl.envs.normalisation import normalise_observations
+from deeprl.envs.normalisation import normalise_observations, normalise_rewards
 
 MASK = "action_mask"  # the valid actions, as PettingZoo and sb3-contrib name them; deeprl.nets.masking reads it
 VECTOR_ENVS = {"sync": gym.vector.SyncVectorEnv, "async": gym.vector.AsyncVectorEnv}
@@ -104,7 +106,7 @@ def images(env: TransformedEnv, grayscale: bool, size: int | None, frame_stack: 
 
 def build(num_envs: int, device: str, id: str | None, make: str | None, kwargs: dict, imports: str | None,
           vectorization: str, max_episode_steps: int | None, normalize_observations: bool, grayscale: bool = False,
-          image_size: int | None = None, frame_stack: int = 1) -> tuple[EnvBase, None]:
+          image_size: int | None = None, frame_stack: int = 1, normalize_rewards: bool = False) -> tuple[EnvBase, None]:
     """``num_envs`` copies of the env (registered in deeprl.config.envs): Gymnasium's TimeLimit
     truncates (the spec's, or ``max_episode_steps``'s), so make_env adds no limit of its own."""
     import_modules(imports)
@@ -136,4 +138,8 @@ def build(num_envs: int, device: str, id: str | None, make: str | None, kwargs: 
         env.append_transform(ActionMask())  # the env's own random actions (warm-up) are valid ones
     if normalize_observations:
         normalise_observations(env)
+    if normalize_rewards:  # after the episode's books, which keep the task's own rewards
+        env.append_transform(RewardSum())
+        env.append_transform(StepCounter())  # Gymnasium's TimeLimit truncates; this only counts
+        normalise_rewards(env)
     return env, None
