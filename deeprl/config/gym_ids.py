@@ -115,7 +115,7 @@ def image_network(env: DictConfig) -> str | None:
 
     if (env.id is None) == (env.make is None):
         return None  # validation names what is missing
-    import_modules(env.imports)
+    check_gym_env(env)  # an id not registered is named as such, before a copy is made
     made = made_env(env.id, env.make, env.kwargs, env.max_episode_steps)
     space = getattr(made, "observation_space", None)
     if hasattr(made, "close"):
