@@ -38,16 +38,23 @@ from deeprl.envs.tabular_env import TabularEnv, register_gym_envs
 logging.getLogger("torchrl").setLevel(logging.WARNING)
 
 
-def gym_vector(env_id: str, num_envs: int, device: str, wrap=None, **make_kwargs) -> EnvBase:
-    # SyncVectorEnv steps the copies in this process: on 2 cores it beats subprocesses, and
-    # SAME_STEP autoreset puts the true final observation in ("next", obs), so truncated
-    # transitions bootstrap from the real last state, not from the reset state.
-    wrap = wrap or (lambda env: env)  # a Gymnasium wrapper around each copy
-    vec = gym.vector.SyncVectorEnv(
-        [lambda: wrap(gym.make(env_id, **make_kwargs))] * num_envs,
-        autoreset_mode=gym.vector.AutoresetMode.SAME_STEP,
-    )
+VECTOR_ENVS = {"sync": gym.vector.SyncVectorEnv, "async": gym.vector.AsyncVectorEnv}
+
+
+def vector_env(make_one, num_envs: int, device: str, vectorization: str = "sync") -> EnvBase:
+    """``num_envs`` copies of ``make_one()`` (a Gymnasium env) in one of Gymnasium's vector envs, through
+    TorchRL's GymWrapper. SyncVectorEnv steps the copies in this process: on 2 cores it beats
+    subprocesses (``async``: one each, for a slow step). SAME_STEP autoreset puts the true final
+    observation in ("next", obs), so truncated transitions bootstrap from the real last state, not
+    from the reset state."""
+    vec = VECTOR_ENVS[vectorization]([make_one] * num_envs, autoreset_mode=gym.vector.AutoresetMode.SAME_STEP)
     return GymWrapper(vec, device=device)
+
+
+def gym_vector(env_id: str, num_envs: int, device: str, wrap=None, **make_kwargs) -> EnvBase:
+    """:func:`vector_env` of Gymnasium's ``env_id``, ``wrap`` (a Gymnasium wrapper) around each copy."""
+    wrap = wrap or (lambda env: env)
+    return vector_env(lambda: wrap(gym.make(env_id, **make_kwargs)), num_envs, device)
 
 
 # The builders (deeprl.config.envs registers each by its path) take every parameter without a default:

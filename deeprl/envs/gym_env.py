@@ -1,7 +1,7 @@
 """``env=gym``: any Gymnasium env, registered (``env.id``) or the user's own (``env.make``), its
 ``env.num_envs`` copies in one of Gymnasium's vector envs, through TorchRL's ``GymWrapper``.
 
-The vector env autoresets in the same step (``AutoresetMode.SAME_STEP``): a step that ends an
+The vector env (:func:`deeprl.envs.vector_env`) autoresets in the same step (``AutoresetMode.SAME_STEP``): a step that ends an
 episode returns its true final observation in ``("next", "observation")``, so a truncated
 transition bootstraps from the state it reached, not from the next episode's first one, and
 ``terminated`` and ``truncated`` come apart from Gymnasium's own flags. Float64 observations are
@@ -23,7 +23,6 @@ from torchrl.envs import (
     DTypeCastTransform,
     EnvBase,
     GrayScale,
-    GymWrapper,
     Resize,
     RewardSum,
     SerialEnv,
@@ -34,10 +33,10 @@ from torchrl.envs import (
 
 from deeprl.config import ConfigError
 from deeprl.config.gym_ids import import_modules, made_env
+from deeprl.envs import vector_env
 from deeprl.envs.normalisation import normalise_observations, normalise_rewards
 
 MASK = "action_mask"  # the valid actions, as PettingZoo and sb3-contrib name them; deeprl.nets.masking reads it
-VECTOR_ENVS = {"sync": gym.vector.SyncVectorEnv, "async": gym.vector.AsyncVectorEnv}
 
 
 class VectorAndMask(gym.Wrapper):
@@ -123,8 +122,7 @@ def build(num_envs: int, device: str, id: str | None, make: str | None, kwargs: 
         if isinstance(probe.observation_space, gym.spaces.Dict):
             check_dict_parts(probe.observation_space, f"gym ({id or make})")
             one = functools.partial(_as_vector, one)
-        vector = VECTOR_ENVS[vectorization]([one] * num_envs, autoreset_mode=gym.vector.AutoresetMode.SAME_STEP)
-        base = GymWrapper(vector, device=device)
+        base = vector_env(one, num_envs, device, vectorization)
         env = base if isinstance(base, TransformedEnv) else TransformedEnv(base)
     else:
         raise ConfigError(f"env.make: expected a factory that returns a gymnasium.Env, got a {type(probe).__name__}")
