@@ -146,8 +146,12 @@ def how_to_load(path: Path, fmt: str, example: torch.Tensor, action: torch.Tenso
     """The line that loads the file and acts, with the shapes and dtypes of what goes in and comes out."""
     shape = ", ".join(["batch", *map(str, example.shape[1:])])
     out = ", ".join(["batch", *map(str, action.shape[1:])])
-    kind = "indices, as gymnasium.spaces.Discrete takes them: env.step(int(action[0]))" if not action.is_floating_point() else \
-        "within the action bounds"
+    if action.is_floating_point():
+        kind = "within the action bounds"
+    elif action.ndim > 1:  # a MultiDiscrete policy's: one index per sub-action
+        kind = "indices, one per sub-action, as gymnasium.spaces.MultiDiscrete takes them: env.step(action[0])"
+    else:
+        kind = "indices, as gymnasium.spaces.Discrete takes them: env.step(int(action[0]))"
     types = f"observation [{shape}] {str(example.dtype).replace('torch.', '')} -> action [{out}] " \
             f"{str(action.dtype).replace('torch.', '')}, {kind}"
     if fmt == "torchscript":

@@ -232,6 +232,13 @@ def test_a_multidiscrete_action_space_trains_the_policy_gradient_family_with_a_f
     assert summary["eval_return_mean"] == pytest.approx(0.7)
     agent = deeprl.load(tmp_path / "run", trust_run_code=True)
     assert agent.act(np.array([0.0], np.float32)).shape == (2,)
+    exported = run_cli("deeprl.export", str(tmp_path / "run"), "--format", "torchscript", "--trust-run-code", cwd=tmp_path)
+    assert exported.returncode == 0, exported.stderr
+    assert ("-> action [batch, 2] int64, indices, one per sub-action, as gymnasium.spaces.MultiDiscrete takes them: "
+            "env.step(action[0])") in exported.stdout
+    policy = torch.jit.load(str(tmp_path / "run" / "export" / "policy.pt"))
+    observations = torch.tensor([[0.0], [0.25], [0.5], [0.75]])
+    assert policy(observations).tolist() == agent.act(observations).tolist()
     with pytest.raises(ConfigError, match=r"^env: dqn needs discrete actions; gym \(user_envs:ManyButtons\)'s action "
                                           r"space is MultiDiscrete\(\[2, 2\]\): use a2c, ppo, reinforce$"):
         deeprl.learn("dqn", env=user_envs.ManyButtons, overrides=["env.max_episode_steps=20"], run_dir=tmp_path / "dqn")
