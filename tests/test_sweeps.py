@@ -3,6 +3,7 @@ failures, with Hydra's basic launcher, its joblib launcher (2 jobs on 2 cores) a
 (a local Ray instance of 2 CPUs); Slurm's launcher config composes."""
 
 import importlib.util
+import re
 import sys
 
 import pytest
@@ -19,11 +20,17 @@ def _sweep(tmp_path, *extra):
                    f"hydra.sweep.dir={tmp_path / 'sweep'}", *extra)
 
 
+# Ray forwards its tasks' output to the sweep's stderr asynchronously, each line prefixed with the task's name
+# and pid (in colour): such a line may come after the sweep's own last line
+RAY_TASK_LINE = re.compile(r"^(\x1b\[[0-9;]*m)?\(\w+ pid=\d+\)")
+
+
 def _check_one_failed(proc, sweep):
     assert proc.returncode == 1, proc.stderr  # one failed run
     assert read_summary(sweep / "0")["diverged"] is True
     assert read_summary(sweep / "1")["diverged"] is False and read_summary(sweep / "1")["frames"] == 512
-    assert proc.stderr.strip().splitlines()[-1] == f"deeprl: 1 of 2 runs of the sweep failed: {sweep / '0'}"
+    own = [line for line in proc.stderr.strip().splitlines() if not RAY_TASK_LINE.match(line)]
+    assert own[-1] == f"deeprl: 1 of 2 runs of the sweep failed: {sweep / '0'}"
 
 
 @pytest.mark.slow
@@ -44,8 +51,7 @@ def test_the_ray_launcher_runs_the_jobs_as_ray_tasks_and_counts_failures_the_sam
     proc = _sweep(tmp_path, "hydra/launcher=ray", "+hydra.launcher.ray.init.num_cpus=2",
                   "+hydra.launcher.ray.init.include_dashboard=false")
     _check_one_failed(proc, tmp_path / "sweep")
-    # Ray streams its tasks' output to the sweep asynchronously (it may come after the sweep's last line), so
-    # the launcher is read from the sweep's record, not from that output
+    # the launcher is read from the sweep's record, not from Ray's asynchronous output
     assert "hydra_ray_launcher.ray_launcher.RayLauncher" in (tmp_path / "sweep" / "multirun.yaml").read_text()
 
 
