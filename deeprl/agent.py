@@ -134,7 +134,7 @@ def dict_observation(cfg) -> VectorAndMask | None:
     import gymnasium as gym
 
     import_modules(cfg.env.imports)  # the run's env was built already: its modules are imported, this finds them
-    probe = made_env(cfg.env.id, cfg.env.make, cfg.env.kwargs, cfg.env.max_episode_steps)
+    probe = made_env(cfg.env.id, cfg.env.make, cfg.env.kwargs, cfg.env.max_episode_steps, cfg.env.get("wrappers"))
     try:  # its flatten reads the spaces alone: the copy is closed
         return VectorAndMask(probe) if isinstance(getattr(probe, "observation_space", None), gym.spaces.Dict) else None
     finally:

@@ -30,9 +30,9 @@ def test_an_id_takes_its_time_limit_and_its_solved_return_from_its_spec_unless_a
     (["env.id=Acrobot-v2"], "env.id: expected a registered Gymnasium id, got 'Acrobot-v2' (VersionNotFound: Environment "
                             "version `v2` for environment `Acrobot` doesn't exist. It provides versioned environments: "
                             "[ `v1` ].); the closest: Acrobot-v1"),
-    (["env.id=MiniGrid-DoorKey-5x5-v0"], "env.id: expected a registered Gymnasium id, got 'MiniGrid-DoorKey-5x5-v0' "
-                                         "(NameNotFound: Environment `MiniGrid-DoorKey-5x5` doesn't exist.); an id another "
-                                         "package registers needs it imported first: env.imports=<module>"),
+    (["env.id=MiniGrid-Empty-5x5-v0"], "env.id: expected a registered Gymnasium id, got 'MiniGrid-Empty-5x5-v0' "
+                                       "(NameNotFound: Environment `MiniGrid-Empty-5x5` doesn't exist.); an id another "
+                                       "package registers needs it imported first: env.imports=<module>"),
     (["env.id=Acrobot-v1", "env.imports=not_a_module"], "env.imports: cannot import 'not_a_module' (ModuleNotFoundError: "
                                                         "No module named 'not_a_module'); is its package installed?"),
     ([], "env.id: env=gym needs either env.id (a registered Gymnasium id, such as Acrobot-v1) or env.make (module:function "
@@ -151,6 +151,56 @@ def test_imports_name_code_and_a_run_directory_naming_them_needs_trust(tmp_path)
                                           r"runs it only if you trust the directory: --trust-run-code$"):
         run_config(run_dir)
     assert run_config(run_dir, trust_run_code=True).env.imports == "user_envs"
+
+
+def test_an_ids_tuned_config_applies_by_its_gymnasium_id_and_the_command_line_overrides_it():
+    cfg = resolve_config(["algo=dqn", "env=gym", "env.id=Acrobot-v1"])  # configs/tuned/dqn-Acrobot-v1.yaml
+    assert (cfg.total_frames, cfg.algo.lr, cfg.algo.target_update, list(cfg.network.hidden_sizes)) == (100000, 0.00063, "hard", [256, 256])
+    cfg = resolve_config(["algo=dqn", "env=gym", "env.id=Acrobot-v1", "algo.lr=0.01", "env.num_envs=2"])
+    assert (cfg.algo.lr, cfg.env.num_envs, cfg.algo.batch_size) == (0.01, 2, 128)
+    untuned = resolve_config(["algo=dqn", "env=gym", "env.id=CartPole-v1"])  # no tuned/dqn-CartPole-v1.yaml: the defaults
+    assert (untuned.total_frames, untuned.algo.lr) == (50000, 0.001)
+    sac = resolve_config(["algo=sac", "env=gym", "env.id=Acrobot-v1"])  # another algorithm's file does not apply
+    assert sac.total_frames == 50000
+
+
+def test_a_sweep_over_ids_with_different_tuned_configs_is_one_line():
+    # Hydra's app composes every point of a sweep with the same group choices
+    proc = run_cli("deeprl.train", "-m", "algo=dqn", "env=gym", "env.id=Acrobot-v1,CartPole-v1", "total_frames=2048")
+    assert proc.returncode == 2 and proc.stderr == ("deeprl: error: env.id: a sweep's env=gym ids take different tuned configs "
+                                                   "or networks (none and tuned=dqn-Acrobot-v1); sweep one id at a time\n")
+
+
+def test_wrappers_go_around_each_copy_integer_observations_become_floats_and_a_run_naming_them_needs_trust(tmp_path):
+    from omegaconf import OmegaConf
+
+    from deeprl.config.files import run_config
+
+    env = make_env("gym", 2, seed=0, make="user_envs:Corridor", kwargs={"length": 5}, max_episode_steps=9,
+                   wrappers="user_envs:CellIndex")
+    td = env.reset()
+    assert td["observation"].dtype == torch.float32 and td["observation"].tolist() == [[0.0, 5.0], [0.0, 5.0]]
+    td = env.rand_step(td)
+    assert set(td["next", "observation"][:, 0].tolist()) <= {0.0, 1.0} and td["next", "observation"][:, 1].tolist() == [5.0, 5.0]
+    env.close()
+    for wrappers, message in [("user_envs:Nowhere", "env.wrappers: 'user_envs' has no 'Nowhere'"),
+                              ("user_envs", "env.wrappers: expected module:Class, a Gymnasium wrapper, got 'user_envs'")]:
+        with pytest.raises(ConfigError) as err:
+            resolve_config(["algo=ppo", "env=gym", "env.id=Acrobot-v1", f"env.wrappers={wrappers}"])
+        assert str(err.value) == message
+    run_dir = tmp_path / "run"
+    run_dir.mkdir()
+    cfg = resolve_config(["algo=ppo", "env=gym", "env.make=user_envs:Corridor", "env.max_episode_steps=9",
+                          "env.wrappers=user_envs:CellIndex"])
+    (run_dir / "config.yaml").write_text(OmegaConf.to_yaml(cfg))
+    with pytest.raises(ConfigError, match=r"^env.make: "):
+        run_config(run_dir)
+    cfg.env.make = None
+    cfg.env.id = "Acrobot-v1"
+    (run_dir / "config.yaml").write_text(OmegaConf.to_yaml(cfg))
+    with pytest.raises(ConfigError, match=r"^env.wrappers: .*names code to import \('user_envs:CellIndex'\); a run "
+                                          r"directory's config runs it only if you trust the directory: --trust-run-code$"):
+        run_config(run_dir)
 
 
 @pytest.mark.parametrize("given", ["class", "factory", "instance", "id"])

@@ -126,3 +126,16 @@ class Colours(gym.Env):
         reward = float(int(action) == self.colour)
         self.steps += 1
         return self.picture(), reward, False, self.steps >= 10, {}
+
+
+class CellIndex(gym.ObservationWrapper):
+    """A user's wrapper (``env.wrappers=user_envs:CellIndex``): the corridor's position as the cell's
+    index, a uint8 vector (as MiniGrid's FlatObsWrapper gives its grid's indices)."""
+
+    def __init__(self, env: gym.Env):
+        super().__init__(env)
+        self.cells = env.unwrapped.length
+        self.observation_space = gym.spaces.Box(0, 255, (2,), np.uint8)
+
+    def observation(self, observation):
+        return np.array([round(float(observation[0]) * self.cells), self.cells], np.uint8)

@@ -164,16 +164,44 @@ def compose(overrides: list[str], catalogue: Catalogue) -> DictConfig:
     try:
         with initialize_config_dir(str(CONFIG_DIR), version_base="1.3", job_name="deeprl"):
             cfg = hydra_compose("config", overrides=list(overrides))
-            network = image_network(cfg.env) if cfg.env.get("name") == "gym" and "network" not in _given(overrides) else None
-            if network is not None:  # env=gym's env draws images: a CNN, as the pixel games get theirs
-                cfg = hydra_compose("config", overrides=[*overrides, f"network={network}"])
-            return cfg
+            tuned = id_choices(cfg, overrides, network=False)
+            if tuned:  # its keys first (env.imports may register the id the network's choice reads)
+                cfg = hydra_compose("config", overrides=[*overrides, *tuned])
+            network = id_choices(cfg, overrides, tuned=False)
+            return hydra_compose("config", overrides=[*overrides, *tuned, *network]) if network else cfg
     except ConfigError:
         raise
     except Exception as err:  # Hydra's override/composition errors are multi-line; keep the gist
         raise ConfigError(_wrong_type(err, overrides, catalogue) or _unknown(err, overrides, catalogue) or one_line(err)) from None
     finally:
         GlobalHydra.instance().clear()
+
+
+def id_choices(cfg: DictConfig, overrides: list[str], tuned: bool = True, network: bool = True) -> list[str]:
+    """The group choices env=gym's env makes, read off ``cfg`` (composed from ``overrides``, with its
+    tuned config for the network's choice) and not given in them: its ``tuned`` config, keyed by the
+    Gymnasium id (:func:`tuned_for_id`), and a CNN ``network`` where the env draws images, as the pixel
+    games get theirs."""
+    if cfg.env.get("name") != "gym":
+        return []
+    given, more = _given(overrides), []
+    tuned_name = tuned_for_id(cfg.algo.name, cfg.env.id) if tuned and "tuned" not in given else None
+    if tuned_name is not None:
+        more.append(f"tuned={tuned_name}")
+    cnn = image_network(cfg.env) if network and "network" not in given else None
+    if cnn is not None:
+        more.append(f"network={cnn}")
+    return more
+
+
+def tuned_for_id(algo: str, env_id: str | None) -> str | None:
+    """``tuned/<algo>-<env.id>``'s option name where that file exists: env=gym's tuned configs are keyed by
+    the Gymnasium id (``tuned/dqn-Acrobot-v1.yaml``; a namespace's ``/`` as ``-``), which the defaults
+    list's ``${algo}-${env}`` (the group's option, ``gym``) cannot name."""
+    if not env_id:
+        return None
+    name = f"{algo}-{env_id.replace('/', '-')}"
+    return name if (CONFIG_DIR / "tuned" / f"{name}.yaml").is_file() else None
 
 
 def whole_numbers(overrides: list[str], catalogue: Catalogue) -> list[str]:

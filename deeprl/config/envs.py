@@ -269,6 +269,10 @@ class GymKeys:
     imports: str | None = key(None, MAYBE_STR, "modules to import first, separated by commas, which register their "
                                                "envs as they import (minigrid, ale_py, ...). Code that runs: a run "
                                                "directory naming one needs --trust-run-code")
+    wrappers: str | None = key(None, MAYBE_STR, "module:Class of Gymnasium wrappers put around each copy, innermost first, "
+                                                "separated by commas (minigrid.wrappers:FlatObsWrapper, as rl-zoo's "
+                                                "env_wrapper). Code that runs: a run directory naming one needs "
+                                                "--trust-run-code")
     num_envs: int = key(8, INT(1), "copies, stepped as one batch")
     vectorization: str = key("sync", CHOICE("sync", "async"),
                              "sync: the copies step one after another in the run's process (Gymnasium's SyncVectorEnv); "

@@ -162,7 +162,8 @@ def check_run_code(cfg: DictConfig, run_dir: str | Path, key: str, networks_give
     if isinstance(env_id, str) and ":" in env_id:
         raise ConfigError(f"env.id: {Path(run_dir) / CONFIG_FILE} names a module to import ({env_id!r}); a run "
                           f"directory's config runs it only if you trust the directory: {TRUST_FLAG}")
-    for name in ("env.make", "env.imports"):  # env=gym: the user's env factory, the modules that register envs
+    for name in ("env.make", "env.imports", "env.wrappers"):  # env=gym: the user's env factory, the modules that
+        # register envs, the wrappers around each copy
         if flat.get(name) is not None:
             raise ConfigError(f"{name}: {Path(run_dir) / CONFIG_FILE} names code to import ({flat[name]!r}); a run "
                               f"directory's config runs it only if you trust the directory: {TRUST_FLAG}")

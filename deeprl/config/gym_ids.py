@@ -29,26 +29,31 @@ def import_modules(imports: str | None) -> None:
             raise ConfigError(f"env.imports: cannot import {module!r} ({error_line(err)}); is its package installed?") from None
 
 
-def factory(path: str) -> Callable[..., Any]:
-    """The callable ``env.make`` names: ``module:function`` or ``module:Class`` (a dotted name after
-    the colon reaches a nested one), or an env :func:`deeprl.learn` was given in this process."""
+def factory(path: str, key: str = "env.make", what: str = "function, a factory that returns a gymnasium.Env") -> Callable[..., Any]:
+    """The callable ``env.make`` (or ``key``) names: ``module:function`` or ``module:Class`` (a dotted
+    name after the colon reaches a nested one), or an env :func:`deeprl.learn` was given in this process."""
     if path in PYTHON_ENVS:
         return PYTHON_ENVS[path]
     module, sep, name = path.partition(":")
     if not sep or not module or not name:
-        raise ConfigError(f"env.make: expected module:function, a factory that returns a gymnasium.Env, got {path!r}")
+        raise ConfigError(f"{key}: expected module:{what}, got {path!r}")
     try:
         target = importlib.import_module(module)
     except Exception as err:
-        raise ConfigError(f"env.make: cannot import {module!r} ({error_line(err)})") from None
+        raise ConfigError(f"{key}: cannot import {module!r} ({error_line(err)})") from None
     for part in name.split("."):
         if not hasattr(target, part):
-            raise ConfigError(f"env.make: {module!r} has no {name!r}")
+            raise ConfigError(f"{key}: {module!r} has no {name!r}")
         target = getattr(target, part)
     if not callable(target):
-        raise ConfigError(f"env.make: expected a function or class that returns a gymnasium.Env, got {path!r}, "
-                          f"a {type(target).__name__}")
+        raise ConfigError(f"{key}: expected module:{what}, got {path!r}, a {type(target).__name__}")
     return target
+
+
+def wrapper_classes(wrappers: str | None) -> list[Callable[..., Any]]:
+    """The classes ``env.wrappers`` names (comma-separated ``module:Class``), innermost first."""
+    paths = [w.strip() for w in (wrappers or "").split(",") if w.strip()]
+    return [factory(path, "env.wrappers", "Class, a Gymnasium wrapper") for path in paths]
 
 
 def spec_of(env_id: str):
@@ -79,12 +84,14 @@ def check_gym_env(env: DictConfig) -> None:
         spec_of(env.id)
     else:
         factory(env.make)
+    wrapper_classes(env.wrappers)
 
 
-def made_env(env_id: str | None, make: str | None, kwargs: dict, max_episode_steps: int | None):
+def made_env(env_id: str | None, make: str | None, kwargs: dict, max_episode_steps: int | None,
+             wrappers: str | None = None):
     """One copy of the env: ``gym.make(env_id, **kwargs)``, or ``make``'s factory called with
-    ``kwargs`` (a TimeLimit of ``max_episode_steps`` around it, where given); a factory that raises is
-    one line."""
+    ``kwargs`` (a TimeLimit of ``max_episode_steps`` around it, where given), inside ``wrappers``
+    (``env.wrappers``); a factory or a wrapper that raises is one line."""
     import gymnasium as gym
 
     kwargs = dict(kwargs)
@@ -92,17 +99,23 @@ def made_env(env_id: str | None, make: str | None, kwargs: dict, max_episode_ste
         if max_episode_steps is not None:
             kwargs["max_episode_steps"] = max_episode_steps
         try:
-            return gym.make(env_id, **kwargs)
+            made = gym.make(env_id, **kwargs)
         except Exception as err:  # a missing extra (box2d), a keyword the env does not take, ...
             raise ConfigError(f"env.id: gym.make({env_id!r}) raised {error_line(err)}") from None
-    try:
-        made = factory(make)(**kwargs)
-    except ConfigError:
-        raise
-    except Exception as err:
-        raise ConfigError(f"env.make: {make}(...) raised {error_line(err)}") from None
-    if max_episode_steps is not None and isinstance(made, gym.Env):
-        made = gym.wrappers.TimeLimit(made, max_episode_steps)
+    else:
+        try:
+            made = factory(make)(**kwargs)
+        except ConfigError:
+            raise
+        except Exception as err:
+            raise ConfigError(f"env.make: {make}(...) raised {error_line(err)}") from None
+        if max_episode_steps is not None and isinstance(made, gym.Env):
+            made = gym.wrappers.TimeLimit(made, max_episode_steps)
+    for wrapper in wrapper_classes(wrappers):
+        try:
+            made = wrapper(made)
+        except Exception as err:  # a wrapper for another kind of env (a space it does not take)
+            raise ConfigError(f"env.wrappers: {wrapper.__module__}:{wrapper.__qualname__}(env) raised {error_line(err)}") from None
     return made
 
 
@@ -116,7 +129,7 @@ def image_network(env: DictConfig) -> str | None:
     if (env.id is None) == (env.make is None):
         return None  # validation names what is missing
     check_gym_env(env)  # an id not registered is named as such, before a copy is made
-    made = made_env(env.id, env.make, env.kwargs, env.max_episode_steps)
+    made = made_env(env.id, env.make, env.kwargs, env.max_episode_steps, env.wrappers)
     space = getattr(made, "observation_space", None)
     if hasattr(made, "close"):
         made.close()
@@ -153,4 +166,5 @@ def complete_gym_keys(cfg: DictConfig) -> None:
             env.solved_return = float(threshold)
 
 
-__all__ = ["PYTHON_ENVS", "check_gym_env", "complete_gym_keys", "factory", "import_modules", "made_env", "spec_of"]
+__all__ = ["PYTHON_ENVS", "check_gym_env", "complete_gym_keys", "factory", "import_modules", "made_env", "spec_of",
+           "wrapper_classes"]

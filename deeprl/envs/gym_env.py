@@ -103,13 +103,25 @@ def images(env: TransformedEnv, grayscale: bool, size: int | None, frame_stack: 
         env.append_transform(CatFrames(N=frame_stack, dim=-3, in_keys=["observation"]))
 
 
+def as_the_networks_read(env: TransformedEnv, grayscale: bool, size: int | None, frame_stack: int) -> None:
+    """The observation as float32: float64 cast down, an image as deeprl's CNNs read it (:func:`images`),
+    integers that are not an image (MiniGrid's flattened grid of indices) as the numbers themselves."""
+    env.append_transform(DoubleToFloat())
+    observation = env.observation_spec["observation"]
+    if is_image(observation, env.batch_dims):
+        images(env, grayscale, size, frame_stack)
+    elif not observation.dtype.is_floating_point:
+        env.append_transform(DTypeCastTransform(observation.dtype, torch.float32, in_keys=["observation"]))
+
+
 def build(num_envs: int, device: str, id: str | None, make: str | None, kwargs: dict, imports: str | None,
           vectorization: str, max_episode_steps: int | None, normalize_observations: bool, grayscale: bool = False,
-          image_size: int | None = None, frame_stack: int = 1, normalize_rewards: bool = False) -> tuple[EnvBase, None]:
+          image_size: int | None = None, frame_stack: int = 1, normalize_rewards: bool = False,
+          wrappers: str | None = None) -> tuple[EnvBase, None]:
     """``num_envs`` copies of the env (registered in deeprl.config.envs): Gymnasium's TimeLimit
     truncates (the spec's, or ``max_episode_steps``'s), so make_env adds no limit of its own."""
     import_modules(imports)
-    one = functools.partial(made_env, id, make, dict(kwargs), max_episode_steps)
+    one = functools.partial(made_env, id, make, dict(kwargs), max_episode_steps, wrappers)
     probe = one()  # in this process: a factory that raises is one line here, not a worker's traceback
     if isinstance(probe, EnvBase):  # a TorchRL env of the user's: TorchRL batches its copies
         probe.close()
@@ -126,9 +138,7 @@ def build(num_envs: int, device: str, id: str | None, make: str | None, kwargs: 
         env = base if isinstance(base, TransformedEnv) else TransformedEnv(base)
     else:
         raise ConfigError(f"env.make: expected a factory that returns a gymnasium.Env, got a {type(probe).__name__}")
-    env.append_transform(DoubleToFloat())
-    if is_image(env.observation_spec["observation"], env.batch_dims):
-        images(env, grayscale, image_size, frame_stack)
+    as_the_networks_read(env, grayscale, image_size, frame_stack)
     if MASK in env.observation_spec.keys():  # in the observation's Dict, or in info (GymWrapper reads both)
         mask = env.observation_spec[MASK]
         if mask.dtype != torch.bool:  # 0/1 integers, as PettingZoo's MultiBinary masks are

@@ -16,7 +16,14 @@ from omegaconf import DictConfig
 
 from deeprl.algos import catalogue
 from deeprl.config import CONFIG_DIR, ConfigError
-from deeprl.config.composition import check_overrides, default_network, open_mappings, register_configs, whole_numbers
+from deeprl.config.composition import (
+    check_overrides,
+    default_network,
+    id_choices,
+    open_mappings,
+    register_configs,
+    whole_numbers,
+)
 from deeprl.config.devices import keep_local_ray_local
 from deeprl.config.files import Trust
 from deeprl.run.signals import Signalled, raising_on_signals, signalled_in
@@ -64,17 +71,14 @@ def _main(argv: list[str] | None) -> None:
     if not ANSWERS_ITSELF & set(flags):  # --help and the like print and exit; everything else is validated
         multirun = bool({"-m", "--multirun"} & set(flags))
         try:
-            check_overrides(overrides, once=True)  # the hydra.* ones too, which compose() does not see
-            for point in sweep_points(overrides) if multirun else [overrides]:
-                cfg = resolve_config(point, trust)
-                keep_local_ray_local(cfg)  # before Hydra's app imports torchrl, which imports Ray
+            cfg, choices = _validated(overrides, multirun, trust)
         except ConfigError as err:
             fail(err)
         if multirun and {"--cfg", "-c"} & set(flags):  # Hydra takes one of -m and --cfg: every value was validated
             flags = [f for f in flags if f not in ("-m", "--multirun")]  # above; show the sweep's first run's config
             overrides, multirun = sweep_points(overrides)[0], False
         if multirun:
-            return sweep(flags, overrides, lambda: hydra_app(trust, []))
+            return sweep(flags, [*overrides, *choices], lambda: hydra_app(trust, []))
         asked = next((value for key, value in reversed(list(map(split_override, overrides))) if key == "hydra.run.dir"), None)
         one_composition = not _needs_hydras_app(flags, overrides)  # then the one composition is the run's
         try:
@@ -86,8 +90,25 @@ def _main(argv: list[str] | None) -> None:
             return run_job(cfg, Path(run_dir), trust, task, sweep=False, resume_applied=True, made=made)
         if f"hydra.run.dir={run_dir}" not in overrides:
             overrides.append(f"hydra.run.dir={run_dir}")
+        overrides += choices
     sys.argv = [sys.argv[0], *flags, *overrides]
     hydra_app(trust, made)
+
+
+def _validated(overrides: list[str], multirun: bool, trust: Trust) -> tuple[DictConfig, list[str]]:
+    """Every run's config resolved and validated (a sweep's every point), the last one, and the group
+    choices compose() adds for env=gym (:func:`deeprl.config.composition.id_choices`), which Hydra's
+    app, composing again from the command line, needs given."""
+    check_overrides(overrides, once=True)  # the hydra.* ones too, which compose() does not see
+    choices = set()
+    for point in sweep_points(overrides) if multirun else [overrides]:
+        cfg = resolve_config(point, trust)
+        keep_local_ray_local(cfg)  # before Hydra's app imports torchrl, which imports Ray
+        choices.add(tuple(id_choices(cfg, point)))
+    if len(choices) > 1:  # Hydra's app composes every point with the same group choices
+        raise ConfigError(f"env.id: a sweep's env=gym ids take different tuned configs or networks "
+                          f"({' and '.join(' '.join(c) or 'none' for c in sorted(choices))}); sweep one id at a time")
+    return cfg, list(next(iter(choices)))
 
 
 def hydra_app(trust: Trust, made: list[Path]) -> None:
