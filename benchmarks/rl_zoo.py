@@ -38,6 +38,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from deeprl.bench import _run_child, provenance
+from deeprl.config.composition import tuned_for_id
 
 EVAL_EPISODES = 20  # each periodic evaluation's episodes, for both frameworks (deeprl's eval.episodes)
 
@@ -133,6 +134,8 @@ def deeprl_run(pair: Pair, seed: int, out: Path, overrides: list[str]) -> dict:
             "progress=off", "logger=none", "eval.video=false", "threads=1", f"env.solved_return={pair.mean}",
             f"eval.episodes={EVAL_EPISODES}", f"eval.interval_frames={pair.interval}", "eval.stop_on_solve=false",
             *pair.deeprl, *overrides]
+    if tuned_for_id(pair.algo, pair.env_id) is None:  # deeprl's defaults, at rl-zoo's budget
+        keys.insert(3, f"total_frames={pair.budget}")
     code, seconds, peak = _run_child("deeprl.train", keys, out / f"{run_dir.name}.peak")
     if code != 0:
         raise SystemExit(f"rl_zoo: deeprl {pair.algo} {pair.env_id} seed {seed} failed (exit {code}): {run_dir}")
@@ -152,7 +155,7 @@ def deeprl_final(name: str, seed: int, run_dir: str) -> None:
     import deeprl
 
     torch.set_num_threads(1)
-    agent = deeprl.load(run_dir)
+    agent = deeprl.load(run_dir, trust_run_code=True)  # this benchmark's own run (env.imports, env.wrappers)
     act = (lambda o: int(agent.act(o).item())) if agent.discrete else (lambda o: agent.act(o))
     print(json.dumps(final_returns(act, PAIRS[name], seed)))
 

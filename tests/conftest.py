@@ -26,7 +26,7 @@ EXTRA_MODULES = {
     "atari": "ale_py", "envpool": "envpool", "mujoco": "mujoco", "compare": "rliable", "wandb": "wandb", "mlflow": "mlflow",
     "tune": "optuna", "ray": "ray", "joblib": "hydra_plugins.hydra_joblib_launcher",
     "ray-launcher": "hydra_plugins.hydra_ray_launcher", "submitit": "hydra_plugins.hydra_submitit_launcher",
-    "bench": "stable_baselines3", "export": "onnxruntime", "docs": "sphinx",
+    "bench": "stable_baselines3", "export": "onnxruntime", "docs": "sphinx", "box2d": "Box2D", "minigrid": "minigrid",
 }
 
 

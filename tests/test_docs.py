@@ -138,7 +138,9 @@ def test_a_shell_command_the_readme_shows_works_as_written(command):
 # What a command needs installed beyond the core, by the override that asks for it
 EXTRA_OF_OVERRIDE = {"env=atari": "atari", "env.backend=envpool": "envpool", "env=mujoco": "mujoco", "collector.backend=ray": "ray",
                      "logger=wandb": "wandb", "logger=mlflow": "mlflow", "hydra/launcher=joblib": "joblib",
-                     "hydra/launcher=ray": "ray-launcher", "hydra/launcher=submitit_slurm": "submitit"}
+                     "hydra/launcher=ray": "ray-launcher", "hydra/launcher=submitit_slurm": "submitit",
+                     "env.imports=minigrid": "minigrid", "env.id=MiniGrid-DoorKey-5x5-v0": "minigrid",
+                     "env.id=LunarLander-v3": "box2d", "env.id=LunarLanderContinuous-v3": "box2d"}
 
 
 def _by_module(module: str) -> list:

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import torch
 import user_envs
-from conftest import run_cli, tiny_with
+from conftest import require, run_cli, tiny_with
 
 import deeprl
 from deeprl.config import ConfigError
@@ -344,3 +344,18 @@ def test_a_reward_normalising_run_logs_the_tasks_returns_and_resumes_its_statist
     assert float(saved_statistics(256).count) == pytest.approx(256 + 1e-4)
     resumed = deeprl.learn("ppo", env="Pendulum-v1", overrides=[f"resume={run_dir}", "total_frames=384"], run_dir=run_dir)
     assert resumed["frames"] == 384 and float(saved_statistics(384).count) == pytest.approx(384 + 1e-4)
+
+
+def test_minigrids_tuned_config_trains_through_its_wrapper_and_its_run_evaluates_only_trusted(tmp_path):
+    require("minigrid")
+    run_dir = tmp_path / "run"
+    proc = run_cli("deeprl.train", "algo=ppo", "env=gym", "env.id=MiniGrid-DoorKey-5x5-v0", "total_frames=2048",
+                   "env.num_envs=2", "algo.frames_per_batch=256", "eval.episodes=2", "eval.interval_frames=1024",
+                   "logger=none", "eval.video=false", f"hydra.run.dir={run_dir}")
+    assert proc.returncode == 0, proc.stderr
+    cfg = (run_dir / "config.yaml").read_text()  # configs/tuned/ppo-MiniGrid-DoorKey-5x5-v0.yaml's keys, recorded
+    assert "wrappers: minigrid.wrappers:FlatObsWrapper" in cfg and "imports: minigrid" in cfg and "max_episode_steps: 250" in cfg
+    proc = run_cli("deeprl.evaluate", str(run_dir), "--episodes", "2")
+    assert proc.returncode == 2 and proc.stderr.startswith("deeprl: error: env.imports: ")
+    proc = run_cli("deeprl.evaluate", str(run_dir), "--episodes", "2", "--trust-run-code")
+    assert proc.returncode == 0, proc.stderr
