@@ -86,6 +86,21 @@ def test_a_truncated_step_is_not_terminated_and_carries_the_true_final_observati
     assert torch.equal(rollout["observation"][:, limit], torch.zeros(2, 1))  # the next episode began
 
 
+def test_a_torchrl_env_of_the_users_is_batched_and_truncated_at_max_episode_steps():
+    from tensordict.nn import TensorDictModule
+
+    for normalize_rewards in (False, True):  # the reward scaler's books count the steps there
+        env = make_env("gym", 2, seed=0, make="user_envs:TorchCorridor", kwargs={"length": 100}, max_episode_steps=5,
+                       normalize_rewards=normalize_rewards)
+        right = TensorDictModule(lambda obs: torch.ones(obs.shape[0], dtype=torch.int64), ["observation"], ["action"])
+        rollout = env.rollout(12, right, break_when_any_done=False)
+        truncated = rollout["next", "truncated"].squeeze(-1)
+        assert truncated[:, 4].all() and truncated[:, 9].all() and int(truncated.sum()) == 4, normalize_rewards
+        assert not rollout["next", "terminated"].any()
+        assert torch.allclose(rollout["next", "observation"][:, 4, 0], torch.tensor(0.05))  # the cell it reached, then a new episode
+        assert rollout["observation"][:, 5, 0].tolist() == [0.0, 0.0]
+
+
 def test_an_algorithm_without_the_envs_actions_is_refused_as_the_env_is_built_naming_those_that_take_them(tmp_path):
     run_dir = tmp_path / "run"
     proc = run_cli("deeprl.train", "algo=dqn", "env=gym", "env.id=Pendulum-v1", f"hydra.run.dir={run_dir}", cwd=tmp_path)

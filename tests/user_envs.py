@@ -3,6 +3,11 @@ subprocess's path, as a user's package is on theirs)."""
 
 import gymnasium as gym
 import numpy as np
+import torch
+from tensordict import TensorDict
+from torchrl.data import Categorical, Composite
+from torchrl.data import Unbounded as UnboundedSpec  # user_envs.Unbounded is an env
+from torchrl.envs import EnvBase
 
 
 class Corridor(gym.Env):
@@ -139,3 +144,29 @@ class CellIndex(gym.ObservationWrapper):
 
     def observation(self, observation):
         return np.array([round(float(observation[0]) * self.cells), self.cells], np.uint8)
+
+
+class TorchCorridor(EnvBase):
+    """The corridor as a TorchRL env of the user's (``env.make=user_envs:TorchCorridor``), unbatched:
+    deeprl batches its copies; it has no time limit of its own."""
+
+    def __init__(self, length: int = 4):
+        super().__init__()
+        self.length = length
+        self.observation_spec = Composite(observation=UnboundedSpec(shape=(1,)))
+        self.action_spec = Categorical(2)
+        self.reward_spec = UnboundedSpec(shape=(1,))
+
+    def _reset(self, tensordict=None):
+        self.position = 0
+        return TensorDict({"observation": torch.zeros(1)})
+
+    def _step(self, tensordict):
+        self.position = max(0, self.position + (1 if int(tensordict["action"]) == 1 else -1))
+        end = self.position >= self.length
+        return TensorDict({"observation": torch.tensor([self.position / self.length]),
+                           "reward": torch.tensor([1.0 if end else -0.1]), "done": torch.tensor([end]),
+                           "terminated": torch.tensor([end])})
+
+    def _set_seed(self, seed):
+        return seed

@@ -117,9 +117,10 @@ def as_the_networks_read(env: TransformedEnv, grayscale: bool, size: int | None,
 def build(num_envs: int, device: str, id: str | None, make: str | None, kwargs: dict, imports: str | None,
           vectorization: str, max_episode_steps: int | None, normalize_observations: bool, grayscale: bool = False,
           image_size: int | None = None, frame_stack: int = 1, normalize_rewards: bool = False,
-          wrappers: str | None = None) -> tuple[EnvBase, None]:
-    """``num_envs`` copies of the env (registered in deeprl.config.envs): Gymnasium's TimeLimit
-    truncates (the spec's, or ``max_episode_steps``'s), so make_env adds no limit of its own."""
+          wrappers: str | None = None) -> tuple[EnvBase, int | None]:
+    """``num_envs`` copies of the env (registered in deeprl.config.envs) and the time limit make_env's
+    StepCounter applies: none for a Gymnasium env, which its TimeLimit truncates (the spec's, or
+    ``max_episode_steps``'s), ``max_episode_steps`` for a TorchRL env of the user's."""
     import_modules(imports)
     one = functools.partial(made_env, id, make, dict(kwargs), max_episode_steps, wrappers)
     probe = one()  # in this process: a factory that raises is one line here, not a worker's traceback
@@ -129,7 +130,9 @@ def build(num_envs: int, device: str, id: str | None, make: str | None, kwargs: 
             raise ConfigError(f"env.make: expected a gymnasium.Env or an unbatched TorchRL env (env.num_envs makes "
                               f"the copies), got a TorchRL env of batch size {list(probe.batch_size)}")
         env = TransformedEnv(SerialEnv(num_envs, one, device=device))
+        time_limit = max_episode_steps  # Gymnasium's TimeLimit is not there: make_env's StepCounter truncates
     elif isinstance(probe, gym.Env):
+        time_limit = None  # Gymnasium's TimeLimit truncates (the spec's, or max_episode_steps's)
         probe.close()
         if isinstance(probe.observation_space, gym.spaces.Dict):
             check_dict_parts(probe.observation_space, f"gym ({id or make})")
@@ -148,6 +151,6 @@ def build(num_envs: int, device: str, id: str | None, make: str | None, kwargs: 
         normalise_observations(env)
     if normalize_rewards:  # after the episode's books, which keep the task's own rewards
         env.append_transform(RewardSum())
-        env.append_transform(StepCounter())  # Gymnasium's TimeLimit truncates; this only counts
+        env.append_transform(StepCounter(max_steps=time_limit))
         normalise_rewards(env)
-    return env, None
+    return env, time_limit
