@@ -8,10 +8,12 @@ For each pair and seed, one process after another on one torch thread each:
   episodes (each copy's first), with ``env.solved_return`` at rl-zoo's mean: the time to its first
   confirmed reach of that mean (a second evaluation on fresh episodes confirms it), evaluation
   time included and apart;
-- SB3 the same, its evaluations at the same frames, the same confirmation;
-- then each final policy plays rl-zoo's number of evaluation episodes (its ``eval_episodes``
-  column), one after another on one copy of the env (seeds 10**6 + i), deterministic: the mean
-  and std of their returns, beside rl-zoo's row.
+- SB3 the same, its evaluations at the same frames, the same confirmation, and it stops there (its
+  time to the mean is what is compared; where it never reaches it, it trains to rl-zoo's budget);
+- then each final policy (deeprl's at its budget, SB3's at its budget where it never reached the
+  mean) plays rl-zoo's number of evaluation episodes (its ``eval_episodes`` column), deterministic,
+  on 256 copies, each playing a number of episodes fixed before it starts (:func:`final_returns`):
+  the mean and std of their returns, beside rl-zoo's row.
 
 The table's rows were made on older versions of some envs (LunarLander-v2 and
 LunarLanderContinuous-v2, where Gymnasium has v3 now): the current version runs, and the table says
@@ -110,18 +112,27 @@ def make_one(pair: Pair):
     return env
 
 
-def final_returns(act, pair: Pair, seed: int) -> tuple[float, float]:
-    """Mean and std of ``pair.episodes`` deterministic episodes, one after another on one copy of the env."""
+def final_returns(act, pair: Pair, seed: int, copies: int = 256) -> tuple[float, float]:
+    """Mean and std of ``pair.episodes`` deterministic episodes on ``copies`` copies of the env in a
+    Gymnasium vector env (seeded 10**6 + 10**4 x seed + i): copy ``i`` plays its first ``k_i``
+    episodes, the ``k_i`` fixed before it starts and summing to ``pair.episodes`` (never the first
+    episodes to finish, which favour short ones); ``act`` takes a batch of observations."""
+    import gymnasium as gym
     import numpy as np
 
-    env, returns = make_one(pair), []
-    for episode in range(pair.episodes):
-        observation, _ = env.reset(seed=1_000_000 + 10_000 * seed + episode)
-        total, done = 0.0, False
-        while not done:
-            observation, reward, terminated, truncated, _ = env.step(act(observation))
-            total, done = total + float(reward), terminated or truncated
-        returns.append(total)
+    n = min(copies, pair.episodes)
+    wanted = np.array([pair.episodes // n + (i < pair.episodes % n) for i in range(n)])
+    env = gym.vector.SyncVectorEnv([lambda: make_one(pair)] * n, autoreset_mode=gym.vector.AutoresetMode.SAME_STEP)
+    observation, _ = env.reset(seed=[1_000_000 + 10_000 * seed + i for i in range(n)])
+    running, played, returns = np.zeros(n), np.zeros(n, int), []
+    while (played < wanted).any():
+        observation, reward, terminated, truncated, _ = env.step(act(observation))
+        counting = played < wanted
+        running += np.where(counting, reward, 0.0)
+        ended = (terminated | truncated) & counting
+        returns += running[ended].tolist()
+        running[ended], played = 0.0, played + ended
+    env.close()
     return float(np.mean(returns)), float(np.std(returns))
 
 
@@ -156,8 +167,7 @@ def deeprl_final(name: str, seed: int, run_dir: str) -> None:
 
     torch.set_num_threads(1)
     agent = deeprl.load(run_dir, trust_run_code=True)  # this benchmark's own run (env.imports, env.wrappers)
-    act = (lambda o: int(agent.act(o).item())) if agent.discrete else (lambda o: agent.act(o))
-    print(json.dumps(final_returns(act, PAIRS[name], seed)))
+    print(json.dumps(final_returns(lambda batch: agent.act(batch), PAIRS[name], seed)))
 
 
 # ---- Stable-Baselines3 ----------------------------------------------------------------------
@@ -206,7 +216,7 @@ def sb3_clock(pair: Pair, evaluate):
                     elapsed = time.monotonic() - self.start
                     self.reached = {"time_to_mean": elapsed, "time_to_mean_no_eval": elapsed - self.eval_seconds,
                                     "frames_to_mean": self.num_timesteps}
-            return True
+            return self.reached is None  # SB3 stops where it first reaches rl-zoo's mean: its time is what is compared
 
     return Clock()
 
@@ -235,17 +245,14 @@ def sb3_child(name: str, seed: int, result: str) -> None:
     clock = sb3_clock(pair, evaluate)
     model.learn(pair.budget, callback=clock)
     train = time.monotonic() - clock.start - clock.eval_seconds
-    discrete = not make_one(pair).action_space.shape
+    def act(batch):
+        action, _ = model.predict(env.normalize_obs(batch) if normalize else batch, deterministic=True)
+        return action
 
-    def act(observation):
-        if normalize:
-            observation = env.normalize_obs(observation)
-        action, _ = model.predict(observation, deterministic=True)
-        return int(action) if discrete else action
-
-    mean, std = final_returns(act, pair, seed)
+    # at its budget, where it never reached rl-zoo's mean; none where it stopped there
+    mean, std = final_returns(act, pair, seed) if clock.reached is None else (None, None)
     reached = clock.reached or {"time_to_mean": None, "time_to_mean_no_eval": None, "frames_to_mean": None}
-    Path(result).write_text(json.dumps({"framework": "sb3", "seed": seed, **reached, "frames": pair.budget,
+    Path(result).write_text(json.dumps({"framework": "sb3", "seed": seed, **reached, "frames": model.num_timesteps,
                                         "train_seconds": train, "final_mean": mean, "final_std": std}))
 
 
@@ -264,9 +271,12 @@ def table(rows: dict[str, list[dict]]) -> str:
         p = PAIRS[name]
         version = p.env_id if p.zoo_id == p.env_id else f"{p.env_id} ({p.zoo_id})"
         for r in runs:
-            ok = "yes" if r["final_mean"] >= p.mean - p.std else "no"
+            final, ok = "stopped at the mean", "—"
+            if r["final_mean"] is not None:
+                final = f"{r['final_mean']:.3g} ± {r['final_std']:.3g}"
+                ok = "yes" if r["final_mean"] >= p.mean - p.std else "no"
             lines.append(f"| {p.algo} | {version} | {p.mean:g} ± {p.std:g} ({p.budget:,}, {p.episodes}) | {r['framework']} | "
-                         f"{r['seed']} | {r['final_mean']:.1f} ± {r['final_std']:.1f} | {ok} | {_fmt(r['time_to_mean'])} "
+                         f"{r['seed']} | {final} | {ok} | {_fmt(r['time_to_mean'])} "
                          f"({_fmt(r['time_to_mean_no_eval'])}) | {r['frames_to_mean'] or '—'} | {r['train_seconds']:.0f} |")
     lines += ["", "| pair | framework | final means | reached rl-zoo's mean | median time to it s |", "|---|---|---|---|---|"]
     for name, runs in rows.items():
@@ -276,7 +286,7 @@ def table(rows: dict[str, list[dict]]) -> str:
                 continue
             times = [r["time_to_mean"] for r in group if r["time_to_mean"] is not None]
             median = _fmt(statistics.median(times)) if len(times) == len(group) else "— (not every seed)"
-            finals = ", ".join(f"{r['final_mean']:.1f}" for r in group)
+            finals = ", ".join(_fmt(r["final_mean"], 3) for r in group)
             lines.append(f"| {name} | {framework} | {finals} | "
                          f"{len(times)}/{len(group)} | {median} |")
     return "\n".join(lines) + "\n"
@@ -307,7 +317,7 @@ def main(argv: list[str] | None = None) -> None:
             if not args.no_sb3:
                 runs.append(sb3_run(PAIRS[name], seed, out))
             for r in runs:
-                print(f"rl_zoo: {name} {r['framework']} seed {seed}: final {r['final_mean']:.1f} ± {r['final_std']:.1f}, "
+                print(f"rl_zoo: {name} {r['framework']} seed {seed}: final {_fmt(r['final_mean'], 3)}, "
                       f"rl-zoo's mean reached after {_fmt(r['time_to_mean'])} s", flush=True)
             rows.setdefault(name, []).extend(runs)
             text = table(rows)  # written after every run: a long benchmark stopped early keeps what it measured

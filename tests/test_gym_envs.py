@@ -374,3 +374,17 @@ def test_minigrids_tuned_config_trains_through_its_wrapper_and_its_run_evaluates
     assert proc.returncode == 2 and proc.stderr.startswith("deeprl: error: env.imports: ")
     proc = run_cli("deeprl.evaluate", str(run_dir), "--episodes", "2", "--trust-run-code")
     assert proc.returncode == 0, proc.stderr
+
+
+def test_a_box2d_id_without_box2d_installed_is_one_line_naming_the_extra(monkeypatch):
+    import sys
+
+    from deeprl.config.gym_ids import made_env
+
+    monkeypatch.setitem(sys.modules, "Box2D", None)  # as without the box2d extra: importing it raises ImportError
+    for name in [m for m in sys.modules if m.startswith("gymnasium.envs.box2d")]:
+        monkeypatch.delitem(sys.modules, name)
+    with pytest.raises(ConfigError) as err:
+        made_env("LunarLander-v3", None, {}, None)
+    assert str(err.value).startswith("env.id: gym.make('LunarLander-v3') raised DependencyNotInstalled: ")
+    assert str(err.value).endswith("; pip install 'deeprl[box2d]'") and "\n" not in str(err.value)

@@ -101,7 +101,8 @@ def made_env(env_id: str | None, make: str | None, kwargs: dict, max_episode_ste
         try:
             made = gym.make(env_id, **kwargs)
         except Exception as err:  # a missing extra (box2d), a keyword the env does not take, ...
-            raise ConfigError(f"env.id: gym.make({env_id!r}) raised {error_line(err)}") from None
+            extra = "; pip install 'deeprl[box2d]'" if "box2d" in str(err).lower() else ""
+            raise ConfigError(f"env.id: gym.make({env_id!r}) raised {error_line(err)}{extra}") from None
     else:
         try:
             made = factory(make)(**kwargs)
