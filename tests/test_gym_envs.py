@@ -388,3 +388,51 @@ def test_a_box2d_id_without_box2d_installed_is_one_line_naming_the_extra(monkeyp
         made_env("LunarLander-v3", None, {}, None)
     assert str(err.value).startswith("env.id: gym.make('LunarLander-v3') raised DependencyNotInstalled: ")
     assert str(err.value).endswith("; pip install 'deeprl[box2d]'") and "\n" not in str(err.value)
+
+
+def test_a_dict_with_an_image_part_defaults_to_a_cnn_beside_the_other_parts_which_reads_them_apart():
+    from deeprl.nets import ImageAndVector
+
+    cfg = resolve_config(["algo=ppo", "env=gym", "env.make=user_envs:ColourAndFlip", "env.max_episode_steps=10"])
+    assert cfg.network._target_ == "deeprl.nets.ImageAndVector" and list(cfg.network.image_shape) == [6, 6, 3]
+    given = resolve_config(["algo=ppo", "env=gym", "env.make=user_envs:ColourAndFlip", "env.max_episode_steps=10", "network=mlp"])
+    assert given.network._target_ == "deeprl.nets.MLP"
+    # the vector: the image's H x W x C numbers as Gymnasium orders them, then the coin one-hot
+    env = make_env("gym", 3, seed=4, make="user_envs:ColourAndFlip", max_episode_steps=10)
+    obs = env.reset()["observation"]
+    assert obs.shape == (3, 6 * 6 * 3 + 2) and torch.equal(obs[:, -2:].sum(-1), torch.ones(3))
+    torch.manual_seed(0)
+    net = ImageAndVector([110], 2, image_shape=[6, 6, 3])
+    picture = obs[:, :108].reshape(3, 6, 6, 3).permute(0, 3, 1, 2) / 255  # N, C, H, W
+    assert torch.allclose(net(obs), net.head(torch.cat([net.conv(picture), obs[:, 108:]], -1)))
+    # read back as drawn: each picture is all red or all blue, never green (a wrong order would mix the channels)
+    assert torch.equal(picture[:, 1], torch.zeros(3, 6, 6))
+    assert all(set(picture[i, 0].unique().tolist()) | set(picture[i, 2].unique().tolist()) == {0.0, 1.0}
+               and picture[i, 0].unique().numel() == 1 for i in range(3))
+    with pytest.raises(ConfigError, match=r"^network.image_shape: expected the image part's \[height, width, channels\], got None$"):
+        ImageAndVector([110], 2)
+
+
+@pytest.mark.parametrize("key", ["env.grayscale=true", "env.frame_stack=4"])
+def test_an_image_key_on_an_env_without_an_image_observation_is_one_line(tmp_path, key):
+    proc = run_cli("deeprl.train", "algo=ppo", "env=gym", "env.make=user_envs:ColourAndFlip", "env.max_episode_steps=10",
+                   key, *ON_POLICY, f"hydra.run.dir={tmp_path / 'run'}")
+    name = key.split("=")[0]
+    assert proc.returncode == 2 and proc.stderr == (f"deeprl: error: {name}: transforms an image observation (H x W x C uint8); "
+                                                   "this env's observation is [110] float32 (a Dict's image part is taken "
+                                                   "as drawn)\n")
+    assert not (tmp_path / "run").exists()
+
+
+@pytest.mark.slow
+def test_ppo_reads_both_parts_of_a_dict_with_an_image_and_the_loaded_agent_acts_on_the_dict(tmp_path):
+    """Reading the picture alone scores 5 of 10 on average (the coin flips the answer): 10 needs both parts."""
+    run_dir = tmp_path / "run"
+    proc = run_cli("deeprl.train", "algo=ppo", "env=gym", "env.make=user_envs:ColourAndFlip", "env.max_episode_steps=10",
+                   "total_frames=16384", "seed=3", "logger=none", "eval.video=false", f"hydra.run.dir={run_dir}")
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["eval_return_mean"] >= 9.5, summary
+    agent = deeprl.load(run_dir, trust_run_code=True)
+    mean, _ = deeprl.evaluate_policy(agent, user_envs.ColourAndFlip(), episodes=20, seed=0)
+    assert mean >= 9.5

@@ -133,6 +133,29 @@ class Colours(gym.Env):
         return self.picture(), reward, False, self.steps >= 10, {}
 
 
+class ColourAndFlip(Colours):
+    """Colours' picture in a Dict beside a coin (``flip``, Discrete(2)): +1 for naming the picture's
+    colour when the coin is 0 and the other colour when it is 1, so that a policy needs both parts."""
+
+    def __init__(self, side: int = 6):
+        super().__init__(side)
+        self.observation_space = gym.spaces.Dict({"picture": gym.spaces.Box(0, 255, (side, side, 3), np.uint8),
+                                                  "flip": gym.spaces.Discrete(2)})
+
+    def observe(self, picture: np.ndarray) -> dict:
+        self.flip = int(self.np_random.integers(2))
+        return {"picture": picture, "flip": self.flip}
+
+    def reset(self, *, seed=None, options=None):
+        picture, info = super().reset(seed=seed)
+        return self.observe(picture), info
+
+    def step(self, action):
+        target = self.colour ^ self.flip
+        picture, _, terminated, truncated, info = super().step(action)
+        return self.observe(picture), float(int(action) == target), terminated, truncated, info
+
+
 class CellIndex(gym.ObservationWrapper):
     """A user's wrapper (``env.wrappers=user_envs:CellIndex``): the corridor's position as the cell's
     index, a uint8 vector (as MiniGrid's FlatObsWrapper gives its grid's indices)."""

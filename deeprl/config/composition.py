@@ -188,9 +188,8 @@ def id_choices(cfg: DictConfig, overrides: list[str], tuned: bool = True, networ
     tuned_name = tuned_for_id(cfg.algo.name, cfg.env.id) if tuned and "tuned" not in given else None
     if tuned_name is not None:
         more.append(f"tuned={tuned_name}")
-    cnn = image_network(cfg.env) if network and "network" not in given else None
-    if cnn is not None:
-        more.append(f"network={cnn}")
+    if network and "network" not in given:
+        more += image_network(cfg.env)
     return more
 
 

@@ -120,24 +120,32 @@ def made_env(env_id: str | None, make: str | None, kwargs: dict, max_episode_ste
     return made
 
 
-def image_network(env: DictConfig) -> str | None:
-    """The network ``env=gym`` defaults to where its env draws images (H x W x C uint8): the Nature
-    CNN from 36 pixels a side on (its strides need them), MinAtar's CNN below; None for any other
-    observation (the MLP, the group default). One copy of the env is made to read its space."""
+def image_network(env: DictConfig) -> list[str]:
+    """The network ``env=gym`` defaults to where its env draws images (H x W x C uint8), as overrides:
+    the Nature CNN from 36 pixels a side on (its strides need them), MinAtar's CNN below, and for a
+    ``Dict`` observation with an image part ``network=image_and_vector`` with that part's shape; none
+    for any other observation (the MLP, the group default). One copy of the env is made to read its space."""
     import gymnasium as gym
     import numpy as np
 
     if (env.id is None) == (env.make is None):
-        return None  # validation names what is missing
+        return []  # validation names what is missing
     check_gym_env(env)  # an id not registered is named as such, before a copy is made
     made = made_env(env.id, env.make, env.kwargs, env.max_episode_steps, env.wrappers)
     space = getattr(made, "observation_space", None)
     if hasattr(made, "close"):
         made.close()
-    if not (isinstance(space, gym.spaces.Box) and len(space.shape) == 3 and space.dtype == np.uint8):
-        return None
+
+    def is_image(part) -> bool:
+        return isinstance(part, gym.spaces.Box) and len(part.shape) == 3 and part.dtype == np.uint8 and part.shape[-1] in (1, 3, 4)
+
+    if isinstance(space, gym.spaces.Dict):
+        images = [part for part in space.spaces.values() if is_image(part)]
+        return ["network=image_and_vector", f"network.image_shape=[{','.join(map(str, images[0].shape))}]"] if images else []
+    if not is_image(space):
+        return []
     side = env.image_size or min(space.shape[:2])
-    return "nature_cnn" if side >= 36 else "minatar_cnn"
+    return ["network=nature_cnn" if side >= 36 else "network=minatar_cnn"]
 
 
 def complete_gym_keys(cfg: DictConfig) -> None:

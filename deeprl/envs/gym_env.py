@@ -39,25 +39,40 @@ from deeprl.envs.normalisation import normalise_observations, normalise_rewards
 MASK = "action_mask"  # the valid actions, as PettingZoo and sb3-contrib name them; deeprl.nets.masking reads it
 
 
+def image_part(space: gym.spaces.Dict) -> str | None:
+    """The name of a ``Dict`` observation's image part (H x W x C ``uint8``, C: 1, 3 or 4), or None."""
+    return next((name for name, part in space.spaces.items() if isinstance(part, gym.spaces.Box) and len(part.shape) == 3
+                 and part.dtype == np.uint8 and part.shape[-1] in (1, 3, 4)), None)
+
+
 class VectorAndMask(gym.Wrapper):
     """A ``Dict`` observation as the one vector deeprl's networks take, with its action mask apart:
-    every part but the mask flattened and concatenated by Gymnasium's ``spaces.flatten`` (a Discrete
-    part one-hot), as SB3's MultiInputPolicy reads the vector parts, and the mask moved to
-    ``info["action_mask"]``, where GymWrapper reads it as it reads PettingZoo's. Per copy, before
-    the vector env: TorchRL's reader of a vector env's final observations takes a Box observation,
-    not a Dict (it iterates a Dict's final observations as a batch and fails)."""
+    an image part first, its H x W x C numbers as they are (``network=image_and_vector`` takes them
+    back apart), then every other part but the mask flattened and concatenated by Gymnasium's
+    ``spaces.flatten`` (a Discrete part one-hot), as SB3's MultiInputPolicy reads the vector parts,
+    and the mask moved to ``info["action_mask"]``, where GymWrapper reads it as it reads
+    PettingZoo's. Per copy, before the vector env: TorchRL's reader of a vector env's final
+    observations takes a Box observation, not a Dict (it iterates a Dict's final observations as a
+    batch and fails)."""
 
     def __init__(self, env: gym.Env):
         super().__init__(env)
         space = env.observation_space
-        self.parts = gym.spaces.Dict({name: part for name, part in space.spaces.items() if name != MASK})
-        flat = gym.spaces.flatten_space(self.parts)
-        self.observation_space = gym.spaces.Box(flat.low.astype(np.float32), flat.high.astype(np.float32), dtype=np.float32)
+        self.image = image_part(space)
+        self.parts = gym.spaces.Dict({name: part for name, part in space.spaces.items() if name not in (MASK, self.image)})
+        flat = [gym.spaces.flatten_space(self.parts)] if self.parts.spaces else []
+        if self.image is not None:
+            flat.insert(0, gym.spaces.flatten_space(space.spaces[self.image]))
+        low, high = np.concatenate([f.low for f in flat]), np.concatenate([f.high for f in flat])
+        self.observation_space = gym.spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
 
     def vector(self, observation: dict, info: dict) -> tuple[np.ndarray, dict]:
         if MASK in observation:
             info = {**info, MASK: np.asarray(observation[MASK]).astype(bool)}
-        return gym.spaces.flatten(self.parts, {name: observation[name] for name in self.parts}).astype(np.float32), info
+        parts = [gym.spaces.flatten(self.parts, {name: observation[name] for name in self.parts})] if self.parts.spaces else []
+        if self.image is not None:
+            parts.insert(0, np.asarray(observation[self.image]).reshape(-1))
+        return np.concatenate(parts).astype(np.float32), info
 
     def reset(self, **kwargs):
         return self.vector(*self.env.reset(**kwargs))
@@ -70,12 +85,14 @@ class VectorAndMask(gym.Wrapper):
 
 def check_dict_parts(space: gym.spaces.Dict, what: str) -> None:
     """A ``Dict`` observation's parts that :class:`VectorAndMask` cannot make a vector of: one line."""
+    images = [name for name, part in space.spaces.items() if isinstance(part, gym.spaces.Box) and len(part.shape) == 3
+              and part.dtype == np.uint8]
+    if len(images) > 1 or (images and image_part(space) is None):
+        raise ConfigError(f"env: {what}'s observation has image parts {', '.join(map(repr, images))}; deeprl's networks "
+                          "take one image of 1, 3 or 4 channels beside vector parts (drop or merge the others in env.make's factory)")
     for name, part in space.spaces.items():
-        if name == MASK:
+        if name == MASK or name in images:
             continue
-        if isinstance(part, gym.spaces.Box) and len(part.shape) == 3 and part.dtype == np.uint8:
-            raise ConfigError(f"env: {what}'s observation part {name!r} is an image {part}; deeprl's networks take "
-                              "a Dict of vectors today (drop it, or encode it, in env.make's factory)")
         if not isinstance(part, (gym.spaces.Box, gym.spaces.Discrete, gym.spaces.MultiBinary, gym.spaces.MultiDiscrete)):
             raise ConfigError(f"env: {what}'s observation part {name!r} is {part}; a Dict observation's parts must be "
                               "Box, Discrete, MultiBinary or MultiDiscrete (drop it, or encode it, in env.make's factory)")
@@ -110,7 +127,14 @@ def as_the_networks_read(env: TransformedEnv, grayscale: bool, size: int | None,
     observation = env.observation_spec["observation"]
     if is_image(observation, env.batch_dims):
         images(env, grayscale, size, frame_stack)
-    elif not observation.dtype.is_floating_point:
+        return
+    asked = [key for key, value in (("env.grayscale", grayscale), ("env.image_size", size), ("env.frame_stack", frame_stack > 1))
+             if value]
+    if asked:  # a Dict's image part included: it reaches image_and_vector as the env draws it
+        shape = list(observation.shape[env.batch_dims:])
+        raise ConfigError(f"{asked[0]}: transforms an image observation (H x W x C uint8); this env's observation is "
+                          f"{shape} {str(observation.dtype).removeprefix('torch.')} (a Dict's image part is taken as drawn)")
+    if not observation.dtype.is_floating_point:
         env.append_transform(DTypeCastTransform(observation.dtype, torch.float32, in_keys=["observation"]))
 
 

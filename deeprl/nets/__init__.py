@@ -113,6 +113,41 @@ class NatureCNN(nn.Module):
         return self.head(self.conv(x))
 
 
+class ImageAndVector(nn.Module):
+    """A ``Dict`` observation's image part through a CNN and its other parts beside it, as SB3's
+    MultiInputPolicy reads them. The observation comes as one vector
+    (:class:`deeprl.envs.gym_env.VectorAndMask`): the image's H x W x C numbers first, in Gymnasium's
+    order, then the other parts flattened. The image, scaled from 0-255 to [0, 1], goes through the
+    Nature CNN's three convolutions from 36 pixels a side on (their strides need them) and MinAtar's
+    one 3x3 convolution below; its features and the other parts, concatenated, through ``hidden``
+    ReLU units to the head."""
+
+    def __init__(self, obs_shape: Sequence[int], num_outputs: int, image_shape: Sequence[int] | None = None,
+                 hidden: int = 256, scale: float = 1 / 255):
+        super().__init__()
+        if image_shape is None or len(image_shape) != 3 or not all(int(n) >= 1 for n in image_shape):
+            raise ConfigError(f"network.image_shape: expected the image part's [height, width, channels], got "
+                              f"{None if image_shape is None else list(image_shape)}")
+        H, W, C = (int(n) for n in image_shape)
+        if len(obs_shape) != 1 or obs_shape[0] < H * W * C:
+            raise ConfigError(f"network: image_and_vector needs one vector observation holding the {H}x{W}x{C} image "
+                              f"first, got {list(obs_shape)}")
+        self.image_shape, self.pixels, self.scale = (H, W, C), H * W * C, scale
+        if min(H, W) >= 36:
+            self.conv = nn.Sequential(nn.Conv2d(C, 32, 8, stride=4), nn.ReLU(), nn.Conv2d(32, 64, 4, stride=2), nn.ReLU(),
+                                      nn.Conv2d(64, 64, 3, stride=1), nn.ReLU(), nn.Flatten())
+        else:
+            self.conv = nn.Sequential(nn.Conv2d(C, 16, 3, stride=1, padding=1), nn.ReLU(), nn.Flatten())
+        with torch.no_grad():
+            width = self.conv(torch.zeros(1, C, H, W)).shape[-1]
+        self.head = nn.Sequential(nn.Linear(width + obs_shape[0] - self.pixels, hidden), nn.ReLU(), nn.Linear(hidden, num_outputs))
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        obs = obs.float()
+        image = obs[:, : self.pixels].reshape(-1, *self.image_shape).permute(0, 3, 1, 2) * self.scale  # N, C, H, W
+        return self.head(torch.cat([self.conv(image), obs[:, self.pixels:]], dim=-1))
+
+
 class OneBatchDim(nn.Module):
     """Holds a network to the contract's ``[batch, *obs_shape]`` input whatever leading dims the
     caller has (TorchRL's value estimators feed ``[envs, time, *obs_shape]``)."""
@@ -268,5 +303,5 @@ def network_config(spec: Any, composed: dict | None = None) -> dict | None:
     return {"_target_": name, "_python_api_": True}
 
 
-__all__ = ["MLP", "MinAtarCNN", "NatureCNN", "OneBatchDim", "build_network", "check_network_spec", "check_output_shape",
+__all__ = ["ImageAndVector", "MLP", "MinAtarCNN", "NatureCNN", "OneBatchDim", "build_network", "check_network_spec", "check_output_shape",
            "network_config", "role_spec", "ACTIVATIONS"]
