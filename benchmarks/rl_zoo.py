@@ -302,13 +302,14 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--no-sb3", action="store_true")
     parser.add_argument("--out", default="runs/rl_zoo")
     parser.add_argument("--results", default=str(Path(__file__).parent / "results"))
+    parser.add_argument("--name", default=f"rl-zoo-{time.strftime('%Y-%m-%d')}", help="the results files' name")
     parser.add_argument("overrides", nargs="*", help="key=value overrides for deeprl's runs (after --)")
     args = parser.parse_args(argv)
     # the SB3 runs are this file's --sb3-child, run as a module (deeprl.bench's launcher measures a module's peak memory)
     os.environ["PYTHONPATH"] = os.pathsep.join(filter(None, [str(Path(__file__).parent), os.environ.get("PYTHONPATH")]))
     out = Path(args.out) / time.strftime("%Y-%m-%d_%H-%M-%S")
     out.mkdir(parents=True, exist_ok=True)
-    stem = Path(args.results) / f"rl-zoo-{time.strftime('%Y-%m-%d')}"
+    stem = Path(args.results) / args.name
     measured = {**provenance([]), "command": " ".join(["python", "benchmarks/rl_zoo.py", *argv])}
     rows: dict[str, list[dict]] = {}
     for name in args.pairs:
