@@ -436,3 +436,24 @@ def test_ppo_reads_both_parts_of_a_dict_with_an_image_and_the_loaded_agent_acts_
     agent = deeprl.load(run_dir, trust_run_code=True)
     mean, _ = deeprl.evaluate_policy(agent, user_envs.ColourAndFlip(), episodes=20, seed=0)
     assert mean >= 9.5
+
+
+@pytest.mark.slow
+def test_a_sweep_composes_the_tuned_config_of_its_id_and_the_network_of_its_space_as_a_single_run_does(tmp_path):
+    """A sweep's points are composed again by Hydra's app, from the command line: the choices a single
+    run's composition makes for env=gym (its id's tuned config, a Dict image's network) are given to it."""
+    from omegaconf import OmegaConf
+
+    sweeps = {"tuned": ["algo=dqn", "env=gym", "env.id=Acrobot-v1", "total_frames=1088", "algo.warmup_frames=1024"],
+              "network": ["algo=ppo", "env=gym", "env.make=user_envs:ColourAndFlip", "env.max_episode_steps=10",
+                          "total_frames=256", "algo.frames_per_batch=64", "algo.minibatch_size=32"]}
+    for name, keys in sweeps.items():
+        proc = run_cli("deeprl.train", "-m", *keys, "seed=0,1", "eval.episodes=2", "logger=none", "eval.video=false",
+                       f"hydra.sweep.dir={tmp_path / name}")
+        assert proc.returncode == 0, proc.stderr
+        for point in ("0", "1"):
+            cfg = OmegaConf.load(tmp_path / name / point / "config.yaml")
+            if name == "tuned":  # configs/tuned/dqn-Acrobot-v1.yaml's, under the command line's
+                assert (cfg.algo.lr, cfg.algo.target_update, cfg.algo.warmup_frames) == (0.00063, "hard", 1024)
+            else:
+                assert cfg.network._target_ == "deeprl.nets.ImageAndVector" and list(cfg.network.image_shape) == [6, 6, 3]
