@@ -23,8 +23,8 @@ which beside the row.
     python benchmarks/rl_zoo.py --seeds 10 11 12                # every pair
     python benchmarks/rl_zoo.py --pairs ppo-Acrobot-v1 --no-sb3
 
-Writes benchmarks/results/rl-zoo-<date>.md and .json (``--out``); needs the ``bench``, ``box2d`` and
-``minigrid`` extras.
+Writes benchmarks/results/<name>-<date>.md and .json (``--name``, default rl-zoo), after every run;
+needs the ``bench``, ``box2d`` and ``minigrid`` extras.
 """
 
 from __future__ import annotations
@@ -302,14 +302,14 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--no-sb3", action="store_true")
     parser.add_argument("--out", default="runs/rl_zoo")
     parser.add_argument("--results", default=str(Path(__file__).parent / "results"))
-    parser.add_argument("--name", default=f"rl-zoo-{time.strftime('%Y-%m-%d')}", help="the results files' name")
+    parser.add_argument("--name", default="rl-zoo", help="the results files' name, before the date")
     parser.add_argument("overrides", nargs="*", help="key=value overrides for deeprl's runs (after --)")
     args = parser.parse_args(argv)
     # the SB3 runs are this file's --sb3-child, run as a module (deeprl.bench's launcher measures a module's peak memory)
     os.environ["PYTHONPATH"] = os.pathsep.join(filter(None, [str(Path(__file__).parent), os.environ.get("PYTHONPATH")]))
     out = Path(args.out) / time.strftime("%Y-%m-%d_%H-%M-%S")
     out.mkdir(parents=True, exist_ok=True)
-    stem = Path(args.results) / args.name
+    stem = Path(args.results) / f"{args.name}-{time.strftime('%Y-%m-%d')}"
     measured = {**provenance([]), "command": " ".join(["python", "benchmarks/rl_zoo.py", *argv])}
     rows: dict[str, list[dict]] = {}
     for name in args.pairs:
