@@ -56,6 +56,15 @@ def wrapper_classes(wrappers: str | None) -> list[Callable[..., Any]]:
     return [factory(path, "env.wrappers", "Class, a Gymnasium wrapper") for path in paths]
 
 
+def is_image_space(space) -> bool:
+    """Whether a Gymnasium space is an image as Gymnasium's envs draw them: H x W x C ``uint8`` (C: 1, 3 or 4)."""
+    import gymnasium as gym
+    import numpy as np
+
+    return (isinstance(space, gym.spaces.Box) and len(space.shape) == 3 and space.dtype == np.uint8
+            and space.shape[-1] in (1, 3, 4))
+
+
 def spec_of(env_id: str):
     """Gymnasium's spec of ``env_id``, or one line naming the closest registered ids."""
     import gymnasium as gym
@@ -126,7 +135,6 @@ def image_network(env: DictConfig) -> list[str]:
     ``Dict`` observation with an image part ``network=image_and_vector`` with that part's shape; none
     for any other observation (the MLP, the group default). One copy of the env is made to read its space."""
     import gymnasium as gym
-    import numpy as np
 
     if (env.id is None) == (env.make is None):
         return []  # validation names what is missing
@@ -135,14 +143,10 @@ def image_network(env: DictConfig) -> list[str]:
     space = getattr(made, "observation_space", None)
     if hasattr(made, "close"):
         made.close()
-
-    def is_image(part) -> bool:
-        return isinstance(part, gym.spaces.Box) and len(part.shape) == 3 and part.dtype == np.uint8 and part.shape[-1] in (1, 3, 4)
-
     if isinstance(space, gym.spaces.Dict):
-        images = [part for part in space.spaces.values() if is_image(part)]
+        images = [part for part in space.spaces.values() if is_image_space(part)]
         return ["network=image_and_vector", f"network.image_shape=[{','.join(map(str, images[0].shape))}]"] if images else []
-    if not is_image(space):
+    if not is_image_space(space):
         return []
     side = env.image_size or min(space.shape[:2])
     return ["network=nature_cnn" if side >= 36 else "network=minatar_cnn"]
@@ -175,5 +179,5 @@ def complete_gym_keys(cfg: DictConfig) -> None:
             env.solved_return = float(threshold)
 
 
-__all__ = ["PYTHON_ENVS", "check_gym_env", "complete_gym_keys", "factory", "import_modules", "made_env", "spec_of",
-           "wrapper_classes"]
+__all__ = ["PYTHON_ENVS", "check_gym_env", "complete_gym_keys", "factory", "import_modules", "is_image_space", "made_env",
+           "spec_of", "wrapper_classes"]

@@ -32,7 +32,7 @@ from torchrl.envs import (
 )
 
 from deeprl.config import ConfigError
-from deeprl.config.gym_ids import import_modules, made_env
+from deeprl.config.gym_ids import import_modules, is_image_space, made_env
 from deeprl.envs import vector_env
 from deeprl.envs.normalisation import normalise_observations, normalise_rewards
 
@@ -41,8 +41,7 @@ MASK = "action_mask"  # the valid actions, as PettingZoo and sb3-contrib name th
 
 def image_part(space: gym.spaces.Dict) -> str | None:
     """The name of a ``Dict`` observation's image part (H x W x C ``uint8``, C: 1, 3 or 4), or None."""
-    return next((name for name, part in space.spaces.items() if isinstance(part, gym.spaces.Box) and len(part.shape) == 3
-                 and part.dtype == np.uint8 and part.shape[-1] in (1, 3, 4)), None)
+    return next((name for name, part in space.spaces.items() if is_image_space(part)), None)
 
 
 class VectorAndMask(gym.Wrapper):

@@ -87,6 +87,12 @@ class MinAtarCNN(nn.Module):
         return self.head(self.conv(obs.float()))
 
 
+def nature_convolutions(channels: int) -> nn.Sequential:
+    """The Nature DQN network's convolutions (Mnih et al., 2015), flattened: 32 8x8/4, 64 4x4/2, 64 3x3/1."""
+    return nn.Sequential(nn.Conv2d(channels, 32, 8, stride=4), nn.ReLU(), nn.Conv2d(32, 64, 4, stride=2), nn.ReLU(),
+                         nn.Conv2d(64, 64, 3, stride=1), nn.ReLU(), nn.Flatten())
+
+
 class NatureCNN(nn.Module):
     """The Nature DQN network (Mnih et al., 2015): 32 8x8/4, 64 4x4/2, 64 3x3/1 convolutions, 512
     hidden units; for stacked 84x84 frames (uint8 0-255 scaled to [0, 1])."""
@@ -100,10 +106,7 @@ class NatureCNN(nn.Module):
             raise ConfigError(f"network: nature_cnn needs frames of at least 36x36 pixels (e.g. 84x84 Atari), "
                               f"got {H}x{W}; use network=minatar_cnn")
         self.scale = scale
-        self.conv = nn.Sequential(
-            nn.Conv2d(C, 32, 8, stride=4), nn.ReLU(), nn.Conv2d(32, 64, 4, stride=2), nn.ReLU(),
-            nn.Conv2d(64, 64, 3, stride=1), nn.ReLU(), nn.Flatten(),
-        )
+        self.conv = nature_convolutions(C)
         with torch.no_grad():
             width = self.conv(torch.zeros(1, C, H, W)).shape[-1]
         self.head = nn.Sequential(nn.Linear(width, hidden), nn.ReLU(), nn.Linear(hidden, num_outputs))
@@ -132,12 +135,13 @@ class ImageAndVector(nn.Module):
         if len(obs_shape) != 1 or obs_shape[0] < H * W * C:
             raise ConfigError(f"network: image_and_vector needs one vector observation holding the {H}x{W}x{C} image "
                               f"first, got {list(obs_shape)}")
+        if min(H, W) < 3:  # MinAtar's 3x3 convolution needs 3 pixels a side
+            raise ConfigError(f"network.image_shape: expected an image of at least 3x3 pixels, got {H}x{W}")
         self.image_shape, self.pixels, self.scale = (H, W, C), H * W * C, scale
         if min(H, W) >= 36:
-            self.conv = nn.Sequential(nn.Conv2d(C, 32, 8, stride=4), nn.ReLU(), nn.Conv2d(32, 64, 4, stride=2), nn.ReLU(),
-                                      nn.Conv2d(64, 64, 3, stride=1), nn.ReLU(), nn.Flatten())
+            self.conv = nature_convolutions(C)
         else:
-            self.conv = nn.Sequential(nn.Conv2d(C, 16, 3, stride=1, padding=1), nn.ReLU(), nn.Flatten())
+            self.conv = nn.Sequential(nn.Conv2d(C, 16, 3, stride=1), nn.ReLU(), nn.Flatten())
         with torch.no_grad():
             width = self.conv(torch.zeros(1, C, H, W)).shape[-1]
         self.head = nn.Sequential(nn.Linear(width + obs_shape[0] - self.pixels, hidden), nn.ReLU(), nn.Linear(hidden, num_outputs))
