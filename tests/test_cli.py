@@ -146,11 +146,16 @@ def test_evaluate_cli_loads_latest_checkpoint(tmp_path):
 def test_every_tuned_config_is_applied_and_valid(path, tmp_path):
     from omegaconf import OmegaConf
 
+    from deeprl.config import CONFIG_DIR
+    from deeprl.config.envs import ENV_KEYS
+
     algo, env = path.stem.split("-", 1)
     required = {"gail": lambda: ["algo.demonstrations=demonstrations"],  # checked for a value here; read when training starts
                 "rlhf": lambda: [f"algo.sft={_supervised_run(tmp_path, env)}"]}  # its supervised run's config is read
     extra = required[algo]() if algo in required else []
-    cfg = resolve_config([f"algo={algo}", f"env={env}", *extra])  # validated: a misspelt key or bad value fails here
+    # an env group's option, or a Gymnasium id (env=gym's tuned configs are keyed by it)
+    chosen = [f"env={env}"] if env in ENV_KEYS or (CONFIG_DIR / "env" / f"{env}.yaml").is_file() else ["env=gym", f"env.id={env}"]
+    cfg = resolve_config([f"algo={algo}", *chosen, *extra])  # validated: a misspelt key or bad value fails here
 
     def leaves(d, prefix=""):
         for k, v in d.items():
