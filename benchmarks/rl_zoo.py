@@ -84,6 +84,9 @@ PAIRS = {f"{p.algo}-{p.env_id}": p for p in [
     Pair("sac", "MountainCarContinuous-v0", "MountainCarContinuous-v0", 94.679, 1.134, 50_000, 1443, 2_500, dict(
         learning_rate=3e-4, buffer_size=50_000, batch_size=512, ent_coef=0.1, train_freq=32, gradient_steps=32,
         gamma=0.9999, tau=0.01, learning_starts=0, use_sde=True, policy_kwargs=dict(log_std_init=-3.67, net_arch=[64, 64]))),
+    Pair("td3", "MountainCarContinuous-v0", "MountainCarContinuous-v0", 93.483, 0.075, 300_000, 2275, 10_000, dict(
+        learning_rate=1e-3, batch_size=256, train_freq=1, gradient_steps=1, noise_type="ornstein-uhlenbeck",
+        noise_std=0.5, policy_kwargs=dict(net_arch=[400, 300]))),
     Pair("ppo", "MountainCarContinuous-v0", "MountainCarContinuous-v0", 88.343, 2.572, 20_000, 633, 1_000, dict(
         normalize=True, n_envs=1, batch_size=256, n_steps=8, gamma=0.9999, learning_rate=7.77e-5, ent_coef=0.00429,
         clip_range=0.1, n_epochs=10, gae_lambda=0.9, max_grad_norm=5, vf_coef=0.19, use_sde=True,
@@ -223,9 +226,11 @@ def sb3_clock(pair: Pair, evaluate):
 
 def sb3_child(name: str, seed: int, result: str) -> None:
     """One SB3 run with rl-zoo's hyperparameters over rl-zoo's budget, evaluating as deeprl does."""
+    import numpy as np
     import torch
-    from stable_baselines3 import DQN, PPO, SAC
+    from stable_baselines3 import DQN, PPO, SAC, TD3
     from stable_baselines3.common.evaluation import evaluate_policy
+    from stable_baselines3.common.noise import OrnsteinUhlenbeckActionNoise
 
     torch.set_num_threads(1)
     pair = PAIRS[name]
@@ -235,13 +240,16 @@ def sb3_child(name: str, seed: int, result: str) -> None:
         start = float(kwargs["learning_rate"].split("_")[1])
         kwargs["learning_rate"] = lambda progress: progress * start
     env, eval_env = sb3_envs(pair, seed, kwargs.get("gamma", 0.99), normalize, n_envs)
+    if kwargs.pop("noise_type", None) == "ornstein-uhlenbeck":  # rl-zoo's exp_manager: sigma noise_std per action
+        actions = env.action_space.shape[0]
+        kwargs["action_noise"] = OrnsteinUhlenbeckActionNoise(np.zeros(actions), kwargs.pop("noise_std") * np.ones(actions))
 
     def evaluate(model):
         if normalize:
             eval_env.obs_rms = env.obs_rms
         return evaluate_policy(model, eval_env, n_eval_episodes=EVAL_EPISODES, deterministic=True)[0]
 
-    model = {"dqn": DQN, "ppo": PPO, "sac": SAC}[pair.algo]("MlpPolicy", env, seed=seed, verbose=0, device="cpu", **kwargs)
+    model = {"dqn": DQN, "ppo": PPO, "sac": SAC, "td3": TD3}[pair.algo]("MlpPolicy", env, seed=seed, verbose=0, device="cpu", **kwargs)
     clock = sb3_clock(pair, evaluate)
     model.learn(pair.budget, callback=clock)
     train = time.monotonic() - clock.start - clock.eval_seconds

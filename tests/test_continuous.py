@@ -103,6 +103,30 @@ def test_td3_target_smoothing_noise_stays_within_its_clip():
     assert smoothed.abs().max() > 0.9 * clip  # a noise std of 10 half-ranges reaches the clip
 
 
+@pytest.mark.parametrize("exploration", ["gaussian", "ornstein_uhlenbeck"])
+def test_td3_explores_with_noise_correlated_in_time_when_asked_restarting_at_each_episode(exploration):
+    from deeprl.algos.td3 import TD3
+    from deeprl.loops import make_collector
+
+    cfg = resolve_config(["algo=td3", "env=pendulum", "env.num_envs=4", f"algo.exploration={exploration}",
+                          "algo.exploration_noise=0.3", "algo.frames_per_batch=1200"])
+    env = TD3.make_train_env(cfg)
+    agent = TD3(cfg, env, network={"actor": ZeroActor, "critic": ActionAsValue})
+    batch = next(iter(make_collector(cfg, env, agent.behaviour_policy(), 1200)))  # [4 copies, 300 steps]
+    noise = batch["action"].squeeze(-1)  # mu(s) = 0: the action is the noise (sigma 0.6 N m, rarely at the bounds)
+    within = noise[:, 1:200], noise[:, :199]  # consecutive steps of each copy's first episode (Pendulum: 200 steps)
+    lag_one = torch.corrcoef(torch.stack([within[0].reshape(-1), within[1].reshape(-1)]))[0, 1]
+    step = batch["step_count"].squeeze(-1)
+    if exploration == "gaussian":
+        assert lag_one.abs() < 0.2  # independent draws
+        return
+    assert "is_init" not in agent.replayable(batch).keys()  # the process's state is not a transition's
+    assert lag_one > 0.95  # each step moves the last one's noise by sigma sqrt(dt) = 0.06
+    first, late = noise[step == 0], noise[step == 199]  # step_count 0: an episode's first step, where is_init zeroes it
+    assert first.numel() == 8 and first.abs().max() < 4 * 0.6 * 0.1  # one step of the process from 0
+    assert late.abs().mean() > 0.25  # ~0.7 after 200 steps
+
+
 @pytest.mark.parametrize("target_entropy, direction", [(5.0, 1), (-20.0, -1)])
 def test_sac_temperature_moves_toward_the_target_entropy(target_entropy, direction):
     from deeprl.algos.sac import SAC

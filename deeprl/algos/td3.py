@@ -5,7 +5,8 @@ over DDPG: clipped double Q (the critics regress  r + gamma (1 - terminated) min
 a'),  the smaller of two estimates, against the max's overestimation), target policy smoothing
 (a' = mu_target(s') + clip(noise, -c, c), so the target does not exploit a sharp peak of Q), and
 delayed actor updates (the actor and the targets move every ``policy_delay`` critic steps, once the
-critics have caught up). Exploration adds Gaussian noise to mu(s), projected into the bounds.
+critics have caught up). Exploration adds Gaussian noise to mu(s) (or, with ``exploration``, an
+Ornstein-Uhlenbeck process: noise correlated in time), projected into the bounds.
 Noise scales are in units of the action's half-range, as in the paper's [-1, 1] actions.
 
 Reads top to bottom (its keys: ``deeprl/config/algos/td3.py``): the actor and its exploration, the twin critics, the targets, the
@@ -20,7 +21,8 @@ from typing import TYPE_CHECKING
 
 import torch
 from tensordict.nn import TensorDictSequential
-from torchrl.modules import AdditiveGaussianModule
+from torchrl.envs import InitTracker
+from torchrl.modules import AdditiveGaussianModule, OrnsteinUhlenbeckProcessModule
 
 from deeprl.algos.contract import Loss, OffPolicyAlgorithm
 from deeprl.config import resolve_device
@@ -40,10 +42,16 @@ class TD3(OffPolicyAlgorithm):
         device = resolve_device(cfg.device)
         self.low, self.high = spec.space.low.to(device), spec.space.high.to(device)
         half_range = float((spec.space.high - spec.space.low).mean()) / 2
-        # ---- the deterministic actor, and Gaussian exploration around it --------------------
+        # ---- the deterministic actor, and the noise it explores with --------------------------
         self.actor = make_tanh_actor(cfg, env, network)
-        self.exploration = AdditiveGaussianModule(spec, sigma_init=algo.exploration_noise, sigma_end=algo.exploration_noise,
-                                                  std=half_range, device=device)
+        if algo.exploration == "gaussian":  # independent at every step
+            self.exploration = AdditiveGaussianModule(spec, sigma_init=algo.exploration_noise, sigma_end=algo.exploration_noise,
+                                                      std=half_range, device=device)
+        else:  # noise_t = noise_{t-1} - theta noise_{t-1} dt + sigma sqrt(dt) N(0, 1), zeroed at each episode's start
+            # (is_init): pushes that last many steps, which an env like MountainCarContinuous needs to be explored.
+            # theta 0.15 and dt 0.01 are DDPG's (Lillicrap et al., 2015), TorchRL's and SB3's defaults alike.
+            self.exploration = OrnsteinUhlenbeckProcessModule(spec, eps_init=1.0, eps_end=1.0, theta=0.15, dt=0.01,
+                                                              sigma=algo.exploration_noise * half_range, device=device)
         self.policy = TensorDictSequential(self.actor, self.exploration)
         # ---- twin critics; targets of the actor and of both critics, Polyak-averaged ----------
         self.critics = torch.nn.ModuleList([make_critic(cfg, env, network) for _ in range(2)])
@@ -54,6 +62,16 @@ class TD3(OffPolicyAlgorithm):
         # Two optimizers: the critics step every update, the actor every policy_delay-th.
         self.optimizer = self.adam(self.critics.parameters(), lr=algo.lr)
         self.actor_optimizer = self.adam(self.actor.parameters(), lr=algo.lr)
+
+    @classmethod
+    def policy_env_transforms(cls, cfg: DictConfig) -> list:
+        # the Ornstein-Uhlenbeck process restarts where an episode does: TorchRL's module reads is_init
+        return [InitTracker()] if cfg.algo.exploration == "ornstein_uhlenbeck" else []
+
+    def replayable(self, data):
+        process = getattr(self.exploration, "ou", None)  # the process's state rides in the batch: not a transition's
+        keys = ("is_init", process.noise_key, process.steps_key) if process is not None else ()
+        return data.reshape(-1).exclude(*keys, ("next", "is_init"))
 
     def checkpoint_components(self) -> dict:
         return {"actor": self.actor, "critics": self.critics, "target_actor": self.target_actor,

@@ -19,7 +19,9 @@ class TD3Config(OffPolicyConfig):
     gamma: float = key(0.99, UNIT, "discount")
     tau: float = key(0.005, FLOAT(0.0, 1.0, low_open=True), "Polyak rate of the target networks")
     policy_delay: int = key(2, INT(1), "critic steps per actor (and target) step")
-    exploration_noise: float = key(0.1, FLOAT(0.0), "std of the Gaussian added to mu(s) while collecting")
+    exploration: str = key("gaussian", CHOICE("gaussian", "ornstein_uhlenbeck"),
+                           "the noise added to mu(s) while collecting: independent per step, or correlated in time")
+    exploration_noise: float = key(0.1, FLOAT(0.0), "the exploration noise's std (sigma of the Ornstein-Uhlenbeck process)")
     policy_noise: float = key(0.2, FLOAT(0.0), "std of the target policy's smoothing noise")
     noise_clip: float = key(0.5, FLOAT(0.0), "the smoothing noise is clipped to +-noise_clip")
     loss: str = key("l2", CHOICE("l2", "smooth_l1"), "the critics' regression loss")
