@@ -10,7 +10,9 @@ import pytest
 import torch
 from conftest import TINY, read_summary, run_cli, scalars, tiny_with
 from torch import nn
+from torchrl.modules import IndependentNormal
 
+from deeprl.config import ConfigError
 from deeprl.envs import make_env
 from deeprl.envs.pendulum import PendulumEnv
 from deeprl.train import resolve_config
@@ -138,6 +140,28 @@ def test_sac_temperature_moves_toward_the_target_entropy(target_entropy, directi
     alphas = [float(agent.update(batch)["train/alpha"]) for _ in range(20)]
     # below the target entropy alpha grows (more entropy pays), above it alpha shrinks
     assert (alphas[-1] - alphas[0]) * direction > 0, alphas
+
+
+@pytest.mark.parametrize("algo", ["sac", "td3", "dqn"])
+def test_lr_end_decays_every_step_size_in_proportion_and_resumes_from_the_optimizer_state(algo):
+    from deeprl.algos import algorithms
+
+    env_name = "cartpole" if algo == "dqn" else "pendulum"
+    cfg = resolve_config([f"algo={algo}", f"env={env_name}", "algo.lr=0.0008", "algo.lr_end=0.0002",
+                          *(["algo.alpha_lr=0.004"] if algo == "sac" else [])])
+    cls = algorithms()[algo]
+    agent = cls(cfg, make_env(env_name, 2, seed=0))
+    optimizers = [c for c in agent.checkpoint_components().values() if isinstance(c, torch.optim.Optimizer)]
+    starts = [group["lr"] for o in optimizers for group in o.param_groups]
+    assert sorted(set(starts)) == ([0.0008, 0.004] if algo == "sac" else [0.0008])
+    agent.set_progress(0.5)  # lr: 0.0008 -> 0.0002 is a factor of 1/4 at the end, 5/8 halfway
+    assert [group["lr"] for o in optimizers for group in o.param_groups] == pytest.approx([s * 0.625 for s in starts])
+    resumed = cls(cfg, make_env(env_name, 2, seed=0))  # a resumed run: the optimizers' state, then the schedule
+    again = [c for c in resumed.checkpoint_components().values() if isinstance(c, torch.optim.Optimizer)]
+    for mine, saved in zip(again, optimizers):
+        mine.load_state_dict(saved.state_dict())  # the halfway step sizes
+    resumed.set_progress(1.0)
+    assert [group["lr"] for o in again for group in o.param_groups] == pytest.approx([s * 0.25 for s in starts])
 
 
 @pytest.mark.slow
@@ -289,6 +313,65 @@ def test_the_state_independent_tanh_normal_policy_scores_actions_by_hand():
                                atol=1e-4, rtol=1e-4)
 
 
+def test_gsde_scores_its_state_dependent_std_by_hand():
+    agent, env = _pg_agent("algo.log_std=gsde", "algo.log_std_init=-1.0", "network.hidden_sizes=[8,3]")
+    head = agent.actor[0].module[-1]  # StateDependentNoise: the MLP's last layer and the matrix of log stds
+    assert head.log_std.shape == (3, 1) and torch.all(head.log_std == -1.0)
+    with torch.no_grad():
+        head.log_std.copy_(torch.tensor([[-1.0], [0.0], [0.5]]))
+    td = agent.actor[0](env.reset())
+    phi = td["gsde_features"]  # the last hidden layer's activations
+    assert phi.shape == (4, 3)
+    by_hand = (phi[:, :1] ** 2 * math.exp(-1.0) ** 2 + phi[:, 1:2] ** 2 + phi[:, 2:] ** 2 * math.exp(0.5) ** 2 + 1e-6).sqrt()
+    torch.testing.assert_close(td["scale"], by_hand)
+    torch.testing.assert_close(td["loc"], head.head(phi))  # the mean: the network's own last layer on phi
+    assert agent.actor[-1].distribution_class is IndependentNormal  # auto with gsde: SB3's unsquashed, clipped Gaussian
+
+
+def test_gsde_explores_with_one_noise_matrix_per_copy_and_rollout():
+    from deeprl.loops import make_collector
+
+    agent, env = _pg_agent("algo.log_std=gsde", "algo.log_std_init=-0.5", "network.hidden_sizes=[8,3]",
+                           "network.activation=tanh", "algo.frames_per_batch=64", "algo.minibatch_size=64")
+    collector = make_collector(agent.cfg, env, agent.collection_policy(), 128)  # 4 copies x 16 steps; phi: 3 features
+    batches = iter(collector)
+    first = next(batches).clone()
+    agent.set_progress(0.5)  # what the loop calls between two rollouts
+    second = next(batches).clone()
+    collector.shutdown()
+
+    def fit(batches, copy):  # least squares E of (action - mu) = phi E over the steps of one copy
+        phi = torch.cat([b["gsde_features"][copy] for b in batches])
+        noise = torch.cat([(b["action"] - b["loc"])[copy] for b in batches])
+        matrix = torch.linalg.lstsq(phi, noise).solution
+        return matrix, (phi @ matrix - noise).abs().max()
+
+    matrices = []
+    for copy in range(4):
+        matrix, residual = fit([first], copy)
+        assert residual < 1e-5  # 16 steps, 3 features: one matrix gives every step's noise
+        matrices.append(matrix)
+        assert fit([first, second], copy)[1] > 1e-2  # a new matrix for the next rollout
+    assert not torch.allclose(matrices[0], matrices[1])  # each copy its own
+    # the behaviour log-probability is the Gaussian's of sigma(s), the one the loss scores
+    torch.testing.assert_close(first["action_log_prob"], agent.actor.get_dist(first).log_prob(first["action"]))
+
+
+class Tanh3(nn.Module):
+    def __init__(self, obs_shape, num_outputs):
+        super().__init__()
+        self.linear = nn.Linear(obs_shape[0], num_outputs)
+
+    def forward(self, obs):
+        return self.linear(obs)
+
+
+def test_gsde_on_a_network_whose_features_it_cannot_find_is_refused():
+    with pytest.raises(ConfigError, match=r"^algo.log_std: gsde reads the policy network's last hidden features; expected "
+                                          r"deeprl's MLP or an nn.Sequential ending in nn.Linear, got Tanh3$"):
+        _pg_agent("algo.log_std=gsde", network={"actor": Tanh3, "critic": Tanh3})
+
+
 class FarMean(nn.Module):
     """A mean of 10 N m for every state, far past the bounds of [-2, 2] (and log std 0 if asked)."""
 
@@ -338,7 +421,15 @@ def test_the_greedy_action_of_a_gaussian_policy_lies_inside_the_bounds(distribut
      "algo.distribution: 'tanh_normal' needs continuous actions; cartpole's are discrete: use auto, categorical or "
      "one_hot_categorical"),
     (["algo=ppo", "env=pendulum", "algo.log_std=learned"],
-     "algo.log_std: expected one of state_independent, state_dependent, got 'learned' (str)"),
+     "algo.log_std: expected one of state_independent, state_dependent, gsde, got 'learned' (str)"),
+    (["algo=ppo", "env=pendulum", "algo.log_std=gsde", "algo.distribution=tanh_normal"],
+     "algo.distribution: log_std=gsde explores around an unsquashed Gaussian: expected auto or normal, got 'tanh_normal'"),
+    (["algo=ppo", "env=pendulum", "algo.log_std=gsde", "collector.workers=2"],
+     "collector.workers: log_std=gsde redraws its noise in the training process: expected 1 with the local backend, "
+     "got 2 (local)"),
+    (["algo=recurrent_ppo", "env=pendulum", "algo.log_std=gsde"],
+     "algo.log_std: gsde's noise matrix is drawn on a feed-forward policy's features; expected state_independent or "
+     "state_dependent with algo=recurrent_ppo, got 'gsde'"),
 ])
 def test_a_distribution_that_does_not_fit_the_actions_is_refused_in_one_line(args, line, tmp_path):
     proc = run_cli("deeprl.train", *args, f"hydra.run.dir={tmp_path / 'run'}")

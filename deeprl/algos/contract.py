@@ -39,7 +39,7 @@ from deeprl.algos.policy_gradient import discounted_returns, generalized_advanta
 from deeprl.config.algos import BOTH, entry_of
 from deeprl.config.algos.families import OffPolicyConfig, OnPolicyConfig, OnPolicyLoopConfig
 from deeprl.envs.from_config import seeded_envs, training_env
-from deeprl.nets.actor_critic import greedy_policy, make_actor_critic
+from deeprl.nets.actor_critic import exploring_policy, greedy_policy, make_actor_critic
 from deeprl.tabular.runs import course_envs
 
 if TYPE_CHECKING:
@@ -202,7 +202,10 @@ class DeepAlgorithm(Algorithm):
         """Adam with the fused update (one kernel for all parameters, on CPU as on CUDA): the same
         update as the per-tensor loop up to rounding, ~0.2 ms less per gradient step for the small
         networks here, where a PPO or DQN step is only 2-3 ms."""
-        return torch.optim.Adam(params, lr=lr, eps=eps, fused=True)
+        optimizer = torch.optim.Adam(params, lr=lr, eps=eps, fused=True)
+        for group in optimizer.param_groups:  # each group's step size at the start, under torch's schedulers' name
+            group["initial_lr"] = group["lr"]
+        return optimizer
 
     @staticmethod
     def regression(prediction: torch.Tensor, target: torch.Tensor, kind: str) -> torch.Tensor:
@@ -240,6 +243,18 @@ class OffPolicyAlgorithm(DeepAlgorithm):
     def delayed_update(self, batch: TensorDictBase) -> Mapping[str, torch.Tensor]:
         """The update made after every ``update_delay``-th :meth:`update`, on the same batch."""
         raise NotImplementedError(f"{self.name} sets update_delay but has no delayed_update")
+
+    def set_progress(self, fraction: float) -> None:
+        """With ``algo.lr_end``, every step size decays linearly over the budget: ``algo.lr`` to ``lr_end``
+        and a group that starts elsewhere (SAC's temperature at ``alpha_lr``) in the same proportion, as
+        rl-zoo's ``lin_`` schedules do. (TorchRL has no schedule; torch's count steps, not the budget.)"""
+        algo = self.cfg.algo
+        if algo.lr_end is None:
+            return
+        scale = 1.0 + (algo.lr_end / algo.lr - 1.0) * fraction
+        for optimizer in (c for c in self.checkpoint_components().values() if isinstance(c, torch.optim.Optimizer)):
+            for group in optimizer.param_groups:  # a checkpoint from before groups kept initial_lr: DQN's one, at lr
+                group["lr"] = group.setdefault("initial_lr", algo.lr) * scale
 
     def replay_sampler(self):
         """The replay buffer's TorchRL sampler; None: uniform (TorchRL's default). A prioritized one
@@ -292,6 +307,7 @@ class OnPolicyAlgorithm(DeepAlgorithm):
         super().__init__(cfg, env, network)
         self.action_spec = env.action_spec_unbatched
         self.actor, self.critic = self.make_modules(cfg, env, network)
+        self.gsde = None  # gSDE's exploration (deeprl/nets/actor_critic.py), once collection_policy built it
         if not self.learns_critic(cfg):
             self.critic = None  # nothing to learn or checkpoint
         # Adam over the actor's and the critic's parameters, eps 1e-5 as in the PPO paper's code
@@ -322,8 +338,13 @@ class OnPolicyAlgorithm(DeepAlgorithm):
     sequences: bool = False  # True: minibatches are whole env copies' rollouts [copies, time] (a recurrent policy's)
 
     def collection_policy(self):
-        """What the collector runs: the actor (a recurrent critic rides along, to carry its hidden state)."""
-        return self.actor
+        """What the collector runs: the actor (a recurrent critic rides along, to carry its hidden state);
+        with ``algo.log_std=gsde``, gSDE's exploration on the actor's features (``gsde``), a noise matrix per rollout."""
+        if self.cfg.algo.get("log_std") != "gsde" or self.action_spec.domain != "continuous":
+            return self.actor
+        policy = exploring_policy(self.actor)
+        self.gsde = policy[-1].module
+        return policy
 
     def value(self, observation: torch.Tensor) -> torch.Tensor:
         """V(s) of the critic for observations ``[..., *obs_shape]`` -> ``[..., 1]`` (the network
@@ -385,9 +406,12 @@ class OnPolicyAlgorithm(DeepAlgorithm):
         return {"actor": self.actor}
 
     def set_progress(self, fraction: float) -> None:
-        """The learning rate decays linearly to 0 over the budget with ``algo.anneal``."""
+        """The learning rate decays linearly to 0 over the budget with ``algo.anneal``. Called once per batch,
+        between two rollouts: gSDE's next rollout draws its noise matrices anew."""
         for group in self.optimizer.param_groups:
             group["lr"] = self.cfg.algo.lr * (1.0 - fraction if self.cfg.algo.anneal else 1.0)
+        if self.gsde is not None:
+            self.gsde.redraw()
 
     def keep(self, data: TensorDictBase) -> torch.Tensor | None:
         """``[envs, time]`` mask of the steps that enter the loss (None: all)."""

@@ -94,10 +94,9 @@ class DQN(OffPolicyAlgorithm):
         self.target_network = copy.deepcopy(self.q_network).requires_grad_(False)
         if algo.target_update == "hard":
             self.update_delay = algo.target_update_interval  # the loop calls delayed_update that often
+        # its step size decays to algo.lr_end with the budget (the family's set_progress): late, small steps
+        # keep a solved policy from being unlearned when the buffer fills with only successful episodes.
         self.optimizer = self.adam(self.q_network.parameters(), lr=algo.lr)
-        # Optional linear decay of the step size to lr_end over the budget: late, small steps keep a
-        # solved policy from being unlearned when the buffer fills with only successful episodes.
-        self.lr_end = algo.lr if algo.lr_end is None else algo.lr_end
 
     def build_q_network(self, cfg: DictConfig, env, network=None):
         """observation -> Q(s, .), one value per action (Rainbow's holds a distribution per action)."""
@@ -122,10 +121,6 @@ class DQN(OffPolicyAlgorithm):
     def replayable(self, data):
         ready = data if self.n_step is None else self.n_step.inv(data)  # n-step: the batch's steps n behind
         return None if ready is None else ready.reshape(-1).exclude(*NOT_REPLAYED)  # None until n steps are in
-
-    def set_progress(self, fraction: float) -> None:
-        for group in self.optimizer.param_groups:
-            group["lr"] = self.algo.lr + (self.lr_end - self.algo.lr) * fraction
 
     def batch_scalars(self, data) -> dict:
         q_values = data.get("chosen_action_value", None)  # absent during random warm-up

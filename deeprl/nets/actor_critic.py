@@ -25,9 +25,11 @@ from torchrl.modules import (
 )
 
 from deeprl.config import ConfigError, resolve_device
-from deeprl.nets import ACTIVATIONS, OneBatchDim, build_network, role_spec
+from deeprl.nets import ACTIVATIONS, MLP, OneBatchDim, build_network, role_spec
 from deeprl.nets.continuous import check_finite_actions
 from deeprl.nets.masking import MASK, has_action_mask, masked
+
+GSDE_FEATURES = "gsde_features"  # phi(s), the last hidden features gSDE's noise is drawn on (log_std=gsde)
 
 
 def categorical(name: str, action_spec, mask: bool = False):
@@ -113,15 +115,86 @@ def action_bounds(action_spec) -> tuple[torch.Tensor, torch.Tensor]:
     return space.low, space.high
 
 
-def _scale_module(algo: DictConfig, action_dim: int) -> tuple[nn.Module, int]:
-    """(the module that turns the network's output into (loc, scale), the network's outputs).
+def _scale_module(algo: DictConfig, action_dim: int) -> tuple[list[nn.Module], int]:
+    """(the modules that turn the network's output into (loc, scale), the network's outputs).
 
     ``state_independent``: the network gives the mean, and a learned vector gives log std (TorchRL's
-    AddStateIndependentNormalScale; exp(0) = 1 at the start, as in SB3 and CleanRL).
-    ``state_dependent``: the network gives the mean, then log std (NormalParamExtractor, exp)."""
+    AddStateIndependentNormalScale; ``log_std_init`` 0: exp(0) = 1 at the start, as in SB3 and CleanRL).
+    ``state_dependent``: the network gives the mean, then log std (NormalParamExtractor, exp).
+    ``gsde``: none here; :func:`state_dependent_noise` splits the network itself."""
     if algo.log_std == "state_independent":
-        return AddStateIndependentNormalScale(action_dim, scale_mapping="exp", scale_lb=1e-6), action_dim
-    return NormalParamExtractor(scale_mapping="exp", scale_lb=1e-6), 2 * action_dim
+        return [AddStateIndependentNormalScale(action_dim, scale_mapping="exp", scale_lb=1e-6,
+                                               init_value=algo.log_std_init)], action_dim
+    if algo.log_std == "gsde":
+        return [], action_dim
+    return [NormalParamExtractor(scale_mapping="exp", scale_lb=1e-6)], 2 * action_dim
+
+
+class StateDependentNoise(nn.Module):
+    """gSDE's Gaussian (Raffin et al., 2022, "Smooth exploration for robotic reinforcement learning";
+    SB3's ``use_sde``), from the policy network's last hidden features phi(s): the mean through the
+    network's own last layer, the std through a learned matrix of log stds, one per (feature, action):
+
+        mu(s) = W_mu phi(s) + b,    sigma_k(s)^2 = sum_j phi_j(s)^2 exp(log_std_jk)^2
+
+    phi is detached in sigma, as SB3's default (learn_features=False): the std does not move the features.
+    Returns (loc, scale, phi); :class:`StateDependentExploration` draws the actions from phi while collecting."""
+
+    def __init__(self, head: nn.Linear, action_dim: int, log_std_init: float):
+        super().__init__()
+        self.head = head
+        self.log_std = nn.Parameter(torch.full((head.in_features, action_dim), float(log_std_init)))
+
+    def forward(self, phi: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        features = phi.detach()
+        variance = features.pow(2) @ self.log_std.exp().pow(2)
+        return self.head(phi), (variance + 1e-6).sqrt(), features  # SB3's epsilon under the root
+
+
+class StateDependentExploration(nn.Module):
+    """gSDE's exploration while collecting: a = mu(s) + phi(s) E, with a noise matrix E_jk ~ N(0,
+    exp(log_std_jk)^2) per env copy, drawn at the first step after each :meth:`redraw` (the algorithm
+    redraws between rollouts: SB3's default sde_sample_freq of -1). Within a rollout the noise is a
+    smooth function of the state, not a fresh draw at every step, so the car of MountainCarContinuous
+    pushes one way for as long as it moves one way. Given phi(s), a is Normal(mu(s), sigma(s)): its
+    log-probability is that Gaussian's, what PPO's ratio compares. (TorchRL's gSDEModule draws its
+    noise at each reset, from a primer transform, not per rollout.)"""
+
+    def __init__(self, noise: StateDependentNoise):
+        super().__init__()
+        self.noise, self.matrix = noise, None
+
+    def redraw(self) -> None:
+        self.matrix = None
+
+    def forward(self, loc: torch.Tensor, scale: torch.Tensor, phi: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        if self.matrix is None or self.matrix.shape[:-2] != phi.shape[:-1]:
+            std = self.noise.log_std.detach().exp()
+            self.matrix = torch.randn((*phi.shape[:-1], *std.shape), device=std.device) * std
+        action = loc + (phi.unsqueeze(-2) @ self.matrix).squeeze(-2)
+        return action, IndependentNormal(loc, scale, tanh_loc=False).log_prob(action)
+
+
+class _AsFloat(nn.Module):
+    """The default MLP's cast of its input (an integer observation), kept when its last layer is split off."""
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        return obs.float()
+
+
+def split_last_layer(net: nn.Module, action_dim: int) -> tuple[nn.Module, nn.Linear]:
+    """(the network up to its last layer, that last layer): gSDE's features phi and the mean's head.
+    The default MLP, an ``nn.Sequential`` ending in ``nn.Linear`` and a shared torso's head split; any
+    other network is refused in one line (where its features are is not knowable from outside)."""
+    if isinstance(net, MLP):
+        layers = list(net.layers)
+        return nn.Sequential(_AsFloat(), *layers[:-1]), layers[-1]
+    if isinstance(net, _Head):
+        return nn.Sequential(net.torso, net.act), net.head
+    if isinstance(net, nn.Sequential) and isinstance(net[-1], nn.Linear) and net[-1].out_features == action_dim:
+        return net[:-1], net[-1]
+    raise ConfigError(f"algo.log_std: gsde reads the policy network's last hidden features; expected deeprl's MLP or an "
+                      f"nn.Sequential ending in nn.Linear, got {type(net).__name__}")
 
 
 class _Head(nn.Module):
@@ -171,9 +244,10 @@ def policy_parts(cfg: DictConfig, action_spec, device, mask: bool = False) -> tu
         return sum(nvec), [], ["logits"], FactorisedCategorical, {"nvec": nvec}
     if action_spec.domain == "discrete":
         return action_spec.space.n, [], ["logits"], categorical(algo.distribution, action_spec, mask), {}
-    dist, kwargs = _gaussian(algo.distribution, action_spec, device)
-    scale, outputs = _scale_module(algo, action_spec.shape[-1])
-    return outputs, [scale], ["loc", "scale"], dist, kwargs
+    distribution = "normal" if algo.get("log_std") == "gsde" else algo.distribution  # gsde's auto: SB3's form
+    dist, kwargs = _gaussian(distribution, action_spec, device)
+    after, outputs = _scale_module(algo, action_spec.shape[-1])
+    return outputs, after, ["loc", "scale"], dist, kwargs
 
 
 def _torsos(cfg: DictConfig, network, obs_shape, policy_outputs: int) -> tuple[nn.Module, nn.Module]:
@@ -207,10 +281,15 @@ def make_actor_critic(cfg: DictConfig, env, network=None) -> tuple[Probabilistic
     if cfg.algo.init == "orthogonal":
         for net, gain in ((value_net, 1.0), (policy_net, 0.01)):
             orthogonal_init(net, gain)
-    policy_net = nn.Sequential(OneBatchDim(policy_net, len(obs_shape)), *after)
+    policy_net, written = nn.Sequential(OneBatchDim(policy_net, len(obs_shape)), *after), param_keys
+    if action_spec.domain == "continuous" and cfg.algo.log_std == "gsde":  # the mean's layer on phi, and the std's matrix
+        features, head = split_last_layer(policy_net[0].net, action_spec.shape[-1])
+        policy_net = nn.Sequential(OneBatchDim(features, len(obs_shape)),
+                                   StateDependentNoise(head, action_spec.shape[-1], cfg.algo.log_std_init))
+        written = [*param_keys, GSDE_FEATURES]
     value_net = OneBatchDim(value_net, len(obs_shape))
     actor = ProbabilisticActor(
-        TensorDictModule(policy_net, in_keys=["observation"], out_keys=param_keys),
+        TensorDictModule(policy_net, in_keys=["observation"], out_keys=written),
         in_keys={**{k: k for k in param_keys}, **({"mask": MASK} if mask else {})},  # the distribution's arguments
         distribution_class=distribution,
         distribution_kwargs=distribution_kwargs,
@@ -221,6 +300,15 @@ def make_actor_critic(cfg: DictConfig, env, network=None) -> tuple[Probabilistic
     if action_spec.domain == "continuous":
         check_finite_actions(actor, env)
     return actor, critic
+
+
+def exploring_policy(actor: ProbabilisticActor) -> TensorDictSequential:
+    """What the collector runs with ``log_std=gsde``: the actor's parameters, then gSDE's exploration
+    (:class:`StateDependentExploration`, the last module)."""
+    params = actor[0]
+    explore = StateDependentExploration(params.module[-1])
+    return TensorDictSequential(params, TensorDictModule(explore, in_keys=["loc", "scale", GSDE_FEATURES],
+                                                         out_keys=["action", "action_log_prob"]))
 
 
 def greedy_policy(actor: ProbabilisticActor, action_spec) -> TensorDictSequential:

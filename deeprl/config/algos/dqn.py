@@ -14,7 +14,6 @@ from deeprl.config.keys import BOOL, CHOICE, FLOAT, INT, UNIT, ConfigError, Rule
 @dataclass
 class DQNConfig(OffPolicyConfig):
     lr: float = key(1e-3, FLOAT(0.0, low_open=True), "Adam step size")
-    lr_end: float | None = key(None, Rule("float_or_null", 0.0), "decay lr linearly to this over total_frames (null: constant)")
     gamma: float = key(0.99, UNIT, "discount")
     n_steps: int = key(1, INT(1), "TD target over n rewards, then bootstrap (Rainbow's multi-step returns)")
     eps_start: float = key(1.0, UNIT, "epsilon-greedy: initial exploration rate")

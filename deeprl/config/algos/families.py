@@ -7,7 +7,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from deeprl.config.envs import action_kind
-from deeprl.config.keys import BOOL, CHOICE, FLOAT, INT, UNIT, ConfigError, key
+from deeprl.config.keys import BOOL, CHOICE, FLOAT, INT, UNIT, ConfigError, Rule, key
 
 
 @dataclass
@@ -19,6 +19,8 @@ class OffPolicyConfig:
     batch_size: int = key(128, INT(1), "transitions per gradient step")
     buffer_size: int = key(100_000, INT(1), "replay buffer capacity (transitions)")
     warmup_frames: int = key(1000, INT(0), "uniform-random actions before learning starts")
+    lr_end: float | None = key(None, Rule("float_or_null", 0.0),
+                               "decay lr linearly to this over total_frames, any other step size in proportion (null: constant)")
 
     @classmethod
     def check(cls, cfg) -> None:
@@ -31,6 +33,8 @@ class OffPolicyConfig:
         if a.frames_per_batch % cfg.env.num_envs:
             raise ConfigError(f"algo.frames_per_batch: expected a multiple of env.num_envs ({cfg.env.num_envs}), "
                               f"got {a.frames_per_batch}")
+        if a.lr_end is not None and "lr" not in a:  # an algorithm of one's own without the step size it decays from
+            raise ConfigError(f"algo.lr_end: expected null for {a.name}, which has no algo.lr, got {a.lr_end}")
 
 
 @dataclass
@@ -63,8 +67,10 @@ class OnPolicyConfig(OnPolicyLoopConfig):
                             "auto (categorical for discrete actions, tanh_normal for continuous) | categorical | "
                             "one_hot_categorical | tanh_normal (a Gaussian squashed into the action bounds) | "
                             "normal (a Gaussian, its samples clipped to the bounds)")
-    log_std: str = key("state_independent", CHOICE("state_independent", "state_dependent"),
-                       "a Gaussian's log std: a learned vector | the network's second half of outputs")
+    log_std: str = key("state_independent", CHOICE("state_independent", "state_dependent", "gsde"),
+                       "a Gaussian's log std: a learned vector | the network's second half of outputs | gsde: "
+                       "a learned matrix on the network's last hidden features, exploring smoothly over a rollout")
+    log_std_init: float = key(0.0, FLOAT(), "the learned log std at the start (state_independent's vector, gsde's matrix)")
 
     @classmethod
     def check(cls, cfg) -> None:
@@ -75,6 +81,13 @@ class OnPolicyConfig(OnPolicyLoopConfig):
             needs = "continuous" if kind == "discrete" else "discrete"
             raise ConfigError(f"algo.distribution: {distribution!r} needs {needs} actions; {cfg.env.name}'s are {kind}: "
                               f"use auto, {' or '.join(fits[kind])}")
+        if cfg.algo.log_std == "gsde" and distribution not in ("auto", "normal"):  # SB3's PPO form: unsquashed, clipped
+            raise ConfigError(f"algo.distribution: log_std=gsde explores around an unsquashed Gaussian: expected auto or "
+                              f"normal, got {distribution!r}")
+        if cfg.algo.log_std == "gsde" and (cfg.collector.workers > 1 or cfg.collector.backend != "local"):
+            # the noise matrices are redrawn between rollouts in this process; a worker's copy of the policy never is
+            raise ConfigError(f"collector.workers: log_std=gsde redraws its noise in the training process: expected 1 "
+                              f"with the local backend, got {cfg.collector.workers} ({cfg.collector.backend})")
 
 
 def check_minibatches(cfg) -> None:

@@ -31,6 +31,9 @@ class RecurrentPPOConfig(PPOConfig):
         if algo.shared_torso:
             raise ConfigError("algo.shared_torso: a recurrent policy and critic have a recurrent layer each; "
                               "expected false with algo=recurrent_ppo, got true")
+        if algo.log_std == "gsde":
+            raise ConfigError("algo.log_std: gsde's noise matrix is drawn on a feed-forward policy's features; "
+                              "expected state_independent or state_dependent with algo=recurrent_ppo, got 'gsde'")
         if cfg.env.name in COURSE_ENVS:
             raise ConfigError(f"env: a course MDP's policy is scored state by state, without a history; "
                               f"algo=recurrent_ppo takes no course MDP, got env={cfg.env.name}")
