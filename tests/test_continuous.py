@@ -10,6 +10,7 @@ import pytest
 import torch
 from conftest import TINY, read_summary, run_cli, scalars, tiny_with
 from torch import nn
+from torchrl.envs import ClipTransform
 from torchrl.modules import IndependentNormal
 
 from deeprl.config import ConfigError
@@ -325,7 +326,8 @@ def test_gsde_scores_its_state_dependent_std_by_hand():
     by_hand = (phi[:, :1] ** 2 * math.exp(-1.0) ** 2 + phi[:, 1:2] ** 2 + phi[:, 2:] ** 2 * math.exp(0.5) ** 2 + 1e-6).sqrt()
     torch.testing.assert_close(td["scale"], by_hand)
     torch.testing.assert_close(td["loc"], head.head(phi))  # the mean: the network's own last layer on phi
-    assert agent.actor[-1].distribution_class is IndependentNormal  # auto with gsde: SB3's unsquashed, clipped Gaussian
+    assert agent.actor[-1].distribution_class is IndependentNormal  # auto with gsde: SB3's unsquashed Gaussian,
+    assert any(isinstance(t, ClipTransform) for t in env.transform)  # its samples clipped on their way to the env
 
 
 def test_gsde_explores_with_one_noise_matrix_per_copy_and_rollout():

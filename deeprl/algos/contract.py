@@ -39,7 +39,7 @@ from deeprl.algos.policy_gradient import discounted_returns, generalized_advanta
 from deeprl.config.algos import BOTH, entry_of
 from deeprl.config.algos.families import OffPolicyConfig, OnPolicyConfig, OnPolicyLoopConfig
 from deeprl.envs.from_config import seeded_envs, training_env
-from deeprl.nets.actor_critic import exploring_policy, greedy_policy, make_actor_critic
+from deeprl.nets.actor_critic import exploring_policy, gaussian_form, greedy_policy, make_actor_critic
 from deeprl.tabular.runs import course_envs
 
 if TYPE_CHECKING:
@@ -331,7 +331,7 @@ class OnPolicyAlgorithm(DeepAlgorithm):
         log-probability the loss compares. Evaluation's greedy policy clips its own mean."""
         env = super().make_train_env(cfg, num_envs, seed)
         spec = env.action_spec_unbatched
-        if cfg.algo.get("distribution") == "normal" and spec.domain == "continuous" and hasattr(spec.space, "low"):
+        if gaussian_form(cfg.algo) == "normal" and spec.domain == "continuous" and hasattr(spec.space, "low"):
             env.append_transform(ClipTransform(in_keys_inv=["action"], low=spec.space.low, high=spec.space.high))
         return env
 

@@ -94,6 +94,11 @@ def nvec_of(action_spec) -> tuple[int, ...]:
 GAUSSIANS = ("tanh_normal", "normal")
 
 
+def gaussian_form(algo: DictConfig) -> str:
+    """``algo.distribution`` on continuous actions, where ``log_std=gsde`` makes auto SB3's unsquashed ``normal``."""
+    return "normal" if algo.get("log_std") == "gsde" else algo.get("distribution", "auto")
+
+
 def _gaussian(name: str, action_spec, device) -> tuple[type, dict]:
     """(distribution class, its keyword arguments) of the continuous policy over ``action_spec``."""
     if name in ("categorical", "one_hot_categorical"):
@@ -244,8 +249,7 @@ def policy_parts(cfg: DictConfig, action_spec, device, mask: bool = False) -> tu
         return sum(nvec), [], ["logits"], FactorisedCategorical, {"nvec": nvec}
     if action_spec.domain == "discrete":
         return action_spec.space.n, [], ["logits"], categorical(algo.distribution, action_spec, mask), {}
-    distribution = "normal" if algo.get("log_std") == "gsde" else algo.distribution  # gsde's auto: SB3's form
-    dist, kwargs = _gaussian(distribution, action_spec, device)
+    dist, kwargs = _gaussian(gaussian_form(algo), action_spec, device)
     after, outputs = _scale_module(algo, action_spec.shape[-1])
     return outputs, after, ["loc", "scale"], dist, kwargs
 
