@@ -176,9 +176,10 @@ def deeprl_final(name: str, seed: int, run_dir: str) -> None:
 # ---- Stable-Baselines3 ----------------------------------------------------------------------
 
 
-def sb3_run(pair: Pair, seed: int, out: Path) -> dict:
+def sb3_run(pair: Pair, seed: int, out: Path, limit: float | None = None) -> dict:
     result = out / f"sb3-{pair.algo}-{pair.env_id}-s{seed}.json"
-    code, seconds, peak = _run_child("rl_zoo", ["--sb3-child", f"{pair.algo}-{pair.env_id}", str(seed), str(result)],
+    code, seconds, peak = _run_child("rl_zoo", ["--sb3-child", f"{pair.algo}-{pair.env_id}", str(seed), str(result),
+                                                str(limit or 0)],
                                      out / f"{result.stem}.peak")
     if code != 0:
         raise SystemExit(f"rl_zoo: SB3 {pair.algo} {pair.env_id} seed {seed} failed (exit {code})")
@@ -198,14 +199,16 @@ def sb3_envs(pair: Pair, seed: int, gamma: float, normalize: bool, n_envs: int):
     return env, eval_env
 
 
-def sb3_clock(pair: Pair, evaluate):
-    """SB3's callback that evaluates every ``pair.interval`` frames and keeps the first confirmed reach of rl-zoo's mean."""
+def sb3_clock(pair: Pair, evaluate, limit: float | None = None):
+    """SB3's callback that evaluates every ``pair.interval`` frames and keeps the first confirmed reach of rl-zoo's mean;
+    with ``limit``, it stops SB3 after that many seconds of training (a budget this machine cannot run in a sitting)."""
     from stable_baselines3.common.callbacks import BaseCallback
 
     class Clock(BaseCallback):
         def __init__(self):
             super().__init__()
             self.start, self.eval_seconds, self.reached, self.next_eval = time.monotonic(), 0.0, None, pair.interval
+            self.cut = False
 
         def _on_step(self) -> bool:
             if self.num_timesteps >= self.next_eval:
@@ -219,12 +222,13 @@ def sb3_clock(pair: Pair, evaluate):
                     elapsed = time.monotonic() - self.start
                     self.reached = {"time_to_mean": elapsed, "time_to_mean_no_eval": elapsed - self.eval_seconds,
                                     "frames_to_mean": self.num_timesteps}
-            return self.reached is None  # SB3 stops where it first reaches rl-zoo's mean: its time is what is compared
+            self.cut = bool(limit) and time.monotonic() - self.start - self.eval_seconds > limit
+            return self.reached is None and not self.cut  # SB3 stops where it first reaches rl-zoo's mean: its time is what is compared
 
     return Clock()
 
 
-def sb3_child(name: str, seed: int, result: str) -> None:
+def sb3_child(name: str, seed: int, result: str, limit: float = 0.0) -> None:
     """One SB3 run with rl-zoo's hyperparameters over rl-zoo's budget, evaluating as deeprl does."""
     import numpy as np
     import torch
@@ -250,18 +254,19 @@ def sb3_child(name: str, seed: int, result: str) -> None:
         return evaluate_policy(model, eval_env, n_eval_episodes=EVAL_EPISODES, deterministic=True)[0]
 
     model = {"dqn": DQN, "ppo": PPO, "sac": SAC, "td3": TD3}[pair.algo]("MlpPolicy", env, seed=seed, verbose=0, device="cpu", **kwargs)
-    clock = sb3_clock(pair, evaluate)
+    clock = sb3_clock(pair, evaluate, limit)
     model.learn(pair.budget, callback=clock)
     train = time.monotonic() - clock.start - clock.eval_seconds
     def act(batch):
         action, _ = model.predict(env.normalize_obs(batch) if normalize else batch, deterministic=True)
         return action
 
-    # at its budget, where it never reached rl-zoo's mean; none where it stopped there
-    mean, std = final_returns(act, pair, seed) if clock.reached is None else (None, None)
+    # at its budget, where it never reached rl-zoo's mean; none where it stopped there or at the time limit
+    mean, std = final_returns(act, pair, seed) if clock.reached is None and not clock.cut else (None, None)
     reached = clock.reached or {"time_to_mean": None, "time_to_mean_no_eval": None, "frames_to_mean": None}
     Path(result).write_text(json.dumps({"framework": "sb3", "seed": seed, **reached, "frames": model.num_timesteps,
-                                        "train_seconds": train, "final_mean": mean, "final_std": std}))
+                                        "train_seconds": train, "final_mean": mean, "final_std": std,
+                                        "cut_at_seconds": limit if clock.cut else None}))
 
 
 # ---- the table ------------------------------------------------------------------------------
@@ -280,6 +285,8 @@ def table(rows: dict[str, list[dict]]) -> str:
         version = p.env_id if p.zoo_id == p.env_id else f"{p.env_id} ({p.zoo_id})"
         for r in runs:
             final, ok = "stopped at the mean", "—"
+            if r.get("cut_at_seconds"):
+                final = f"stopped at the time limit ({r['cut_at_seconds']:.0f} s of training, {r['frames']:,} frames)"
             if r["final_mean"] is not None:
                 final = f"{r['final_mean']:.3g} ± {r['final_std']:.3g}"
                 ok = "yes" if r["final_mean"] >= p.mean - p.std else "no"
@@ -308,6 +315,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--pairs", nargs="+", default=list(PAIRS), choices=list(PAIRS))
     parser.add_argument("--seeds", nargs="+", type=int, default=[10, 11, 12])
     parser.add_argument("--no-sb3", action="store_true")
+    parser.add_argument("--sb3-seconds", type=float, default=None,
+                        help="stop each SB3 run after this much training (where rl-zoo's budget does not fit a sitting)")
     parser.add_argument("--out", default="runs/rl_zoo")
     parser.add_argument("--results", default=str(Path(__file__).parent / "results"))
     parser.add_argument("--name", default="rl-zoo", help="the results files' name, before the date")
@@ -324,7 +333,7 @@ def main(argv: list[str] | None = None) -> None:
         for seed in args.seeds:
             runs = [deeprl_run(PAIRS[name], seed, out, args.overrides)]
             if not args.no_sb3:
-                runs.append(sb3_run(PAIRS[name], seed, out))
+                runs.append(sb3_run(PAIRS[name], seed, out, args.sb3_seconds))
             for r in runs:
                 print(f"rl_zoo: {name} {r['framework']} seed {seed}: final {_fmt(r['final_mean'], 3)}, "
                       f"rl-zoo's mean reached after {_fmt(r['time_to_mean'])} s", flush=True)
@@ -338,6 +347,6 @@ def main(argv: list[str] | None = None) -> None:
 
 if __name__ == "__main__":
     if sys.argv[1:2] == ["--sb3-child"]:
-        sb3_child(sys.argv[2], int(sys.argv[3]), sys.argv[4])
+        sb3_child(sys.argv[2], int(sys.argv[3]), sys.argv[4], *map(float, sys.argv[5:6]))
     else:
         main()
