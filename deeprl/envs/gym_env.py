@@ -35,8 +35,7 @@ from deeprl.config import ConfigError
 from deeprl.config.gym_ids import import_modules, is_image_space, made_env
 from deeprl.envs import vector_env
 from deeprl.envs.normalisation import normalise_observations, normalise_rewards
-
-MASK = "action_mask"  # the valid actions, as PettingZoo and sb3-contrib name them; deeprl.nets.masking reads it
+from deeprl.nets.masking import MASK  # the valid actions, as PettingZoo and sb3-contrib name them
 
 
 def image_part(space: gym.spaces.Dict) -> str | None:

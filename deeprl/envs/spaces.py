@@ -12,6 +12,7 @@ import torch
 from torchrl.data import Binary, Bounded, Categorical, MultiCategorical, MultiOneHot, OneHot
 
 from deeprl.config import ConfigError
+from deeprl.nets.masking import MASK
 
 
 def described(spec) -> str:
@@ -68,7 +69,7 @@ def check_spaces(env, what: str, algo: str, takes: tuple[str, ...], others: dict
         fits = sorted(name for name, kinds in others.items() if kind in kinds)
         raise ConfigError(f"env: {algo} needs {' or '.join(k.replace('_', ' ') for k in takes)} actions; {what}'s "
                           f"action space is {space}: use {', '.join(fits)}")
-    if "action_mask" in env.observation_spec.keys() and algo not in maskers:
+    if MASK in env.observation_spec.keys() and algo not in maskers:
         raise ConfigError(f"env: {what} masks its actions (action_mask), and {algo} would take masked ones: use "
                           f"{', '.join(sorted(maskers))}")
 

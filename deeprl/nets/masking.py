@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import torch
 
-MASK = "action_mask"
+MASK = "action_mask"  # the valid actions, as PettingZoo and sb3-contrib name them; the envs and the nets read it
 
 
 def has_action_mask(env) -> bool:
