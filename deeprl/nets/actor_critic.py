@@ -126,7 +126,7 @@ def _scale_module(algo: DictConfig, action_dim: int) -> tuple[list[nn.Module], i
     ``state_independent``: the network gives the mean, and a learned vector gives log std (TorchRL's
     AddStateIndependentNormalScale; ``log_std_init`` 0: exp(0) = 1 at the start, as in SB3 and CleanRL).
     ``state_dependent``: the network gives the mean, then log std (NormalParamExtractor, exp).
-    ``gsde``: none here; :func:`state_dependent_noise` splits the network itself."""
+    ``gsde``: none here; :func:`split_last_layer` splits the network for :class:`StateDependentNoise`."""
     if algo.log_std == "state_independent":
         return [AddStateIndependentNormalScale(action_dim, scale_mapping="exp", scale_lb=1e-6,
                                                init_value=algo.log_std_init)], action_dim
