@@ -4,7 +4,7 @@
 # 16 copies x 256 steps per batch, SB3's minibatches of 64 and constant learning rate of 3e-4, four
 # epochs, GAE lambda 0.94, no entropy bonus; SB3's MlpPolicy: two tanh layers of 64, orthogonal
 # initialisation, gradient norm 0.5.
-total_frames: 1000000
+total_frames: 999424  # 244 whole batches: within rl-zoo's 1M (the collector rounds a budget up to whole batches)
 env:
   num_envs: 16
   normalize_observations: true

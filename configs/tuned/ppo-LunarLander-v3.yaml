@@ -5,7 +5,7 @@
 # and GAE lambda 0.98 (a lander's episode runs to 1000 steps), entropy bonus 0.01; no normalisation
 # (rl-zoo's entry has none); SB3's MlpPolicy: two tanh layers of 64, orthogonal initialisation,
 # gradient norm 0.5.
-total_frames: 1000000
+total_frames: 999424  # 61 whole batches: within rl-zoo's 1M (the collector rounds a budget up to whole batches)
 env:
   num_envs: 16
 algo:

@@ -6,7 +6,7 @@
 # of 64, ten epochs, a constant learning rate of 2.5e-4, no entropy bonus; SB3's MlpPolicy: two tanh
 # layers of 64, orthogonal initialisation. MiniGrid's envs truncate themselves at max_steps (250 here:
 # 10 x 5 x 5) and register no time limit in their spec, so env.max_episode_steps says it.
-total_frames: 100000
+total_frames: 99328  # 97 whole batches: within rl-zoo's 100k (the collector rounds a budget up to whole batches)
 env:
   imports: minigrid
   wrappers: minigrid.wrappers:FlatObsWrapper

@@ -5,7 +5,7 @@
 # lin_7.3e-4, the temperature's with them), the temperature tuned from 1 toward -dim(A) (ent_coef auto),
 # tau 0.01, 10k random steps first, a buffer of 1M, two ReLU layers of 400 and 300 for the actor and
 # the critics. 4 copies x 16 frames per batch with 64 gradient steps keep the ratio.
-total_frames: 500000
+total_frames: 499968  # 7,812 whole batches: within rl-zoo's 500k (the collector rounds a budget up to whole batches)
 env:
   num_envs: 4
 algo:
