@@ -70,8 +70,9 @@ class TD3(OffPolicyAlgorithm):
 
     def replayable(self, data):
         process = getattr(self.exploration, "ou", None)  # the process's state rides in the batch: not a transition's
-        keys = ("is_init", process.noise_key, process.steps_key) if process is not None else ()
-        return data.reshape(-1).exclude(*keys, ("next", "is_init"))
+        if process is None:
+            return data.reshape(-1)
+        return data.reshape(-1).exclude("is_init", ("next", "is_init"), process.noise_key, process.steps_key)
 
     def checkpoint_components(self) -> dict:
         return {"actor": self.actor, "critics": self.critics, "target_actor": self.target_actor,

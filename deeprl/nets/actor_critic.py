@@ -145,10 +145,10 @@ class StateDependentNoise(nn.Module):
     phi is detached in sigma, as SB3's default (learn_features=False): the std does not move the features.
     Returns (loc, scale, phi); :class:`StateDependentExploration` draws the actions from phi while collecting."""
 
-    def __init__(self, head: nn.Linear, action_dim: int, log_std_init: float):
+    def __init__(self, head: nn.Linear, log_std_init: float):
         super().__init__()
-        self.head = head
-        self.log_std = nn.Parameter(torch.full((head.in_features, action_dim), float(log_std_init)))
+        self.head = head  # phi -> mu, one output per action
+        self.log_std = nn.Parameter(torch.full((head.in_features, head.out_features), float(log_std_init)))
 
     def forward(self, phi: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         features = phi.detach()
@@ -285,12 +285,12 @@ def make_actor_critic(cfg: DictConfig, env, network=None) -> tuple[Probabilistic
     if cfg.algo.init == "orthogonal":
         for net, gain in ((value_net, 1.0), (policy_net, 0.01)):
             orthogonal_init(net, gain)
-    policy_net, written = nn.Sequential(OneBatchDim(policy_net, len(obs_shape)), *after), param_keys
     if action_spec.domain == "continuous" and cfg.algo.log_std == "gsde":  # the mean's layer on phi, and the std's matrix
-        features, head = split_last_layer(policy_net[0].net, action_spec.shape[-1])
-        policy_net = nn.Sequential(OneBatchDim(features, len(obs_shape)),
-                                   StateDependentNoise(head, action_spec.shape[-1], cfg.algo.log_std_init))
+        features, head = split_last_layer(policy_net, action_spec.shape[-1])
+        policy_net = nn.Sequential(OneBatchDim(features, len(obs_shape)), StateDependentNoise(head, cfg.algo.log_std_init))
         written = [*param_keys, GSDE_FEATURES]
+    else:
+        policy_net, written = nn.Sequential(OneBatchDim(policy_net, len(obs_shape)), *after), param_keys
     value_net = OneBatchDim(value_net, len(obs_shape))
     actor = ProbabilisticActor(
         TensorDictModule(policy_net, in_keys=["observation"], out_keys=written),
