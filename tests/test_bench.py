@@ -5,7 +5,7 @@ import subprocess
 import sys
 
 import pytest
-from conftest import require
+from conftest import REPO, require
 
 from deeprl.bench import markdown, provenance, summarise
 
@@ -133,3 +133,20 @@ def test_a_results_file_says_its_command_date_machine_and_versions():
     assert measured["command"] == "python -m deeprl.bench --sections solve --seeds 0 1"
     assert measured["date"][:2] == "20" and "CPU cores" in measured["machine"]
     assert measured["versions"].startswith("torch ") and "torchrl " in measured["versions"]
+
+
+def test_the_floor_counts_rl_zoos_gradient_steps_by_sb3s_rules(monkeypatch):
+    """benchmarks/rl_zoo_floor.py: the gradient steps rl-zoo's hyperparameters make over its budget,
+    counted by hand from hyperparams/<algo>.yml and SB3's rules."""
+    monkeypatch.syspath_prepend(str(REPO / "benchmarks"))
+    from rl_zoo import PAIRS
+    from rl_zoo_floor import gradient_steps
+
+    counts = {name: gradient_steps(pair) for name, pair in PAIRS.items()}
+    assert counts["dqn-Acrobot-v1"] == 100_000  # train_freq 4, gradient_steps -1: 4 per 4 frames, from frame 0
+    assert counts["dqn-MountainCar-v0"] == (120_000 - 1_000) // 16 * 8  # 8 every 16 frames after 1,000
+    assert counts["ppo-LunarLander-v3"] == 61 * 4 * 256  # 61 rollouts of 16 x 1024, 4 epochs of minibatches of 64
+    assert counts["ppo-MountainCarContinuous-v0"] == 2_500 * 10  # rollouts of 8 frames: one minibatch, 10 epochs
+    assert counts["ppo-MiniGrid-DoorKey-5x5-v0"] == 97 * 10 * 16  # 97 rollouts of 8 x 128, minibatches of 64
+    assert counts["sac-LunarLanderContinuous-v3"] == 490_000  # one per frame after 10k random ones
+    assert counts["td3-MountainCarContinuous-v0"] == 299_900  # SB3's learning_starts 100
