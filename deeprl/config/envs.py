@@ -51,6 +51,13 @@ class EnvEntry:
     # read off the env's spaces as it is built (env=gym), and refused there (deeprl.envs.spaces)
     family: str = "vector"
     frames: str | None = None
+    torch_batched: bool = False  # a vector env that is one of deeprl's torch envs (deeprl.envs.batched.BatchedEnv)
+
+    @property
+    def batched(self) -> bool:
+        """One of deeprl's torch envs, whose copies step in tensor ops (every pixel game and course MDP):
+        what ``collector.backend=preallocated`` steps."""
+        return self.torch_batched or self.family in ("pixel", "course")
 
     def load(self, what: str = "build") -> Callable:
         """The function (or class) ``build`` or ``frames`` names, imported."""
@@ -62,19 +69,20 @@ ENVS: dict[str, EnvEntry] = {}
 ENV_KEYS: dict[str, type] = {}  # the envs with a keys dataclass (every one but the course MDPs): Hydra's env options
 
 
-def env(build: str, actions: str | None = "discrete", family: str = "vector", frames: str | None = None):
+def env(build: str, actions: str | None = "discrete", family: str = "vector", frames: str | None = None,
+        torch_batched: bool = False):
     """Register the keys dataclass it decorates as the env its ``name`` key's default names."""
 
     def register(keys: type) -> type:
         name = key_defaults(keys)["name"]
-        ENVS[name] = EnvEntry(name, keys, build, actions, family, frames)
+        ENVS[name] = EnvEntry(name, keys, build, actions, family, frames, torch_batched)
         ENV_KEYS[name] = keys
         return keys
 
     return register
 
 
-@env("deeprl.envs.cartpole:build", frames="deeprl.envs.render:cartpole_frames")
+@env("deeprl.envs.cartpole:build", frames="deeprl.envs.render:cartpole_frames", torch_batched=True)
 @dataclass
 class CartPoleKeys:
     """CartPole-v1 in torch, batched (deeprl/envs/cartpole.py): Gymnasium's dynamics, all copies in one
@@ -98,7 +106,7 @@ class CartPoleGymKeys(CartPoleKeys):
     name: str = key("cartpole_gym", Rule("str"), "the env")
 
 
-@env("deeprl.envs.memory:build")
+@env("deeprl.envs.memory:build", torch_batched=True)
 @dataclass
 class MemoryKeys:
     """A memory task in torch, batched (deeprl/envs/memory.py): a cue (left or right) on the first
@@ -112,7 +120,7 @@ class MemoryKeys:
                                              "the best is 1, a memoryless policy's expectation 0)")
 
 
-@env("deeprl.envs.pendulum:build", "continuous", frames="deeprl.envs.render:pendulum_frames")
+@env("deeprl.envs.pendulum:build", "continuous", frames="deeprl.envs.render:pendulum_frames", torch_batched=True)
 @dataclass
 class PendulumKeys:
     """Pendulum-v1 in torch, batched (deeprl/envs/pendulum.py): swing the rod up and hold it, a torque

@@ -196,10 +196,30 @@ def _check_ray(cfg: DictConfig) -> None:
         raise ConfigError(f"ray.address: expected null (a Ray instance here), auto or <host>:<port>, got {address!r}")
 
 
+def _check_preallocated(cfg: DictConfig, a) -> None:
+    """collector.backend=preallocated steps one of deeprl's torch envs in the training process (deeprl.loops.preallocated)."""
+    if a.own_loop:
+        raise ConfigError(f"collector.backend: the {a.family} algo {a.name!r} has no collector; expected local, got preallocated")
+    if cfg.collector.workers != 1:
+        raise ConfigError("collector.workers: preallocated steps every copy in the training process; "
+                          f"expected 1, got {cfg.collector.workers}")
+    entry = ENVS.get(cfg.env.name)
+    if entry is None or not entry.batched:
+        torch_envs = ", ".join(sorted(name for name, e in ENVS.items() if e.batched and e.family != "course"))
+        raise ConfigError(f"collector.backend: preallocated steps deeprl's torch envs ({torch_envs} and the course "
+                          f"MDPs); expected local for env={cfg.env.name}, got preallocated")
+    if cfg.env.get("frame_stack", 1) > 1:
+        raise ConfigError("env.frame_stack: collector.backend=preallocated steps the game with no transform after it "
+                          f"(frames are stacked by TorchRL's CatFrames); expected 1, got {cfg.env.frame_stack}")
+
+
 def _check_workers(cfg: DictConfig, a) -> None:
     """Collection workers split the training env's copies between them."""
     workers, copies = cfg.collector.workers, cfg.env.get("num_envs", 1)
     if workers == 1 and cfg.collector.backend == "local":
+        return
+    if cfg.collector.backend == "preallocated":
+        _check_preallocated(cfg, a)
         return
     if cfg.collector.backend == "ray":
         _check_ray(cfg)

@@ -12,10 +12,13 @@ transforms' per-step Python.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import torch
 from tensordict import TensorDict
 from tensordict.base import TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
+from torchrl.envs import EnvBase
 
 
 def declare_episode_specs(env, max_steps: int | None) -> None:
@@ -64,4 +67,146 @@ def step_output(env, observations: dict[str, torch.Tensor], reward: torch.Tensor
     )
 
 
-__all__ = ["declare_episode_specs", "reset_output", "step_output"]
+class BatchedEnv(EnvBase):
+    """A batched torch env written as two tensor methods, with TorchRL's ``_reset`` and ``_step``
+    written once on them (``reset_output`` and ``step_output``):
+
+    - ``restart(mask)``: a fresh episode for the copies where ``mask`` (``[N]`` bool; None: all),
+      returning the observations ``{key: [N, ...]}`` of every copy;
+    - ``advance(action)``: one step of every copy on the action as ``action_spec`` holds it, returning
+      ``(observations, reward [N], terminated [N])``.
+
+    Both are plain tensor code with no TensorDict in them, so :meth:`compile_math` can hand them to
+    ``torch.compile`` (inductor fuses each into one loop over the copies), and :meth:`auto_reset_step`
+    can step the env without TorchRL's per-step TensorDict bookkeeping. Call :func:`declare_episode_specs`
+    in ``__init__``."""
+
+    def restart(self, mask: torch.Tensor | None) -> dict[str, torch.Tensor]:
+        raise NotImplementedError
+
+    def advance(self, action: torch.Tensor) -> tuple[dict[str, torch.Tensor], torch.Tensor, torch.Tensor]:
+        raise NotImplementedError
+
+    def compile_math(self, **kwargs) -> BatchedEnv:
+        """``restart`` and ``advance`` through ``torch.compile`` (``kwargs``: its options), for TorchRL's
+        steps and :meth:`auto_reset_step` alike. The math is the same code: the tests step both and compare."""
+        self.restart = torch.compile(self.restart, **kwargs)
+        self.advance = torch.compile(self.advance, **kwargs)
+        return self
+
+    def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDictBase:
+        mask = None if tensordict is None else tensordict.get("_reset", None)
+        mask = None if mask is None else mask.reshape(self.batch_size[0])
+        return reset_output(self, self.restart(mask), mask)
+
+    def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
+        observations, reward, terminated = self.advance(tensordict["action"])
+        return step_output(self, observations, reward, terminated)
+
+    def auto_reset_step(self, action: torch.Tensor) -> AutoResetStep:
+        """One step of every copy, then a fresh episode for each copy whose episode ended: what
+        ``step_and_maybe_reset`` does, on tensors alone. TorchRL's version builds and merges
+        TensorDicts at every step, ~1.9 ms per step at 4,096 copies for an env that does nothing
+        (``benchmarks/rollout_floor.py``); this is the env's math and a dozen tensor ops. Same draws
+        as TorchRL's (a restart runs only on a step where some copy's episode ended), so the same
+        seed gives the same trajectory (tested)."""
+        N = self.batch_size[0]
+        observations, reward, terminated = self.advance(action)
+        reward, terminated = reward.float().reshape(N, 1), terminated.reshape(N, 1)
+        self.episode_steps = self.episode_steps + 1
+        self.episode_return = self.episode_return + reward
+        truncated = torch.zeros_like(terminated) if self.max_steps is None else self.episode_steps >= self.max_steps
+        done = terminated | truncated
+        step = AutoResetStep(observations, reward, terminated, truncated, self.episode_return, self.episode_steps,
+                             observations)
+        if not done.any():  # one sync per step: a restart draws from the env's generator only when TorchRL's would
+            return step
+        fresh = self.restart(done.reshape(N))
+        self.episode_steps = self.episode_steps * ~done
+        self.episode_return = self.episode_return * ~done
+        return step._replace(restarted={k: torch.where(done.reshape((N,) + (1,) * (v.dim() - 1)), fresh[k], v)
+                                        for k, v in observations.items()})
+
+
+class AutoResetStep(NamedTuple):
+    """What :meth:`BatchedEnv.auto_reset_step` returns, ``[N, ...]`` each: the step's ``observations``
+    (an ended episode's last ones), ``reward``, ``terminated`` and ``truncated`` (``[N, 1]``), the
+    episodes' ``episode_reward`` and ``step_count`` at this step, and the observations the policy acts
+    on next (``restarted``: a fresh episode's first ones where one ended)."""
+
+    observations: dict[str, torch.Tensor]
+    reward: torch.Tensor
+    terminated: torch.Tensor
+    truncated: torch.Tensor
+    episode_reward: torch.Tensor
+    step_count: torch.Tensor
+    restarted: dict[str, torch.Tensor]
+
+
+
+
+class Rollout:
+    """``steps`` steps of a :class:`BatchedEnv` by a tensor policy, written into buffers allocated once.
+
+    ``collect(policy)`` steps every copy ``steps`` times with :meth:`BatchedEnv.auto_reset_step`, the
+    policy a function of the observations ``{key: [N, ...]}`` returning the action, and returns a
+    TensorDict of batch ``[N, steps]`` (each copy's steps in order, as TorchRL's collectors give a
+    batched env's) over the same buffers at every call: ``observation`` and the other observed keys,
+    ``action``, the episode's ``episode_reward`` and ``step_count`` so far, the ``done`` flags (false: a
+    step is always taken from a live episode), and under ``next`` the step's observations, ``reward``,
+    ``terminated``, ``truncated``, ``done``, ``episode_reward`` and ``step_count``: TorchRL's collector's
+    keys and values but its trajectory ids (tested). The next call goes on from where the last stopped.
+    Nothing is allocated per step but the env's and the policy's own tensors: TorchRL's collectors
+    and ``env.rollout`` build a TensorDict per step and stack them (``benchmarks/env_stages.py``).
+    ``t`` is the step being taken, for a policy that stores its own outputs beside these."""
+
+    def __init__(self, env: BatchedEnv, steps: int):
+        if steps < 1:
+            raise ValueError(f"steps: expected an integer >= 1, got {steps}")
+        self.env, self.steps, self.t = env, steps, 0
+        first = env.reset()
+        self.observed = [k for k in env.observation_spec.keys() if k not in ("episode_reward", "step_count")]
+        self.observations = {k: first[k] for k in self.observed}
+        N, T = env.batch_size[0], steps
+
+        def buffer(shape, dtype) -> torch.Tensor:  # time first, so that each step's write is one contiguous block
+            return torch.empty((T, N, *shape), dtype=dtype, device=env.device)
+
+        specs = {k: env.observation_spec[k] for k in self.observed}
+        self.now = {k: buffer(spec.shape[1:], spec.dtype) for k, spec in specs.items()}
+        self.now["action"] = buffer(env.action_spec.shape[1:], env.action_spec.dtype)
+        self.now.update(episode_reward=buffer((1,), torch.float32), step_count=buffer((1,), torch.int64))
+        self.flags = {k: torch.zeros(T, N, 1, dtype=torch.bool, device=env.device) for k in ("done", "terminated", "truncated")}
+        self.next = {k: buffer(spec.shape[1:], spec.dtype) for k, spec in specs.items()}
+        self.next.update(reward=buffer((1,), torch.float32), terminated=buffer((1,), torch.bool),
+                         truncated=buffer((1,), torch.bool), done=buffer((1,), torch.bool),
+                         episode_reward=buffer((1,), torch.float32), step_count=buffer((1,), torch.int64))
+
+    def collect(self, policy) -> TensorDictBase:
+        """``steps`` more steps of every copy."""
+        now, nxt = self.now, self.next
+        for t in range(self.steps):
+            self.t = t
+            action = policy(self.observations)
+            for k in self.observed:
+                now[k][t] = self.observations[k]
+            now["action"][t] = action
+            now["episode_reward"][t] = self.env.episode_return
+            now["step_count"][t] = self.env.episode_steps
+            step = self.env.auto_reset_step(action)
+            for k in self.observed:
+                nxt[k][t] = step.observations[k]
+            nxt["reward"][t] = step.reward
+            nxt["terminated"][t] = step.terminated
+            nxt["truncated"][t] = step.truncated
+            nxt["done"][t] = step.terminated | step.truncated
+            nxt["episode_reward"][t] = step.episode_reward
+            nxt["step_count"][t] = step.step_count
+            self.observations = step.restarted
+        # [N, T] views of the buffers: a consumer that needs them contiguous copies them once
+        return TensorDict({**{k: v.transpose(0, 1) for k, v in {**now, **self.flags}.items()},
+                           "next": {k: v.transpose(0, 1) for k, v in nxt.items()}},
+                          batch_size=[self.env.batch_size[0], self.steps], device=self.env.device)
+
+
+__all__ = ["AutoResetStep", "BatchedEnv", "Rollout", "declare_episode_specs", "reset_output", "step_output"]

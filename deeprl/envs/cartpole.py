@@ -17,11 +17,9 @@ from __future__ import annotations
 import math
 
 import torch
-from tensordict import TensorDictBase
 from torchrl.data import Bounded, Composite, OneHot, Unbounded
-from torchrl.envs import EnvBase
 
-from deeprl.envs.batched import declare_episode_specs, reset_output, step_output
+from deeprl.envs.batched import BatchedEnv, declare_episode_specs
 
 GRAVITY, MASS_CART, MASS_POLE, HALF_LENGTH = 9.8, 1.0, 0.1, 0.5
 TOTAL_MASS = MASS_CART + MASS_POLE
@@ -44,7 +42,7 @@ def cartpole_step(state: torch.Tensor, push_right: torch.Tensor) -> tuple[torch.
     return nxt, terminated
 
 
-class CartPoleEnv(EnvBase):
+class CartPoleEnv(BatchedEnv):
     """``num_envs`` CartPoles as one batched TorchRL env, truncated after ``max_steps`` steps."""
 
     def __init__(self, num_envs: int = 1, device: torch.device | str = "cpu", max_steps: int | None = 500,
@@ -67,19 +65,17 @@ class CartPoleEnv(EnvBase):
         self.rng = torch.Generator(device=self.device)
         self.rng.manual_seed(0)
 
-    def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDictBase:
+    def restart(self, mask: torch.Tensor | None) -> dict[str, torch.Tensor]:
         N = self.batch_size[0]
         fresh = (torch.rand(N, 4, generator=self.rng, device=self.device, dtype=torch.float64) - 0.5) * 0.1
-        mask = None if tensordict is None else tensordict.get("_reset", None)
         self.state = fresh if mask is None else torch.where(mask.reshape(N, 1), fresh, self.state)
-        return reset_output(self, {"observation": self.state[:, self.observed].float()}, mask)
+        return {"observation": self.state[:, self.observed].float()}
 
-    def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
+    def advance(self, action: torch.Tensor) -> tuple[dict[str, torch.Tensor], torch.Tensor, torch.Tensor]:
         N = self.batch_size[0]
-        push_right = tensordict["action"].reshape(N, 2).argmax(-1) == 1
+        push_right = action.reshape(N, 2).argmax(-1) == 1
         self.state, terminated = cartpole_step(self.state, push_right)
-        return step_output(self, {"observation": self.state[:, self.observed].float()}, torch.ones(N, device=self.device),
-                           terminated)
+        return {"observation": self.state[:, self.observed].float()}, torch.ones(N, device=self.device), terminated
 
     def _set_seed(self, seed: int | None) -> None:
         self.rng.manual_seed(0 if seed is None else int(seed))

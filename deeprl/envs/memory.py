@@ -15,14 +15,12 @@ time: its expected return is 0, while a policy that remembers the first observat
 from __future__ import annotations
 
 import torch
-from tensordict import TensorDictBase
 from torchrl.data import Bounded, Composite, OneHot, Unbounded
-from torchrl.envs import EnvBase
 
-from deeprl.envs.batched import declare_episode_specs, reset_output, step_output
+from deeprl.envs.batched import BatchedEnv, declare_episode_specs
 
 
-class MemoryEnv(EnvBase):
+class MemoryEnv(BatchedEnv):
     """``num_envs`` copies of the cue-delay-choice task with ``delay`` blank steps."""
 
     def __init__(self, num_envs: int = 1, device: torch.device | str = "cpu", delay: int = 8):
@@ -47,22 +45,20 @@ class MemoryEnv(EnvBase):
         cue = torch.nn.functional.one_hot(self.cue, 2).float() * first.unsqueeze(-1)
         return torch.cat([cue, last.float().unsqueeze(-1)], -1)
 
-    def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDictBase:
+    def restart(self, mask: torch.Tensor | None) -> dict[str, torch.Tensor]:
         N = self.batch_size[0]
         fresh = torch.randint(0, 2, (N,), generator=self.rng, device=self.device)
-        mask = None if tensordict is None else tensordict.get("_reset", None)
-        mask = torch.ones(N, dtype=torch.bool, device=self.device) if mask is None else mask.reshape(N)
-        self.cue = torch.where(mask, fresh, self.cue)
-        self.t = torch.where(mask, 0, self.t)
-        return reset_output(self, {"observation": self.observe()}, None if mask.all() else mask)
+        self.cue = fresh if mask is None else torch.where(mask, fresh, self.cue)
+        self.t = torch.zeros_like(self.t) if mask is None else torch.where(mask, 0, self.t)
+        return {"observation": self.observe()}
 
-    def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
+    def advance(self, action: torch.Tensor) -> tuple[dict[str, torch.Tensor], torch.Tensor, torch.Tensor]:
         N = self.batch_size[0]
-        choice = tensordict["action"].reshape(N, 2).argmax(-1)
+        choice = action.reshape(N, 2).argmax(-1)
         choosing = self.t == self.delay
         reward = torch.where(choosing, torch.where(choice == self.cue, 1.0, -1.0), 0.0)
         self.t = self.t + 1
-        return step_output(self, {"observation": self.observe()}, reward, choosing)
+        return {"observation": self.observe()}, reward, choosing
 
     def _set_seed(self, seed: int | None) -> None:
         self.rng.manual_seed(0 if seed is None else int(seed))

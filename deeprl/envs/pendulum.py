@@ -14,11 +14,9 @@ from __future__ import annotations
 import math
 
 import torch
-from tensordict import TensorDictBase
 from torchrl.data import Bounded, Composite, Unbounded
-from torchrl.envs import EnvBase
 
-from deeprl.envs.batched import declare_episode_specs, reset_output, step_output
+from deeprl.envs.batched import BatchedEnv, declare_episode_specs
 
 MASS, LENGTH, DT, MAX_SPEED = 1.0, 1.0, 0.05, 8.0
 
@@ -42,7 +40,7 @@ def observe(state: torch.Tensor) -> torch.Tensor:
     return torch.stack([torch.cos(theta), torch.sin(theta), theta_dot], -1).float()
 
 
-class PendulumEnv(EnvBase):
+class PendulumEnv(BatchedEnv):
     """``num_envs`` pendulums as one batched TorchRL env, truncated after ``max_steps`` steps."""
 
     def __init__(self, num_envs: int = 1, device: torch.device | str = "cpu", max_steps: int | None = 200,
@@ -65,20 +63,18 @@ class PendulumEnv(EnvBase):
         self.rng = torch.Generator(device=self.device)
         self.rng.manual_seed(0)
 
-    def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDictBase:
+    def restart(self, mask: torch.Tensor | None) -> dict[str, torch.Tensor]:
         N = self.batch_size[0]
         high = torch.tensor([math.pi, 1.0], dtype=torch.float64, device=self.device)
         fresh = (torch.rand(N, 2, generator=self.rng, device=self.device, dtype=torch.float64) * 2 - 1) * high
-        mask = None if tensordict is None else tensordict.get("_reset", None)
         self.state = fresh if mask is None else torch.where(mask.reshape(N, 1), fresh, self.state)
-        return reset_output(self, {"observation": observe(self.state)}, mask)
+        return {"observation": observe(self.state)}
 
-    def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
+    def advance(self, action: torch.Tensor) -> tuple[dict[str, torch.Tensor], torch.Tensor, torch.Tensor]:
         N = self.batch_size[0]
-        torque = tensordict["action"].reshape(N).to(torch.float64)
-        self.state, reward = pendulum_step(self.state, torque, self.g, self.max_torque)
+        self.state, reward = pendulum_step(self.state, action.reshape(N).to(torch.float64), self.g, self.max_torque)
         terminated = torch.zeros(N, dtype=torch.bool, device=self.device)  # a pendulum never falls for good
-        return step_output(self, {"observation": observe(self.state)}, reward, terminated)
+        return {"observation": observe(self.state)}, reward, terminated
 
     def _set_seed(self, seed: int | None) -> None:
         self.rng.manual_seed(0 if seed is None else int(seed))

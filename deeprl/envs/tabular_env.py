@@ -23,11 +23,9 @@ from __future__ import annotations
 
 import gymnasium as gym
 import torch
-from tensordict import TensorDictBase
 from torchrl.data import Categorical, Composite, Unbounded
-from torchrl.envs import EnvBase
 
-from deeprl.envs.batched import declare_episode_specs, reset_output, step_output
+from deeprl.envs.batched import BatchedEnv, declare_episode_specs
 from deeprl.envs.course import COURSE_MDPS
 from deeprl.envs.mdp import TabularMDP
 
@@ -72,7 +70,7 @@ class MDPSampler:
         return s_next, reward, terminated
 
 
-class TabularEnv(EnvBase):
+class TabularEnv(BatchedEnv):
     """A batched TorchRL env sampling a tabular MDP for ``num_envs`` copies at once."""
 
     def __init__(self, mdp: TabularMDP, num_envs: int = 1, device: torch.device | str = "cpu", max_steps: int | None = None):
@@ -97,25 +95,18 @@ class TabularEnv(EnvBase):
         one_hot = torch.nn.functional.one_hot(s, self.mdp.num_states).to(torch.float32)
         return {"observation": one_hot, "state": s}
 
-    def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDictBase:
+    def restart(self, mask: torch.Tensor | None) -> dict[str, torch.Tensor]:
         N = self.batch_size[0]
-        u = torch.rand(N, generator=self.rng, device=self.device)
-        fresh = self.sampler.reset(u)
-        mask = None if tensordict is None else tensordict.get("_reset", None)
-        if mask is None:
-            self.state = fresh
-        else:
-            self.state = torch.where(mask.reshape(N), fresh, self.state)
-        return reset_output(self, self._observe(self.state), mask)
+        fresh = self.sampler.reset(torch.rand(N, generator=self.rng, device=self.device))
+        self.state = fresh if mask is None else torch.where(mask, fresh, self.state)
+        return self._observe(self.state)
 
-    def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
+    def advance(self, action: torch.Tensor) -> tuple[dict[str, torch.Tensor], torch.Tensor, torch.Tensor]:
         N = self.batch_size[0]
-        action = tensordict["action"].reshape(N).long()
         u = torch.rand(N, generator=self.rng, device=self.device)
         z = torch.randn(N, generator=self.rng, device=self.device) if self.sampler.reward_std > 0 else u
-        s_next, reward, terminated = self.sampler.step(self.state, action, u, z)
-        self.state = s_next
-        return step_output(self, self._observe(s_next), reward, terminated)
+        self.state, reward, terminated = self.sampler.step(self.state, action.reshape(N).long(), u, z)
+        return self._observe(self.state), reward, terminated
 
     def _set_seed(self, seed: int | None) -> None:
         self.rng.manual_seed(0 if seed is None else int(seed))

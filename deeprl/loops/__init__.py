@@ -13,6 +13,7 @@ import torch
 from torchrl.collectors import Collector
 
 from deeprl.config import policy_acceleration, resolve_device
+from deeprl.loops.preallocated import PreallocatedCollector
 from deeprl.run.directory import WorkerDied
 from deeprl.seeding import seed_everything
 
@@ -54,7 +55,8 @@ def make_collector(cfg, env, policy, frames: int, make_train_env=None, seed: int
     ``collector.workers`` N > 1 (or ``collector.backend=ray``), N processes or Ray actors
     (:mod:`deeprl.loops.ray_workers`) each build their share of the copies with
     ``make_train_env`` (the algorithm's, a classmethod: it pickles by reference) and step it: copy
-    ``j`` of worker ``i`` is seeded ``seed + i * share + j``, where the one-process env seeds it."""
+    ``j`` of worker ``i`` is seeded ``seed + i * share + j``, where the one-process env seeds it. With
+    ``collector.backend=preallocated``, deeprl's own (:mod:`deeprl.loops.preallocated`)."""
     if frames <= 0:
         return None
     device = resolve_device(cfg.device)
@@ -62,6 +64,8 @@ def make_collector(cfg, env, policy, frames: int, make_train_env=None, seed: int
                   auto_register_policy_transforms=False,  # the policies here need no extra env transforms
                   **policy_acceleration(cfg), **kwargs)
     workers = cfg.collector.workers
+    if cfg.collector.backend == "preallocated":
+        return PreallocatedCollector(env, policy, cfg.algo.frames_per_batch, frames)
     if workers == 1 and cfg.collector.backend == "local":
         return Collector(env, policy, **common)
     seed = cfg.seed if seed is None else seed

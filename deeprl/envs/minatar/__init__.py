@@ -20,16 +20,14 @@ specs, seeding and partial resets live here, once.
 from __future__ import annotations
 
 import torch
-from tensordict import TensorDictBase
 from torchrl.data import Binary, Categorical, Composite, Unbounded
-from torchrl.envs import EnvBase
 
-from deeprl.envs.batched import declare_episode_specs, reset_output, step_output
+from deeprl.envs.batched import BatchedEnv, declare_episode_specs
 
 SIZE = 10
 
 
-class GridGame(EnvBase):
+class GridGame(BatchedEnv):
     """N copies of one 10x10 game as a batched TorchRL env."""
 
     channels: tuple[str, ...] = ()
@@ -89,22 +87,20 @@ class GridGame(EnvBase):
         obs[self.rows, c, y.clamp(0, SIZE - 1), x.clamp(0, SIZE - 1)] = on
 
     # ---- TorchRL's side -----------------------------------------------------------------------
-    def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDictBase:
+    def restart(self, mask: torch.Tensor | None) -> dict[str, torch.Tensor]:
         N = self.batch_size[0]
-        mask = None if tensordict is None else tensordict.get("_reset", None)
-        mask = torch.ones(N, dtype=torch.bool, device=self.device) if mask is None else mask.reshape(N)
+        mask = torch.ones(N, dtype=torch.bool, device=self.device) if mask is None else mask
         self._init(mask)
         self.last_action = torch.where(mask, torch.zeros_like(self.last_action), self.last_action)
-        return reset_output(self, {"observation": self._render()}, mask)
+        return {"observation": self._render()}
 
-    def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
-        N = self.batch_size[0]
-        action = tensordict["action"].reshape(N).long()
+    def advance(self, action: torch.Tensor) -> tuple[dict[str, torch.Tensor], torch.Tensor, torch.Tensor]:
+        action = action.reshape(self.batch_size[0]).long()
         if self.sticky > 0:
             action = torch.where(self.uniform() < self.sticky, self.last_action, action)
         self.last_action = action
         reward, terminated = self._advance(action)
-        return step_output(self, {"observation": self._render()}, reward, terminated)
+        return {"observation": self._render()}, reward, terminated
 
     def _set_seed(self, seed: int | None) -> None:
         """Copy i gets seed ``seed + i`` and starts its draws afresh."""

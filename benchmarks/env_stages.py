@@ -1,0 +1,203 @@
+"""Where a batched torch env's steps go, one stage at a time: random-action steps/s of CartPole and
+Breakout-MinAtar at 32, 256 and 4,096 copies, from the env's own math up to TorchRL's stacked
+rollout, with each lever on or off, and gymnax beside it (a JAX venv of its own; JAX is never a
+dependency of deeprl).
+
+    python benchmarks/env_stages.py --out benchmarks/results/env-stages-<date>.md \
+        [--jax-python /path/to/jax-venv/bin/python] [--copies 32 256 4096] [--envs cartpole breakout]
+
+The stages, each a loop of ``--frames`` frames (median of 3), random actions drawn every step in all of them:
+
+- ``math``: the env's ``advance`` alone (no resets, no bookkeeping);
+- ``auto-reset``: ``BatchedEnv.auto_reset_step``: the math, the episode bookkeeping, and a fresh start for the
+  copies whose episode ended (what ``step_and_maybe_reset`` does, on tensors);
+- ``auto-reset into buffers``: the same, each step written into ``[T, N]`` buffers allocated once
+  (``deeprl.envs.batched.Rollout``: a collection of T steps without per-step allocation);
+- ``torchrl step_and_maybe_reset``: TorchRL's step, done handling and partial reset, one TensorDict per step;
+- ``torchrl rollout``: ``env.rollout``, the above stacked into one TensorDict (what
+  ``python -m deeprl.bench --sections throughput`` measured before);
+- the levers: ``compile_math`` (``torch.compile`` of ``advance`` and ``restart``) under the stages above, and
+  TorchRL's own ``env.compile()`` (``torch.compile`` of ``step_and_maybe_reset``) under the rollout;
+- ``gymnax``: ``jax.jit`` of a ``lax.scan`` over ``vmap``-ed ``env.step`` (gymnax's steps reset themselves).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import torch
+
+from deeprl.envs import make_env
+from deeprl.envs.batched import Rollout
+from deeprl.envs.cartpole import CartPoleEnv
+
+GYMNAX_IDS = {"cartpole": "CartPole-v1", "breakout": "Breakout-MinAtar"}
+
+# gymnax's throughput, run by the JAX venv's python: `python -c GYMNAX name copies steps repeats` prints steps/s
+GYMNAX = """
+import sys, time, jax, gymnax
+name, n, steps, repeats = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4])
+env, params = gymnax.make(name)
+key = jax.random.PRNGKey(0)
+obs, state = jax.vmap(env.reset, in_axes=(0, None))(jax.random.split(key, n), params)
+def body(state, k):
+    ka, ks = jax.random.split(k)
+    a = jax.vmap(env.action_space(params).sample)(jax.random.split(ka, n))
+    obs, state, r, term, trunc, _ = jax.vmap(env.step, in_axes=(0, 0, 0, None))(jax.random.split(ks, n), state, a, params)
+    return state, r.sum()
+run = jax.jit(lambda state, key: jax.lax.scan(body, state, jax.random.split(key, steps)))
+out = jax.block_until_ready(run(state, key))  # compile
+times = []
+for i in range(repeats):
+    start = time.perf_counter()
+    out = jax.block_until_ready(run(out[0], jax.random.PRNGKey(i + 1)))
+    times.append(time.perf_counter() - start)
+print(n * steps / sorted(times)[len(times) // 2])
+"""
+
+
+def random_actions(env, n: int):
+    """A function drawing one random action per copy in the form ``action_spec`` holds it."""
+    spec = env.action_spec
+    if spec.shape[-1:] == (spec.space.n,) and spec.ndim == 2:  # one-hot (CartPole)
+        return lambda: torch.nn.functional.one_hot(torch.randint(spec.space.n, (n,)), spec.space.n)
+    return lambda: torch.randint(spec.space.n, (n,))
+
+
+def timed(loop, steps: int, repeats: int = 3) -> float:
+    """The median seconds of ``loop(steps)`` over ``repeats`` runs, after one warm-up run of 10 steps."""
+    loop(10)
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        loop(steps)
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
+
+
+def stage_loops(env, act) -> dict:
+    """Each stage as ``loop(k)``: ``k`` random-action steps of ``env`` (make_env's) or its base env."""
+    base = env.base_env
+    rollouts = {}
+
+    def into_buffers(k):
+        rollouts.setdefault(k, Rollout(base, k)).collect(lambda observations: act())
+
+    def math(k):
+        for _ in range(k):
+            base.advance(act())
+
+    def auto_reset(k):
+        for _ in range(k):
+            base.auto_reset_step(act())
+
+    def step_and_maybe_reset(k):
+        td = env.reset()
+        for _ in range(k):
+            td["action"] = act()
+            _, td = env.step_and_maybe_reset(td)
+
+    loops = {"math": math, "auto-reset": auto_reset,
+             "auto-reset into buffers": into_buffers,
+             "torchrl step_and_maybe_reset": step_and_maybe_reset,
+             "torchrl rollout": lambda k: env.rollout(k, break_when_any_done=False)}
+    if isinstance(base, CartPoleEnv):  # CartPole's math without resets runs its carts off into NaNs: no figure
+        del loops["math"]
+    return loops
+
+
+def torch_stages(name: str, n: int, steps: int) -> list[dict]:
+    rows = []
+
+    def row(stage: str, lever: str, seconds: float, compile_seconds: float | None = None) -> None:
+        rows.append({"env": name, "copies": n, "stage": stage, "lever": lever, "steps_per_second": n * steps / seconds,
+                     "compile_seconds": compile_seconds})
+        print(f"{name} x{n} {stage} [{lever}]: {n * steps / seconds:,.0f} steps/s", flush=True)
+
+    with torch.no_grad():
+        for lever in ("eager", "compile_math"):
+            env = make_env(name, n, seed=0)
+            act = random_actions(env.base_env, n)
+            compile_seconds = None
+            if lever == "compile_math":
+                start = time.perf_counter()
+                env.base_env.compile_math()
+                env.reset()
+                for _ in range(3):  # compiles advance, and restart where a copy's episode ended
+                    env.base_env.auto_reset_step(act())
+                compile_seconds = time.perf_counter() - start
+            for stage, loop in stage_loops(env, act).items():
+                row(stage, lever, timed(loop, steps), compile_seconds)
+        env = make_env(name, n, seed=0)
+        start = time.perf_counter()
+        env.compile(warmup=2)  # TorchRL's lever: torch.compile of step_and_maybe_reset, after two eager calls
+        env.rollout(10, break_when_any_done=False)
+        row("torchrl rollout", "torchrl env.compile", timed(lambda k: env.rollout(k, break_when_any_done=False), steps),
+            time.perf_counter() - start)
+    return rows
+
+
+def gymnax_stage(jax_python: str, name: str, n: int, steps: int) -> list[dict]:
+    proc = subprocess.run([jax_python, "-c", GYMNAX, GYMNAX_IDS[name], str(n), str(steps), "3"],
+                          capture_output=True, text=True)
+    if proc.returncode != 0:
+        print(f"gymnax {name} x{n}: failed: {proc.stderr.strip().splitlines()[-1:]}", flush=True)
+        return []
+    rate = float(proc.stdout.strip().splitlines()[-1])
+    print(f"{name} x{n} gymnax: {rate:,.0f} steps/s", flush=True)
+    return [{"env": name, "copies": n, "stage": "gymnax", "lever": "jax.jit(lax.scan(vmap(step)))",
+             "steps_per_second": rate, "compile_seconds": None}]
+
+
+def markdown(rows: list[dict], measured: dict) -> str:
+    lines = [f"# Batched env steps/s, stage by stage ({measured['date']})", "",
+             f"Command: `{measured['command']}`", "", f"Machine: {measured['machine']}. Versions: {measured['versions']}.",
+             "", "Random actions; steps/s are env steps (copies x steps) per second, median of 3 loops. "
+             "`compile_math`: torch.compile of the env's `advance` and `restart`; compile s: the first calls' seconds.",
+             "", "| env | copies | stage | lever | steps/s | compile s |", "|---|---:|---|---|---:|---:|"]
+    for r in rows:
+        c = "" if r["compile_seconds"] is None else f"{r['compile_seconds']:.1f}"
+        lines.append(f"| {r['env']} | {r['copies']} | {r['stage']} | {r['lever']} | {r['steps_per_second']:,.0f} | {c} |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--envs", nargs="+", default=["cartpole", "breakout"], choices=sorted(GYMNAX_IDS))
+    parser.add_argument("--copies", nargs="+", type=int, default=[32, 256, 4096])
+    parser.add_argument("--frames", type=int, default=409_600, help="frames per loop (50 to 1,000 steps)")
+    parser.add_argument("--jax-python", default=None, help="a python with jax and gymnax installed: gymnax beside")
+    parser.add_argument("--out", default="runs/env-stages.md", help="the markdown table (and a .json beside it)")
+    args = parser.parse_args(argv)
+    from deeprl.bench import provenance
+
+    torch.set_num_threads(1)  # one core per measurement, as the solve benchmarks run
+    rows = []
+    for name in args.envs:
+        for n in args.copies:
+            steps = max(50, min(1000, args.frames // n))
+            rows += torch_stages(name, n, steps)
+            if args.jax_python:
+                rows += gymnax_stage(args.jax_python, name, n, steps)
+    measured = provenance([])
+    measured["command"] = shlex.join(["python", "benchmarks/env_stages.py", *(argv if argv is not None else sys.argv[1:])])
+    if args.jax_python:
+        measured["versions"] += ", " + subprocess.run(
+            [args.jax_python, "-c", "import jax, gymnax; print(f'jax {jax.__version__}, gymnax {gymnax.__version__}')"],
+            capture_output=True, text=True).stdout.strip()
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(markdown(rows, measured))
+    out.with_suffix(".json").write_text(json.dumps({**measured, "rows": rows}, indent=1))
+    print(f"wrote {out}")
+
+
+if __name__ == "__main__":
+    main()
