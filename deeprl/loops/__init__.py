@@ -65,7 +65,7 @@ def make_collector(cfg, env, policy, frames: int, make_train_env=None, seed: int
                   **policy_acceleration(cfg), **kwargs)
     workers = cfg.collector.workers
     if cfg.collector.backend == "preallocated":
-        return PreallocatedCollector(env, policy, cfg.algo.frames_per_batch, frames)
+        return PreallocatedCollector(env, policy, cfg.algo.frames_per_batch, frames, **kwargs)
     if workers == 1 and cfg.collector.backend == "local":
         return Collector(env, policy, **common)
     seed = cfg.seed if seed is None else seed

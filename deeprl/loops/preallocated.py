@@ -7,7 +7,7 @@ and stacks a batch's steps at its end: at 4,096 copies that bookkeeping costs mo
 (``benchmarks/env_stages.py``). TorchRL has no collector that writes into preallocated storage, so
 this one is written here: :class:`deeprl.envs.batched.Rollout` steps the env, the policy is the
 algorithm's own TensorDict module, called on each step's observations, and its outputs (the action,
-its log-probability, ...) get their buffers at the first step. A batch is the ``[copies, steps]``
+its log-probability, ...) get their buffers from a first call. A batch is the ``[copies, steps]``
 TensorDict TorchRL's collector gives, with the same keys, over the same buffers at every batch (the
 loops finish with a batch before they ask for the next).
 """
@@ -23,9 +23,10 @@ from deeprl.envs.batched import BatchedEnv, Rollout
 
 
 class PreallocatedCollector:
-    """Batches of ``frames_per_batch`` frames from ``env``'s copies, ``total_frames`` in all (whole batches)."""
+    """Batches of ``frames_per_batch`` frames from ``env``'s copies, ``total_frames`` in all (whole batches),
+    the first ``init_random_frames`` (whole batches) with random actions (TorchRL's collector's key)."""
 
-    def __init__(self, env, policy, frames_per_batch: int, total_frames: int):
+    def __init__(self, env, policy, frames_per_batch: int, total_frames: int, init_random_frames: int | None = None):
         base = getattr(env, "base_env", env)
         transforms = list(getattr(env, "transform", ()))
         if not isinstance(base, BatchedEnv) or transforms:
@@ -37,27 +38,33 @@ class PreallocatedCollector:
         self.batches = -(-total_frames // (self.steps * copies))
         self.rollout = Rollout(base, self.steps)
         self.policy = policy
-        self.outputs: dict[str, torch.Tensor] = {}  # the policy's own keys' buffers, [steps, copies, ...]
+        self.random_batches = -(-(init_random_frames or 0) // (self.steps * copies))
+        # the policy's own keys' buffers, [steps, copies, ...], from one call on the first observations (TorchRL's
+        # collector makes the same dry run); zeros until the policy acts, as TorchRL's random-action batches hold
+        with torch.no_grad(), set_exploration_type(ExplorationType.RANDOM):
+            probe = policy(TensorDict(dict(self.rollout.observations), batch_size=base.batch_size))
+        self.outputs = {key: torch.zeros((self.steps, *value.shape), dtype=value.dtype, device=value.device)
+                        for key, value in probe.items(include_nested=True, leaves_only=True)
+                        if key not in self.rollout.observations and key != "action"}
 
     def act(self, observations: dict[str, torch.Tensor]) -> torch.Tensor:
         """The policy on one step's observations; its outputs (but the observations) go to their buffers."""
         step = self.policy(TensorDict(dict(observations), batch_size=self.rollout.env.batch_size))
         t = self.rollout.t
-        for key, value in step.items(include_nested=True, leaves_only=True):
-            if key in observations:
-                continue
-            if key not in self.outputs:
-                self.outputs[key] = torch.empty((self.steps, *value.shape), dtype=value.dtype, device=value.device)
-            self.outputs[key][t] = value
+        for key, buffer in self.outputs.items():
+            buffer[t] = step[key]
         return step["action"]
 
+    def random_action(self, observations: dict[str, torch.Tensor]) -> torch.Tensor:
+        return self.rollout.env.action_spec.rand()  # as TorchRL's env.rand_action: the policy is not called
+
     def __iter__(self):
-        for _ in range(self.batches):
+        for batch in range(self.batches):
+            random = batch < self.random_batches
             with torch.no_grad(), set_exploration_type(ExplorationType.RANDOM):  # as TorchRL's collectors act
-                data = self.rollout.collect(self.act)
+                data = self.rollout.collect(self.random_action if random else self.act)
             for key, buffer in self.outputs.items():
-                if key != "action":
-                    data.set(key, buffer.transpose(0, 1))
+                data.set(key, buffer.transpose(0, 1))
             yield data
 
     def __len__(self) -> int:
