@@ -27,48 +27,16 @@ import argparse
 import json
 import shlex
 import statistics
-import subprocess
 import sys
 import time
 from pathlib import Path
 
 import torch
 
+from deeprl.bench import GYMNAX_IDS, gymnax_steps_per_second, jax_versions, provenance, random_actions
 from deeprl.envs import make_env
 from deeprl.envs.batched import Rollout
 from deeprl.envs.cartpole import CartPoleEnv
-
-GYMNAX_IDS = {"cartpole": "CartPole-v1", "breakout": "Breakout-MinAtar"}
-
-# gymnax's throughput, run by the JAX venv's python: `python -c GYMNAX name copies steps repeats` prints steps/s
-GYMNAX = """
-import sys, time, jax, gymnax
-name, n, steps, repeats = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4])
-env, params = gymnax.make(name)
-key = jax.random.PRNGKey(0)
-obs, state = jax.vmap(env.reset, in_axes=(0, None))(jax.random.split(key, n), params)
-def body(state, k):
-    ka, ks = jax.random.split(k)
-    a = jax.vmap(env.action_space(params).sample)(jax.random.split(ka, n))
-    obs, state, r, term, trunc, _ = jax.vmap(env.step, in_axes=(0, 0, 0, None))(jax.random.split(ks, n), state, a, params)
-    return state, r.sum()
-run = jax.jit(lambda state, key: jax.lax.scan(body, state, jax.random.split(key, steps)))
-out = jax.block_until_ready(run(state, key))  # compile
-times = []
-for i in range(repeats):
-    start = time.perf_counter()
-    out = jax.block_until_ready(run(out[0], jax.random.PRNGKey(i + 1)))
-    times.append(time.perf_counter() - start)
-print(n * steps / sorted(times)[len(times) // 2])
-"""
-
-
-def random_actions(env, n: int):
-    """A function drawing one random action per copy in the form ``action_spec`` holds it."""
-    spec = env.action_spec
-    if spec.shape[-1:] == (spec.space.n,) and spec.ndim == 2:  # one-hot (CartPole)
-        return lambda: torch.nn.functional.one_hot(torch.randint(spec.space.n, (n,)), spec.space.n)
-    return lambda: torch.randint(spec.space.n, (n,))
 
 
 def timed(loop, steps: int, repeats: int = 3) -> float:
@@ -104,10 +72,10 @@ def stage_loops(env, act) -> dict:
             td["action"] = act()
             _, td = env.step_and_maybe_reset(td)
 
-    loops = {"math": math, "auto-reset": auto_reset,
-             "auto-reset into buffers": into_buffers,
+    # math last: stepped without resets, every game ends and stays ended (the others restart theirs)
+    loops = {"auto-reset": auto_reset, "auto-reset into buffers": into_buffers,
              "torchrl step_and_maybe_reset": step_and_maybe_reset,
-             "torchrl rollout": lambda k: env.rollout(k, break_when_any_done=False)}
+             "torchrl rollout": lambda k: env.rollout(k, break_when_any_done=False), "math": math}
     if isinstance(base, CartPoleEnv):  # CartPole's math without resets runs its carts off into NaNs: no figure
         del loops["math"]
     return loops
@@ -134,6 +102,7 @@ def torch_stages(name: str, n: int, steps: int) -> list[dict]:
                     env.base_env.auto_reset_step(act())
                 compile_seconds = time.perf_counter() - start
             for stage, loop in stage_loops(env, act).items():
+                env.reset()  # each stage from fresh episodes: random play's episode lengths, and its restarts
                 row(stage, lever, timed(loop, steps), compile_seconds)
         env = make_env(name, n, seed=0)
         start = time.perf_counter()
@@ -145,12 +114,9 @@ def torch_stages(name: str, n: int, steps: int) -> list[dict]:
 
 
 def gymnax_stage(jax_python: str, name: str, n: int, steps: int) -> list[dict]:
-    proc = subprocess.run([jax_python, "-c", GYMNAX, GYMNAX_IDS[name], str(n), str(steps), "3"],
-                          capture_output=True, text=True)
-    if proc.returncode != 0:
-        print(f"gymnax {name} x{n}: failed: {proc.stderr.strip().splitlines()[-1:]}", flush=True)
+    rate = gymnax_steps_per_second(jax_python, name, n, steps)
+    if rate is None:
         return []
-    rate = float(proc.stdout.strip().splitlines()[-1])
     print(f"{name} x{n} gymnax: {rate:,.0f} steps/s", flush=True)
     return [{"env": name, "copies": n, "stage": "gymnax", "lever": "jax.jit(lax.scan(vmap(step)))",
              "steps_per_second": rate, "compile_seconds": None}]
@@ -176,8 +142,6 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--jax-python", default=None, help="a python with jax and gymnax installed: gymnax beside")
     parser.add_argument("--out", default="runs/env-stages.md", help="the markdown table (and a .json beside it)")
     args = parser.parse_args(argv)
-    from deeprl.bench import provenance
-
     torch.set_num_threads(1)  # one core per measurement, as the solve benchmarks run
     rows = []
     for name in args.envs:
@@ -189,9 +153,7 @@ def main(argv: list[str] | None = None) -> None:
     measured = provenance([])
     measured["command"] = shlex.join(["python", "benchmarks/env_stages.py", *(argv if argv is not None else sys.argv[1:])])
     if args.jax_python:
-        measured["versions"] += ", " + subprocess.run(
-            [args.jax_python, "-c", "import jax, gymnax; print(f'jax {jax.__version__}, gymnax {gymnax.__version__}')"],
-            capture_output=True, text=True).stdout.strip()
+        measured["versions"] += ", " + jax_versions(args.jax_python)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(markdown(rows, measured))

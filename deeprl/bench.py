@@ -2,9 +2,10 @@
 
 Two sections, run by hand on an otherwise idle machine (not in CI):
 
-* **throughput**: env steps per second of each batched env (cartpole, gridworld, and the pixel
-  games once they exist) at batch sizes 1, 64 and 4096, stepping random actions through the
-  TorchRL env (``env.rollout``).
+* **throughput**: env steps per second of each batched env (cartpole, gridworld, the pixel games)
+  at batch sizes 1, 64 and 4096, stepping random actions through the TorchRL env (``env.rollout``)
+  and through deeprl's tensor steps (``collector.backend=preallocated``'s), with gymnax's beside
+  them given ``--jax-python``.
 * **solve**: time-to-solve one task (``--task``): CartPole-v1 for DQN, PPO and Rainbow, Pendulum-v1 for
   PPO, SAC and TD3, or CartPole without velocities for recurrent PPO (``cartpole_novel``: its config is
   ``configs/pomdp/recurrent_ppo-cartpole.yaml``, beside sb3-contrib's RecurrentPPO), with deeprl's default configs
@@ -29,6 +30,7 @@ usual "100k steps" figure).
     python -m deeprl.bench --sections solve --task pendulum --seeds 0 1 2
     python -m deeprl.bench --sections solve --task cartpole_novel --seeds 1 2 3 4 5
     python -m deeprl.bench --sections throughput --no-sb3
+    python -m deeprl.bench --sections throughput --envs cartpole breakout --jax-python ../jax/bin/python  # gymnax beside
     python -m deeprl.bench --sections solve --algos ppo --no-sb3 -- algo.epochs=4   # deeprl with overrides
 
 Overrides after ``--`` apply to deeprl's runs (not SB3's): another config measured the same way,
@@ -99,13 +101,19 @@ RL_ZOO[("rainbow", "cartpole")] = dict(RL_ZOO[("dqn", "cartpole")], baseline="sb
 # ---- throughput ---------------------------------------------------------------------------
 
 
-def throughput(names: list[str], batch_sizes: list[int], frames: int = 409_600, repeats: int = 3) -> list[dict]:
-    """Random-action steps/s through each env's batched TorchRL rollout: the median of ``repeats``
-    rollouts of ``frames`` frames (50-1000 steps). Longer rollouts measure the allocation of the
-    stacked result (GBs for pixel games at 4096 copies) more than the env."""
+def throughput(names: list[str], batch_sizes: list[int], frames: int = 409_600, repeats: int = 3,
+               jax_python: str | None = None) -> list[dict]:
+    """Random-action steps/s of each env, the median of ``repeats`` loops of ``frames`` frames (50-1000
+    steps), three ways: through TorchRL's batched rollout (``env.rollout``, a TensorDict per step,
+    stacked), through deeprl's tensor steps (``BatchedEnv.auto_reset_step``: the env's math, its
+    bookkeeping and its resets, as collection uses them with ``collector.backend=preallocated``), and
+    gymnax's ``jit``-ed, ``vmap``-ed steps with ``jax_python`` (a python with jax and gymnax). Longer
+    rollouts measure the allocation of the stacked result (GBs for pixel games at 4096 copies) more
+    than the env. ``benchmarks/env_stages.py`` splits these into their stages."""
     import torch
 
     from deeprl.envs import ENVS, make_env
+    from deeprl.envs.batched import BatchedEnv
 
     rows = []
     for name in names:
@@ -115,18 +123,92 @@ def throughput(names: list[str], batch_sizes: list[int], frames: int = 409_600, 
         for n in batch_sizes:
             env = make_env(name, n, seed=0)
             steps = max(50, min(1000, frames // n))
-            env.rollout(10, break_when_any_done=False)  # warm-up
-            times = []
-            for _ in range(repeats):
-                start = time.perf_counter()
-                with torch.no_grad():
-                    env.rollout(steps, break_when_any_done=False)
-                times.append(time.perf_counter() - start)
-            seconds = statistics.median(times)
-            rows.append({"env": name, "num_envs": n, "steps": steps * n, "seconds": seconds,
-                         "steps_per_second": steps * n / seconds})
-            print(f"throughput: {name} x{n}: {steps * n / seconds:,.0f} steps/s", flush=True)
+            row = {"env": name, "num_envs": n, "steps": steps * n}
+            with torch.no_grad():
+                env.rollout(10, break_when_any_done=False)  # warm-up
+                seconds = _median_seconds(lambda: env.rollout(steps, break_when_any_done=False), repeats)
+                row.update(seconds=seconds, steps_per_second=steps * n / seconds)
+                base = env.base_env
+                if isinstance(base, BatchedEnv) and not len(env.transform):
+                    action = random_actions(base, n)  # a fresh random action per step, as gymnax samples its own
+                    def tensor_steps():
+                        for _ in range(steps):  # each step's output dropped, as a rollout into buffers drops it
+                            base.auto_reset_step(action())
+
+                    seconds = _median_seconds(tensor_steps, repeats)
+                    row["tensor_steps_per_second"] = steps * n / seconds
+            if jax_python and name in GYMNAX_IDS:
+                row["gymnax_steps_per_second"] = gymnax_steps_per_second(jax_python, name, n, steps, repeats)
+            rows.append(row)
+            print("throughput: " + f"{name} x{n}: " + ", ".join(
+                f"{label} {row[key]:,.0f} steps/s" for key, label in THROUGHPUT_COLUMNS if row.get(key) is not None),
+                  flush=True)
     return rows
+
+
+THROUGHPUT_COLUMNS = [("steps_per_second", "TorchRL rollout"), ("tensor_steps_per_second", "deeprl tensor steps"),
+                      ("gymnax_steps_per_second", "gymnax")]
+GYMNAX_IDS = {"cartpole": "CartPole-v1", "breakout": "Breakout-MinAtar", "asterix": "Asterix-MinAtar",
+              "freeway": "Freeway-MinAtar", "space_invaders": "SpaceInvaders-MinAtar"}
+
+# gymnax's throughput, run by a JAX venv's python (JAX is never deeprl's dependency):
+# `python -c GYMNAX id copies steps repeats` prints the median steps/s of a jitted lax.scan over vmapped steps
+# (gymnax's steps reset the episodes that end), random actions sampled in the scan
+GYMNAX = """
+import sys, time, jax, gymnax
+name, n, steps, repeats = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), int(sys.argv[4])
+env, params = gymnax.make(name)
+key = jax.random.PRNGKey(0)
+obs, state = jax.vmap(env.reset, in_axes=(0, None))(jax.random.split(key, n), params)
+def body(state, k):
+    ka, ks = jax.random.split(k)
+    a = jax.vmap(env.action_space(params).sample)(jax.random.split(ka, n))
+    obs, state, r, term, trunc, _ = jax.vmap(env.step, in_axes=(0, 0, 0, None))(jax.random.split(ks, n), state, a, params)
+    return state, r.sum()
+run = jax.jit(lambda state, key: jax.lax.scan(body, state, jax.random.split(key, steps)))
+out = jax.block_until_ready(run(state, key))  # compile
+times = []
+for i in range(repeats):
+    start = time.perf_counter()
+    out = jax.block_until_ready(run(out[0], jax.random.PRNGKey(i + 1)))
+    times.append(time.perf_counter() - start)
+print(n * steps / sorted(times)[len(times) // 2])
+"""
+
+
+def gymnax_steps_per_second(jax_python: str, name: str, n: int, steps: int, repeats: int = 3) -> float | None:
+    """gymnax's random-action steps/s of env ``name`` at ``n`` copies, in ``jax_python``'s process (None: it failed)."""
+    proc = subprocess.run([jax_python, "-c", GYMNAX, GYMNAX_IDS[name], str(n), str(steps), str(repeats)],
+                          capture_output=True, text=True)
+    if proc.returncode != 0:
+        print(f"gymnax {name} x{n}: failed ({(proc.stderr.strip().splitlines() or ['no output'])[-1]})", flush=True)
+        return None
+    return float(proc.stdout.strip().splitlines()[-1])
+
+
+def jax_versions(jax_python: str) -> str:
+    return subprocess.run([jax_python, "-c", "import jax, gymnax; print(f'jax {jax.__version__}, gymnax {gymnax.__version__}')"],
+                          capture_output=True, text=True).stdout.strip()
+
+
+def random_actions(env, n: int):
+    """A function drawing one uniform random action per copy of ``env`` (discrete actions), in the form its
+    ``action_spec`` holds it: TorchRL's ``spec.rand()`` costs more than the env's step at 4,096 copies."""
+    import torch
+
+    spec = env.action_spec
+    if spec.ndim == 2 and spec.shape[-1] == spec.space.n:  # one-hot (CartPole)
+        return lambda: torch.nn.functional.one_hot(torch.randint(spec.space.n, (n,)), spec.space.n)
+    return lambda: torch.randint(spec.space.n, (n,))
+
+
+def _median_seconds(loop, repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        loop()
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
 
 
 # ---- time to solve ------------------------------------------------------------------------
@@ -321,8 +403,10 @@ def summarise(rows: list[dict]) -> list[dict]:
 def markdown(throughput_rows: list[dict], solve_rows: list[dict], summary: list[dict]) -> str:
     lines = []
     if throughput_rows:
-        lines += ["| env | num_envs | steps/s |", "|---|---|---|"]
-        lines += [f"| {r['env']} | {r['num_envs']} | {r['steps_per_second']:,.0f} |" for r in throughput_rows]
+        lines += ["| env | num_envs | " + " | ".join(f"{label}, steps/s" for _, label in THROUGHPUT_COLUMNS) + " |",
+                  "|---|---" + "|---" * len(THROUGHPUT_COLUMNS) + "|"]
+        lines += [f"| {r['env']} | {r['num_envs']} | " + " | ".join(
+            "" if r.get(key) is None else f"{r[key]:,.0f}" for key, _ in THROUGHPUT_COLUMNS) + " |" for r in throughput_rows]
         lines.append("")
     if solve_rows:
         lines += ["| algo | framework | seed | time to solve s | without eval s | frames | unconfirmed solves | "
@@ -367,6 +451,8 @@ def parse_arguments(argv: list[str]) -> argparse.Namespace:
                         help="default: the task's algorithms")
     parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
     parser.add_argument("--no-sb3", action="store_true", help="skip Stable-Baselines3 even if installed")
+    parser.add_argument("--jax-python", default=None, help="throughput: a python with jax and gymnax installed (a venv "
+                                                           "of its own), to step gymnax's envs beside deeprl's")
     parser.add_argument("--threads", type=int, default=1,
                         help="torch threads for every run of both frameworks (default 1, what deeprl's threads=auto uses)")
     parser.add_argument("--out", default="runs/bench", help="directory for runs, bench.md and bench.json")
@@ -452,11 +538,13 @@ def main(argv: list[str] | None = None) -> None:
 
     apply_threads(args.threads)  # the throughput section runs in this process
 
-    throughput_rows = throughput(args.envs, args.batch_sizes) if "throughput" in args.sections else []
+    throughput_rows = throughput(args.envs, args.batch_sizes, jax_python=args.jax_python) if "throughput" in args.sections else []
     solve_rows = solve_section(args, intervals, out) if "solve" in args.sections else []
     summary = summarise(solve_rows)
     table = markdown(throughput_rows, solve_rows, summary)
     measured = provenance(argv)
+    if args.jax_python and throughput_rows:
+        measured["versions"] += ", " + jax_versions(args.jax_python)
     (out / "bench.md").write_text(f"# {measured['command']}\n\n{measured['date']}; {measured['machine']}; {measured['versions']}\n\n{table}")
     (out / "bench.json").write_text(json.dumps(
         {**measured, "throughput": throughput_rows, "task": args.task, "solve": solve_rows, "summary": summary,

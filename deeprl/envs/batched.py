@@ -72,7 +72,8 @@ class BatchedEnv(EnvBase):
     written once on them (``reset_output`` and ``step_output``):
 
     - ``restart(mask)``: a fresh episode for the copies where ``mask`` (``[N]`` bool; None: all),
-      returning the observations ``{key: [N, ...]}`` of every copy;
+      returning the observations ``{key: [N, ...]}`` of every copy, the others' as they were (tested
+      for every env against TorchRL's partial reset, which merges them by mask);
     - ``advance(action)``: one step of every copy on the action as ``action_spec`` holds it, returning
       ``(observations, reward [N], terminated [N])``.
 
@@ -121,11 +122,10 @@ class BatchedEnv(EnvBase):
                              observations)
         if not done.any():  # one sync per step: a restart draws from the env's generator only when TorchRL's would
             return step
-        fresh = self.restart(done.reshape(N))
         self.episode_steps = self.episode_steps * ~done
         self.episode_return = self.episode_return * ~done
-        return step._replace(restarted={k: torch.where(done.reshape((N,) + (1,) * (v.dim() - 1)), fresh[k], v)
-                                        for k, v in observations.items()})
+        # every copy's observations: the others' as they are (restart's contract), so no merge by mask
+        return step._replace(restarted=self.restart(done.reshape(N)))
 
 
 class AutoResetStep(NamedTuple):

@@ -81,7 +81,7 @@ class Breakout(GridGame):
 
         bottom = ~ceiling & ~hits_brick & (new_y == SIZE - 1)
         # A cleared wall comes back as the ball reaches the bottom row.
-        cleared = bottom & ~self.bricks[:, 1:4].flatten(1).any(-1)  # bricks only ever stand in rows 1-3
+        cleared = bottom & ~self.bricks.view(-1, SIZE * SIZE)[:, SIZE:4 * SIZE].any(-1)  # bricks only stand in rows 1-3
         if cleared.any():
             self.bricks[cleared, 1:4] = True
         under_old = bottom & (self.ball_x == self.paddle)
