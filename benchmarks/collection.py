@@ -26,10 +26,10 @@ from deeprl.loops import make_collector
 from deeprl.train import resolve_config
 
 
-def frames_per_second(env: str, copies: int, steps: int, backend: str, algo: str = "ppo") -> float:
+def frames_per_second(env: str, copies: int, steps: int, backend: str, algo: str = "ppo", device: str = "cpu") -> float:
     frames = copies * steps
     cfg = resolve_config([f"algo={algo}", f"env={env}", f"env.num_envs={copies}", f"algo.frames_per_batch={frames}",
-                          f"algo.minibatch_size={frames}", f"collector.backend={backend}"])
+                          f"algo.minibatch_size={frames}", f"collector.backend={backend}", f"device={device}"])
     cls = algorithms()[algo]
     train_env = cls.make_train_env(cfg, num_envs=copies, seed=0)
     agent = cls(cfg, train_env)
@@ -39,6 +39,8 @@ def frames_per_second(env: str, copies: int, steps: int, backend: str, algo: str
     for _ in range(3):
         start = time.perf_counter()
         next(batches)
+        if torch.cuda.is_initialized():  # on a GPU: the batch's kernels finished, not only launched
+            torch.cuda.synchronize()
         times.append(time.perf_counter() - start)
     collector.shutdown()
     return frames / statistics.median(times)
@@ -49,6 +51,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--envs", nargs="+", default=["cartpole", "breakout"])
     parser.add_argument("--copies", nargs="+", type=int, default=[32, 256, 4096])
     parser.add_argument("--steps", type=int, default=128, help="steps of every copy per batch")
+    parser.add_argument("--device", default="cpu", help="cpu or cuda")
     parser.add_argument("--out", default="runs/collection.md", help="the markdown table (and a .json beside it)")
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
@@ -57,7 +60,7 @@ def main(argv: list[str] | None = None) -> None:
         for copies in args.copies:
             row = {"env": env, "copies": copies}
             for backend in ("local", "preallocated"):
-                row[backend] = frames_per_second(env, copies, args.steps, backend)
+                row[backend] = frames_per_second(env, copies, args.steps, backend, device=args.device)
             print(f"{env} x{copies}: TorchRL's collector {row['local']:,.0f} frames/s, preallocated "
                   f"{row['preallocated']:,.0f} ({row['preallocated'] / row['local']:.2f}x)", flush=True)
             rows.append(row)

@@ -41,11 +41,16 @@ from deeprl.envs.cartpole import CartPoleEnv
 
 def timed(loop, steps: int, repeats: int = 3) -> float:
     """The median seconds of ``loop(steps)`` over ``repeats`` runs, after one warm-up run of 10 steps."""
-    loop(10)
+    def synchronised(k):
+        loop(k)
+        if torch.cuda.is_initialized():  # on a GPU: the steps' kernels finished, not only launched
+            torch.cuda.synchronize()
+
+    synchronised(10)
     times = []
     for _ in range(repeats):
         start = time.perf_counter()
-        loop(steps)
+        synchronised(steps)
         times.append(time.perf_counter() - start)
     return statistics.median(times)
 
@@ -81,7 +86,7 @@ def stage_loops(env, act) -> dict:
     return loops
 
 
-def torch_stages(name: str, n: int, steps: int) -> list[dict]:
+def torch_stages(name: str, n: int, steps: int, device: str = "cpu") -> list[dict]:
     rows = []
 
     def row(stage: str, lever: str, seconds: float, compile_seconds: float | None = None) -> None:
@@ -91,7 +96,7 @@ def torch_stages(name: str, n: int, steps: int) -> list[dict]:
 
     with torch.no_grad():
         for lever in ("eager", "compile_math"):
-            env = make_env(name, n, seed=0)
+            env = make_env(name, n, device, seed=0)
             act = random_actions(env.base_env, n)
             compile_seconds = None
             if lever == "compile_math":
@@ -104,7 +109,7 @@ def torch_stages(name: str, n: int, steps: int) -> list[dict]:
             for stage, loop in stage_loops(env, act).items():
                 env.reset()  # each stage from fresh episodes: random play's episode lengths, and its restarts
                 row(stage, lever, timed(loop, steps), compile_seconds)
-        env = make_env(name, n, seed=0)
+        env = make_env(name, n, device, seed=0)
         start = time.perf_counter()
         env.compile(warmup=2)  # TorchRL's lever: torch.compile of step_and_maybe_reset, after two eager calls
         env.rollout(10, break_when_any_done=False)
@@ -140,6 +145,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--copies", nargs="+", type=int, default=[32, 256, 4096])
     parser.add_argument("--frames", type=int, default=409_600, help="frames per loop (50 to 1,000 steps)")
     parser.add_argument("--jax-python", default=None, help="a python with jax and gymnax installed: gymnax beside")
+    parser.add_argument("--device", default="cpu", help="cpu or cuda: where the torch envs step (gymnax: its own default)")
     parser.add_argument("--out", default="runs/env-stages.md", help="the markdown table (and a .json beside it)")
     args = parser.parse_args(argv)
     torch.set_num_threads(1)  # one core per measurement, as the solve benchmarks run
@@ -147,7 +153,7 @@ def main(argv: list[str] | None = None) -> None:
     for name in args.envs:
         for n in args.copies:
             steps = max(50, min(1000, args.frames // n))
-            rows += torch_stages(name, n, steps)
+            rows += torch_stages(name, n, steps, args.device)
             if args.jax_python:
                 rows += gymnax_stage(args.jax_python, name, n, steps)
     measured = provenance([])

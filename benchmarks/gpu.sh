@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The GPU checks, for a machine the device tool lends (one script, under 8 minutes on one GPU):
+# The GPU checks, for a machine the device tool lends (one script, under 8 minutes on one GPU before its last two lines, which are bounded at 6 more):
 # every deep algorithm trains a short run on cuda end to end (collection, updates, evaluation,
 # checkpoints), then each one's update is timed eager, through torch.compile and through CUDA graphs.
 #   bash benchmarks/gpu.sh            # writes under $OUT (the device tool's) or benchmarks/results/gpu/
@@ -16,3 +16,7 @@ for run in "dqn cartpole" "reinforce cartpole" "a2c cartpole" "ppo cartpole" "pp
     | tail -1 | sed "s/^/$1 $2: /" | tee -a "$out/runs.txt" || echo "$1 $2: FAILED" | tee -a "$out/runs.txt"
 done
 timeout 330 python benchmarks/update_cost.py --device cuda --compile --cudagraphs --out "$out/update-cost-cuda.json" | tee "$out/update-cost-cuda.txt"
+# the torch envs' steps stage by stage on cuda (TorchRL's rollout, deeprl's tensor steps, compile_math), and
+# collection alone through TorchRL's collector and collector.backend=preallocated
+timeout 240 python benchmarks/env_stages.py --device cuda --copies 4096 --out "$out/env-stages-cuda.md" | tail -3
+timeout 120 python benchmarks/collection.py --device cuda --copies 256 4096 --out "$out/collection-cuda.md" | tail -3

@@ -187,8 +187,9 @@ def gymnax_steps_per_second(jax_python: str, name: str, n: int, steps: int, repe
 
 
 def jax_versions(jax_python: str) -> str:
-    return subprocess.run([jax_python, "-c", "import jax, gymnax; print(f'jax {jax.__version__}, gymnax {gymnax.__version__}')"],
-                          capture_output=True, text=True).stdout.strip()
+    """The JAX venv's jax and gymnax versions, as its own pip metadata says (gymnax has no ``__version__``)."""
+    query = "from importlib.metadata import version as v; print(f\"jax {v('jax')}, gymnax {v('gymnax')}\")"
+    return subprocess.run([jax_python, "-c", query], capture_output=True, text=True).stdout.strip()
 
 
 def random_actions(env, n: int):
@@ -196,10 +197,10 @@ def random_actions(env, n: int):
     ``action_spec`` holds it: TorchRL's ``spec.rand()`` costs more than the env's step at 4,096 copies."""
     import torch
 
-    spec = env.action_spec
+    spec, device = env.action_spec, env.device
     if spec.ndim == 2 and spec.shape[-1] == spec.space.n:  # one-hot (CartPole)
-        return lambda: torch.nn.functional.one_hot(torch.randint(spec.space.n, (n,)), spec.space.n)
-    return lambda: torch.randint(spec.space.n, (n,))
+        return lambda: torch.nn.functional.one_hot(torch.randint(spec.space.n, (n,), device=device), spec.space.n)
+    return lambda: torch.randint(spec.space.n, (n,), device=device)
 
 
 def _median_seconds(loop, repeats: int) -> float:

@@ -35,7 +35,7 @@ class CollectorKeys:
     backend: str = key("local", CHOICE("local", "ray", "preallocated"),
                        "local: TorchRL's collector, workers are processes on this machine; ray: Ray actors, here or on "
                        "a cluster (ray.*); preallocated: one of deeprl's torch envs stepped into buffers allocated once, "
-                       "in the training process (docs/training.md \"Collection\")")
+                       "in the training process (docs/scaling.md)")
     workers: int = key(1, INT(1), "collection workers (TorchRL's multi-process or Ray collector), each stepping "
                                   "env.num_envs / workers copies; 1 with backend=local: collection in the training process")
     sync: bool = key(True, BOOL, "workers > 1: true waits for every worker's share of a batch; false takes each "

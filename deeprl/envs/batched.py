@@ -8,6 +8,10 @@ evaluation read, kept by the env itself rather than by TorchRL transforms:
 
 Same keys, specs and values as ``RewardSum() + StepCounter(max_steps)`` (tested), without the two
 transforms' per-step Python.
+
+:class:`BatchedEnv` is the base of every torch env here: an env writes ``restart`` and ``advance`` on
+tensors, and TorchRL's ``_reset`` and ``_step`` are written once on them. :meth:`BatchedEnv.auto_reset_step`
+and :class:`Rollout` step such an env with no TensorDict per step (``collector.backend=preallocated``).
 """
 
 from __future__ import annotations
