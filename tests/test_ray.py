@@ -112,7 +112,7 @@ def test_an_unreachable_ray_address_stops_the_run_in_one_line_within_its_timeout
 @pytest.mark.parametrize("overrides, message", [
     (["collector.backend=ray", "ray.address=head-node"], "ray.address: expected null (a Ray instance here), auto or"),
     (["collector.backend=ray", "ray.num_cpus=0"], "ray.num_cpus: expected a number > 0, got 0"),
-    (["collector.backend=cluster"], "collector.backend: expected one of local, ray, got 'cluster'"),
+    (["collector.backend=cluster"], "collector.backend: expected one of local, ray, preallocated, got 'cluster'"),
 ])
 def test_bad_ray_settings_are_refused_in_one_line(overrides, message):
     with pytest.raises(ConfigError) as err:
