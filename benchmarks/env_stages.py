@@ -26,14 +26,13 @@ from __future__ import annotations
 import argparse
 import json
 import shlex
-import statistics
 import sys
 import time
 from pathlib import Path
 
 import torch
 
-from deeprl.bench import GYMNAX_IDS, gymnax_steps_per_second, jax_versions, provenance, random_actions
+from deeprl.bench import GYMNAX_IDS, gymnax_steps_per_second, jax_versions, median_seconds, provenance, random_actions
 from deeprl.envs import make_env
 from deeprl.envs.batched import Rollout
 from deeprl.envs.cartpole import CartPoleEnv
@@ -47,12 +46,7 @@ def timed(loop, steps: int, repeats: int = 3) -> float:
             torch.cuda.synchronize()
 
     synchronised(10)
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        synchronised(steps)
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
+    return median_seconds(lambda: synchronised(steps), repeats)
 
 
 def stage_loops(env, act) -> dict:

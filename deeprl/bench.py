@@ -126,7 +126,7 @@ def throughput(names: list[str], batch_sizes: list[int], frames: int = 409_600, 
             row = {"env": name, "num_envs": n, "steps": steps * n}
             with torch.no_grad():
                 env.rollout(10, break_when_any_done=False)  # warm-up
-                seconds = _median_seconds(lambda: env.rollout(steps, break_when_any_done=False), repeats)
+                seconds = median_seconds(lambda: env.rollout(steps, break_when_any_done=False), repeats)
                 row.update(seconds=seconds, steps_per_second=steps * n / seconds)
                 base = env.base_env
                 if isinstance(base, BatchedEnv) and not len(env.transform):
@@ -135,7 +135,7 @@ def throughput(names: list[str], batch_sizes: list[int], frames: int = 409_600, 
                         for _ in range(steps):  # each step's output dropped, as a rollout into buffers drops it
                             base.auto_reset_step(action())
 
-                    seconds = _median_seconds(tensor_steps, repeats)
+                    seconds = median_seconds(tensor_steps, repeats)
                     row["tensor_steps_per_second"] = steps * n / seconds
             if jax_python and name in GYMNAX_IDS:
                 row["gymnax_steps_per_second"] = gymnax_steps_per_second(jax_python, name, n, steps, repeats)
@@ -203,7 +203,8 @@ def random_actions(env, n: int):
     return lambda: torch.randint(spec.space.n, (n,), device=device)
 
 
-def _median_seconds(loop, repeats: int) -> float:
+def median_seconds(loop, repeats: int) -> float:
+    """The median wall-clock seconds of ``repeats`` calls of ``loop()``."""
     times = []
     for _ in range(repeats):
         start = time.perf_counter()

@@ -147,8 +147,6 @@ class AutoResetStep(NamedTuple):
     restarted: dict[str, torch.Tensor]
 
 
-
-
 class Rollout:
     """``steps`` steps of a :class:`BatchedEnv` by a tensor policy, written into buffers allocated once.
 
